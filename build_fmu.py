@@ -1,0 +1,45 @@
+#!/usr/bin/env python3
+"""Build every FMU of the project, for FMI 2.0 and FMI 3.0 co-simulation.
+
+    python build_fmu.py                 # all models -> build/fmu/fmi2/<Model>.fmu, build/fmu/fmi3/<Model>.fmu
+    python build_fmu.py --out DIR       # another output root
+    python build_fmu.py --model IsmController --fmi-version 3
+
+Each FMU holds its Linux x86-64 binary (compiled through fmpy.build with warnings as
+errors) and its C sources with sources/buildDescription.xml, so ``fmpy compile`` rebuilds it
+on another platform. The steps live in the ``fmu_build`` package.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from fmu_build import package
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--out", type=Path, default=package.ROOT / "build" / "fmu",
+                        help="output root (default: build/fmu)")
+    parser.add_argument("--work", type=Path, default=None,
+                        help="staging and CMake directory (default: <out>/../fmu-work)")
+    parser.add_argument("--model", action="append", choices=package.model_names(),
+                        help="build only this model (repeatable)")
+    parser.add_argument("--fmi-version", type=int, action="append", choices=package.FMI_VERSIONS,
+                        help="build only this FMI version (repeatable)")
+    parser.add_argument("--verbose", action="store_true", help="show the CMake output")
+    args = parser.parse_args(argv)
+    out = args.out.resolve()
+    work = (args.work or out.parent / "fmu-work").resolve()
+    for name in args.model or package.model_names():
+        for version in args.fmi_version or package.FMI_VERSIONS:
+            t0 = time.perf_counter()
+            path = package.build(name, version, out, work, quiet=not args.verbose)
+            print(f"built {path} ({time.perf_counter() - t0:.1f} s)", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

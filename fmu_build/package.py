@@ -1,0 +1,119 @@
+"""Stage an FMU's files, compile its binary with ``fmpy.build`` and zip it."""
+from __future__ import annotations
+
+import shutil
+import sys
+import zipfile
+from pathlib import Path
+
+import fmpy
+from fmpy.build import build_platform_binary
+
+from . import codegen, xml_writer
+from .variables import Model, load_model
+
+ROOT = Path(__file__).resolve().parent.parent
+FMU_SRC = ROOT / "fmu_src"
+FRAMEWORK = FMU_SRC / "framework"
+LIB = FMU_SRC / "lib"
+MODELS = FMU_SRC / "models"
+
+FMI_VERSIONS = (2, 3)
+SHIMS = {2: "fmi2_shim.c", 3: "fmi3_shim.c"}
+#: FMI headers come from the installed fmpy so the project does not carry its own copies.
+FMI_HEADERS = {
+    2: ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"),
+    3: ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h"),
+}
+
+
+def model_names() -> list[str]:
+    return sorted(p.parent.name for p in MODELS.glob("*/variables.toml"))
+
+
+def _source_digest(name: str) -> bytes:
+    files = sorted(FRAMEWORK.glob("*")) + sorted(LIB.glob("*")) + sorted((MODELS / name).glob("*"))
+    return b"".join(f.name.encode() + f.read_bytes() for f in files if f.is_file())
+
+
+def load(name: str) -> Model:
+    if name not in model_names():
+        raise SystemExit(f"unknown model {name!r}; models: {', '.join(model_names())}")
+    return load_model(MODELS / name, extra_digest=_source_digest(name))
+
+
+def compiled_sources(model: Model, version: int) -> list[str]:
+    return ["fmu_core.c", SHIMS[version], "model_vars.c", *model.sources, "model.c"]
+
+
+def stage(model: Model, version: int, stage_dir: Path) -> None:
+    """Lay out an unzipped FMU: modelDescription.xml and sources/ (everything to rebuild it)."""
+    if stage_dir.exists():
+        shutil.rmtree(stage_dir)
+    sources = stage_dir / "sources"
+    sources.mkdir(parents=True)
+    headers = [FRAMEWORK / "fmu_core.h", *sorted(LIB.glob("*.h")), model.directory / "model.h"]
+    c_files = [FRAMEWORK / "fmu_core.c", FRAMEWORK / SHIMS[version],
+               *(LIB / s for s in model.sources), model.directory / "model.c"]
+    for f in headers + c_files:
+        shutil.copy2(f, sources / f.name)
+    fmpy_c = Path(fmpy.__file__).parent / "c-code"
+    for h in FMI_HEADERS[version]:
+        shutil.copy2(fmpy_c / h, sources / h)
+    (sources / "model_vars.h").write_text(codegen.model_vars_h(model))
+    (sources / "model_vars.c").write_text(codegen.model_vars_c(model))
+    files = compiled_sources(model, version)
+    (sources / "buildDescription.xml").write_text(xml_writer.build_description(model, files))
+    if version == 2:
+        md = xml_writer.model_description_fmi2(model, files)
+    else:
+        md = xml_writer.model_description_fmi3(model)
+    (stage_dir / "modelDescription.xml").write_text(md)
+
+
+def compile_binary(stage_dir: Path, cmake_dir: Path, quiet: bool = True) -> None:
+    """Compile with fmpy's CMake project, all warnings on and warnings as errors."""
+    if cmake_dir.exists():
+        shutil.rmtree(cmake_dir)
+    cmake_dir.mkdir(parents=True)
+    options = {"CMAKE_C_FLAGS:STRING": "-Werror", "CMAKE_C_EXTENSIONS:BOOL": "OFF"}
+    if quiet:
+        # fmpy runs cmake through subprocess.check_call; silence it unless asked to be verbose.
+        import subprocess
+        real = subprocess.check_call
+
+        def check_call(cmd, **kw):
+            log = cmake_dir / "build.log"
+            with open(log, "ab") as out:
+                try:
+                    return real(cmd, stdout=out, stderr=subprocess.STDOUT, **kw)
+                except subprocess.CalledProcessError:
+                    sys.stderr.write(log.read_text(errors="replace"))
+                    raise
+        subprocess.check_call = check_call
+        try:
+            build_platform_binary(stage_dir, cmake_dir, all_warnings=True, cmake_options=options)
+        finally:
+            subprocess.check_call = real
+    else:
+        build_platform_binary(stage_dir, cmake_dir, all_warnings=True, cmake_options=options)
+
+
+def zip_fmu(stage_dir: Path, fmu_path: Path) -> None:
+    fmu_path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = fmu_path.with_suffix(".fmu.tmp")
+    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zf:
+        for f in sorted(stage_dir.rglob("*")):
+            if f.is_file():
+                zf.write(f, f.relative_to(stage_dir).as_posix())
+    tmp.replace(fmu_path)  # atomic: a concurrent reader never sees half an FMU
+
+
+def build(name: str, version: int, out_dir: Path, work_dir: Path, quiet: bool = True) -> Path:
+    model = load(name)
+    stage_dir = work_dir / f"fmi{version}" / name / "fmu"
+    stage(model, version, stage_dir)
+    compile_binary(stage_dir, work_dir / f"fmi{version}" / name / "cmake", quiet=quiet)
+    fmu_path = out_dir / f"fmi{version}" / f"{name}.fmu"
+    zip_fmu(stage_dir, fmu_path)
+    return fmu_path

@@ -1,0 +1,132 @@
+"""Read and check a model's declarative variable table (``fmu_src/models/<Model>/variables.toml``).
+
+The table is the single source of truth for an FMU's interface: value references, the C
+defaults and both modelDescription.xml versions are all derived from it.
+"""
+from __future__ import annotations
+
+import hashlib
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+TYPES = ("Real", "Integer", "Boolean", "String")
+CAUSALITIES = ("parameter", "input", "output")
+
+#: SI decomposition of every unit the tables may use (FMI BaseUnit exponents).
+UNITS = {
+    "1": {},
+    "m": {"m": 1},
+    "s": {"s": 1},
+    "rad": {"rad": 1},
+    "m/s": {"m": 1, "s": -1},
+    "rad/s": {"rad": 1, "s": -1},
+    "Hz": {"s": -1},
+}
+
+
+@dataclass(frozen=True)
+class Variable:
+    name: str
+    value_reference: int
+    causality: str
+    type: str
+    description: str
+    start: object = None
+    unit: str | None = None
+    min: float | None = None
+    max: float | None = None
+    depends: tuple[str, ...] | None = None
+
+    @property
+    def variability(self) -> str:
+        if self.causality == "parameter":
+            return "fixed"
+        return "continuous" if self.type == "Real" else "discrete"
+
+
+@dataclass(frozen=True)
+class Model:
+    name: str
+    description: str
+    directory: Path
+    sources: tuple[str, ...]
+    step_size: float
+    variables: tuple[Variable, ...]
+    digest: str = field(default="")
+
+    def by_name(self, name: str) -> Variable:
+        for v in self.variables:
+            if v.name == name:
+                return v
+        raise KeyError(name)
+
+    @property
+    def instantiation_token(self) -> str:
+        d = self.digest
+        return "{%s-%s-%s-%s-%s}" % (d[:8], d[8:12], d[12:16], d[16:20], d[20:32])
+
+
+class TableError(ValueError):
+    """A variable table that cannot produce a valid FMU."""
+
+
+def _check(condition: bool, where: str, message: str) -> None:
+    if not condition:
+        raise TableError(f"{where}: {message}")
+
+
+def load_model(directory: Path, extra_digest: bytes = b"") -> Model:
+    """Parse and validate ``directory/variables.toml``; value references are 1, 2, ... in order.
+
+    ``extra_digest`` (the C sources) enters the instantiation token, so a binary built from
+    other sources refuses a stale modelDescription.xml.
+    """
+    path = directory / "variables.toml"
+    raw = path.read_bytes()
+    table = tomllib.loads(raw.decode())
+    meta = table.get("model", {})
+    name = meta.get("name", directory.name)
+    _check(name == directory.name, str(path), f"model name {name!r} differs from its folder")
+    variables = []
+    seen = set()
+    for index, entry in enumerate(table.get("variable", []), start=1):
+        where = f"{path} variable #{index}"
+        vname = entry.get("name")
+        _check(isinstance(vname, str) and vname.isidentifier(), where, f"bad name {vname!r}")
+        _check(vname not in seen and vname != "time", where, f"duplicate or reserved name {vname!r}")
+        seen.add(vname)
+        causality = entry.get("causality")
+        _check(causality in CAUSALITIES, where, f"causality must be one of {CAUSALITIES}")
+        vtype = entry.get("type")
+        _check(vtype in TYPES, where, f"type must be one of {TYPES}")
+        unit = entry.get("unit")
+        _check(unit is None or unit in UNITS, where, f"unknown unit {unit!r}; add it to UNITS")
+        start = entry.get("start")
+        if causality in ("parameter", "input"):
+            _check(start is not None, where, "parameters and inputs need a start value")
+        else:
+            _check(start is None, where, "outputs are calculated and take no start value")
+            _check("depends" in entry, where, "outputs must list their input dependencies")
+        if vtype == "Real" and start is not None:
+            _check(isinstance(start, (int, float)) and math.isfinite(start), where, "bad start")
+        if vtype == "String" and start is not None:
+            _check(isinstance(start, str) and len(start) < 256, where, "bad string start")
+        lo, hi = entry.get("min"), entry.get("max")
+        if start is not None and vtype in ("Real", "Integer"):
+            _check(lo is None or start >= lo, where, "start below min")
+            _check(hi is None or start <= hi, where, "start above max")
+        depends = entry.get("depends")
+        variables.append(Variable(
+            name=vname, value_reference=index, causality=causality, type=vtype,
+            description=entry.get("description", ""), start=start, unit=unit,
+            min=lo, max=hi, depends=tuple(depends) if depends is not None else None))
+    inputs = {v.name for v in variables if v.causality == "input"}
+    for v in variables:
+        for dep in v.depends or ():
+            _check(dep in inputs, f"{path} {v.name}", f"dependency {dep!r} is not an input")
+    digest = hashlib.sha256(raw + extra_digest).hexdigest()
+    return Model(name=name, description=meta.get("description", ""), directory=directory,
+                 sources=tuple(meta.get("sources", ())), step_size=float(meta.get("step_size", 1e-3)),
+                 variables=tuple(variables), digest=digest)

@@ -1,0 +1,148 @@
+"""Write modelDescription.xml (FMI 2.0 and 3.0) and sources/buildDescription.xml for a model."""
+from __future__ import annotations
+
+from xml.sax.saxutils import quoteattr
+
+from .variables import UNITS, Model, Variable
+
+GENERATION_TOOL = "ism-dubins-fmi build_fmu.py"
+
+LOG_CATEGORIES = (
+    ("logStatusError", "Errors: rejected values, wrong call order, inadmissible parameters"),
+    ("logAll", "Diagnostic messages (with debug logging on)"),
+)
+
+_FMI3_TYPES = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "String": "String"}
+
+
+def _num(value) -> str:
+    return repr(float(value)) if isinstance(value, float) else str(value)
+
+
+def _units(model: Model) -> list[str]:
+    used = sorted({v.unit for v in model.variables if v.unit} | {"s"})
+    lines = ["  <UnitDefinitions>"]
+    for unit in used:
+        exps = UNITS[unit]
+        if exps:
+            attrs = " ".join(f'{k}="{e}"' for k, e in exps.items())
+            lines.append(f'    <Unit name={quoteattr(unit)}><BaseUnit {attrs}/></Unit>')
+        else:
+            lines.append(f'    <Unit name={quoteattr(unit)}/>')
+    lines.append("  </UnitDefinitions>")
+    return lines
+
+
+def _log_categories() -> list[str]:
+    return (["  <LogCategories>"]
+            + [f"    <Category name={quoteattr(n)} description={quoteattr(d)}/>" for n, d in LOG_CATEGORIES]
+            + ["  </LogCategories>"])
+
+
+def _header(model: Model, version: str, id_attr: str) -> list[str]:
+    return [
+        '<?xml version="1.0" encoding="UTF-8"?>',
+        f'<fmiModelDescription fmiVersion="{version}" modelName={quoteattr(model.name)} '
+        f'{id_attr}={quoteattr(model.instantiation_token)} description={quoteattr(model.description)} '
+        f'generationTool={quoteattr(GENERATION_TOOL)} variableNamingConvention="flat"'
+        + (' numberOfEventIndicators="0">' if version == "2.0" else ">"),
+    ]
+
+
+def _type_attrs(v: Variable, with_start: bool) -> str:
+    attrs = []
+    if with_start and v.start is not None and v.type != "String":
+        start = ("true" if v.start else "false") if v.type == "Boolean" else _num(v.start)
+        attrs.append(f'start="{start}"')
+    if v.unit and v.type == "Real":
+        attrs.append(f"unit={quoteattr(v.unit)}")
+    if v.min is not None:
+        attrs.append(f'min="{_num(v.min)}"')
+    if v.max is not None:
+        attrs.append(f'max="{_num(v.max)}"')
+    return " ".join(attrs)
+
+
+def model_description_fmi2(model: Model, source_files: list[str]) -> str:
+    lines = _header(model, "2.0", "guid")
+    lines += [f'  <CoSimulation modelIdentifier={quoteattr(model.name)} '
+              'canHandleVariableCommunicationStepSize="true" canNotUseMemoryManagementFunctions="true">',
+              "    <SourceFiles>"]
+    lines += [f"      <File name={quoteattr(f)}/>" for f in source_files]
+    lines += ["    </SourceFiles>", "  </CoSimulation>"]
+    lines += _units(model) + _log_categories()
+    lines.append(f'  <DefaultExperiment startTime="0" stepSize="{_num(model.step_size)}"/>')
+    lines.append("  <ModelVariables>")
+    lines.append('    <ScalarVariable name="time" valueReference="0" causality="independent" '
+                 'variability="continuous" description="simulation time"><Real unit="s"/></ScalarVariable>')
+    for v in model.variables:
+        lines.append(f'    <ScalarVariable name={quoteattr(v.name)} valueReference="{v.value_reference}" '
+                     f'causality="{v.causality}" variability="{v.variability}" '
+                     f'description={quoteattr(v.description)}>')
+        if v.type == "String":
+            lines.append(f"      <String start={quoteattr(v.start)}/>")
+        else:
+            attrs = _type_attrs(v, with_start=True)
+            lines.append(f"      <{v.type}{' ' + attrs if attrs else ''}/>")
+        lines.append("    </ScalarVariable>")
+    lines.append("  </ModelVariables>")
+    # FMI 2 refers to variables by 1-based position; time is first, so index = vr + 1.
+    outputs = [v for v in model.variables if v.causality == "output"]
+    lines.append("  <ModelStructure>")
+    lines.append("    <Outputs>")
+    for v in outputs:
+        deps = " ".join(str(model.by_name(d).value_reference + 1) for d in v.depends)
+        kinds = " ".join("dependent" for _ in v.depends)
+        lines.append(f'      <Unknown index="{v.value_reference + 1}" dependencies="{deps}" '
+                     f'dependenciesKind="{kinds}"/>')
+    lines.append("    </Outputs>")
+    lines.append("    <InitialUnknowns>")
+    lines += [f'      <Unknown index="{v.value_reference + 1}"/>' for v in outputs]
+    lines.append("    </InitialUnknowns>")
+    lines.append("  </ModelStructure>")
+    lines.append("</fmiModelDescription>")
+    return "\n".join(lines) + "\n"
+
+
+def model_description_fmi3(model: Model) -> str:
+    lines = _header(model, "3.0", "instantiationToken")
+    lines.append(f'  <CoSimulation modelIdentifier={quoteattr(model.name)} '
+                 'canHandleVariableCommunicationStepSize="true"/>')
+    lines += _units(model) + _log_categories()
+    lines.append(f'  <DefaultExperiment startTime="0" stepSize="{_num(model.step_size)}"/>')
+    lines.append("  <ModelVariables>")
+    lines.append('    <Float64 name="time" valueReference="0" causality="independent" '
+                 'variability="continuous" unit="s" description="simulation time"/>')
+    for v in model.variables:
+        tag = _FMI3_TYPES[v.type]
+        head = (f'    <{tag} name={quoteattr(v.name)} valueReference="{v.value_reference}" '
+                f'causality="{v.causality}" variability="{v.variability}" '
+                f'description={quoteattr(v.description)}')
+        attrs = _type_attrs(v, with_start=True)
+        if v.type == "String":
+            lines.append(f"{head}><Start value={quoteattr(v.start)}/></{tag}>")
+        else:
+            lines.append(f"{head}{' ' + attrs if attrs else ''}/>")
+    lines.append("  </ModelVariables>")
+    outputs = [v for v in model.variables if v.causality == "output"]
+    lines.append("  <ModelStructure>")
+    for v in outputs:
+        deps = " ".join(str(model.by_name(d).value_reference) for d in v.depends)
+        kinds = " ".join("dependent" for _ in v.depends)
+        lines.append(f'    <Output valueReference="{v.value_reference}" dependencies="{deps}" '
+                     f'dependenciesKind="{kinds}"/>')
+    lines += [f'    <InitialUnknown valueReference="{v.value_reference}"/>' for v in outputs]
+    lines.append("  </ModelStructure>")
+    lines.append("</fmiModelDescription>")
+    return "\n".join(lines) + "\n"
+
+
+def build_description(model: Model, source_files: list[str]) -> str:
+    """``sources/buildDescription.xml`` (FMI 3.0 format; fmpy also reads it for FMI 2.0)."""
+    lines = ['<?xml version="1.0" encoding="UTF-8"?>',
+             '<fmiBuildDescription fmiVersion="3.0">',
+             f"  <BuildConfiguration modelIdentifier={quoteattr(model.name)}>",
+             '    <SourceFileSet language="C99">']
+    lines += [f"      <SourceFile name={quoteattr(f)}/>" for f in source_files]
+    lines += ["    </SourceFileSet>", "  </BuildConfiguration>", "</fmiBuildDescription>"]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,278 @@
+/* FMI 2.0 co-simulation shim: maps the fmi2* API onto the version-agnostic core. */
+#include <stdbool.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fmi2Functions.h"
+#include "fmu_core.h"
+
+typedef struct {
+    fmi2CallbackFunctions callbacks;
+} Fmi2Environment;
+
+/* Keeps the importer's callbacks next to the instance without the core knowing FMI 2 types. */
+typedef struct {
+    ModelInstance *inst;
+    Fmi2Environment env;
+} Fmi2Component;
+
+static void fmi2_log(ModelInstance *inst, Status status, const char *category, const char *message) {
+    Fmi2Environment *env = inst->environment;
+    if (env && env->callbacks.logger)
+        env->callbacks.logger(env->callbacks.componentEnvironment, inst->instance_name,
+                              (fmi2Status)status, category, "%s", message);
+}
+
+#define MASK_ALL (MODE_INSTANTIATED | MODE_INITIALIZATION | MODE_STEP | MODE_TERMINATED | MODE_ERROR)
+
+/* Every entry point starts here: a NULL instance is refused rather than dereferenced. */
+#define ENTER(c, name, modes)                                                                    \
+    if (!(c)) return fmi2Error;                                                                  \
+    ModelInstance *inst = ((Fmi2Component *)(c))->inst;                                          \
+    if (!core_allowed(inst, name, (modes))) return fmi2Error
+
+static fmi2Status unsupported(fmi2Component c, const char *name) {
+    if (!c) return fmi2Error;
+    log_error(((Fmi2Component *)c)->inst, "%s is not supported by this FMU.", name);
+    return fmi2Error;
+}
+
+const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
+const char *fmi2GetVersion(void) { return fmi2Version; }
+
+fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
+                               const fmi2String categories[]) {
+    (void)nCategories;
+    (void)categories;
+    ENTER(c, "fmi2SetDebugLogging", MASK_ALL);
+    inst->logging_on = loggingOn;
+    return fmi2OK;
+}
+
+fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
+                              fmi2String fmuResourceLocation,
+                              const fmi2CallbackFunctions *functions, fmi2Boolean visible,
+                              fmi2Boolean loggingOn) {
+    (void)fmuResourceLocation;
+    (void)visible;
+    const char *name = instanceName ? instanceName : "";
+    if (!functions || !functions->logger) return NULL;
+    if (fmuType != fmi2CoSimulation) {
+        functions->logger(functions->componentEnvironment, name, fmi2Error, "logStatusError",
+                          "%s supports only co-simulation.", MODEL_NAME);
+        return NULL;
+    }
+    if (!fmuGUID || strcmp(fmuGUID, INSTANTIATION_TOKEN) != 0) {
+        functions->logger(functions->componentEnvironment, name, fmi2Error, "logStatusError",
+                          "The GUID '%s' does not match this binary's '%s'.",
+                          fmuGUID ? fmuGUID : "(null)", INSTANTIATION_TOKEN);
+        return NULL;
+    }
+    Fmi2Component *comp = calloc(1, sizeof *comp);
+    if (!comp) return NULL;
+    comp->env.callbacks = *functions;
+    comp->inst = core_instantiate(name, loggingOn, fmi2_log, &comp->env);
+    if (!comp->inst) {
+        free(comp);
+        return NULL;
+    }
+    return comp;
+}
+
+void fmi2FreeInstance(fmi2Component c) {
+    if (!c) return;
+    core_free(((Fmi2Component *)c)->inst);
+    free(c);
+}
+
+fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
+                               fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
+    (void)toleranceDefined;
+    (void)tolerance;
+    (void)stopTimeDefined;
+    (void)stopTime;
+    ENTER(c, "fmi2SetupExperiment", MODE_INSTANTIATED);
+    inst->start_time = inst->time = startTime;
+    return fmi2OK;
+}
+
+fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
+    ENTER(c, "fmi2EnterInitializationMode", MODE_INSTANTIATED);
+    return (fmi2Status)core_enter_initialization(inst, inst->start_time);
+}
+
+fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
+    ENTER(c, "fmi2ExitInitializationMode", MODE_INITIALIZATION);
+    return (fmi2Status)core_exit_initialization(inst);
+}
+
+fmi2Status fmi2Terminate(fmi2Component c) {
+    ENTER(c, "fmi2Terminate", MODE_STEP | MODE_ERROR);
+    return (fmi2Status)core_terminate(inst);
+}
+
+fmi2Status fmi2Reset(fmi2Component c) {
+    ENTER(c, "fmi2Reset", MASK_ALL);
+    return (fmi2Status)core_reset(inst);
+}
+
+/* The array getters and setters stop at the first failing element: the core has logged it. */
+#define ARRAY_ACCESS(call)                                                                       \
+    if (nvr > 0 && (!vr || !value)) {                                                            \
+        log_error(inst, "NULL array passed with nvr = %zu.", nvr);                               \
+        return fmi2Error;                                                                        \
+    }                                                                                            \
+    for (size_t i = 0; i < nvr; i++) {                                                           \
+        Status s = (call);                                                                       \
+        if (s >= ST_ERROR) return (fmi2Status)s;                                                 \
+    }                                                                                            \
+    return fmi2OK
+
+fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]) {
+    ENTER(c, "fmi2GetReal", MASK_ALL);
+    ARRAY_ACCESS(core_get_real(inst, "fmi2GetReal", vr[i], &value[i]));
+}
+
+fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                          fmi2Integer value[]) {
+    ENTER(c, "fmi2GetInteger", MASK_ALL);
+    ARRAY_ACCESS(core_get_integer(inst, "fmi2GetInteger", vr[i], (int32_t *)&value[i]));
+}
+
+static Status get_boolean2(ModelInstance *inst, fmi2ValueReference vr, fmi2Boolean *value) {
+    bool b = false;
+    Status s = core_get_boolean(inst, "fmi2GetBoolean", vr, &b);
+    *value = b ? fmi2True : fmi2False;
+    return s;
+}
+
+fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                          fmi2Boolean value[]) {
+    ENTER(c, "fmi2GetBoolean", MASK_ALL);
+    ARRAY_ACCESS(get_boolean2(inst, vr[i], &value[i]));
+}
+
+fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                         fmi2String value[]) {
+    ENTER(c, "fmi2GetString", MASK_ALL);
+    ARRAY_ACCESS(core_get_string(inst, "fmi2GetString", vr[i], &value[i]));
+}
+
+fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                       const fmi2Real value[]) {
+    ENTER(c, "fmi2SetReal", MASK_ALL);
+    ARRAY_ACCESS(core_set_real(inst, "fmi2SetReal", vr[i], value[i]));
+}
+
+fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                          const fmi2Integer value[]) {
+    ENTER(c, "fmi2SetInteger", MASK_ALL);
+    ARRAY_ACCESS(core_set_integer(inst, "fmi2SetInteger", vr[i], value[i]));
+}
+
+fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                          const fmi2Boolean value[]) {
+    ENTER(c, "fmi2SetBoolean", MASK_ALL);
+    ARRAY_ACCESS(core_set_boolean(inst, "fmi2SetBoolean", vr[i], value[i] != fmi2False));
+}
+
+fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                         const fmi2String value[]) {
+    ENTER(c, "fmi2SetString", MASK_ALL);
+    ARRAY_ACCESS(core_set_string(inst, "fmi2SetString", vr[i], value[i]));
+}
+
+fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
+                      fmi2Real communicationStepSize, fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
+    (void)noSetFMUStatePriorToCurrentPoint;
+    ENTER(c, "fmi2DoStep", MODE_STEP);
+    return (fmi2Status)core_do_step(inst, currentCommunicationPoint, communicationStepSize);
+}
+
+fmi2Status fmi2CancelStep(fmi2Component c) { return unsupported(c, "fmi2CancelStep"); }
+
+fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
+    (void)s;
+    (void)value;
+    return unsupported(c, "fmi2GetStatus");
+}
+fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
+    (void)s;
+    (void)value;
+    return unsupported(c, "fmi2GetRealStatus");
+}
+fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
+    (void)s;
+    (void)value;
+    return unsupported(c, "fmi2GetIntegerStatus");
+}
+fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
+    (void)s;
+    (void)value;
+    return unsupported(c, "fmi2GetBooleanStatus");
+}
+fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
+    (void)s;
+    (void)value;
+    return unsupported(c, "fmi2GetStringStatus");
+}
+
+fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                       const fmi2Integer order[], const fmi2Real value[]) {
+    (void)vr;
+    (void)nvr;
+    (void)order;
+    (void)value;
+    return unsupported(c, "fmi2SetRealInputDerivatives");
+}
+fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                        const fmi2Integer order[], fmi2Real value[]) {
+    (void)vr;
+    (void)nvr;
+    (void)order;
+    (void)value;
+    return unsupported(c, "fmi2GetRealOutputDerivatives");
+}
+
+fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
+    (void)state;
+    return unsupported(c, "fmi2GetFMUstate");
+}
+fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
+    (void)state;
+    return unsupported(c, "fmi2SetFMUstate");
+}
+fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) {
+    (void)state;
+    return unsupported(c, "fmi2FreeFMUstate");
+}
+fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *size) {
+    (void)state;
+    (void)size;
+    return unsupported(c, "fmi2SerializedFMUstateSize");
+}
+fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[], size_t size) {
+    (void)state;
+    (void)bytes;
+    (void)size;
+    return unsupported(c, "fmi2SerializeFMUstate");
+}
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size,
+                                   fmi2FMUstate *state) {
+    (void)bytes;
+    (void)size;
+    (void)state;
+    return unsupported(c, "fmi2DeSerializeFMUstate");
+}
+fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown[],
+                                        size_t nUnknown, const fmi2ValueReference vKnown[],
+                                        size_t nKnown, const fmi2Real dvKnown[],
+                                        fmi2Real dvUnknown[]) {
+    (void)vUnknown;
+    (void)nUnknown;
+    (void)vKnown;
+    (void)nKnown;
+    (void)dvKnown;
+    (void)dvUnknown;
+    return unsupported(c, "fmi2GetDirectionalDerivative");
+}

@@ -1,0 +1,433 @@
+/* FMI 3.0 co-simulation shim: maps the fmi3* API onto the version-agnostic core. */
+#include <stdbool.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fmi3Functions.h"
+#include "fmu_core.h"
+
+typedef struct {
+    fmi3InstanceEnvironment environment;
+    fmi3LogMessageCallback log_message;
+} Fmi3Environment;
+
+typedef struct {
+    ModelInstance *inst;
+    Fmi3Environment env;
+} Fmi3Component;
+
+static void fmi3_log(ModelInstance *inst, Status status, const char *category, const char *message) {
+    Fmi3Environment *env = inst->environment;
+    if (env && env->log_message) env->log_message(env->environment, (fmi3Status)status, category, message);
+}
+
+#define MASK_ALL (MODE_INSTANTIATED | MODE_INITIALIZATION | MODE_STEP | MODE_TERMINATED | MODE_ERROR)
+
+#define ENTER(c, name, modes)                                                                    \
+    if (!(c)) return fmi3Error;                                                                  \
+    ModelInstance *inst = ((Fmi3Component *)(c))->inst;                                          \
+    if (!core_allowed(inst, name, (modes))) return fmi3Error
+
+static fmi3Status unsupported(fmi3Instance c, const char *name) {
+    if (!c) return fmi3Error;
+    log_error(((Fmi3Component *)c)->inst, "%s is not supported by this co-simulation FMU.", name);
+    return fmi3Error;
+}
+
+const char *fmi3GetVersion(void) { return fmi3Version; }
+
+fmi3Status fmi3SetDebugLogging(fmi3Instance c, fmi3Boolean loggingOn, size_t nCategories,
+                               const fmi3String categories[]) {
+    (void)nCategories;
+    (void)categories;
+    ENTER(c, "fmi3SetDebugLogging", MASK_ALL);
+    inst->logging_on = loggingOn;
+    return fmi3OK;
+}
+
+fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String instantiationToken,
+                                         fmi3String resourcePath, fmi3Boolean visible,
+                                         fmi3Boolean loggingOn, fmi3Boolean eventModeUsed,
+                                         fmi3Boolean earlyReturnAllowed,
+                                         const fmi3ValueReference requiredIntermediateVariables[],
+                                         size_t nRequiredIntermediateVariables,
+                                         fmi3InstanceEnvironment instanceEnvironment,
+                                         fmi3LogMessageCallback logMessage,
+                                         fmi3IntermediateUpdateCallback intermediateUpdate) {
+    (void)resourcePath;
+    (void)visible;
+    (void)eventModeUsed;
+    (void)earlyReturnAllowed;
+    (void)requiredIntermediateVariables;
+    (void)nRequiredIntermediateVariables;
+    (void)intermediateUpdate;
+    if (!instantiationToken || strcmp(instantiationToken, INSTANTIATION_TOKEN) != 0) {
+        if (logMessage)
+            logMessage(instanceEnvironment, fmi3Error, "logStatusError",
+                       "The instantiation token does not match this binary.");
+        return NULL;
+    }
+    Fmi3Component *comp = calloc(1, sizeof *comp);
+    if (!comp) return NULL;
+    comp->env.environment = instanceEnvironment;
+    comp->env.log_message = logMessage;
+    comp->inst = core_instantiate(instanceName, loggingOn, fmi3_log, &comp->env);
+    if (!comp->inst) {
+        free(comp);
+        return NULL;
+    }
+    return comp;
+}
+
+static fmi3Instance refuse_interface(fmi3InstanceEnvironment env, fmi3LogMessageCallback log,
+                                     const char *interface_name) {
+    char message[160];
+    snprintf(message, sizeof message, "%s implements co-simulation only, not %s.", MODEL_NAME,
+             interface_name);
+    if (log) log(env, fmi3Error, "logStatusError", message);
+    return NULL;
+}
+
+fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName, fmi3String instantiationToken,
+                                          fmi3String resourcePath, fmi3Boolean visible,
+                                          fmi3Boolean loggingOn,
+                                          fmi3InstanceEnvironment instanceEnvironment,
+                                          fmi3LogMessageCallback logMessage) {
+    (void)instanceName;
+    (void)instantiationToken;
+    (void)resourcePath;
+    (void)visible;
+    (void)loggingOn;
+    return refuse_interface(instanceEnvironment, logMessage, "model exchange");
+}
+
+fmi3Instance fmi3InstantiateScheduledExecution(
+    fmi3String instanceName, fmi3String instantiationToken, fmi3String resourcePath,
+    fmi3Boolean visible, fmi3Boolean loggingOn, fmi3InstanceEnvironment instanceEnvironment,
+    fmi3LogMessageCallback logMessage, fmi3ClockUpdateCallback clockUpdate,
+    fmi3LockPreemptionCallback lockPreemption, fmi3UnlockPreemptionCallback unlockPreemption) {
+    (void)instanceName;
+    (void)instantiationToken;
+    (void)resourcePath;
+    (void)visible;
+    (void)loggingOn;
+    (void)clockUpdate;
+    (void)lockPreemption;
+    (void)unlockPreemption;
+    return refuse_interface(instanceEnvironment, logMessage, "scheduled execution");
+}
+
+void fmi3FreeInstance(fmi3Instance c) {
+    if (!c) return;
+    core_free(((Fmi3Component *)c)->inst);
+    free(c);
+}
+
+fmi3Status fmi3EnterInitializationMode(fmi3Instance c, fmi3Boolean toleranceDefined,
+                                       fmi3Float64 tolerance, fmi3Float64 startTime,
+                                       fmi3Boolean stopTimeDefined, fmi3Float64 stopTime) {
+    (void)toleranceDefined;
+    (void)tolerance;
+    (void)stopTimeDefined;
+    (void)stopTime;
+    ENTER(c, "fmi3EnterInitializationMode", MODE_INSTANTIATED);
+    return (fmi3Status)core_enter_initialization(inst, startTime);
+}
+
+fmi3Status fmi3ExitInitializationMode(fmi3Instance c) {
+    ENTER(c, "fmi3ExitInitializationMode", MODE_INITIALIZATION);
+    return (fmi3Status)core_exit_initialization(inst);
+}
+
+fmi3Status fmi3Terminate(fmi3Instance c) {
+    ENTER(c, "fmi3Terminate", MODE_STEP | MODE_ERROR);
+    return (fmi3Status)core_terminate(inst);
+}
+
+fmi3Status fmi3Reset(fmi3Instance c) {
+    ENTER(c, "fmi3Reset", MASK_ALL);
+    return (fmi3Status)core_reset(inst);
+}
+
+/* All variables are scalars, so nValues must equal nValueReferences. */
+#define ARRAY_ACCESS(name, call)                                                                 \
+    if (nValues != nValueReferences) {                                                           \
+        log_error(inst, "%s: nValues = %zu differs from nValueReferences = %zu (all variables "   \
+                  "are scalars).", name, nValues, nValueReferences);                             \
+        return fmi3Error;                                                                        \
+    }                                                                                            \
+    if (nValueReferences > 0 && (!valueReferences || !values)) {                                 \
+        log_error(inst, "%s: NULL array passed.", name);                                         \
+        return fmi3Error;                                                                        \
+    }                                                                                            \
+    for (size_t i = 0; i < nValueReferences; i++) {                                              \
+        Status s = (call);                                                                       \
+        if (s >= ST_ERROR) return (fmi3Status)s;                                                 \
+    }                                                                                            \
+    return fmi3OK
+
+fmi3Status fmi3GetFloat64(fmi3Instance c, const fmi3ValueReference valueReferences[],
+                          size_t nValueReferences, fmi3Float64 values[], size_t nValues) {
+    ENTER(c, "fmi3GetFloat64", MASK_ALL);
+    ARRAY_ACCESS("fmi3GetFloat64", core_get_real(inst, "fmi3GetFloat64", valueReferences[i], &values[i]));
+}
+
+fmi3Status fmi3SetFloat64(fmi3Instance c, const fmi3ValueReference valueReferences[],
+                          size_t nValueReferences, const fmi3Float64 values[], size_t nValues) {
+    ENTER(c, "fmi3SetFloat64", MASK_ALL);
+    ARRAY_ACCESS("fmi3SetFloat64", core_set_real(inst, "fmi3SetFloat64", valueReferences[i], values[i]));
+}
+
+fmi3Status fmi3GetInt32(fmi3Instance c, const fmi3ValueReference valueReferences[],
+                        size_t nValueReferences, fmi3Int32 values[], size_t nValues) {
+    ENTER(c, "fmi3GetInt32", MASK_ALL);
+    ARRAY_ACCESS("fmi3GetInt32", core_get_integer(inst, "fmi3GetInt32", valueReferences[i], &values[i]));
+}
+
+fmi3Status fmi3SetInt32(fmi3Instance c, const fmi3ValueReference valueReferences[],
+                        size_t nValueReferences, const fmi3Int32 values[], size_t nValues) {
+    ENTER(c, "fmi3SetInt32", MASK_ALL);
+    ARRAY_ACCESS("fmi3SetInt32", core_set_integer(inst, "fmi3SetInt32", valueReferences[i], values[i]));
+}
+
+fmi3Status fmi3GetBoolean(fmi3Instance c, const fmi3ValueReference valueReferences[],
+                          size_t nValueReferences, fmi3Boolean values[], size_t nValues) {
+    ENTER(c, "fmi3GetBoolean", MASK_ALL);
+    ARRAY_ACCESS("fmi3GetBoolean", core_get_boolean(inst, "fmi3GetBoolean", valueReferences[i], &values[i]));
+}
+
+fmi3Status fmi3SetBoolean(fmi3Instance c, const fmi3ValueReference valueReferences[],
+                          size_t nValueReferences, const fmi3Boolean values[], size_t nValues) {
+    ENTER(c, "fmi3SetBoolean", MASK_ALL);
+    ARRAY_ACCESS("fmi3SetBoolean", core_set_boolean(inst, "fmi3SetBoolean", valueReferences[i], values[i]));
+}
+
+fmi3Status fmi3GetString(fmi3Instance c, const fmi3ValueReference valueReferences[],
+                         size_t nValueReferences, fmi3String values[], size_t nValues) {
+    ENTER(c, "fmi3GetString", MASK_ALL);
+    ARRAY_ACCESS("fmi3GetString", core_get_string(inst, "fmi3GetString", valueReferences[i], &values[i]));
+}
+
+fmi3Status fmi3SetString(fmi3Instance c, const fmi3ValueReference valueReferences[],
+                         size_t nValueReferences, const fmi3String values[], size_t nValues) {
+    ENTER(c, "fmi3SetString", MASK_ALL);
+    ARRAY_ACCESS("fmi3SetString", core_set_string(inst, "fmi3SetString", valueReferences[i], values[i]));
+}
+
+/* No variable has these types: any value reference is an error, an empty request is fine. */
+#define NO_VARIABLES_OF_TYPE(T)                                                                  \
+    fmi3Status fmi3Get##T(fmi3Instance c, const fmi3ValueReference valueReferences[],            \
+                          size_t nValueReferences, fmi3##T values[], size_t nValues) {           \
+        (void)valueReferences;                                                                   \
+        (void)values;                                                                            \
+        (void)nValues;                                                                           \
+        ENTER(c, "fmi3Get" #T, MASK_ALL);                                                        \
+        if (nValueReferences == 0) return fmi3OK;                                                \
+        log_error(inst, "fmi3Get" #T ": this FMU has no variables of type " #T ".");             \
+        return fmi3Error;                                                                        \
+    }                                                                                            \
+    fmi3Status fmi3Set##T(fmi3Instance c, const fmi3ValueReference valueReferences[],            \
+                          size_t nValueReferences, const fmi3##T values[], size_t nValues) {     \
+        (void)valueReferences;                                                                   \
+        (void)values;                                                                            \
+        (void)nValues;                                                                           \
+        ENTER(c, "fmi3Set" #T, MASK_ALL);                                                        \
+        if (nValueReferences == 0) return fmi3OK;                                                \
+        log_error(inst, "fmi3Set" #T ": this FMU has no variables of type " #T ".");             \
+        return fmi3Error;                                                                        \
+    }
+
+NO_VARIABLES_OF_TYPE(Float32)
+NO_VARIABLES_OF_TYPE(Int8)
+NO_VARIABLES_OF_TYPE(UInt8)
+NO_VARIABLES_OF_TYPE(Int16)
+NO_VARIABLES_OF_TYPE(UInt16)
+NO_VARIABLES_OF_TYPE(UInt32)
+NO_VARIABLES_OF_TYPE(Int64)
+NO_VARIABLES_OF_TYPE(UInt64)
+
+fmi3Status fmi3EnterStepMode(fmi3Instance c) { return unsupported(c, "fmi3EnterStepMode"); }
+
+fmi3Status fmi3DoStep(fmi3Instance c, fmi3Float64 currentCommunicationPoint,
+                      fmi3Float64 communicationStepSize,
+                      fmi3Boolean noSetFMUStatePriorToCurrentPoint,
+                      fmi3Boolean *eventHandlingNeeded, fmi3Boolean *terminateSimulation,
+                      fmi3Boolean *earlyReturn, fmi3Float64 *lastSuccessfulTime) {
+    (void)noSetFMUStatePriorToCurrentPoint;
+    ENTER(c, "fmi3DoStep", MODE_STEP);
+    Status s = core_do_step(inst, currentCommunicationPoint, communicationStepSize);
+    if (eventHandlingNeeded) *eventHandlingNeeded = fmi3False;
+    if (terminateSimulation) *terminateSimulation = fmi3False;
+    if (earlyReturn) *earlyReturn = fmi3False;
+    if (lastSuccessfulTime) *lastSuccessfulTime = inst->time;
+    return (fmi3Status)s;
+}
+
+/* ---- everything below belongs to interfaces or capabilities this FMU does not declare ---- */
+#if defined(__GNUC__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wunused-parameter"
+#endif
+
+fmi3Status fmi3GetBinary(fmi3Instance c, const fmi3ValueReference valueReferences[],
+                         size_t nValueReferences, size_t valueSizes[], fmi3Binary values[],
+                         size_t nValues) { return unsupported(c, "fmi3GetBinary"); }
+fmi3Status fmi3SetBinary(fmi3Instance c, const fmi3ValueReference valueReferences[],
+                         size_t nValueReferences, const size_t valueSizes[],
+                         const fmi3Binary values[], size_t nValues) {
+    return unsupported(c, "fmi3SetBinary");
+}
+fmi3Status fmi3GetClock(fmi3Instance c, const fmi3ValueReference valueReferences[],
+                        size_t nValueReferences, fmi3Clock values[]) {
+    return unsupported(c, "fmi3GetClock");
+}
+fmi3Status fmi3SetClock(fmi3Instance c, const fmi3ValueReference valueReferences[],
+                        size_t nValueReferences, const fmi3Clock values[]) {
+    return unsupported(c, "fmi3SetClock");
+}
+fmi3Status fmi3GetNumberOfVariableDependencies(fmi3Instance c, fmi3ValueReference valueReference,
+                                               size_t *nDependencies) {
+    return unsupported(c, "fmi3GetNumberOfVariableDependencies");
+}
+fmi3Status fmi3GetVariableDependencies(fmi3Instance c, fmi3ValueReference dependent,
+                                       size_t elementIndicesOfDependent[],
+                                       fmi3ValueReference independents[],
+                                       size_t elementIndicesOfIndependents[],
+                                       fmi3DependencyKind dependencyKinds[], size_t nDependencies) {
+    return unsupported(c, "fmi3GetVariableDependencies");
+}
+fmi3Status fmi3GetFMUState(fmi3Instance c, fmi3FMUState *FMUState) {
+    return unsupported(c, "fmi3GetFMUState");
+}
+fmi3Status fmi3SetFMUState(fmi3Instance c, fmi3FMUState FMUState) {
+    return unsupported(c, "fmi3SetFMUState");
+}
+fmi3Status fmi3FreeFMUState(fmi3Instance c, fmi3FMUState *FMUState) {
+    return unsupported(c, "fmi3FreeFMUState");
+}
+fmi3Status fmi3SerializedFMUStateSize(fmi3Instance c, fmi3FMUState FMUState, size_t *size) {
+    return unsupported(c, "fmi3SerializedFMUStateSize");
+}
+fmi3Status fmi3SerializeFMUState(fmi3Instance c, fmi3FMUState FMUState, fmi3Byte serializedState[],
+                                 size_t size) {
+    return unsupported(c, "fmi3SerializeFMUState");
+}
+fmi3Status fmi3DeserializeFMUState(fmi3Instance c, const fmi3Byte serializedState[], size_t size,
+                                   fmi3FMUState *FMUState) {
+    return unsupported(c, "fmi3DeserializeFMUState");
+}
+fmi3Status fmi3GetDirectionalDerivative(fmi3Instance c, const fmi3ValueReference unknowns[],
+                                        size_t nUnknowns, const fmi3ValueReference knowns[],
+                                        size_t nKnowns, const fmi3Float64 seed[], size_t nSeed,
+                                        fmi3Float64 sensitivity[], size_t nSensitivity) {
+    return unsupported(c, "fmi3GetDirectionalDerivative");
+}
+fmi3Status fmi3GetAdjointDerivative(fmi3Instance c, const fmi3ValueReference unknowns[],
+                                    size_t nUnknowns, const fmi3ValueReference knowns[],
+                                    size_t nKnowns, const fmi3Float64 seed[], size_t nSeed,
+                                    fmi3Float64 sensitivity[], size_t nSensitivity) {
+    return unsupported(c, "fmi3GetAdjointDerivative");
+}
+fmi3Status fmi3EnterConfigurationMode(fmi3Instance c) {
+    return unsupported(c, "fmi3EnterConfigurationMode");
+}
+fmi3Status fmi3ExitConfigurationMode(fmi3Instance c) {
+    return unsupported(c, "fmi3ExitConfigurationMode");
+}
+fmi3Status fmi3GetIntervalDecimal(fmi3Instance c, const fmi3ValueReference valueReferences[],
+                                  size_t nValueReferences, fmi3Float64 intervals[],
+                                  fmi3IntervalQualifier qualifiers[]) {
+    return unsupported(c, "fmi3GetIntervalDecimal");
+}
+fmi3Status fmi3GetIntervalFraction(fmi3Instance c, const fmi3ValueReference valueReferences[],
+                                   size_t nValueReferences, fmi3UInt64 counters[],
+                                   fmi3UInt64 resolutions[], fmi3IntervalQualifier qualifiers[]) {
+    return unsupported(c, "fmi3GetIntervalFraction");
+}
+fmi3Status fmi3GetShiftDecimal(fmi3Instance c, const fmi3ValueReference valueReferences[],
+                               size_t nValueReferences, fmi3Float64 shifts[]) {
+    return unsupported(c, "fmi3GetShiftDecimal");
+}
+fmi3Status fmi3GetShiftFraction(fmi3Instance c, const fmi3ValueReference valueReferences[],
+                                size_t nValueReferences, fmi3UInt64 counters[],
+                                fmi3UInt64 resolutions[]) {
+    return unsupported(c, "fmi3GetShiftFraction");
+}
+fmi3Status fmi3SetIntervalDecimal(fmi3Instance c, const fmi3ValueReference valueReferences[],
+                                  size_t nValueReferences, const fmi3Float64 intervals[]) {
+    return unsupported(c, "fmi3SetIntervalDecimal");
+}
+fmi3Status fmi3SetIntervalFraction(fmi3Instance c, const fmi3ValueReference valueReferences[],
+                                   size_t nValueReferences, const fmi3UInt64 counters[],
+                                   const fmi3UInt64 resolutions[]) {
+    return unsupported(c, "fmi3SetIntervalFraction");
+}
+fmi3Status fmi3SetShiftDecimal(fmi3Instance c, const fmi3ValueReference valueReferences[],
+                               size_t nValueReferences, const fmi3Float64 shifts[]) {
+    return unsupported(c, "fmi3SetShiftDecimal");
+}
+fmi3Status fmi3SetShiftFraction(fmi3Instance c, const fmi3ValueReference valueReferences[],
+                                size_t nValueReferences, const fmi3UInt64 counters[],
+                                const fmi3UInt64 resolutions[]) {
+    return unsupported(c, "fmi3SetShiftFraction");
+}
+fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance c) {
+    return unsupported(c, "fmi3EvaluateDiscreteStates");
+}
+fmi3Status fmi3UpdateDiscreteStates(fmi3Instance c, fmi3Boolean *discreteStatesNeedUpdate,
+                                    fmi3Boolean *terminateSimulation,
+                                    fmi3Boolean *nominalsOfContinuousStatesChanged,
+                                    fmi3Boolean *valuesOfContinuousStatesChanged,
+                                    fmi3Boolean *nextEventTimeDefined, fmi3Float64 *nextEventTime) {
+    return unsupported(c, "fmi3UpdateDiscreteStates");
+}
+fmi3Status fmi3EnterEventMode(fmi3Instance c) { return unsupported(c, "fmi3EnterEventMode"); }
+fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance c) {
+    return unsupported(c, "fmi3EnterContinuousTimeMode");
+}
+fmi3Status fmi3CompletedIntegratorStep(fmi3Instance c, fmi3Boolean noSetFMUStatePriorToCurrentPoint,
+                                       fmi3Boolean *enterEventMode,
+                                       fmi3Boolean *terminateSimulation) {
+    return unsupported(c, "fmi3CompletedIntegratorStep");
+}
+fmi3Status fmi3SetTime(fmi3Instance c, fmi3Float64 time) { return unsupported(c, "fmi3SetTime"); }
+fmi3Status fmi3SetContinuousStates(fmi3Instance c, const fmi3Float64 continuousStates[],
+                                   size_t nContinuousStates) {
+    return unsupported(c, "fmi3SetContinuousStates");
+}
+fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance c, fmi3Float64 derivatives[],
+                                             size_t nContinuousStates) {
+    return unsupported(c, "fmi3GetContinuousStateDerivatives");
+}
+fmi3Status fmi3GetEventIndicators(fmi3Instance c, fmi3Float64 eventIndicators[],
+                                  size_t nEventIndicators) {
+    return unsupported(c, "fmi3GetEventIndicators");
+}
+fmi3Status fmi3GetContinuousStates(fmi3Instance c, fmi3Float64 continuousStates[],
+                                   size_t nContinuousStates) {
+    return unsupported(c, "fmi3GetContinuousStates");
+}
+fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance c, fmi3Float64 nominals[],
+                                             size_t nContinuousStates) {
+    return unsupported(c, "fmi3GetNominalsOfContinuousStates");
+}
+fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance c, size_t *nEventIndicators) {
+    return unsupported(c, "fmi3GetNumberOfEventIndicators");
+}
+fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance c, size_t *nContinuousStates) {
+    return unsupported(c, "fmi3GetNumberOfContinuousStates");
+}
+fmi3Status fmi3GetOutputDerivatives(fmi3Instance c, const fmi3ValueReference valueReferences[],
+                                    size_t nValueReferences, const fmi3Int32 orders[],
+                                    fmi3Float64 values[], size_t nValues) {
+    return unsupported(c, "fmi3GetOutputDerivatives");
+}
+fmi3Status fmi3ActivateModelPartition(fmi3Instance c, fmi3ValueReference clockReference,
+                                      fmi3Float64 activationTime) {
+    return unsupported(c, "fmi3ActivateModelPartition");
+}
+
+#if defined(__GNUC__)
+#pragma GCC diagnostic pop
+#endif

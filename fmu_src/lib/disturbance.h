@@ -1,0 +1,40 @@
+/* Bounded, seeded disturbance profiles d1(t), d2(t) of eq. (1). DESIGN.md sec. 3 leaves the
+ * signals open; the definitions here are mirrored by plant_models/disturbances.py. */
+#ifndef DISTURBANCE_H
+#define DISTURBANCE_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#define DISTURBANCE_TERMS 8
+
+typedef enum { DIST_NONE, DIST_CONSTANT, DIST_SINE, DIST_RANDOM, DIST_TELEGRAPH } DisturbanceKind;
+
+/* One channel (d1 or d2). */
+typedef struct {
+    DisturbanceKind kind;
+    double bound;     /* d_bar; signed for the constant profile */
+    double frequency; /* Hz */
+    /* random: sum of sinusoids */
+    double amplitude[DISTURBANCE_TERMS], term_frequency[DISTURBANCE_TERMS], phase[DISTURBANCE_TERMS];
+    double amplitude_sum;
+    /* telegraph: current sign on [last_switch, next_switch) and the generator state */
+    double sign, next_switch;
+    uint64_t rng;
+} DisturbanceChannel;
+
+/* Returns false for an unknown name. */
+bool disturbance_kind_from_name(const char *name, DisturbanceKind *kind);
+const char *disturbance_known_names(void);
+
+void disturbance_init(DisturbanceChannel *ch, DisturbanceKind kind, double bound, double frequency,
+                      uint64_t seed, int channel_index);
+
+/* Value at time t (right-continuous). Telegraph channels advance monotonically: t must not
+ * decrease between calls beyond the last switch already passed. */
+double disturbance_value(DisturbanceChannel *ch, double t);
+
+/* First discontinuity strictly after t (INFINITY if none). */
+double disturbance_next_switch(DisturbanceChannel *ch, double t);
+
+#endif

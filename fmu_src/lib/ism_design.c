@@ -1,0 +1,58 @@
+#include "ism_design.h"
+
+#include <math.h>
+#include <stdio.h>
+
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
+
+/* Bounds are compared with this slack in the user's favour, so that a p or q computed in
+ * another language as exactly the bound is not refused for a rounding difference. */
+static const double SLACK = 1e-12;
+
+double ism_p_min(double d1_bar, double d2_bar) { return 1.0 - (1.0 - d2_bar) / (1.0 + d1_bar); }
+double ism_q_max(double d1_bar, double d2_bar) { return (1.0 - d2_bar) / (1.0 + d1_bar); }
+double ism_R_low(double R, double p, double y_R_d) { return 2.0 * R / (1.0 - p) - y_R_d * R; }
+
+bool ism_check_design(const IsmDesign *d, double path_min_radius, char *message, size_t size) {
+    if (1.0 - d->d2_bar < 0.5 * (1.0 + d->d1_bar) - SLACK) {
+        snprintf(message, size,
+                 "eq. (19) admissible disturbances violated: need (1 - d2_bar) >= 0.5 (1 + d1_bar), "
+                 "got d1_bar = %g, d2_bar = %g (for d1_bar = %g, d2_bar must be <= %g).",
+                 d->d1_bar, d->d2_bar, d->d1_bar, 1.0 - 0.5 * (1.0 + d->d1_bar));
+        return false;
+    }
+    double p_min = ism_p_min(d->d1_bar, d->d2_bar);
+    if (d->p < p_min - SLACK || d->p >= 1.0) {
+        snprintf(message, size, "eq. (13) p range violated: p = %g, admissible %.6g <= p < 1.", d->p,
+                 p_min);
+        return false;
+    }
+    double q_max = ism_q_max(d->d1_bar, d->d2_bar);
+    if (d->q < p_min - SLACK || d->q > q_max + SLACK) {
+        snprintf(message, size, "eq. (18) q range violated: q = %g, admissible %.6g <= q <= %.6g.",
+                 d->q, p_min, q_max);
+        return false;
+    }
+    double R_low = ism_R_low(d->R, d->p, d->y_R_d);
+    if (path_min_radius < R_low - SLACK) {
+        snprintf(message, size,
+                 "eq. (10) minimum path radius violated: the path's smallest |Rhat| is %g, but "
+                 "R_low = 2R/(1-p) - (y/R)_d R = %.6g for R = %g, p = %g, (y/R)_d = %g.",
+                 path_min_radius, R_low, d->R, d->p, d->y_R_d);
+        return false;
+    }
+    return true;
+}
+
+bool ism_in_S(const IsmDesign *d, double y_tilde, double theta_tilde) {
+    double y = y_tilde / d->R;
+    if (fabs(y) > d->y_R_d || fabs(theta_tilde) > M_PI / 2.0) return false;
+    double base = -2.0 + d->y_R_d * (1.0 - d->p) + 2.0 * cos(theta_tilde);
+    double gamma1 = base - y * (1.0 - d->p);
+    double gamma2 = base + y * (1.0 - d->p);
+    if (theta_tilde >= 0.0 && gamma1 < 0.0) return false;
+    if (theta_tilde <= 0.0 && gamma2 < 0.0) return false;
+    return true;
+}

@@ -1,0 +1,98 @@
+#include "path.h"
+
+#include <math.h>
+#include <string.h>
+
+double wrap_angle(double a) { return a - 2.0 * M_PI * floor((a + M_PI) / (2.0 * M_PI)); }
+
+static void append(Path *path, double x0, double y0, double theta0, double kappa, double length) {
+    PathSegment *seg = &path->segments[path->n_segments++];
+    seg->x0 = x0;
+    seg->y0 = y0;
+    seg->theta0 = theta0;
+    seg->kappa = kappa;
+    seg->length = length;
+    seg->s0 = path->length;
+    path->length += length;
+}
+
+/* The paper's path (Sec. 4): left half circle of radius 2 from (0,4) to (0,0), a line to
+ * (4,0), a right half circle of radius 2 to (4,-4). */
+static void paper_path(Path *path) {
+    path->n_segments = 0;
+    path->length = 0.0;
+    append(path, 0.0, 4.0, M_PI, 0.5, 2.0 * M_PI);
+    append(path, 0.0, 0.0, 0.0, 0.0, 4.0);
+    append(path, 4.0, 0.0, 0.0, -0.5, 2.0 * M_PI);
+}
+
+bool path_from_name(const char *name, Path *path) {
+    if (strcmp(name, "paper") == 0) {
+        paper_path(path);
+        return true;
+    }
+    return false;
+}
+
+const char *path_known_names(void) { return "paper"; }
+
+double path_min_radius(const Path *path) {
+    double r = INFINITY;
+    for (int i = 0; i < path->n_segments; i++)
+        if (path->segments[i].kappa != 0.0) r = fmin(r, 1.0 / fabs(path->segments[i].kappa));
+    return r;
+}
+
+static double clamp(double v, double lo, double hi) { return v < lo ? lo : (v > hi ? hi : v); }
+
+/* Local arc length of the point of `seg` nearest to (x, y). */
+static double nearest_u(const PathSegment *seg, double x, double y) {
+    if (seg->kappa == 0.0)
+        return clamp((x - seg->x0) * cos(seg->theta0) + (y - seg->y0) * sin(seg->theta0), 0.0,
+                     seg->length);
+    double cx = seg->x0 - sin(seg->theta0) / seg->kappa;
+    double cy = seg->y0 + cos(seg->theta0) / seg->kappa;
+    double phi0 = atan2(seg->y0 - cy, seg->x0 - cx);
+    /* Measuring the angle about the arc's middle puts the wrap cut opposite the arc, so points
+     * beyond either end clamp to the nearer end. */
+    double phi_mid = phi0 + seg->kappa * seg->length / 2.0;
+    double beta = atan2(y - cy, x - cx);
+    return clamp(wrap_angle(beta - phi_mid) / seg->kappa + seg->length / 2.0, 0.0, seg->length);
+}
+
+static void point_at(const PathSegment *seg, double u, double *x, double *y, double *theta) {
+    if (seg->kappa == 0.0) {
+        *x = seg->x0 + u * cos(seg->theta0);
+        *y = seg->y0 + u * sin(seg->theta0);
+    } else {
+        double cx = seg->x0 - sin(seg->theta0) / seg->kappa;
+        double cy = seg->y0 + cos(seg->theta0) / seg->kappa;
+        double r = 1.0 / fabs(seg->kappa);
+        double phi = atan2(seg->y0 - cy, seg->x0 - cx) + seg->kappa * u;
+        *x = cx + r * cos(phi);
+        *y = cy + r * sin(phi);
+    }
+    *theta = seg->theta0 + seg->kappa * u;
+}
+
+void path_project(const Path *path, double x, double y, double theta, Projection *out) {
+    double best_d2 = INFINITY;
+    for (int i = 0; i < path->n_segments; i++) {
+        const PathSegment *seg = &path->segments[i];
+        double u = nearest_u(seg, x, y), px, py, pth;
+        point_at(seg, u, &px, &py, &pth);
+        double d2 = (x - px) * (x - px) + (y - py) * (y - py);
+        if (d2 < best_d2) { /* strict: on a tie the earlier segment wins */
+            best_d2 = d2;
+            out->s = seg->s0 + u;
+            out->x_hat = px;
+            out->y_hat = py;
+            out->theta_hat = pth;
+            out->kappa = seg->kappa;
+        }
+    }
+    out->sgn = out->kappa < 0.0 ? -1.0 : 1.0;
+    out->y_tilde =
+        out->sgn * ((y - out->y_hat) * cos(out->theta_hat) - (x - out->x_hat) * sin(out->theta_hat));
+    out->theta_tilde = out->sgn * wrap_angle(theta - out->theta_hat);
+}

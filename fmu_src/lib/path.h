@@ -1,0 +1,48 @@
+/* Reference path geometry: arc-length parametrised chains of line and arc segments and the
+ * nearest-point (Frenet) projection of eq. (4). Kept apart from the control law so that a
+ * general path format only touches this module. */
+#ifndef PATH_H
+#define PATH_H
+
+#include <stdbool.h>
+
+#ifndef M_PI /* not in strict C99 */
+#define M_PI 3.14159265358979323846
+#endif
+
+#define PATH_MAX_SEGMENTS 64
+
+typedef struct {
+    double x0, y0, theta0; /* start point and heading */
+    double kappa;          /* signed curvature 1/Rhat: > 0 turns left, 0 is a straight line */
+    double length;
+    double s0; /* arc length at the segment start */
+} PathSegment;
+
+typedef struct {
+    PathSegment segments[PATH_MAX_SEGMENTS];
+    int n_segments;
+    double length;
+} Path;
+
+/* Nearest point on the path and the Frenet errors of a pose relative to it (eq. 4). */
+typedef struct {
+    double s;                 /* arc length s_hat of the nearest point */
+    double x_hat, y_hat, theta_hat;
+    double kappa;
+    double sgn;               /* sign(Rhat(s_hat)); +1 on straight segments (DESIGN.md sec. 3) */
+    double y_tilde, theta_tilde;
+} Projection;
+
+double wrap_angle(double a);
+
+/* Fills `path` from a builtin name; returns false for an unknown name. */
+bool path_from_name(const char *name, Path *path);
+const char *path_known_names(void);
+
+/* Smallest |Rhat| over the path (infinity for a path made of lines only). */
+double path_min_radius(const Path *path);
+
+void path_project(const Path *path, double x, double y, double theta, Projection *out);
+
+#endif

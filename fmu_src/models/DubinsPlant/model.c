@@ -1,0 +1,98 @@
+/* Uncertain Dubins vehicle, eq. (1), with the actuator limits of eq. (2). */
+#include <math.h>
+
+#include "fmu_core.h"
+
+Status model_setup(ModelInstance *inst) {
+    ModelData *d = &inst->data;
+    DisturbanceKind kind;
+    if (!disturbance_kind_from_name(d->disturbance, &kind)) {
+        log_error(inst, "Unknown disturbance '%s'; known profiles: %s.", d->disturbance,
+                  disturbance_known_names());
+        return ST_ERROR;
+    }
+    disturbance_init(&inst->state.d1, kind, d->d1_bar, d->d1_freq, (uint64_t)d->seed, 0);
+    disturbance_init(&inst->state.d2, kind, d->d2_bar, d->d2_freq, (uint64_t)d->seed, 1);
+    d->x = d->x0;
+    d->y = d->y0;
+    d->theta = d->theta0;
+    return ST_OK;
+}
+
+static void apply_limits(ModelData *d) {
+    d->v_applied = fmax(0.0, fmin(d->v, d->v_max));
+    double omega_max = d->v_applied / d->R;
+    d->omega_applied = fmax(-omega_max, fmin(d->omega, omega_max));
+}
+
+Status model_calculate_values(ModelInstance *inst) {
+    ModelData *d = &inst->data;
+    apply_limits(d);
+    d->d1 = disturbance_value(&inst->state.d1, inst->time);
+    d->d2 = disturbance_value(&inst->state.d2, inst->time);
+    return ST_OK;
+}
+
+typedef struct {
+    double x, y, theta;
+} Pose;
+
+static Pose rhs(Pose p, double d1, double d2, double v, double omega) {
+    return (Pose){cos(p.theta) * (1.0 + d1) * v, sin(p.theta) * (1.0 + d1) * v, (1.0 + d2) * omega};
+}
+
+static Pose axpy(Pose p, double a, Pose k) {
+    return (Pose){p.x + a * k.x, p.y + a * k.y, p.theta + a * k.theta};
+}
+
+/* One classical RK4 step from t to t + h. A telegraph profile is constant on the piece (the
+ * caller splits at its switches), so it is read at the midpoint, away from either switch;
+ * smooth profiles are read at the stage times, which keeps RK4 fourth order. */
+static Pose rk4(ModelInstance *inst, Pose p, double t, double h, double v, double omega) {
+    DisturbanceChannel *c1 = &inst->state.d1, *c2 = &inst->state.d2;
+    bool piecewise = c1->kind == DIST_TELEGRAPH;
+    double ts[3] = {t, t + 0.5 * h, t + h}, d1[3], d2[3];
+    for (int i = 0; i < 3; i++) {
+        double ti = piecewise ? t + 0.5 * h : ts[i];
+        d1[i] = disturbance_value(c1, ti);
+        d2[i] = disturbance_value(c2, ti);
+    }
+    Pose k1 = rhs(p, d1[0], d2[0], v, omega);
+    Pose k2 = rhs(axpy(p, 0.5 * h, k1), d1[1], d2[1], v, omega);
+    Pose k3 = rhs(axpy(p, 0.5 * h, k2), d1[1], d2[1], v, omega);
+    Pose k4 = rhs(axpy(p, h, k3), d1[2], d2[2], v, omega);
+    return (Pose){p.x + h / 6.0 * (k1.x + 2.0 * k2.x + 2.0 * k3.x + k4.x),
+                  p.y + h / 6.0 * (k1.y + 2.0 * k2.y + 2.0 * k3.y + k4.y),
+                  p.theta + h / 6.0 * (k1.theta + 2.0 * k2.theta + 2.0 * k3.theta + k4.theta)};
+}
+
+Status model_do_step(ModelInstance *inst, double t, double h) {
+    ModelData *d = &inst->data;
+    apply_limits(d);
+    /* Equal sub-steps covering h exactly: no remainder is dropped or added. The 1e-9 keeps an
+     * h that is a multiple of max_step up to rounding from gaining an extra sub-step. */
+    double n_real = ceil(h / d->max_step - 1e-9);
+    if (n_real > 1e9) {
+        log_error(inst, "The step h = %g needs more than 1e9 sub-steps of max_step = %g.", h,
+                  d->max_step);
+        return ST_ERROR;
+    }
+    long n = n_real < 1.0 ? 1 : (long)n_real;
+    double dt = h / (double)n;
+    Pose p = {d->x, d->y, d->theta};
+    for (long i = 0; i < n; i++) {
+        double a = t + (double)i * dt, b = (i + 1 == n) ? t + h : t + (double)(i + 1) * dt;
+        /* Split the sub-step at telegraph switches so that RK4 never straddles a jump. */
+        while (a < b) {
+            double next = fmin(disturbance_next_switch(&inst->state.d1, a),
+                               disturbance_next_switch(&inst->state.d2, a));
+            double end = next < b ? next : b;
+            p = rk4(inst, p, a, end - a, d->v_applied, d->omega_applied);
+            a = end;
+        }
+    }
+    d->x = p.x;
+    d->y = p.y;
+    d->theta = p.theta;
+    return ST_OK;
+}
