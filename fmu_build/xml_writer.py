@@ -20,7 +20,7 @@ def _num(value) -> str:
 
 
 def _units(model: Model) -> list[str]:
-    used = sorted({v.unit for v in model.variables if v.unit} | {"s"})
+    used = sorted({v.unit for v in model.variables if v.unit} | {"s"})  # s: the time variable
     lines = ["  <UnitDefinitions>"]
     for unit in used:
         exps = UNITS[unit]
@@ -73,8 +73,8 @@ def model_description_fmi2(model: Model, source_files: list[str]) -> str:
     lines += _units(model) + _log_categories()
     lines.append(f'  <DefaultExperiment startTime="0" stepSize="{_num(model.step_size)}"/>')
     lines.append("  <ModelVariables>")
-    lines.append('    <ScalarVariable name="time" valueReference="0" causality="independent" '
-                 'variability="continuous" description="simulation time"><Real unit="s"/></ScalarVariable>')
+    # FMI 2 makes the independent variable optional, and FMI Library (libcosim's importer)
+    # rejects a declared one without a start value, so time (value reference 0) is left out.
     for v in model.variables:
         lines.append(f'    <ScalarVariable name={quoteattr(v.name)} valueReference="{v.value_reference}" '
                      f'causality="{v.causality}" variability="{v.variability}" '
@@ -86,18 +86,18 @@ def model_description_fmi2(model: Model, source_files: list[str]) -> str:
             lines.append(f"      <{v.type}{' ' + attrs if attrs else ''}/>")
         lines.append("    </ScalarVariable>")
     lines.append("  </ModelVariables>")
-    # FMI 2 refers to variables by 1-based position; time is first, so index = vr + 1.
+    # FMI 2 refers to variables by 1-based position, which equals the value reference here.
     outputs = [v for v in model.variables if v.causality == "output"]
     lines.append("  <ModelStructure>")
     lines.append("    <Outputs>")
     for v in outputs:
-        deps = " ".join(str(model.by_name(d).value_reference + 1) for d in v.depends)
+        deps = " ".join(str(model.by_name(d).value_reference) for d in v.depends)
         kinds = " ".join("dependent" for _ in v.depends)
-        lines.append(f'      <Unknown index="{v.value_reference + 1}" dependencies="{deps}" '
+        lines.append(f'      <Unknown index="{v.value_reference}" dependencies="{deps}" '
                      f'dependenciesKind="{kinds}"/>')
     lines.append("    </Outputs>")
     lines.append("    <InitialUnknowns>")
-    lines += [f'      <Unknown index="{v.value_reference + 1}"/>' for v in outputs]
+    lines += [f'      <Unknown index="{v.value_reference}"/>' for v in outputs]
     lines.append("    </InitialUnknowns>")
     lines.append("  </ModelStructure>")
     lines.append("</fmiModelDescription>")

@@ -26,15 +26,34 @@ static void paper_path(Path *path) {
     append(path, 4.0, 0.0, 0.0, -0.5, 2.0 * M_PI);
 }
 
+/* Test paths: a 20 m straight line, and a full left circle of radius 2 through the origin. */
+static void straight_path(Path *path) {
+    path->n_segments = 0;
+    path->length = 0.0;
+    append(path, 0.0, 0.0, 0.0, 0.0, 20.0);
+}
+
+static void circle_path(Path *path) {
+    path->n_segments = 0;
+    path->length = 0.0;
+    append(path, 0.0, 0.0, 0.0, 0.5, 4.0 * M_PI);
+}
+
+static const struct {
+    const char *name;
+    void (*build)(Path *);
+} BUILTIN[] = {{"paper", paper_path}, {"straight", straight_path}, {"circle", circle_path}};
+
 bool path_from_name(const char *name, Path *path) {
-    if (strcmp(name, "paper") == 0) {
-        paper_path(path);
-        return true;
-    }
+    for (size_t i = 0; i < sizeof BUILTIN / sizeof BUILTIN[0]; i++)
+        if (strcmp(name, BUILTIN[i].name) == 0) {
+            BUILTIN[i].build(path);
+            return true;
+        }
     return false;
 }
 
-const char *path_known_names(void) { return "paper"; }
+const char *path_known_names(void) { return "paper, straight, circle"; }
 
 double path_min_radius(const Path *path) {
     double r = INFINITY;

@@ -1,0 +1,264 @@
+"""Design conditions of Theorems 1-2 (Xue & Yong, "Robust Tracking of
+Curvature-Constrained Paths for Uncertain Dubins Systems").
+
+The controller (eq. 8-9) has two tuning parameters, p (shape of the invariant
+set S, eq. 11-13) and q (slope of the sliding manifold, eq. 9 and 18), plus the
+intercept (y/R)_d of S with the y_tilde/R axis (eq. 10-12).  This module checks
+them against the disturbance bounds d1_bar, d2_bar of the plant (eq. 1):
+
+* eq. (19)  admissible disturbances:  (1 - d2_bar) >= 0.5 (1 + d1_bar)
+* eq. (13)  p_min <= p < 1,  p_min = 1 - (1 - d2_bar)/(1 + d1_bar)
+* eq. (18)  p_min <= q <= (1 - d2_bar)/(1 + d1_bar)
+* eq. (10)  min |R_hat| >= R_low = 2R/(1-p) - (y/R)_d R
+* Remark 1  the largest S uses p = p_min and (y/R)_d = 1.
+
+Inequality comparisons allow a slack of ``TOL`` in favour of the user, so that
+a p or q typed as the rounded bound (or computed in a slightly different order,
+e.g. in C) is not rejected for a last-bit difference.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import List, Optional, Tuple
+
+TOL = 1e-12
+
+# Condition names used in Violation.condition; other modules (and the C FMU
+# logs) refer to them, so they are fixed strings.
+COND_DBAR = "eq. (1) disturbance bounds d_bar"
+COND_ADMISSIBLE = "eq. (19) admissible disturbances"
+COND_P = "eq. (13) p range"
+COND_Q = "eq. (18) q range"
+COND_RADIUS = "eq. (10) minimum path radius"
+COND_Y_R_D = "eq. (10) (y/R)_d range"
+COND_R_V = "eq. (2) R and v"
+COND_PHI = "eq. (16) boundary layer phi"
+
+
+@dataclass(frozen=True)
+class DesignParameters:
+    """Controller design parameters; defaults are the paper's Sec. 4 values."""
+
+    R: float = 0.8
+    v: float = 0.8
+    d1_bar: float = 0.1
+    d2_bar: float = 0.1
+    p: float = 0.182
+    q: float = 0.59
+    y_R_d: float = 1.0
+
+
+@dataclass(frozen=True)
+class Violation:
+    """One failed design condition: ``condition`` names the equation,
+    ``message`` states the value and the admissible range."""
+
+    condition: str
+    message: str
+
+    def __str__(self) -> str:
+        return f"{self.condition}: {self.message}"
+
+
+@dataclass
+class DesignReport:
+    """Result of :func:`check_design`.
+
+    ``p_min``, ``q_range`` and ``admissible`` are NaN / (NaN, NaN) / False when
+    the disturbance bounds themselves are invalid (they are then meaningless).
+    ``R_low`` is +inf when p >= 1 (eq. 10 has no finite bound there).
+    """
+
+    ok: bool
+    violations: List[Violation]
+    p_min: float
+    q_range: Tuple[float, float]
+    R_low: float
+    admissible: bool
+    notes: List[str] = field(default_factory=list)
+
+    def raise_if_invalid(self) -> None:
+        """Raise ValueError listing every violated condition."""
+        if self.violations:
+            raise ValueError(
+                "invalid iSM design:\n" + "\n".join(f"  - {v}" for v in self.violations)
+            )
+
+
+def _check_dbar(name: str, d_bar: float) -> None:
+    if not (0.0 <= d_bar < 1.0):
+        raise ValueError(
+            f"{name} = {d_bar!r} is outside [0, 1): the disturbance bounds of eq. (1) "
+            "must satisfy 0 <= d_i_bar < 1"
+        )
+
+
+def _ratio(d1_bar: float, d2_bar: float) -> float:
+    # The worst-case ratio (1 + d2)/(1 + d1) over the disturbance box, shared by
+    # eq. (13), (18) and (19).
+    return (1.0 - d2_bar) / (1.0 + d1_bar)
+
+
+def p_min(d1_bar: float, d2_bar: float) -> float:
+    """Lower bound of p in eq. (13): p_min = 1 - (1 - d2_bar)/(1 + d1_bar)."""
+    _check_dbar("d1_bar", d1_bar)
+    _check_dbar("d2_bar", d2_bar)
+    return 1.0 - _ratio(d1_bar, d2_bar)
+
+
+def q_range(d1_bar: float, d2_bar: float) -> Tuple[float, float]:
+    """Admissible interval of q from eq. (18): [p_min, (1 - d2_bar)/(1 + d1_bar)].
+
+    The interval is empty (q_lo > q_hi) exactly when eq. (19) fails.
+    """
+    _check_dbar("d1_bar", d1_bar)
+    _check_dbar("d2_bar", d2_bar)
+    r = _ratio(d1_bar, d2_bar)
+    return (1.0 - r, r)
+
+
+def disturbances_admissible(d1_bar: float, d2_bar: float) -> bool:
+    """eq. (19): (1 - d2_bar) >= 0.5 (1 + d1_bar), i.e. the q interval of eq. (18)
+    is non-empty."""
+    _check_dbar("d1_bar", d1_bar)
+    _check_dbar("d2_bar", d2_bar)
+    return (1.0 - d2_bar) >= 0.5 * (1.0 + d1_bar) - TOL
+
+
+def R_low(R: float, p: float, y_R_d: float = 1.0) -> float:
+    """Minimum admissible path radius of eq. (10): R_low = 2R/(1-p) - (y/R)_d R."""
+    if not R > 0.0:
+        raise ValueError(f"R = {R!r} must be > 0 (minimum turning radius, eq. 2)")
+    if not p < 1.0:
+        raise ValueError(f"p = {p!r} must be < 1 (eq. 13); R_low of eq. (10) is unbounded")
+    return 2.0 * R / (1.0 - p) - y_R_d * R
+
+
+def largest_invariant_set(d1_bar: float, d2_bar: float) -> Tuple[float, float]:
+    """Remark 1: the maximal S is obtained with p = p_min (eq. 13) and (y/R)_d = 1.
+
+    Returns ``(p, y_R_d)``.
+    """
+    return (p_min(d1_bar, d2_bar), 1.0)
+
+
+def check_design(
+    params: DesignParameters,
+    path_min_radius: Optional[float] = None,
+    phi: float = 0.0,
+) -> DesignReport:
+    """Check ``params`` against Theorems 1-2 (eq. 10, 13, 18, 19).
+
+    ``path_min_radius`` is min |R_hat(s)| of the reference path (Assumption 1-B);
+    when given, eq. (10) is checked.  ``phi`` is the boundary-layer width of
+    eq. (15)-(16) (0 = pure sign law, eq. 8).  All failed conditions are
+    collected rather than stopping at the first, so a user sees every fix needed.
+    """
+    P = params
+    violations: List[Violation] = []
+    notes: List[str] = []
+
+    if not (P.R > 0.0 and P.v > 0.0):
+        violations.append(Violation(
+            COND_R_V,
+            f"R = {P.R!r} and v = {P.v!r} must both be > 0 (curvature limit |omega/v| <= 1/R)"))
+
+    dbar_ok = True
+    for name, val in (("d1_bar", P.d1_bar), ("d2_bar", P.d2_bar)):
+        if not (0.0 <= val < 1.0):
+            dbar_ok = False
+            violations.append(Violation(
+                COND_DBAR, f"{name} = {val!r} must lie in [0, 1)"))
+
+    if dbar_ok:
+        r = _ratio(P.d1_bar, P.d2_bar)
+        pmin = 1.0 - r
+        qr = (pmin, r)
+        admissible = (1.0 - P.d2_bar) >= 0.5 * (1.0 + P.d1_bar) - TOL
+        if not admissible:
+            violations.append(Violation(
+                COND_ADMISSIBLE,
+                f"(1 - d2_bar) = {1.0 - P.d2_bar:.6g} < 0.5 (1 + d1_bar) = "
+                f"{0.5 * (1.0 + P.d1_bar):.6g}: no q satisfies eq. (18)"))
+        if not (P.p >= pmin - TOL and P.p < 1.0):
+            violations.append(Violation(
+                COND_P, f"p = {P.p!r} must lie in [p_min, 1) = [{pmin:.6g}, 1)"))
+        if not (qr[0] - TOL <= P.q <= qr[1] + TOL):
+            violations.append(Violation(
+                COND_Q, f"q = {P.q!r} must lie in [{qr[0]:.6g}, {qr[1]:.6g}]"))
+    else:
+        pmin = math.nan
+        qr = (math.nan, math.nan)
+        admissible = False
+
+    if not (0.0 < P.y_R_d <= 1.0 + TOL):
+        violations.append(Violation(
+            COND_Y_R_D, f"(y/R)_d = {P.y_R_d!r} must lie in (0, 1]"))
+
+    if P.p < 1.0 and P.R > 0.0:
+        rlow = 2.0 * P.R / (1.0 - P.p) - P.y_R_d * P.R
+    else:
+        rlow = math.inf
+    if path_min_radius is not None:
+        if not (path_min_radius >= rlow - TOL):
+            violations.append(Violation(
+                COND_RADIUS,
+                f"path min |R_hat| = {path_min_radius:.6g} must be >= R_low = "
+                f"2R/(1-p) - (y/R)_d R = {rlow:.6g}"))
+    else:
+        notes.append("eq. (10) not checked: no path radius given")
+
+    if not (phi >= 0.0):
+        violations.append(Violation(COND_PHI, f"phi = {phi!r} must be >= 0"))
+    elif phi > 0.0:
+        notes.append(
+            "phi > 0 (eq. 15-16): convergence to zero is no longer guaranteed, "
+            "errors become ultimately bounded")
+
+    return DesignReport(
+        ok=not violations,
+        violations=violations,
+        p_min=pmin,
+        q_range=qr,
+        R_low=rlow,
+        admissible=admissible,
+        notes=notes,
+    )
+
+
+def format_design(params: DesignParameters, path_min_radius: Optional[float] = None) -> str:
+    """Human-readable Theorems 1-2 report (used by ``ism-cosim design``)."""
+    P = params
+    rep = check_design(P, path_min_radius)
+    bad = {v.condition for v in rep.violations}
+
+    def mark(cond: str) -> str:
+        return "VIOLATED" if cond in bad else "ok"
+
+    lines = [
+        "iSM design check (Theorems 1-2)",
+        f"  R = {P.R:g} m, v = {P.v:g} m/s, d1_bar = {P.d1_bar:g}, d2_bar = {P.d2_bar:g}",
+        f"  p = {P.p:g}, q = {P.q:g}, (y/R)_d = {P.y_R_d:g}",
+    ]
+    if COND_DBAR in bad or COND_R_V in bad:
+        lines.append(f"  {COND_DBAR} / {COND_R_V}: VIOLATED")
+    else:
+        lines += [
+            f"  {COND_ADMISSIBLE}: (1-d2_bar) = {1 - P.d2_bar:.4f} >= 0.5(1+d1_bar) = "
+            f"{0.5 * (1 + P.d1_bar):.4f}  [{mark(COND_ADMISSIBLE)}]",
+            f"  {COND_P}: p_min = {rep.p_min:.4f} <= p = {P.p:g} < 1  [{mark(COND_P)}]",
+            f"  {COND_Q}: {rep.q_range[0]:.4f} <= q = {P.q:g} <= {rep.q_range[1]:.4f}"
+            f"  [{mark(COND_Q)}]",
+        ]
+    rad = "not checked" if path_min_radius is None else (
+        f"path min |R_hat| = {path_min_radius:g} m  [{mark(COND_RADIUS)}]")
+    lines.append(f"  {COND_RADIUS}: R_low = 2R/(1-p) - (y/R)_d R = {rep.R_low:.4f} m; {rad}")
+    if COND_DBAR not in bad:
+        lines.append(
+            f"  Remark 1: largest S with p = p_min = {rep.p_min:.4f}, (y/R)_d = 1")
+    lines.append("  result: " + ("OK" if rep.ok else "INVALID"))
+    for v in rep.violations:
+        lines.append(f"    - {v}")
+    return "\n".join(lines)

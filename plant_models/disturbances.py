@@ -1,0 +1,213 @@
+"""Bounded, seeded disturbance profiles d1(t), d2(t) for the plant of eq. (1).
+
+The paper does not publish its disturbance signals, so several are offered; all
+satisfy |d_i(t)| <= |d_i_bar| (the bound of eq. 1) and are reproducible from an
+integer seed.  The DubinsPlant FMU generates the same signals in C, so the
+random-number generator (splitmix64), the per-channel stream seeding
+(state = 2 seed + i) and the order of draws follow /tmp/conventions.md exactly.
+
+Channel 0 is d1 (speed disturbance), channel 1 is d2 (turn-rate disturbance).
+Time t is absolute simulation time; profiles start at t = 0.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+import operator
+from typing import List, Tuple
+
+TWO_PI = 2.0 * math.pi
+MASK64 = (1 << 64) - 1
+
+KINDS = ("none", "constant", "sine", "random", "telegraph")
+
+# Number of sinusoidal terms of the smooth random profile.
+RANDOM_TERMS = 8
+
+
+class SplitMix64:
+    """splitmix64 (Steele, Lea & Flood 2014) in uint64 arithmetic."""
+
+    GOLDEN = 0x9E3779B97F4A7C15
+
+    def __init__(self, state: int = 0):
+        self.state = int(state) & MASK64
+
+    def next(self) -> int:
+        self.state = (self.state + self.GOLDEN) & MASK64
+        z = self.state
+        z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & MASK64
+        z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & MASK64
+        return z ^ (z >> 31)
+
+    def uniform(self) -> float:
+        """Uniform double in [0, 1) from the top 53 bits (exact in binary64)."""
+        return (self.next() >> 11) * 2.0 ** -53
+
+
+def _stream(seed: int, channel: int) -> SplitMix64:
+    return SplitMix64((seed * 2 + channel) & MASK64)
+
+
+class _Channel:
+    """One disturbance signal; subclasses define value(t)."""
+
+    switches: Tuple[float, ...] = ()
+
+    def value(self, t: float) -> float:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def discontinuities(self, t0: float, t1: float) -> List[float]:
+        return []
+
+
+class _Constant(_Channel):
+    def __init__(self, d: float):
+        self.d = float(d)
+
+    def value(self, t: float) -> float:
+        return self.d
+
+
+class _Sine(_Channel):
+    def __init__(self, amp: float, f: float):
+        self.amp = amp
+        self.f = f
+
+    def value(self, t: float) -> float:
+        return self.amp * math.sin(TWO_PI * self.f * t)
+
+
+class _Random(_Channel):
+    """Smooth random profile: normalised sum of RANDOM_TERMS sinusoids with random
+    amplitude in [0.5, 1.5), frequency in f [0.25, 1.75) and phase, so its value
+    never exceeds the bound however the phases line up."""
+
+    def __init__(self, amp: float, f: float, rng: SplitMix64):
+        self.amp = amp
+        self.terms = []
+        for _ in range(RANDOM_TERMS):
+            # Draw order a, fk, ph per term is part of the C/Python contract.
+            a = 0.5 + rng.uniform()
+            fk = f * (0.25 + 1.5 * rng.uniform())
+            ph = TWO_PI * rng.uniform()
+            self.terms.append((a, fk, ph))
+        self.a_sum = 0.0
+        for a, _, _ in self.terms:
+            self.a_sum = self.a_sum + a
+
+    def value(self, t: float) -> float:
+        num = 0.0
+        for a, fk, ph in self.terms:
+            num = num + a * math.sin(TWO_PI * fk * t + ph)
+        return self.amp * num / self.a_sum
+
+
+class _Telegraph(_Channel):
+    """Random telegraph (bang-bang) signal +-amp with exponential dwell times of
+    mean 1/f; right-continuous at the switch instants.  Switch instants are drawn
+    lazily, in order, so the stream is identical however far ahead one looks."""
+
+    def __init__(self, amp: float, f: float, rng: SplitMix64):
+        self.amp = amp
+        self.f = f
+        self.rng = rng
+        self.s0 = 1.0 if rng.uniform() < 0.5 else -1.0
+        self._T: List[float] = []
+
+    def _extend_past(self, t: float) -> None:
+        if self.f <= 0.0:
+            return  # no switching at zero rate
+        while not self._T or self._T[-1] <= t:
+            tau = -math.log(1.0 - self.rng.uniform()) / self.f
+            self._T.append((self._T[-1] if self._T else 0.0) + tau)
+
+    def value(self, t: float) -> float:
+        self._extend_past(t)
+        n = bisect.bisect_right(self._T, t)  # number of T_j <= t
+        return self.amp * self.s0 * (-1.0 if n % 2 else 1.0)
+
+    def discontinuities(self, t0: float, t1: float) -> List[float]:
+        self._extend_past(t1)
+        lo = bisect.bisect_right(self._T, t0)
+        hi = bisect.bisect_left(self._T, t1)
+        return self._T[lo:hi]
+
+
+class Disturbance:
+    """A pair (d1(t), d2(t)); build with :func:`make_disturbance`."""
+
+    def __init__(self, kind: str, d1_bar: float, d2_bar: float, d1_freq: float,
+                 d2_freq: float, seed: int, channels: Tuple[_Channel, _Channel]):
+        self.kind = kind
+        self.d1_bar = d1_bar
+        self.d2_bar = d2_bar
+        self.d1_freq = d1_freq
+        self.d2_freq = d2_freq
+        self.seed = seed
+        self._channels = channels
+
+    @property
+    def piecewise_constant(self) -> bool:
+        """True when d is constant between discontinuities (an integrator may then
+        hold it over each piece)."""
+        return self.kind in ("none", "constant", "telegraph")
+
+    def value(self, t: float) -> Tuple[float, float]:
+        """(d1(t), d2(t))."""
+        t = float(t)
+        return (self._channels[0].value(t), self._channels[1].value(t))
+
+    def discontinuities(self, t0: float, t1: float) -> List[float]:
+        """Sorted switch instants of either channel in the open interval (t0, t1)
+        (telegraph only; [] for the continuous kinds)."""
+        pts = self._channels[0].discontinuities(t0, t1) + self._channels[1].discontinuities(t0, t1)
+        return sorted(set(pts))
+
+    def __repr__(self) -> str:
+        return (f"Disturbance(kind={self.kind!r}, d1_bar={self.d1_bar!r}, d2_bar={self.d2_bar!r}, "
+                f"d1_freq={self.d1_freq!r}, d2_freq={self.d2_freq!r}, seed={self.seed!r})")
+
+
+def make_disturbance(kind: str, d1_bar: float, d2_bar: float, d1_freq: float = 0.5,
+                     d2_freq: float = 0.7, seed: int = 0) -> Disturbance:
+    """Build a disturbance profile.
+
+    kind: one of KINDS.  ``constant`` uses d1_bar, d2_bar as signed values (the
+    worst constant case is d1 = +d1_bar, d2 = -d2_bar); the other kinds use
+    |d_i_bar| as amplitude.  Frequencies are in Hz; ``seed`` is an integer >= 0.
+    """
+    if kind not in KINDS:
+        raise ValueError(f"unknown disturbance kind {kind!r}; valid kinds: {', '.join(KINDS)}")
+    try:
+        # operator.index accepts int and numpy integers but not floats like 1.5.
+        seed = operator.index(seed)
+    except TypeError:
+        raise ValueError(f"seed {seed!r} must be an integer >= 0") from None
+    if seed < 0:
+        raise ValueError(f"seed {seed} must be >= 0")
+    for name, d in (("d1_bar", d1_bar), ("d2_bar", d2_bar)):
+        if not abs(d) < 1.0:
+            raise ValueError(f"{name} = {d!r}: eq. (1) requires |d_i| <= d_i_bar < 1")
+    for name, f in (("d1_freq", d1_freq), ("d2_freq", d2_freq)):
+        if not (f >= 0.0 and math.isfinite(f)):
+            raise ValueError(f"{name} = {f!r} must be a finite frequency >= 0 (Hz)")
+
+    d_bars = (float(d1_bar), float(d2_bar))
+    freqs = (float(d1_freq), float(d2_freq))
+    channels = []
+    for i in range(2):
+        amp = abs(d_bars[i])
+        if kind == "none":
+            ch: _Channel = _Constant(0.0)
+        elif kind == "constant":
+            ch = _Constant(d_bars[i])
+        elif kind == "sine":
+            ch = _Sine(amp, freqs[i])
+        elif kind == "random":
+            ch = _Random(amp, freqs[i], _stream(seed, i))
+        else:
+            ch = _Telegraph(amp, freqs[i], _stream(seed, i))
+        channels.append(ch)
+    return Disturbance(kind, d_bars[0], d_bars[1], freqs[0], freqs[1], seed, tuple(channels))

@@ -1,0 +1,84 @@
+"""Reference model of the uncertain Dubins vehicle, eq. (1), with the actuator
+limits of the DubinsPlant FMU (forward speed 0 <= v <= v_max, curvature limit
+|omega| <= v/R of eq. 2).
+
+``step_reference`` is the high-accuracy yardstick for the FMU's fixed-step RK4:
+it integrates one communication step with scipy's DOP853 at tight tolerances,
+restarting at every disturbance discontinuity so the integrator never steps
+across a jump.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Sequence, Tuple
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+
+def saturate(omega: float, v: float, R: float, v_max: float) -> Tuple[float, float]:
+    """Actuator limits: v_applied = clamp(v, 0, v_max), then
+    omega_applied = clamp(omega, -v_applied/R, v_applied/R) (eq. 2).
+
+    Returns ``(omega_applied, v_applied)``.
+    """
+    v_a = min(max(float(v), 0.0), float(v_max))
+    w_max = v_a / R
+    w_a = min(max(float(omega), -w_max), w_max)
+    return (w_a, v_a)
+
+
+def rhs(t: float, state: Sequence[float], omega_a: float, v_a: float, disturbance) -> np.ndarray:
+    """Right-hand side of eq. (1) for state (x, y, theta) with applied inputs;
+    ``disturbance`` has ``value(t) -> (d1, d2)`` or is None (d = 0)."""
+    d1, d2 = (0.0, 0.0) if disturbance is None else disturbance.value(t)
+    th = state[2]
+    speed = (1.0 + d1) * v_a
+    return np.array([math.cos(th) * speed, math.sin(th) * speed, (1.0 + d2) * omega_a])
+
+
+class _Held:
+    """A disturbance frozen at one value over an integration piece."""
+
+    def __init__(self, d: Tuple[float, float]):
+        self.d = d
+
+    def value(self, t: float) -> Tuple[float, float]:
+        return self.d
+
+
+def step_reference(state: Sequence[float], t: float, h: float, omega: float, v: float, R: float,
+                   v_max: float, disturbance=None, rtol: float = 1e-12,
+                   atol: float = 1e-12) -> np.ndarray:
+    """Integrate eq. (1) over [t, t+h] with the inputs held (zero-order hold over
+    the communication step) and saturated by :func:`saturate`.
+
+    The interval is split at ``disturbance.discontinuities(t, t+h)``.  For
+    piecewise-constant disturbances (telegraph, constant, none) the value is taken
+    at each piece's midpoint, so a DOP853 stage evaluated exactly on a switch
+    instant cannot pick up the next level; this matches the FMU's rule.
+    Returns the new state as a float array (x, y, theta).
+    """
+    if h < 0:
+        raise ValueError(f"step h = {h!r} must be >= 0")
+    y0 = np.asarray(state, dtype=float).copy()
+    if y0.shape != (3,):
+        raise ValueError("state must be (x, y, theta)")
+    if h == 0:
+        return y0
+    w_a, v_a = saturate(omega, v, R, v_max)
+    t1 = t + h
+    cuts = [] if disturbance is None else list(disturbance.discontinuities(t, t1))
+    edges = [t] + [c for c in cuts if t < c < t1] + [t1]
+    held = disturbance is not None and getattr(disturbance, "piecewise_constant", False)
+    for a, b in zip(edges[:-1], edges[1:]):
+        if b <= a:
+            continue
+        dist = _Held(disturbance.value(0.5 * (a + b))) if held else disturbance
+        sol = solve_ivp(rhs, (a, b), y0, method="DOP853", rtol=rtol, atol=atol,
+                        args=(w_a, v_a, dist))
+        if not sol.success:  # pragma: no cover - DOP853 on a smooth ODE
+            raise RuntimeError(f"reference integration failed on [{a}, {b}]: {sol.message}")
+        y0 = sol.y[:, -1]
+    return y0
