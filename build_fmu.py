@@ -4,6 +4,7 @@
     python build_fmu.py                 # all models -> build/fmu/fmi2/<Model>.fmu, build/fmu/fmi3/<Model>.fmu
     python build_fmu.py --out DIR       # another output root
     python build_fmu.py --model IsmController --fmi-version 3
+    python build_fmu.py --readme        # regenerate the README's variable tables
 
 Each FMU holds its Linux x86-64 binary (compiled through fmpy.build with warnings as
 errors) and its C sources with sources/buildDescription.xml, so ``fmpy compile`` rebuilds it
@@ -30,7 +31,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--fmi-version", type=int, action="append", choices=package.FMI_VERSIONS,
                         help="build only this FMI version (repeatable)")
     parser.add_argument("--verbose", action="store_true", help="show the CMake output")
+    parser.add_argument("--readme", action="store_true",
+                        help="only rewrite the variable tables in README.md from the variable tables")
     args = parser.parse_args(argv)
+    if args.readme:
+        from fmu_build import readme
+
+        models = [package.load(name) for name in package.model_names()]
+        changed = readme.write_readme(package.ROOT / "README.md", models)
+        print("README.md updated" if changed else "README.md already up to date")
+        return 0
     out = args.out.resolve()
     work = (args.work or out.parent / "fmu-work").resolve()
     for name in args.model or package.model_names():

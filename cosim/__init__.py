@@ -1,0 +1,40 @@
+"""Co-simulation of the iSM controller and the Dubins plant FMUs (DESIGN.md section 5).
+
+One role per module:
+
+- :mod:`cosim.fmus`      -- load and talk to one FMU through fmpy (:class:`Fmu`)
+- :mod:`cosim.master`    -- the fixed-step master algorithm (:func:`run_closed_loop`)
+- :mod:`cosim.metrics`   -- chattering and convergence metrics (DESIGN.md section 6)
+- :mod:`cosim.scenarios` -- the paper's Sec. 4 experiment (four initial errors)
+- :mod:`cosim.plotting`  -- the paper's Fig. 1
+- :mod:`cosim.cli`       -- the ``ism-cosim`` command line
+
+Only the light modules are imported here; plotting (matplotlib) and the command line are
+imported on demand so that ``import cosim`` stays cheap.
+"""
+
+from .fmus import Fmu, FmuError
+from .master import CosimResult, run_closed_loop
+from .metrics import (
+    evaluation_mask,
+    fit_exponent,
+    omega_tv_rate,
+    settling_time,
+    summarize,
+    switching_rate,
+    ultimate_bounds,
+)
+
+__all__ = [
+    "Fmu",
+    "FmuError",
+    "CosimResult",
+    "run_closed_loop",
+    "evaluation_mask",
+    "fit_exponent",
+    "omega_tv_rate",
+    "settling_time",
+    "summarize",
+    "switching_rate",
+    "ultimate_bounds",
+]

@@ -1,0 +1,286 @@
+"""Fixed-step master algorithm for the controller + plant closed loop (DESIGN.md section 5).
+
+The communication step ``h`` is the controller's sampling period: the controller output is
+held by the plant over ``[t_k, t_k+1)``.  Time is ``t_k = t0 + k*h`` from an integer counter,
+never accumulated, so that FMI 2.0 and FMI 3.0 runs (and runs with different ``record_every``)
+see bit-identical communication points.
+
+Connections (fixed by the FMU interfaces, DESIGN.md section 1)::
+
+    plant.x, plant.y, plant.theta  ->  controller.x, controller.y, controller.theta
+    controller.omega, controller.v_cmd  ->  plant.omega, plant.v
+
+Orderings:
+
+- ``"gauss-seidel"``: at ``t_k`` the controller reads the plant outputs at ``t_k`` and its
+  (direct-feedthrough) output is applied over ``[t_k, t_k+1)`` -- no delay.  This is the paper's
+  sampled controller.
+- ``"jacobi"``: both FMUs step from the values exchanged at ``t_k``, so the controller output
+  applied over ``[t_k, t_k+1)`` was computed from the plant at ``t_k-1`` -- one step of delay.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Mapping
+
+import numpy as np
+
+from .fmus import Fmu
+
+__all__ = ["CosimResult", "run_closed_loop", "ORDERINGS", "PLANT_TO_CONTROLLER",
+           "CONTROLLER_TO_PLANT"]
+
+ORDERINGS = ("gauss-seidel", "jacobi")
+
+# (source output, destination input) pairs.
+PLANT_TO_CONTROLLER = (("x", "x"), ("y", "y"), ("theta", "theta"))
+CONTROLLER_TO_PLANT = (("omega", "omega"), ("v_cmd", "v"))
+
+# Stop test on the integer counter: k >= n_end with n_end = ceil((t_end - t0)/h - _EPS).
+# The tolerance keeps e.g. t_end = 0.3, h = 0.1 at 3 steps, not 4, despite 0.3/0.1 = 2.9999...
+_STEP_COUNT_EPS = 1e-9
+
+# Refuse runs whose preallocated records would not fit comfortably in memory.
+_MAX_RECORD_BYTES = 2e9
+
+
+@dataclass
+class CosimResult:
+    """Recorded samples of one closed-loop run.
+
+    ``arrays`` maps ``"time"``, ``"controller.<output>"`` and ``"plant.<output>"`` to 1-D numpy
+    arrays of equal length (Booleans as ``bool``, Integers as ``int64``).  ``step`` holds the
+    integer communication-step index k of every sample (``time == t0 + step*h`` exactly).
+    ``meta`` holds h, ordering, t0, t_end, parameters, FMI versions, the number of steps taken
+    and ``stopped_by`` (``"path_done"``, ``"t_end"`` or ``"fmu_terminated"``).
+    """
+
+    arrays: dict[str, np.ndarray]
+    step: np.ndarray
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def time(self) -> np.ndarray:
+        return self.arrays["time"]
+
+    def __getitem__(self, key: str) -> np.ndarray:
+        try:
+            return self.arrays[key]
+        except KeyError:
+            raise KeyError(f"no recorded signal {key!r}; signals: {', '.join(self.arrays)}") from None
+
+    def __contains__(self, key: str) -> bool:
+        return key in self.arrays
+
+    def __len__(self) -> int:
+        return len(self.arrays["time"])
+
+    def keys(self):
+        return self.arrays.keys()
+
+    def to_dataframe(self):
+        """All recorded signals as a pandas DataFrame (one column per signal, ``time`` first)."""
+        import pandas as pd
+
+        return pd.DataFrame(self.arrays)
+
+
+def _check_interface(fmu: Fmu, role: str, inputs, outputs) -> None:
+    missing = [f"input {n!r}" for n in inputs if n not in fmu.input_names]
+    missing += [f"output {n!r}" for n in outputs if n not in fmu.output_names]
+    if missing:
+        raise ValueError(
+            f"{fmu.path} cannot be used as the {role}: it lacks {', '.join(missing)} "
+            f"(inputs: {', '.join(fmu.input_names) or 'none'}; "
+            f"outputs: {', '.join(fmu.output_names) or 'none'})"
+        )
+
+
+def _recordable(fmu: Fmu) -> tuple[str, ...]:
+    # String outputs (none in this project) cannot go into a numeric array.
+    return tuple(n for n in fmu.output_names if fmu.kind(n) != "str")
+
+
+_DTYPES = {"real": np.float64, "int": np.int64, "bool": np.bool_}
+
+
+def run_closed_loop(
+    controller_fmu: str | Path,
+    plant_fmu: str | Path,
+    h: float,
+    t_end: float,
+    ordering: str = "gauss-seidel",
+    controller_params: Mapping[str, object] | None = None,
+    plant_params: Mapping[str, object] | None = None,
+    stop_on_path_done: bool = True,
+    record_every: int = 1,
+    t0: float = 0.0,
+    progress: Callable[[float, float], None] | None = None,
+) -> CosimResult:
+    """Co-simulate controller and plant FMUs at communication step ``h`` (DESIGN.md section 5).
+
+    Initialisation (both FMUs in initialization mode, so the controller output at ``t0`` is
+    consistent with the plant's initial state): set the parameters, read the plant outputs at
+    ``t0``, set them as controller inputs, read the controller outputs, set the plant inputs
+    ``omega <- controller.omega``, ``v <- controller.v_cmd``, exit initialization on both.
+
+    Step k (``t_k = t0 + k*h``):
+
+    - Gauss-Seidel: read plant(t_k) -> set controller inputs -> read controller (feedthrough)
+      -> record -> set plant inputs -> doStep both from ``t_k``.
+    - Jacobi: read plant(t_k) and controller (from the inputs set at step k-1, i.e. the plant at
+      ``t_k-1``; at k = 0 the initial plant outputs) -> record -> controller inputs <- plant(t_k),
+      plant inputs <- the controller outputs just read -> doStep both.
+
+    The run stops at the first sample whose ``controller.path_done`` is true (if
+    ``stop_on_path_done``) or whose time reaches ``t_end``; that sample is recorded.  Every
+    ``record_every``-th step is recorded, plus the final one.  Metrics that count switches need
+    ``record_every=1`` (DESIGN.md section 6).
+
+    Parameters are set by name and type-checked (:meth:`Fmu.set_values`); the FMUs validate
+    their values and report violations (e.g. of eq. (13)) as an :class:`~cosim.fmus.FmuError`
+    carrying their log.  ``progress(t_k, t_end)`` is called about 100 times per run.  The FMUs
+    are always terminated and freed, also on error.
+    """
+    if ordering not in ORDERINGS:
+        raise ValueError(f"unknown ordering {ordering!r}; choose one of {', '.join(ORDERINGS)}")
+    h = float(h)
+    t0 = float(t0)
+    t_end = float(t_end)
+    if not (math.isfinite(h) and h > 0):
+        raise ValueError(f"communication step h must be a finite number > 0, got {h!r}")
+    if not (math.isfinite(t0) and math.isfinite(t_end)):
+        raise ValueError(f"t0 and t_end must be finite, got t0={t0!r}, t_end={t_end!r}")
+    if not t_end > t0:
+        raise ValueError(f"t_end must be greater than t0, got t0={t0!r}, t_end={t_end!r}")
+    if isinstance(record_every, bool) or int(record_every) != record_every or record_every < 1:
+        raise ValueError(f"record_every must be an integer >= 1, got {record_every!r}")
+    record_every = int(record_every)
+    controller_params = dict(controller_params or {})
+    plant_params = dict(plant_params or {})
+    n_end = max(1, math.ceil((t_end - t0) / h - _STEP_COUNT_EPS))
+
+    controller = plant = None
+    try:
+        controller = Fmu(controller_fmu, "controller")
+        plant = Fmu(plant_fmu, "plant")
+        _check_interface(controller, "controller", [d for _, d in PLANT_TO_CONTROLLER],
+                         [s for s, _ in CONTROLLER_TO_PLANT]
+                         + (["path_done"] if stop_on_path_done else []))
+        _check_interface(plant, "plant", [d for _, d in CONTROLLER_TO_PLANT],
+                         [s for s, _ in PLANT_TO_CONTROLLER])
+        return _run(controller, plant, h, t0, t_end, n_end, ordering, controller_params,
+                    plant_params, stop_on_path_done, record_every, progress)
+    finally:
+        # Close in reverse order of creation; a failure closing one must not leak the other.
+        try:
+            if plant is not None:
+                plant.close()
+        finally:
+            if controller is not None:
+                controller.close()
+
+
+def _run(controller: Fmu, plant: Fmu, h, t0, t_end, n_end, ordering, controller_params,
+         plant_params, stop_on_path_done, record_every, progress) -> CosimResult:
+    c_names = _recordable(controller)
+    p_names = _recordable(plant)
+    c_read = controller.reader(c_names)
+    p_read = plant.reader(p_names)
+    c_write = controller.writer([d for _, d in PLANT_TO_CONTROLLER])
+    p_write = plant.writer([d for _, d in CONTROLLER_TO_PLANT])
+    # Positions of the connected signals in the reader vectors.
+    p_src = np.array([p_names.index(s) for s, _ in PLANT_TO_CONTROLLER])
+    c_src = np.array([c_names.index(s) for s, _ in CONTROLLER_TO_PLANT])
+    i_done = c_names.index("path_done") if stop_on_path_done else -1
+    n_rows = n_end // record_every + 2  # every record_every-th step, plus the final sample
+    n_bytes = n_rows * (len(c_names) + len(p_names) + 1) * 8
+    if n_bytes > _MAX_RECORD_BYTES:
+        raise ValueError(
+            f"recording {n_rows} samples would need {n_bytes / 1e9:.1f} GB; "
+            f"raise record_every (now {record_every}) or h, or lower t_end"
+        )
+
+    # --- initialisation (DESIGN.md section 5) --------------------------------------------
+    controller.setup(t0)
+    plant.setup(t0)
+    controller.set_values(controller_params)
+    plant.set_values(plant_params)
+    c_write.write(p_read.read()[p_src])
+    p_write.write(c_read.read()[c_src])
+    plant.exit_init()
+    controller.exit_init()
+
+    # --- preallocated records --------------------------------------------------------------
+    steps = np.empty(n_rows, dtype=np.int64)
+    c_rec = np.empty((n_rows, len(c_names)))
+    p_rec = np.empty((n_rows, len(p_names)))
+    row = 0
+    progress_every = max(1, n_end // 100)
+    gauss_seidel = ordering == "gauss-seidel"
+    stopped_by = "t_end"
+    fmu_terminated = False
+    c_do_step = controller.do_step
+    p_do_step = plant.do_step
+
+    k = 0
+    while True:
+        t = t0 + k * h
+        p_out = p_read.read()                 # plant outputs at t_k (states: no feedthrough)
+        if gauss_seidel:
+            c_write.write(p_out[p_src])
+            c_out = c_read.read()             # controller outputs from plant(t_k)
+        else:
+            c_out = c_read.read()             # controller outputs from plant(t_k-1)
+        done = stop_on_path_done and c_out[i_done] != 0.0
+        last = done or k >= n_end or fmu_terminated
+        if last or k % record_every == 0:
+            steps[row] = k
+            c_rec[row] = c_out
+            p_rec[row] = p_out
+            row += 1
+        if last:
+            stopped_by = "path_done" if done else ("fmu_terminated" if fmu_terminated else "t_end")
+            break
+        if not gauss_seidel:
+            c_write.write(p_out[p_src])       # used by the controller at the next step
+        p_write.write(c_out[c_src])           # held by the plant over [t_k, t_k+1)
+        fmu_terminated = c_do_step(t, h) | p_do_step(t, h)
+        k += 1
+        if progress is not None and k % progress_every == 0:
+            progress(t0 + k * h, t_end)
+
+    if progress is not None:
+        progress(t0 + k * h, t_end)
+    controller.terminate()
+    plant.terminate()
+
+    steps = steps[:row]
+    arrays: dict[str, np.ndarray] = {"time": t0 + steps * h}
+    for prefix, fmu, names, rec in (("controller", controller, c_names, c_rec),
+                                    ("plant", plant, p_names, p_rec)):
+        for j, n in enumerate(names):
+            arrays[f"{prefix}.{n}"] = rec[:row, j].astype(_DTYPES[fmu.kind(n)])
+    meta = {
+        "h": h,
+        "t0": t0,
+        "t_end": t_end,
+        "ordering": ordering,
+        "record_every": record_every,
+        "steps": k,
+        "t_final": t0 + k * h,
+        "stopped_by": stopped_by,
+        "stop_on_path_done": stop_on_path_done,
+        "controller_params": dict(controller_params),
+        "plant_params": dict(plant_params),
+        "controller_fmu": str(controller.path),
+        "plant_fmu": str(plant.path),
+        "controller_fmi_version": controller.fmi_version,
+        "plant_fmi_version": plant.fmi_version,
+        "controller_log": [str(m) for m in controller.log],
+        "plant_log": [str(m) for m in plant.log],
+    }
+    return CosimResult(arrays=arrays, step=steps, meta=meta)

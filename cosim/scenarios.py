@@ -1,0 +1,161 @@
+"""The paper's Sec. 4 experiment as a co-simulation (DESIGN.md sections 3 and 5).
+
+Four initial Frenet errors (y_tilde0, theta_tilde0), placed at s = 0 of the paper path
+(left half-circle of radius 2, line, right half-circle; length 4*pi + 4), are tracked by the
+iSM controller FMU (eq. (8)-(9), boundary layer (15)-(16) when phi > 0) on the uncertain Dubins
+plant FMU (eq. (1)) with the paper's design R = v = 0.8, d1_bar = d2_bar = 0.1, p = 0.182,
+q = 0.59.  Each run ends when the projection reaches the path end (``path_done``).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Callable, Iterable, NamedTuple, Sequence
+
+import pandas as pd
+
+from ism_controller.design import DesignParameters
+from ism_controller.paths import named_path
+
+from .master import CosimResult, run_closed_loop
+from .metrics import summarize
+
+__all__ = [
+    "PAPER_INITIAL_ERRORS",
+    "MODELS",
+    "FmuNotFoundError",
+    "fmu_paths",
+    "initial_pose",
+    "controller_parameters",
+    "plant_parameters",
+    "default_t_end",
+    "run_scenario",
+    "run_paper_scenario",
+    "ScenarioRun",
+]
+
+# (y_tilde0 [m], theta_tilde0 [rad]) of the paper's Fig. 1 columns (a)-(d).
+PAPER_INITIAL_ERRORS = (
+    (-0.5, math.radians(30.0)),
+    (0.5, math.radians(-30.0)),
+    (0.5, math.radians(30.0)),
+    (-0.5, math.radians(-30.0)),
+)
+
+MODELS = ("IsmController", "DubinsPlant")
+
+
+class FmuNotFoundError(FileNotFoundError):
+    """The FMUs have not been built (yet)."""
+
+
+def fmu_paths(fmu_dir: str | Path = "build/fmu", fmi_version: int = 2) -> tuple[Path, Path]:
+    """(controller, plant) FMU paths in ``<fmu_dir>/fmi<version>/``, as build_fmu.py lays them out.
+
+    Raises :class:`FmuNotFoundError` naming the missing files and how to build them.
+    """
+    if int(fmi_version) not in (2, 3):
+        raise ValueError(f"fmi_version must be 2 or 3, got {fmi_version!r}")
+    d = Path(fmu_dir) / f"fmi{int(fmi_version)}"
+    paths = tuple(d / f"{m}.fmu" for m in MODELS)
+    missing = [str(p) for p in paths if not p.is_file()]
+    if missing:
+        raise FmuNotFoundError(
+            f"FMU(s) not found: {', '.join(missing)}. Build them with `python build_fmu.py` "
+            f"(or `python build_fmu.py --out {fmu_dir}`)."
+        )
+    return paths  # type: ignore[return-value]
+
+
+def initial_pose(y_tilde0: float, theta_tilde0: float, path_name: str = "paper",
+                 s: float = 0.0) -> tuple[float, float, float]:
+    """Plant pose (x0, y0, theta0) whose Frenet errors (eq. (4)) at arc length ``s`` are
+    (y_tilde0, theta_tilde0): position g(s) + sgn*y_tilde0*n(s), heading th_h(s) + sgn*theta_tilde0
+    (DESIGN.md section 3; the paper places its initial errors at s = 0)."""
+    return named_path(path_name).pose_from_error(s, y_tilde0, theta_tilde0)
+
+
+def controller_parameters(design: DesignParameters | None = None, phi: float = 0.0,
+                          path_name: str = "paper") -> dict:
+    """IsmController FMU parameters for a design (default: the paper's Sec. 4 values)."""
+    d = design or DesignParameters()
+    return {"R": d.R, "v": d.v, "q": d.q, "phi": float(phi), "p": d.p, "d1_bar": d.d1_bar,
+            "d2_bar": d.d2_bar, "y_R_d": d.y_R_d, "path": path_name}
+
+
+def plant_parameters(pose: Sequence[float], design: DesignParameters | None = None,
+                     disturbance: str = "random", seed: int = 0, v_max: float | None = None) -> dict:
+    """DubinsPlant FMU parameters: initial pose, the design's R and disturbance bounds, v_max = v."""
+    d = design or DesignParameters()
+    x0, y0, th0 = pose
+    return {"x0": float(x0), "y0": float(y0), "theta0": float(th0), "R": d.R,
+            "v_max": float(d.v if v_max is None else v_max), "d1_bar": d.d1_bar,
+            "d2_bar": d.d2_bar, "disturbance": disturbance, "seed": int(seed)}
+
+
+def default_t_end(path_name: str = "paper", design: DesignParameters | None = None) -> float:
+    """A safety stop: three times the path's travel time at the nominal speed v (the run
+    normally ends earlier, at path_done)."""
+    d = design or DesignParameters()
+    return 3.0 * named_path(path_name).length / d.v
+
+
+def run_scenario(controller_fmu, plant_fmu, y_tilde0: float, theta_tilde0: float, *,
+                 h: float = 1e-3, phi: float = 0.0, disturbance: str = "random", seed: int = 0,
+                 ordering: str = "gauss-seidel", design: DesignParameters | None = None,
+                 path_name: str = "paper", t_end: float | None = None,
+                 record_every: int = 1, stop_on_path_done: bool = True) -> CosimResult:
+    """One closed loop from the initial error (y_tilde0, theta_tilde0) at s = 0."""
+    pose = initial_pose(y_tilde0, theta_tilde0, path_name)
+    result = run_closed_loop(
+        controller_fmu, plant_fmu, h=h,
+        t_end=default_t_end(path_name, design) if t_end is None else t_end,
+        ordering=ordering,
+        controller_params=controller_parameters(design, phi, path_name),
+        plant_params=plant_parameters(pose, design, disturbance, seed),
+        stop_on_path_done=stop_on_path_done, record_every=record_every,
+    )
+    result.meta.update(y_tilde0=float(y_tilde0), theta_tilde0=float(theta_tilde0),
+                       path_name=path_name, phi=float(phi), disturbance=disturbance,
+                       seed=int(seed))
+    return result
+
+
+class ScenarioRun(NamedTuple):
+    """Results of the four runs (in PAPER_INITIAL_ERRORS order) and their metrics table."""
+
+    results: list
+    summary: pd.DataFrame
+
+
+def run_paper_scenario(fmu_dir: str | Path = "build/fmu", fmi_version: int = 2, h: float = 1e-3,
+                       disturbance: str = "random", seed: int = 0,
+                       ordering: str = "gauss-seidel", phi: float = 0.0,
+                       design: DesignParameters | None = None,
+                       initial_errors: Iterable[tuple[float, float]] = PAPER_INITIAL_ERRORS,
+                       t_end: float | None = None,
+                       progress: Callable[[int, int, CosimResult], None] | None = None
+                       ) -> ScenarioRun:
+    """Run the paper's Sec. 4 experiment: one closed loop per initial error.
+
+    Returns ``(results, summary)``; ``summary`` has one row per initial error with the
+    DESIGN.md section 6 metrics (:func:`cosim.metrics.summarize`).  ``progress(i, n, result)``
+    is called after run i (1-based) of n.
+    """
+    controller_fmu, plant_fmu = fmu_paths(fmu_dir, fmi_version)
+    errors = list(initial_errors)
+    results, rows = [], []
+    for i, (y0, th0) in enumerate(errors, start=1):
+        res = run_scenario(controller_fmu, plant_fmu, y0, th0, h=h, phi=phi,
+                           disturbance=disturbance, seed=seed, ordering=ordering, design=design,
+                           t_end=t_end)
+        results.append(res)
+        rows.append({"y_tilde0": y0, "theta_tilde0_deg": math.degrees(th0), **summarize(res),
+                     "stopped_by": res.meta["stopped_by"]})
+        if progress is not None:
+            progress(i, len(errors), res)
+    summary = pd.DataFrame(rows)
+    summary.attrs.update(fmi_version=int(fmi_version), h=h, disturbance=disturbance, seed=seed,
+                         ordering=ordering, phi=phi)
+    return ScenarioRun(results, summary)

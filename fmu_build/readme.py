@@ -1,0 +1,60 @@
+"""The README's variable tables, generated from the variable tables so they cannot drift.
+
+``python build_fmu.py --readme`` rewrites the part of README.md between the markers below;
+a test fails when the README and the tables disagree.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+from .variables import Model
+
+BEGIN = "<!-- BEGIN GENERATED VARIABLE TABLES (python build_fmu.py --readme) -->"
+END = "<!-- END GENERATED VARIABLE TABLES -->"
+
+
+def _range(v) -> str:
+    if v.min is None and v.max is None:
+        return ""
+    lo = "" if v.min is None else f"{v.min:g} <= "
+    hi = "" if v.max is None else f" <= {v.max:g}"
+    return f"{lo}{v.name}{hi}"
+
+
+def _start(v) -> str:
+    if v.start is None:
+        return ""
+    if v.type == "String":
+        return f'"{v.start}"'
+    return f"{v.start:g}" if v.type == "Real" else str(v.start)
+
+
+def model_table(model: Model) -> str:
+    lines = [f"#### {model.name}", "", model.description, "",
+             "| name | causality | type | start | unit | range | description |",
+             "|---|---|---|---|---|---|---|"]
+    for v in model.variables:
+        lines.append(f"| `{v.name}` | {v.causality} | {v.type} | {_start(v)} | {v.unit or ''} | "
+                     f"{_range(v)} | {v.description.replace('|', '/')} |")
+    return "\n".join(lines)
+
+
+def tables(models: list[Model]) -> str:
+    return "\n\n".join(model_table(m) for m in models)
+
+
+def updated_readme(text: str, models: list[Model]) -> str:
+    if BEGIN not in text or END not in text:
+        raise ValueError(f"README.md lacks the markers {BEGIN!r} ... {END!r}")
+    head, rest = text.split(BEGIN, 1)
+    _, tail = rest.split(END, 1)
+    return f"{head}{BEGIN}\n{tables(models)}\n{END}{tail}"
+
+
+def write_readme(path: Path, models: list[Model]) -> bool:
+    """Rewrite the generated part of ``path``; returns True if it changed."""
+    old = path.read_text()
+    new = updated_readme(old, models)
+    if new != old:
+        path.write_text(new)
+    return new != old
