@@ -151,7 +151,8 @@ def run_paper_scenario(fmu_dir: str | Path = "build/fmu", fmi_version: int = 2, 
                            disturbance=disturbance, seed=seed, ordering=ordering, design=design,
                            t_end=t_end)
         results.append(res)
-        rows.append({"y_tilde0": y0, "theta_tilde0_deg": math.degrees(th0), **summarize(res),
+        rows.append({"y_tilde0": y0, "theta_tilde0_deg": round(math.degrees(th0), 9),  # 30, not 29.999...
+                     **summarize(res),
                      "stopped_by": res.meta["stopped_by"]})
         if progress is not None:
             progress(i, len(errors), res)

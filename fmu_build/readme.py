@@ -35,7 +35,7 @@ def model_table(model: Model) -> str:
              "|---|---|---|---|---|---|---|"]
     for v in model.variables:
         lines.append(f"| `{v.name}` | {v.causality} | {v.type} | {_start(v)} | {v.unit or ''} | "
-                     f"{_range(v)} | {v.description.replace('|', '/')} |")
+                     f"{_range(v)} | {v.description.replace('|', chr(92) + '|')} |")
     return "\n".join(lines)
 
 
