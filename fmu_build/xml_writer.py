@@ -63,6 +63,13 @@ def _type_attrs(v: Variable, with_start: bool) -> str:
     return " ".join(attrs)
 
 
+def _dependencies(model: Model, v: Variable) -> str:
+    """Output dependency attributes; FMI 2 indices equal value references here (see below)."""
+    deps = " ".join(str(model.by_name(d).value_reference) for d in v.depends)
+    kinds = " ".join("dependent" for _ in v.depends)
+    return f'dependencies="{deps}" dependenciesKind="{kinds}"'
+
+
 def model_description_fmi2(model: Model, source_files: list[str]) -> str:
     lines = _header(model, "2.0", "guid")
     lines += [f'  <CoSimulation modelIdentifier={quoteattr(model.name)} '
@@ -91,10 +98,7 @@ def model_description_fmi2(model: Model, source_files: list[str]) -> str:
     lines.append("  <ModelStructure>")
     lines.append("    <Outputs>")
     for v in outputs:
-        deps = " ".join(str(model.by_name(d).value_reference) for d in v.depends)
-        kinds = " ".join("dependent" for _ in v.depends)
-        lines.append(f'      <Unknown index="{v.value_reference}" dependencies="{deps}" '
-                     f'dependenciesKind="{kinds}"/>')
+        lines.append(f'      <Unknown index="{v.value_reference}" {_dependencies(model, v)}/>')
     lines.append("    </Outputs>")
     lines.append("    <InitialUnknowns>")
     lines += [f'      <Unknown index="{v.value_reference}"/>' for v in outputs]
@@ -127,10 +131,7 @@ def model_description_fmi3(model: Model) -> str:
     outputs = [v for v in model.variables if v.causality == "output"]
     lines.append("  <ModelStructure>")
     for v in outputs:
-        deps = " ".join(str(model.by_name(d).value_reference) for d in v.depends)
-        kinds = " ".join("dependent" for _ in v.depends)
-        lines.append(f'    <Output valueReference="{v.value_reference}" dependencies="{deps}" '
-                     f'dependenciesKind="{kinds}"/>')
+        lines.append(f'    <Output valueReference="{v.value_reference}" {_dependencies(model, v)}/>')
     lines += [f'    <InitialUnknown valueReference="{v.value_reference}"/>' for v in outputs]
     lines.append("  </ModelStructure>")
     lines.append("</fmiModelDescription>")
