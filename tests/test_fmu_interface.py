@@ -110,7 +110,7 @@ def test_non_finite_and_out_of_range_values_are_rejected_not_clamped(fmu_dir, mo
         assert "R = -1 is below its minimum" in _messages(fmu)
         assert _get_real(fmu, "R") == 0.8
         with pytest.raises(FmuError, match="longer than 255 characters"):
-            fmu.set(**{"path" if model == "IsmController" else "disturbance": "x" * 300})
+            fmu.set(**{"disturbance" if model == "DubinsPlant" else "path": "x" * 300})
         with pytest.raises(FMICallException):
             fmu._slave.doStep(0.0, -1e-3)
 

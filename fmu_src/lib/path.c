@@ -115,3 +115,12 @@ void path_project(const Path *path, double x, double y, double theta, Projection
         out->sgn * ((y - out->y_hat) * cos(out->theta_hat) - (x - out->x_hat) * sin(out->theta_hat));
     out->theta_tilde = out->sgn * wrap_angle(theta - out->theta_hat);
 }
+
+void path_point(const Path *path, double s, double *x, double *y, double *theta, double *kappa) {
+    s = clamp(s, 0.0, path->length);
+    int i = path->n_segments - 1;
+    while (i > 0 && s < path->segments[i].s0) i--;
+    const PathSegment *seg = &path->segments[i];
+    point_at(seg, clamp(s - seg->s0, 0.0, seg->length), x, y, theta);
+    *kappa = seg->kappa;
+}

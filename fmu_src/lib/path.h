@@ -45,4 +45,10 @@ double path_min_radius(const Path *path);
 
 void path_project(const Path *path, double x, double y, double theta, Projection *out);
 
+/* Point (x, y), heading theta and signed curvature kappa at arc length s, with s clamped to
+ * [0, length]; at a joint the later segment owns s, so kappa is right-continuous (as
+ * ism_controller.paths.Path.evaluate). Used by the trajectory-tracking baselines, whose
+ * reference point moves along the path. */
+void path_point(const Path *path, double s, double *x, double *y, double *theta, double *kappa);
+
 #endif

@@ -1,7 +1,6 @@
 /* iSM path-tracking control law: sigma of eq. (9), omega of eq. (8) or, with a boundary
- * layer phi > 0, eq. (15-16). */
-#include <math.h>
-
+ * layer phi > 0, eq. (15-16); the law itself is lib/ism_law.c, shared with
+ * BalluchiController. This model adds the design checks of Theorems 1-2 and in_S. */
 #include "fmu_core.h"
 
 Status model_setup(ModelInstance *inst) {
@@ -21,22 +20,19 @@ Status model_setup(ModelInstance *inst) {
     return ST_OK;
 }
 
-static double sign(double x) { return (x > 0.0) - (x < 0.0); }
-
 Status model_calculate_values(ModelInstance *inst) {
     ModelData *d = &inst->data;
     ModelState *st = &inst->state;
-    Projection pr;
-    path_project(&st->path, d->x, d->y, d->theta, &pr);
-    d->y_tilde = pr.y_tilde;
-    d->theta_tilde = pr.theta_tilde;
-    d->s = pr.s;
-    d->sigma = -pr.y_tilde * (1.0 - d->q) / d->R - sign(pr.theta_tilde) * (1.0 - cos(pr.theta_tilde));
-    double u = d->phi > 0.0 ? fmax(-1.0, fmin(1.0, d->sigma / d->phi)) : sign(d->sigma);
-    d->omega = pr.sgn * u * d->v / d->R;
+    IsmLaw law;
+    ism_law(&st->path, d->x, d->y, d->theta, d->R, d->v, d->q, d->phi, &law);
+    d->y_tilde = law.pr.y_tilde;
+    d->theta_tilde = law.pr.theta_tilde;
+    d->s = law.pr.s;
+    d->sigma = law.sigma;
+    d->omega = law.omega;
     d->v_cmd = d->v;
-    d->in_S = ism_in_S(&st->design, pr.y_tilde, pr.theta_tilde);
-    d->path_done = pr.s >= st->path.length;
+    d->in_S = ism_in_S(&st->design, law.pr.y_tilde, law.pr.theta_tilde);
+    d->path_done = law.pr.s >= st->path.length;
     return ST_OK;
 }
 

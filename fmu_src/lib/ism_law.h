@@ -1,0 +1,19 @@
+/* The sliding-mode path-tracking law shared by IsmController and BalluchiController:
+ * sigma of eq. (9) and omega of eq. (8) or, with a boundary layer phi > 0, eq. (15-16).
+ * Balluchi et al. (1996) is the same law with q = 0 (paper, after eq. 9), so both FMUs run
+ * this one function and differ only in their parameters and design checks. */
+#ifndef ISM_LAW_H
+#define ISM_LAW_H
+
+#include "path.h"
+
+typedef struct {
+    Projection pr; /* nearest path point and the Frenet errors y_tilde, theta_tilde (eq. 4) */
+    double sigma;  /* eq. (9) */
+    double omega;  /* eq. (8) for phi == 0, eq. (15-16) for phi > 0 */
+} IsmLaw;
+
+void ism_law(const Path *path, double x, double y, double theta, double R, double v, double q,
+             double phi, IsmLaw *out);
+
+#endif

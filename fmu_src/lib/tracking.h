@@ -1,0 +1,35 @@
+/* Trajectory tracking of a reference point that moves along a path (the FOSM and SOSM
+ * baselines, DESIGN.md section 4, after Mera, Rios and Martinez 2020): the reference pose and
+ * turn rate at arc length s_ref, the tracking errors e1, e2, e3 in the vehicle frame, and the
+ * sliding variables s1 = e1, s2 = e3 - asin(f(e2)). */
+#ifndef TRACKING_H
+#define TRACKING_H
+
+#include "path.h"
+
+typedef struct {
+    double x, y, theta; /* reference pose x_d, y_d, theta_d */
+    double kappa;       /* path curvature 1/Rhat at s_ref (0 beyond the path end) */
+    double omega;       /* reference turn rate w_d = v_d kappa = v_d / Rhat(s_ref) */
+} TrackingReference;
+
+typedef struct {
+    double e1, e2, e3; /* longitudinal, lateral and heading errors of the reference seen from the vehicle */
+    double s1, s2;     /* sliding variables */
+} TrackingErrors;
+
+/* The reference point at arc length s_ref >= 0 moving at speed vd. Beyond the path end it
+ * runs on along the end tangent (kappa = 0), so that a vehicle lagging behind it still reaches
+ * the path end, where the run stops (path_done). */
+void tracking_reference(const Path *path, double s_ref, double vd, TrackingReference *ref);
+
+/* f(e2) = -min(delta1/|e2|, delta2) e2, written as the equal -clamp(delta2 e2, -delta1, delta1)
+ * (no division; f(0) = 0). |f| <= delta1 < 1 keeps asin defined. */
+double tracking_f(double e2, double delta1, double delta2);
+
+/* e1 = cos(th)(xd-x) + sin(th)(yd-y), e2 = -sin(th)(xd-x) + cos(th)(yd-y), e3 = wrap(thd - th),
+ * s1 = e1, s2 = e3 - asin(f(e2)). */
+void tracking_errors(const TrackingReference *ref, double x, double y, double theta,
+                     double delta1, double delta2, TrackingErrors *e);
+
+#endif

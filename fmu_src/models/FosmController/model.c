@@ -1,0 +1,54 @@
+/* FOSM trajectory tracking (DESIGN.md sec. 4, after Mera, Rios and Martinez 2020):
+ * v = vd cos e3 + rho1 sign(s1), omega = wd + rho2 sign(s2), with the reference point at
+ * s_ref = vd (t - t_start) and wd = vd kappa(s_ref). */
+#include <math.h>
+
+#include "fmu_core.h"
+
+Status model_setup(ModelInstance *inst) {
+    ModelData *d = &inst->data;
+    if (!path_from_name(d->path, &inst->state.path)) {
+        log_error(inst, "Unknown path '%s'; known paths: %s.", d->path, path_known_names());
+        return ST_ERROR;
+    }
+    return ST_OK;
+}
+
+static double sign(double x) { return (x > 0.0) - (x < 0.0); }
+
+Status model_calculate_values(ModelInstance *inst) {
+    ModelData *d = &inst->data;
+    const Path *path = &inst->state.path;
+    d->s_ref = d->vd * (inst->time - inst->start_time);
+    TrackingReference ref;
+    TrackingErrors e;
+    tracking_reference(path, d->s_ref, d->vd, &ref);
+    tracking_errors(&ref, d->x, d->y, d->theta, d->delta1, d->delta2, &e);
+    d->e1 = e.e1;
+    d->e2 = e.e2;
+    d->e3 = e.e3;
+    d->s1 = e.s1;
+    d->s2 = e.s2;
+    d->v_law = d->vd * cos(e.e3) + d->rho1 * sign(e.s1);
+    d->omega_law = ref.omega + d->rho2 * sign(e.s2);
+    /* The vehicle's limits (eq. 2), exactly as DubinsPlant applies them, so that the command
+     * reported here is the one the vehicle executes. */
+    d->v_cmd = fmax(0.0, fmin(d->v_law, d->v_max));
+    double omega_max = d->v_cmd / d->R;
+    d->omega = fmax(-omega_max, fmin(d->omega_law, omega_max));
+    Projection pr;
+    path_project(path, d->x, d->y, d->theta, &pr);
+    d->y_tilde = pr.y_tilde;
+    d->theta_tilde = pr.theta_tilde;
+    d->s = pr.s;
+    d->path_done = pr.s >= path->length;
+    return ST_OK;
+}
+
+Status model_do_step(ModelInstance *inst, double t, double h) {
+    /* No state: the reference point follows the FMU time, which the core advances. */
+    (void)inst;
+    (void)t;
+    (void)h;
+    return ST_OK;
+}

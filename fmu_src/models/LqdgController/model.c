@@ -1,0 +1,43 @@
+/* LQDG path following (a substitute for Jha et al. 2019, DESIGN.md sec. 4): the saddle-point
+ * feedback of the LQ game on the linearised transverse model, u = -(k_y e_y + k_psi e_psi),
+ * plus curvature feed-forward v kappa(s_hat). The gains come from ism_controller/lqdg.py. */
+#include <math.h>
+
+#include "fmu_core.h"
+
+Status model_setup(ModelInstance *inst) {
+    ModelData *d = &inst->data;
+    if (!path_from_name(d->path, &inst->state.path)) {
+        log_error(inst, "Unknown path '%s'; known paths: %s.", d->path, path_known_names());
+        return ST_ERROR;
+    }
+    return ST_OK;
+}
+
+Status model_calculate_values(ModelInstance *inst) {
+    ModelData *d = &inst->data;
+    const Path *path = &inst->state.path;
+    Projection pr;
+    path_project(path, d->x, d->y, d->theta, &pr);
+    d->y_tilde = pr.y_tilde;
+    d->theta_tilde = pr.theta_tilde;
+    d->s = pr.s;
+    /* The game lives in unsigned errors (e_y left-positive); eq. (4) signs them with sgn. */
+    double e_y = pr.sgn * pr.y_tilde, e_psi = pr.sgn * pr.theta_tilde;
+    d->u = -(d->k_y * e_y + d->k_psi * e_psi);
+    d->omega_ff = d->v * pr.kappa;
+    /* The curvature limit (eq. 2), exactly as DubinsPlant applies it at v_applied = v. */
+    double omega_max = d->v / d->R;
+    d->omega = fmax(-omega_max, fmin(d->omega_ff + d->u, omega_max));
+    d->v_cmd = d->v;
+    d->path_done = pr.s >= path->length;
+    return ST_OK;
+}
+
+Status model_do_step(ModelInstance *inst, double t, double h) {
+    /* Memoryless: the outputs follow the inputs, which the importer holds over the step. */
+    (void)inst;
+    (void)t;
+    (void)h;
+    return ST_OK;
+}

@@ -1,0 +1,13 @@
+#ifndef MODEL_H
+#define MODEL_H
+
+#include "path.h"
+#include "tracking.h"
+
+/* The path, built from the `path` parameter at set-up; the super-twisting integrals z_v, z_w
+ * are outputs (ModelData) and advance in model_do_step. */
+typedef struct {
+    Path path;
+} ModelState;
+
+#endif
