@@ -5,6 +5,9 @@ One role per module:
 - :mod:`cosim.fmus`      -- load and talk to one FMU through fmpy (:class:`Fmu`)
 - :mod:`cosim.master`    -- the fixed-step master algorithm (:func:`run_closed_loop`)
 - :mod:`cosim.metrics`   -- chattering and convergence metrics (DESIGN.md section 6)
+- :mod:`cosim.chattering` -- the chattering verdict on one result (what sets the switching)
+- :mod:`cosim.reference` -- monolithic continuous-time reference of the loop (python-control)
+- :mod:`cosim.studies`   -- step-size / boundary-layer studies, local pool or Dask
 - :mod:`cosim.scenarios` -- the paper's Sec. 4 experiment (four initial errors)
 - :mod:`cosim.plotting`  -- the paper's Fig. 1
 - :mod:`cosim.cli`       -- the ``ism-cosim`` command line

@@ -1,0 +1,18 @@
+"""Studies: sweeps of co-simulations, run locally or on a Dask cluster (DESIGN.md sec. 1, 6).
+
+One role per module:
+
+- :mod:`cosim.studies.runs`        -- one run: parameters, deterministic id, the worker function
+- :mod:`cosim.studies.store`       -- the resumable results table (one row per run)
+- :mod:`cosim.studies.executor`    -- local process pool or Dask cluster, progress with ETA
+- :mod:`cosim.studies.analysis`    -- exponents, worst cases, user bounds, chattering onset
+- :mod:`cosim.studies.report`      -- figures and the Markdown report
+- :mod:`cosim.studies.step_size`   -- ``ism-cosim study step-size``
+- :mod:`cosim.studies.cosim_error` -- ``ism-cosim study cosim-error`` (error vs the reference)
+"""
+
+from .runs import COLUMNS, RunSpec, execute_run, fmu_info, log_spaced, step_size_grid
+from .store import ResultsStore, read_results
+
+__all__ = ["COLUMNS", "RunSpec", "execute_run", "fmu_info", "log_spaced", "step_size_grid",
+           "ResultsStore", "read_results"]

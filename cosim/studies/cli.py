@@ -1,0 +1,236 @@
+"""``ism-cosim study ...``: the command-line side of the studies (registered by cosim.cli).
+
+    ism-cosim study step-size [--h-min 5e-4 --h-max 0.2 --n-h 10 --phi 0,1e-4,1e-3,1e-2 ...]
+    ism-cosim study cosim-error [--h 1e-3,2e-3,4e-3,8e-3,1.6e-2 --phi 0.01 ...]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import shlex
+from pathlib import Path
+
+__all__ = ["add_study_parser", "command"]
+
+
+def _floats(text: str) -> list[float]:
+    try:
+        values = [float(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a comma-separated list of numbers: {text!r}") from None
+    if not values:
+        raise argparse.ArgumentTypeError("empty list")
+    return values
+
+
+def _words(text: str) -> list[str]:
+    return [w.strip() for w in text.split(",") if w.strip()]
+
+
+def _ints(text: str) -> list[int]:
+    try:
+        return [int(x) for x in _words(text)]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a comma-separated list of integers: {text!r}") from None
+
+
+def _positive_int(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {n}")
+    return n
+
+
+def _fmu_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--fmu-dir", default="build/fmu",
+                   help="root of the built FMUs, <dir>/fmi<version>/<Model>.fmu (default: %(default)s)")
+    p.add_argument("--fmi-version", type=int, choices=(2, 3), default=2,
+                   help="FMI version of the FMUs (default: %(default)s)")
+    p.add_argument("--controller-fmu", default="IsmController",
+                   help="controller: a model name in --fmu-dir or a path to an .fmu "
+                        "(default: %(default)s)")
+    p.add_argument("--plant-fmu", default="DubinsPlant",
+                   help="plant: a model name in --fmu-dir or a path to an .fmu (default: %(default)s)")
+    p.add_argument("--path", default="paper", help="reference path (default: %(default)s)")
+
+
+def add_study_parser(sub) -> None:
+    """Add ``study`` with its subcommands to the ``ism-cosim`` subparsers."""
+    from ..master import ORDERINGS
+    from .runs import PROFILES
+
+    study = sub.add_parser("study", help="step-size / boundary-layer studies")
+    ssub = study.add_subparsers(dest="study", required=True, metavar="{step-size,cosim-error}")
+
+    p = ssub.add_parser(
+        "step-size", help="sweep h and phi; exponents, user bounds, chattering onset",
+        description="Sweep log-spaced communication steps h and boundary layers phi over initial "
+                    "errors, disturbance profiles and orderings. Writes results.csv (one row per "
+                    "run; an interrupted study resumes), metrics_vs_h.png, onset.png and report.md.")
+    _fmu_options(p)
+    p.add_argument("--h-min", type=float, default=5e-4, help="smallest h [s] (default: %(default)s)")
+    p.add_argument("--h-max", type=float, default=0.2, help="largest h [s] (default: %(default)s)")
+    p.add_argument("--n-h", type=_positive_int, default=10,
+                   help="number of log-spaced h values (default: %(default)s)")
+    p.add_argument("--h", dest="h_list", type=_floats, default=None,
+                   help="explicit comma-separated h values [s] (instead of --h-min/--h-max/--n-h)")
+    p.add_argument("--phi", type=_floats, default=[0.0, 1e-4, 1e-3, 1e-2],
+                   help="comma-separated boundary layers; 0 = sign law (default: 0,1e-4,1e-3,1e-2)")
+    p.add_argument("--initial-errors", default="paper",
+                   help="'paper' (the paper's four) or 1-based indices of them, e.g. 1,3 "
+                        "(default: %(default)s)")
+    p.add_argument("--initial-error", nargs=2, type=float, action="append", default=None,
+                   metavar=("Y_TILDE0", "THETA_TILDE0_DEG"),
+                   help="an initial error of your own (m, deg); repeatable; replaces the paper's "
+                        "unless --initial-errors gives indices or 'all'")
+    p.add_argument("--disturbances", type=_words, default=["random"],
+                   help=f"comma-separated profiles from {', '.join(PROFILES)}; 'constant' is the "
+                        "worst constant case d1 = +d1_bar, d2 = -d2_bar (default: random)")
+    p.add_argument("--seeds", type=_ints, default=[0],
+                   help="comma-separated seeds of the random/telegraph profiles (default: 0)")
+    p.add_argument("--orderings", type=_words, default=list(ORDERINGS),
+                   help="comma-separated master orderings (default: gauss-seidel,jacobi)")
+    p.add_argument("--t-end", type=float, default=None,
+                   help="safety stop [s] (default: 3x the path travel time; runs end at the path end)")
+    p.add_argument("--max-y-tilde", type=float, default=None, help="bound on the y_tilde bound [m]")
+    p.add_argument("--max-theta-tilde-deg", type=float, default=None,
+                   help="bound on the theta_tilde bound [deg]")
+    p.add_argument("--max-switching-rate", type=float, default=None,
+                   help="bound on the switching rate [sign changes of omega per s]")
+    p.add_argument("--workers", type=_positive_int, default=None,
+                   help="local worker processes (default: the available cores)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="send the runs to an existing Dask cluster, e.g. tcp://10.0.0.5:8786")
+    p.add_argument("--max-runs", type=_positive_int, default=None,
+                   help="stop after this many new runs (rerun the command to continue)")
+    p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.add_argument("--out", default="results/step-size", help="output directory (default: %(default)s)")
+
+    p = ssub.add_parser(
+        "cosim-error", help="co-simulation error vs a monolithic continuous-time reference",
+        description="Compare the FMU co-simulation of the boundary-layer loop with a python-control "
+                    "nonlinear reference of the whole loop (DOP853, rtol 1e-10) and fit the order "
+                    "of the error in h.")
+    _fmu_options(p)
+    p.add_argument("--h", dest="h_list", type=_floats, default=[1e-3, 2e-3, 4e-3, 8e-3, 1.6e-2],
+                   help="comma-separated h values [s] (default: 1e-3,2e-3,4e-3,8e-3,1.6e-2)")
+    p.add_argument("--phi", type=float, default=0.01, help="boundary layer (> 0) (default: %(default)s)")
+    p.add_argument("--orderings", type=_words, default=list(ORDERINGS),
+                   help="comma-separated master orderings (default: gauss-seidel,jacobi)")
+    p.add_argument("--y-tilde0", type=float, default=-0.5, help="initial lateral error [m]")
+    p.add_argument("--theta-tilde0-deg", type=float, default=30.0, help="initial heading error [deg]")
+    p.add_argument("--disturbance", default="random", help="disturbance profile (default: %(default)s)")
+    p.add_argument("--seed", type=int, default=0, help="disturbance seed (default: %(default)s)")
+    p.add_argument("--t-end", type=float, default=15.0,
+                   help="compared interval [0, t_end] [s] (default: %(default)s)")
+    p.add_argument("--out", default="results/cosim-error", help="output directory (default: %(default)s)")
+
+
+def _resolve_fmu(spec: str, fmu_dir: str, fmi_version: int) -> Path:
+    from ..scenarios import FmuNotFoundError
+
+    p = Path(spec)
+    if p.suffix == ".fmu" or p.is_file():
+        if not p.is_file():
+            raise FmuNotFoundError(f"FMU not found: {p}")
+        return p
+    p = Path(fmu_dir) / f"fmi{fmi_version}" / f"{spec}.fmu"
+    if not p.is_file():
+        raise FmuNotFoundError(
+            f"FMU not found: {p}. Build it with `python build_fmu.py` (or give a path to an .fmu).")
+    return p
+
+
+def _initial_errors(args) -> list[tuple[float, float]]:
+    from ..scenarios import PAPER_INITIAL_ERRORS
+
+    paper = [(y, round(math.degrees(th), 9)) for y, th in PAPER_INITIAL_ERRORS]
+    chosen: list[tuple[float, float]] = []
+    if args.initial_error is None or args.initial_errors != "paper":
+        if args.initial_errors.strip().lower() in ("paper", "all"):
+            chosen = list(paper)
+        else:
+            try:
+                idx = [int(i) for i in _words(args.initial_errors)]
+            except ValueError:
+                raise ValueError(f"--initial-errors must be 'paper' or indices 1..4, "
+                                 f"got {args.initial_errors!r}") from None
+            bad = [i for i in idx if not 1 <= i <= len(paper)]
+            if bad:
+                raise ValueError(f"--initial-errors indices must be in 1..{len(paper)}, got {bad}")
+            chosen = [paper[i - 1] for i in idx]
+    chosen += [tuple(e) for e in (args.initial_error or [])]
+    return chosen
+
+
+def _cmd_step_size(args) -> int:
+    from .analysis import Bounds
+    from .runs import log_spaced
+    from .step_size import run_step_size_study
+
+    controller = _resolve_fmu(args.controller_fmu, args.fmu_dir, args.fmi_version)
+    plant = _resolve_fmu(args.plant_fmu, args.fmu_dir, args.fmi_version)
+    hs = sorted(set(args.h_list)) if args.h_list else log_spaced(args.h_min, args.h_max, args.n_h)
+    errors = _initial_errors(args)
+    print(f"step-size study: {controller.name} + {plant.name} (FMI {args.fmi_version}), "
+          f"h = {', '.join(f'{h:g}' for h in hs)} s, phi = {', '.join(f'{p:g}' for p in args.phi)}, "
+          f"{len(errors)} initial error(s), disturbances {', '.join(args.disturbances)}, "
+          f"orderings {', '.join(args.orderings)}", flush=True)
+    study = run_step_size_study(
+        controller, plant, h_values=hs, phis=args.phi, initial_errors=errors,
+        disturbances=args.disturbances, orderings=args.orderings, seeds=args.seeds,
+        path=args.path, t_end=args.t_end, out=args.out,
+        bounds=Bounds(args.max_y_tilde, args.max_theta_tilde_deg, args.max_switching_rate),
+        workers=args.workers, scheduler=args.scheduler, max_runs=args.max_runs,
+        plots=not args.no_plots, progress=lambda s: print(s, flush=True),
+        command="ism-cosim " + shlex.join(getattr(args, "argv", None) or ["study", "step-size"]))
+    run = study.run
+    print(f"{run.ran} run(s) in {run.elapsed:.1f} s ({run.skipped} already done, "
+          f"{run.failed} failed); {len(study.rows)} of {run.total} rows in {args.out}/results.csv")
+    e = study.curve_exponents
+    if not e.empty:
+        print("fitted exponents (worst case over the cases; metric ~ h^a):")
+        for _, r in e.iterrows():
+            print(f"  {r['controller']} phi={r['phi']:g} {r['ordering']}: y bound "
+                  f"{r['y_tilde_bound_exponent']:.2f}, theta bound {r['theta_tilde_bound_exponent']:.2f}, "
+                  f"switching rate {r['switching_rate_exponent']:.2f} (h {r['h_min']:g}..{r['h_max']:g} s)")
+    for _, r in study.onset.iterrows():
+        lo, hi = r["predicted_min"], r["predicted_max"]
+        predicted = f"{lo:.3g} s" if math.isclose(lo, hi, rel_tol=1e-9) else f"{lo:.3g} .. {hi:.3g} s"
+        print(f"  onset phi={r['phi']:g} {r['ordering']} {r['disturbance']}: measured in "
+              f"({r['h_inside']:.3g}, {r['h_outside']:.3g}] s, predicted {predicted}")
+    print("wrote " + ", ".join(str(f) for f in study.files))
+    return 0
+
+
+def _cmd_cosim_error(args) -> int:
+    from .cosim_error import orders, plot_cosim_error, run_cosim_error_study
+
+    controller = _resolve_fmu(args.controller_fmu, args.fmu_dir, args.fmi_version)
+    plant = _resolve_fmu(args.plant_fmu, args.fmu_dir, args.fmi_version)
+    print(f"co-simulation error vs the continuous-time reference: phi = {args.phi:g}, "
+          f"{args.disturbance} disturbance, t in [0, {args.t_end:g}] s", flush=True)
+    errors = run_cosim_error_study(
+        controller, plant, h_values=args.h_list, phi=args.phi, orderings=args.orderings,
+        y_tilde0=args.y_tilde0, theta_tilde0_deg=args.theta_tilde0_deg,
+        disturbance=args.disturbance, seed=args.seed, path=args.path, t_end=args.t_end,
+        progress=lambda s: print(s, flush=True))
+    fitted = orders(errors)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    errors.to_csv(out / "cosim_error.csv", index=False)
+    fitted.to_csv(out / "cosim_error_orders.csv", index=False)
+    fig = plot_cosim_error(errors, fitted, out / "cosim_error.png")
+    for _, r in fitted.iterrows():
+        print(f"  {r['ordering']}: order {r['position_error_order']:.2f} (position), "
+              f"{r['heading_error_order']:.2f} (heading), {r['y_tilde_error_order']:.2f} (y_tilde)")
+    print(f"wrote {out / 'cosim_error.csv'}, {out / 'cosim_error_orders.csv'}, {fig}")
+    return 0
+
+
+def command(args) -> int:
+    return {"step-size": _cmd_step_size, "cosim-error": _cmd_cosim_error}[args.study](args)

@@ -1,0 +1,103 @@
+"""Co-simulation error against the monolithic continuous-time reference, and its order in h
+(``ism-cosim study cosim-error``).
+
+For each h and ordering, the FMU co-simulation of the boundary-layer loop (eq. 15-16) runs to a
+fixed time (no stop at the path end, so every h covers the same interval) and is compared at
+its communication points with :func:`cosim.reference.simulate_reference` (python-control
+``nlsys``, DOP853, rtol 1e-10).  The order is the fitted exponent of the largest position
+error against h; a zero-order-held Lipschitz law gives order 1 for both orderings.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Callable, Sequence
+
+import pandas as pd
+
+from ism_controller.design import DesignParameters
+
+from ..master import run_closed_loop
+from ..metrics import fit_exponent
+from ..reference import cosim_error, simulate_reference
+from .runs import RunSpec, _controller_parameters, _plant_parameters, fmu_info
+
+__all__ = ["ERROR_COLUMNS", "run_cosim_error_study", "orders", "plot_cosim_error"]
+
+ERROR_COLUMNS = ("position_error", "heading_error", "y_tilde_error")
+
+
+def run_cosim_error_study(controller_fmu: str | Path, plant_fmu: str | Path, *,
+                          h_values: Sequence[float], phi: float,
+                          orderings: Sequence[str] = ("gauss-seidel", "jacobi"),
+                          y_tilde0: float = -0.5, theta_tilde0_deg: float = 30.0,
+                          disturbance: str = "random", seed: int = 0,
+                          design: DesignParameters | None = None, path: str = "paper",
+                          t_end: float = 15.0,
+                          progress: Callable[[str], None] | None = print) -> pd.DataFrame:
+    """One row per (ordering, h): the largest position, heading and y_tilde differences to the
+    reference over [0, t_end]."""
+    d = design or DesignParameters()
+    c_info, p_info = fmu_info(controller_fmu), fmu_info(plant_fmu)
+    rows = []
+    for ordering in orderings:
+        for h in sorted(h_values):
+            spec = RunSpec(controller=c_info.model_name, controller_token=c_info.token,
+                           plant=p_info.model_name, plant_token=p_info.token,
+                           fmi_version=c_info.fmi_version, h=float(h), phi=float(phi),
+                           ordering=ordering, y_tilde0=y_tilde0, theta_tilde0_deg=theta_tilde0_deg,
+                           disturbance=disturbance, seed=seed, path=path, t_end=t_end, R=d.R,
+                           v=d.v, q=d.q, p=d.p, d1_bar=d.d1_bar, d2_bar=d.d2_bar, y_R_d=d.y_R_d)
+            pparams = _plant_parameters(spec)
+            result = run_closed_loop(controller_fmu, plant_fmu, h=h, t_end=t_end,
+                                     ordering=ordering,
+                                     controller_params=_controller_parameters(spec, c_info.parameters),
+                                     plant_params=pparams, stop_on_path_done=False)
+            ref = simulate_reference((pparams["x0"], pparams["y0"], pparams["theta0"]),
+                                     result.time, phi, design=d, path_name=path,
+                                     disturbance=disturbance, d1_bar=pparams["d1_bar"],
+                                     d2_bar=pparams["d2_bar"], seed=seed)
+            row = {"ordering": ordering, "h": float(h), "phi": float(phi),
+                   "disturbance": disturbance, "t_end": t_end, **cosim_error(result, ref, path)}
+            rows.append(row)
+            if progress is not None:
+                progress(f"  {ordering} h={h:g}: position error {row['position_error']:.3g} m, "
+                         f"heading error {row['heading_error']:.3g} rad")
+    return pd.DataFrame(rows)
+
+
+def orders(errors: pd.DataFrame) -> pd.DataFrame:
+    """Fitted order (exponent against h) of each error, per ordering."""
+    out = []
+    for ordering, grp in errors.groupby("ordering", sort=True):
+        row = {"ordering": ordering, "h_min": grp["h"].min(), "h_max": grp["h"].max()}
+        for c in ERROR_COLUMNS:
+            row[f"{c}_order"] = (fit_exponent(grp["h"], grp[c]) if grp["h"].nunique() > 1
+                                 else math.nan)
+        out.append(row)
+    return pd.DataFrame(out)
+
+
+def plot_cosim_error(errors: pd.DataFrame, fitted: pd.DataFrame, out: str | Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(ERROR_COLUMNS), figsize=(14, 4.5))
+    f = fitted.set_index("ordering")
+    for ax, c in zip(axes, ERROR_COLUMNS):
+        for ordering, grp in errors.groupby("ordering", sort=True):
+            ax.loglog(grp["h"], grp[c], "o-", label=f"{ordering} (order {f.loc[ordering, c + '_order']:.2f})")
+        ax.set_xlabel("communication step h [s]")
+        ax.set_ylabel(c.replace("_", " ") + (" [rad]" if c == "heading_error" else " [m]"))
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle("Co-simulation vs monolithic continuous-time reference (python-control nlsys, "
+                 f"DOP853), phi = {errors['phi'].iloc[0]:g}")
+    fig.tight_layout()
+    out = Path(out)
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+    return out

@@ -1,0 +1,217 @@
+"""Run the pending runs of a study on a local process pool or a Dask cluster.
+
+- local (default): ``concurrent.futures.ProcessPoolExecutor`` with ``workers`` processes
+  (spawned, so no thread or FMU state is inherited); ``workers=1`` runs in this process;
+- ``scheduler="tcp://host:8786"``: an existing ``dask.distributed`` cluster.  The two FMUs are
+  sent once to every worker (``Client.scatter(..., broadcast=True)``) and written to a cache
+  keyed by their SHA-256 in the worker's scratch directory, so the workers need no shared
+  file system; they do need this project
+  importable (``pip install`` it, or put the repository on their ``PYTHONPATH``).
+
+A script that runs a study on the local pool must guard its entry point with
+``if __name__ == "__main__":``: the spawned workers import the main module (the usual
+``multiprocessing`` rule).
+
+Either way the runs are submitted most expensive first (smallest h: better load balance) and
+every row is appended to the :class:`~cosim.studies.store.ResultsStore` as soon as its run
+finishes, by this process only.  Runs whose id is already in the store are skipped, so an
+interrupted study (Ctrl-C, a killed job, a lost cluster) resumes where it stopped.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import multiprocessing
+import os
+import tempfile
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Sequence
+
+from .runs import RunSpec, execute_run
+from .store import ResultsStore
+
+__all__ = ["run_study", "StudyProgress", "StudyRun", "default_workers"]
+
+# Fixed cost of a run (extracting and instantiating two FMUs) in communication-step units, so
+# that the ETA of a sweep over large h is not underestimated (about 30 ms at ~17 us/step).
+_RUN_OVERHEAD_STEPS = 2000.0
+
+
+def default_workers() -> int:
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+@dataclass
+class StudyRun:
+    """What one invocation of :func:`run_study` did."""
+
+    total: int      # runs in the study
+    skipped: int    # already in the results table
+    ran: int        # finished now
+    failed: int     # of those, rows with an error
+    elapsed: float  # s
+
+
+class StudyProgress:
+    """Progress lines with an estimate of the time left.
+
+    The estimate weighs each run by its number of steps (t_end/h) plus a fixed overhead, so a
+    sweep over log-spaced h is not misjudged by its fast large-h runs.  A line is printed at
+    most every ``interval`` seconds, and always for the first and the last run.
+    """
+
+    def __init__(self, pending: Sequence[RunSpec], skipped: int,
+                 out: Callable[[str], None] | None = print, interval: float = 1.0):
+        self.n_total = len(pending) + skipped
+        self.n_done = skipped
+        self.cost_left = sum(_cost(s) for s in pending)
+        self.cost_done = 0.0
+        self.start = time.monotonic()
+        self.last = -1.0  # monotonic time of the last line (-1: none yet)
+        self.out = out
+        self.interval = interval
+
+    def eta(self) -> float:
+        elapsed = time.monotonic() - self.start
+        if self.cost_done <= 0:
+            return float("nan")
+        return elapsed * self.cost_left / self.cost_done
+
+    def update(self, spec: RunSpec, row: dict) -> None:
+        self.n_done += 1
+        self.cost_done += _cost(spec)
+        self.cost_left = max(0.0, self.cost_left - _cost(spec))
+        now = time.monotonic()
+        first_or_last = self.last < 0 or self.cost_left <= 0
+        if self.out is None or (now - self.last < self.interval and not first_or_last):
+            return
+        self.last = now
+        status = row["verdict"] if not row.get("error") else f"ERROR {row['error'][:80]}"
+        self.out(f"  [{self.n_done}/{self.n_total}] h={spec.h:g} phi={spec.phi:g} "
+                 f"{spec.ordering} {spec.disturbance} ({spec.y_tilde0:g} m, "
+                 f"{spec.theta_tilde0_deg:g} deg): {status}; elapsed {_hms(now - self.start)}, "
+                 f"ETA {_hms(self.eta())}")
+
+
+def _cost(spec: RunSpec) -> float:
+    return spec.cost + _RUN_OVERHEAD_STEPS
+
+
+def _hms(seconds: float) -> str:
+    if seconds != seconds:  # nan
+        return "?"
+    s = int(round(seconds))
+    return f"{s // 3600}:{s // 60 % 60:02d}:{s % 60:02d}" if s >= 3600 else f"{s // 60}:{s % 60:02d}"
+
+
+# --- Dask worker side --------------------------------------------------------------------
+def _cache_root() -> Path:
+    # the Dask worker's own scratch directory (removed with the worker), else the temp dir
+    try:
+        from distributed import get_worker
+
+        return Path(get_worker().local_directory)
+    except (ImportError, ValueError):
+        return Path(tempfile.gettempdir())
+
+
+def _materialise(name: str, data: bytes) -> Path:
+    """Write an FMU received from the client into a per-worker cache (once per content)."""
+    digest = hashlib.sha256(data).hexdigest()[:16]
+    target = _cache_root() / "ism-cosim-fmus" / digest / name
+    if not target.is_file():
+        target.parent.mkdir(parents=True, exist_ok=True)
+        tmp = target.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_bytes(data)
+        os.replace(tmp, target)  # atomic: concurrent workers never see a partial file
+    return target
+
+
+def execute_run_from_bytes(spec: RunSpec, controller: tuple[str, bytes],
+                           plant: tuple[str, bytes]) -> dict:
+    """:func:`execute_run` on FMUs shipped as (file name, bytes)."""
+    return execute_run(spec, _materialise(*controller), _materialise(*plant))
+
+
+# --- client side -------------------------------------------------------------------------
+def run_study(specs: Sequence[RunSpec], store: ResultsStore, controller_fmu: str | Path,
+              plant_fmu: str | Path, *, workers: int | None = None, scheduler: str | None = None,
+              max_runs: int | None = None, progress: Callable[[str], None] | None = print,
+              progress_interval: float = 1.0) -> StudyRun:
+    """Run every spec whose id is not yet in ``store`` (which must be open) and append its
+    row as it finishes.  ``max_runs`` stops after that many new runs (the rest is left for a
+    later call).  On an interruption the rows finished so far are already on disk."""
+    t0 = time.monotonic()
+    unique = {s.run_id: s for s in specs}
+    pending = [s for rid, s in unique.items() if rid not in store.done_ids]
+    skipped = len(unique) - len(pending)
+    pending.sort(key=_cost, reverse=True)
+    if max_runs is not None:
+        pending = pending[:max(0, int(max_runs))]
+    meter = StudyProgress(pending, skipped, progress, progress_interval)
+    failed = 0
+    if progress is not None:
+        where = (f"Dask scheduler {scheduler}" if scheduler else
+                 f"{workers or default_workers()} local worker process(es)")
+        progress(f"{len(unique)} runs, {skipped} already in {store.path}, "
+                 f"{len(pending)} to run on {where}")
+
+    def finish(spec: RunSpec, row: dict) -> None:
+        nonlocal failed
+        store.append(row)
+        failed += bool(row.get("error"))
+        meter.update(spec, row)
+
+    if pending:
+        if scheduler:
+            _run_dask(pending, controller_fmu, plant_fmu, scheduler, finish)
+        elif (workers or default_workers()) == 1:
+            for spec in pending:
+                finish(spec, execute_run(spec, controller_fmu, plant_fmu))
+        else:
+            _run_pool(pending, controller_fmu, plant_fmu, workers or default_workers(), finish)
+    return StudyRun(total=len(unique), skipped=skipped, ran=len(pending), failed=failed,
+                    elapsed=time.monotonic() - t0)
+
+
+def _run_pool(pending, controller_fmu, plant_fmu, workers, finish) -> None:
+    pool = ProcessPoolExecutor(max_workers=min(workers, len(pending)),
+                               mp_context=multiprocessing.get_context("spawn"))
+    try:
+        futures = {pool.submit(execute_run, s, str(controller_fmu), str(plant_fmu)): s
+                   for s in pending}
+        for fut in as_completed(futures):
+            finish(futures[fut], fut.result())
+    except BaseException:
+        # interrupted: drop the queued runs, do not wait for the running ones
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
+
+
+def _run_dask(pending, controller_fmu, plant_fmu, scheduler, finish) -> None:
+    try:
+        from distributed import Client
+        from distributed import as_completed as dask_as_completed
+    except ImportError as e:  # pragma: no cover - the 'dask' extra is not installed
+        raise RuntimeError("--scheduler needs dask.distributed: pip install 'ism-dubins-fmi[dask]'") from e
+
+    with Client(scheduler, timeout="30s") as client:
+        shipped = [client.scatter((Path(p).name, Path(p).read_bytes()), broadcast=True)
+                   for p in (controller_fmu, plant_fmu)]
+        futures = {}
+        try:
+            for s in pending:
+                fut = client.submit(execute_run_from_bytes, s, *shipped,
+                                    key=f"ism-cosim-run-{s.run_id}", pure=False)
+                futures[fut.key] = (fut, s)
+            for fut in dask_as_completed([f for f, _ in futures.values()]):
+                finish(futures[fut.key][1], fut.result())
+        finally:
+            client.cancel([f for f, _ in futures.values()])

@@ -1,0 +1,275 @@
+"""One run of a study: its parameters, its deterministic id, and the code a worker executes.
+
+A :class:`RunSpec` holds every parameter that changes a run's result, including the
+instantiation tokens of the two FMUs (a digest of their variable tables and C sources, so a
+rebuild of unchanged sources keeps the ids and a changed model gets new ones).  The run id is a
+hash of those parameters only: the same run has the same id on every machine, which is what
+lets an interrupted study resume and a Dask cluster return rows identical to a local pool.
+
+:func:`execute_run` is the worker side.  It is a module-level function of picklable arguments
+(a spec and two FMU paths), returns one table row (a dict) and never raises for a failed
+co-simulation: an FMU or parameter error becomes a row with NaN metrics and the message in
+``error`` (the same error would recur on a rerun).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+from typing import Iterable, Sequence
+
+import numpy as np
+
+from ism_controller.design import DesignParameters
+
+__all__ = [
+    "RunSpec",
+    "PROFILES",
+    "PARAMETER_COLUMNS",
+    "METRIC_COLUMNS",
+    "COLUMNS",
+    "FmuInfo",
+    "fmu_info",
+    "step_size_grid",
+    "log_spaced",
+    "execute_run",
+]
+
+#: disturbance profiles of a study.  'constant' is the worst constant case of Theorem 1,
+#: d1 = +d1_bar, d2 = -d2_bar (DESIGN.md sec. 3); the others use the design's bounds.
+PROFILES = ("none", "constant", "sine", "random", "telegraph")
+_SEEDED = ("random", "telegraph")  # profiles that depend on the seed
+
+#: metric columns of the results table (DESIGN.md sec. 6 and cosim.chattering)
+METRIC_COLUMNS = (
+    "settling_time", "y_tilde_bound", "theta_tilde_bound", "switching_rate", "omega_tv_rate",
+    "t_final", "path_done", "in_S_always", "switches_per_step", "sigma_bound",
+    "layer_exit_fraction", "verdict", "stopped_by", "steps", "error",
+)
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """Every parameter of one closed-loop run of a study (see the module docstring)."""
+
+    controller: str
+    controller_token: str
+    plant: str
+    plant_token: str
+    fmi_version: int
+    h: float
+    phi: float
+    ordering: str
+    y_tilde0: float
+    theta_tilde0_deg: float
+    disturbance: str
+    seed: int
+    path: str
+    t_end: float
+    R: float
+    v: float
+    q: float
+    p: float
+    d1_bar: float
+    d2_bar: float
+    y_R_d: float
+
+    @property
+    def run_id(self) -> str:
+        """16 hex digits of the SHA-256 of the parameters (floats by their exact repr)."""
+        text = json.dumps(asdict(self), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    @property
+    def design(self) -> DesignParameters:
+        return DesignParameters(R=self.R, v=self.v, d1_bar=self.d1_bar, d2_bar=self.d2_bar,
+                                p=self.p, q=self.q, y_R_d=self.y_R_d)
+
+    @property
+    def cost(self) -> float:
+        """Expected work in communication steps (for load balancing and the ETA)."""
+        return self.t_end / self.h
+
+    def row(self) -> dict:
+        return {"run_id": self.run_id, **asdict(self)}
+
+
+PARAMETER_COLUMNS = ("run_id",) + tuple(f.name for f in fields(RunSpec))
+COLUMNS = PARAMETER_COLUMNS + METRIC_COLUMNS
+
+
+@dataclass(frozen=True)
+class FmuInfo:
+    """What a study needs to know about an FMU before running it."""
+
+    path: Path
+    model_name: str
+    token: str
+    fmi_version: int
+    parameters: tuple[str, ...]
+    outputs: tuple[str, ...]
+
+
+def fmu_info(path: str | Path) -> FmuInfo:
+    """Model name, instantiation token (FMI 3) / guid (FMI 2), version, parameter and output
+    names of an FMU, from its model description."""
+    from fmpy import read_model_description
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"FMU not found: {path}")
+    md = read_model_description(str(path))
+    token = getattr(md, "instantiationToken", None) or md.guid or ""
+    return FmuInfo(path=path.resolve(), model_name=md.modelName, token=str(token),
+                   fmi_version=int(md.fmiVersion.split(".")[0]),
+                   parameters=tuple(v.name for v in md.modelVariables if v.causality == "parameter"),
+                   outputs=tuple(v.name for v in md.modelVariables if v.causality == "output"))
+
+
+def log_spaced(h_min: float, h_max: float, n: int) -> list[float]:
+    """n log-spaced steps from h_min to h_max, rounded to 4 significant digits so that the run
+    ids (and the table) carry readable, reproducible values."""
+    if not (0 < h_min <= h_max and math.isfinite(h_max)):
+        raise ValueError(f"need 0 < h_min <= h_max, got h_min={h_min!r}, h_max={h_max!r}")
+    if int(n) < 1:
+        raise ValueError(f"need at least one step size, got n={n!r}")
+    if n == 1 or h_min == h_max:
+        return [float(f"{h_min:.4g}")]
+    return sorted({float(f"{x:.4g}") for x in np.geomspace(h_min, h_max, int(n))})
+
+
+def step_size_grid(controller: FmuInfo, plant: FmuInfo, h_values: Sequence[float],
+                   phis: Sequence[float], initial_errors: Iterable[tuple[float, float]],
+                   disturbances: Sequence[str], orderings: Sequence[str],
+                   seeds: Sequence[int] = (0,), design: DesignParameters | None = None,
+                   path: str = "paper", t_end: float | None = None) -> list[RunSpec]:
+    """The full factorial grid of a step-size study (one RunSpec per combination).
+
+    ``initial_errors`` are (y_tilde0 [m], theta_tilde0 [deg]) pairs.  Seeds only multiply the
+    seeded profiles (random, telegraph); the others run once with seed 0.  Raises ValueError
+    for a bad value (with the admissible ones) before any run starts.
+    """
+    from cosim.master import ORDERINGS
+    from cosim.scenarios import default_t_end
+
+    from ism_controller.paths import named_path
+
+    d = design or DesignParameters()
+    named_path(path)  # ValueError listing the known paths
+    if controller.fmi_version != plant.fmi_version:
+        raise ValueError(f"controller is FMI {controller.fmi_version}, plant FMI "
+                         f"{plant.fmi_version}: use FMUs of one FMI version")
+    for h in h_values:
+        if not (math.isfinite(h) and h > 0):
+            raise ValueError(f"step sizes must be finite and > 0, got {h!r}")
+    for phi in phis:
+        if not (math.isfinite(phi) and phi >= 0):
+            raise ValueError(f"boundary layers phi must be finite and >= 0, got {phi!r}")
+    if any(phi != 0 for phi in phis) and "phi" not in controller.parameters:
+        raise ValueError(f"controller {controller.model_name} has no parameter 'phi'; "
+                         "sweep phi only for a controller with a boundary layer (use --phi 0)")
+    for kind in disturbances:
+        if kind not in PROFILES:
+            raise ValueError(f"unknown disturbance profile {kind!r}; choose from {', '.join(PROFILES)}")
+    for o in orderings:
+        if o not in ORDERINGS:
+            raise ValueError(f"unknown ordering {o!r}; choose from {', '.join(ORDERINGS)}")
+    for s in seeds:
+        if int(s) != s or s < 0:
+            raise ValueError(f"seeds must be integers >= 0, got {s!r}")
+    t_stop = float(default_t_end(path, d) if t_end is None else t_end)
+    specs: dict[str, RunSpec] = {}
+    for y0, th0_deg in initial_errors:
+        for kind in disturbances:
+            for seed in (seeds if kind in _SEEDED else (0,)):
+                for o in orderings:
+                    for phi in phis:
+                        for h in h_values:
+                            spec = RunSpec(
+                                controller=controller.model_name, controller_token=controller.token,
+                                plant=plant.model_name, plant_token=plant.token,
+                                fmi_version=controller.fmi_version, h=float(h), phi=float(phi),
+                                ordering=o, y_tilde0=float(y0), theta_tilde0_deg=float(th0_deg),
+                                disturbance=kind, seed=int(seed), path=path, t_end=t_stop,
+                                R=d.R, v=d.v, q=d.q, p=d.p, d1_bar=d.d1_bar, d2_bar=d.d2_bar,
+                                y_R_d=d.y_R_d)
+                            specs.setdefault(spec.run_id, spec)
+    return list(specs.values())
+
+
+# --- worker side --------------------------------------------------------------------------
+def _plant_parameters(spec: RunSpec) -> dict:
+    from cosim.scenarios import initial_pose, plant_parameters
+
+    pose = initial_pose(spec.y_tilde0, math.radians(spec.theta_tilde0_deg), spec.path)
+    params = plant_parameters(pose, spec.design, spec.disturbance, spec.seed)
+    if spec.disturbance == "constant":  # the worst constant case (PROFILES)
+        params["d1_bar"], params["d2_bar"] = abs(spec.d1_bar), -abs(spec.d2_bar)
+    return params
+
+
+def _controller_parameters(spec: RunSpec, accepted: Sequence[str]) -> dict:
+    """The iSM parameters (cosim.scenarios.controller_parameters) that this controller FMU
+    declares; another controller gets only those it has (e.g. R, v, path)."""
+    from cosim.scenarios import controller_parameters
+
+    wanted = controller_parameters(spec.design, spec.phi, spec.path)
+    return {k: v for k, v in wanted.items() if k in accepted}
+
+
+def _add_frenet_signals(result, path_name: str, design: DesignParameters) -> None:
+    """For a controller FMU without the iSM outputs: y_tilde, theta_tilde, in_S and path_done
+    from the plant's pose through the Python reference geometry (eq. 4-5, 11-12)."""
+    from ism_controller.invariant_set import in_S
+    from ism_controller.paths import named_path
+
+    path = named_path(path_name)
+    missing = [n for n in ("y_tilde", "theta_tilde", "in_S", "path_done")
+               if f"controller.{n}" not in result]
+    if not missing:
+        return
+    err = np.array([path.frenet_errors(x, y, th)[:3] for x, y, th in
+                    zip(result["plant.x"], result["plant.y"], result["plant.theta"])])
+    computed = {
+        "y_tilde": err[:, 0],
+        "theta_tilde": err[:, 1],
+        "in_S": np.asarray(in_S(err[:, 0], err[:, 1], design.R, design.p, design.y_R_d), dtype=bool),
+        "path_done": err[:, 2] >= path.length,
+    }
+    for n in missing:
+        result.arrays[f"controller.{n}"] = computed[n]
+
+
+def _failed_row(spec: RunSpec, message: str) -> dict:
+    row = {**spec.row(), **{c: math.nan for c in METRIC_COLUMNS}}
+    row.update(path_done=False, in_S_always=False, verdict="error", stopped_by="error", steps=0,
+               error=message.replace("\n", " ").strip() or "error")
+    return row
+
+
+def execute_run(spec: RunSpec, controller_fmu: str | Path, plant_fmu: str | Path) -> dict:
+    """Run one co-simulation and return its table row (:data:`COLUMNS`)."""
+    from cosim.chattering import chattering_metrics, verdict
+    from cosim.fmus import FmuError
+    from cosim.master import run_closed_loop
+    from cosim.metrics import summarize
+
+    try:
+        info = fmu_info(controller_fmu)
+        stop_on_done = "path_done" in info.outputs
+        result = run_closed_loop(
+            controller_fmu, plant_fmu, h=spec.h, t_end=spec.t_end, ordering=spec.ordering,
+            controller_params=_controller_parameters(spec, info.parameters),
+            plant_params=_plant_parameters(spec), stop_on_path_done=stop_on_done)
+        _add_frenet_signals(result, spec.path, spec.design)
+        metrics = summarize(result)
+        metrics.update(chattering_metrics(result, phi=spec.phi))
+    except (FmuError, ValueError, FileNotFoundError) as e:
+        return _failed_row(spec, f"{type(e).__name__}: {e}")
+    row = {**spec.row(), **metrics}
+    row.update(verdict=verdict(metrics, spec.h, spec.phi).code,
+               stopped_by=result.meta["stopped_by"], steps=int(result.meta["steps"]), error="")
+    return {c: row[c] for c in COLUMNS}
