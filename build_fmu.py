@@ -6,6 +6,10 @@
     python build_fmu.py --model IsmController --fmi-version 3
     python build_fmu.py --readme        # regenerate the README's variable tables
 
+It also compiles the master's native stepping loop (cosim/native/stepper.c) into
+<out>/../native/ (default build/native/; ``--native-dir`` elsewhere).  If that fails, it says
+why and the master falls back to its Python loop.
+
 Each FMU holds its Linux x86-64 binary (compiled through fmpy.build with warnings as
 errors) and its C sources with sources/buildDescription.xml, so ``fmpy compile`` rebuilds it
 on another platform. The steps live in the ``fmu_build`` package.
@@ -30,6 +34,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="build only this model (repeatable)")
     parser.add_argument("--fmi-version", type=int, action="append", choices=package.FMI_VERSIONS,
                         help="build only this FMI version (repeatable)")
+    parser.add_argument("--native-dir", type=Path, default=None,
+                        help="where to put the native stepper library (default: <out>/../native)")
     parser.add_argument("--verbose", action="store_true", help="show the CMake output")
     parser.add_argument("--readme", action="store_true",
                         help="only rewrite the variable tables in README.md from the variable tables")
@@ -48,7 +54,22 @@ def main(argv: list[str] | None = None) -> int:
             t0 = time.perf_counter()
             path = package.build(name, version, out, work, quiet=not args.verbose)
             print(f"built {path} ({time.perf_counter() - t0:.1f} s)", flush=True)
+    _build_native((args.native_dir or out.parent / "native").resolve())
     return 0
+
+
+def _build_native(native_dir: Path) -> None:
+    """Compile the native stepper; a failure is reported, not fatal (Python master fallback)."""
+    from fmu_build import native
+
+    t0 = time.perf_counter()
+    try:
+        path = native.build(native_dir)
+    except native.NativeBuildError as e:
+        print(f"warning: native stepper not built, run_closed_loop will use its Python loop: {e}",
+              file=sys.stderr, flush=True)
+        return
+    print(f"built {path} ({time.perf_counter() - t0:.1f} s)", flush=True)
 
 
 if __name__ == "__main__":

@@ -5,9 +5,17 @@ Subcommands::
     ism-cosim design [--R 0.8 --v 0.8 --d1-bar 0.1 --d2-bar 0.1 --p 0.182 --q 0.59 ...]
         Theorems 1-2 check (eqs. (10), (13), (18), (19)); exit status 1 if inadmissible.
     ism-cosim run [--y-tilde0 -0.5 --theta-tilde0-deg 30 --h 1e-3 --phi 0 ...] [--out run.csv]
-        One co-simulated closed loop; prints the DESIGN.md section 6 metrics.
+        One co-simulated closed loop; prints the DESIGN.md section 6 metrics and a chattering
+        verdict (cosim.chattering).
     ism-cosim paper [--fmi-version 2 --h 1e-3 --disturbance random ...] [--out results/paper]
         The four initial errors of the paper's Fig. 1; writes fig1.png, summary.csv, summary.md.
+    ism-cosim compare [--controllers ism,balluchi,fosm,sosm,lqdg ...] [--out results/compare]
+        iSM and the baselines from the paper's four initial errors; writes comparison.png,
+        comparison.csv, comparison_summary.csv, comparison.md.
+    ism-cosim study step-size [--h-min 5e-4 --h-max 0.2 --phi 0,1e-4,1e-3,1e-2 ...] [--scheduler ADDR]
+        Step-size / boundary-layer sweep (resumable; local pool or Dask); results.csv, plots, report.md.
+    ism-cosim study cosim-error [--h ... --phi 0.01]
+        Co-simulation error against a monolithic continuous-time reference and its order in h.
 
 Exit status: 0 ok, 1 inadmissible design or an FMU error, 2 FMUs not built (run
 ``python build_fmu.py``) or bad usage.
@@ -74,7 +82,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="ism-cosim",
         description="Robust Dubins path tracking (iSM controller) as FMI co-simulation.",
     )
-    sub = parser.add_subparsers(dest="command", required=True, metavar="{paper,design,run}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="{paper,design,run,compare,study}")
 
     p = sub.add_parser("paper", help="the paper's Sec. 4 runs and Fig. 1")
     _add_cosim_options(p, "results/paper")
@@ -101,6 +109,17 @@ def build_parser() -> argparse.ArgumentParser:
                    help="stop time [s] (default: 3x the path travel time; the run ends at the "
                         "path end anyway)")
     p.add_argument("--path", choices=_path_names(), default="paper", help="reference path")
+
+    p = sub.add_parser("compare", help="iSM against the Balluchi, FOSM, SOSM and LQDG baselines "
+                                       "(the paper's Fig. 1 comparison)")
+    _add_cosim_options(p, "results/compare")
+    from .compare import add_arguments
+
+    add_arguments(p)
+
+    from .studies.cli import add_study_parser
+
+    add_study_parser(sub)
     return parser
 
 
@@ -143,7 +162,9 @@ def _cmd_design(args) -> int:
 
 
 def _cmd_run(args) -> int:
-    from .metrics import summarize
+    import textwrap
+
+    from .chattering import assess, predicted_onset
     from .scenarios import fmu_paths, run_scenario
 
     controller, plant = fmu_paths(args.fmu_dir, args.fmi_version)
@@ -154,7 +175,11 @@ def _cmd_run(args) -> int:
           f"phi = {args.phi:g}, disturbance = {args.disturbance} (seed {args.seed}), "
           f"y_tilde0 = {args.y_tilde0:g} m, theta_tilde0 = {args.theta_tilde0_deg:g} deg")
     print(f"  {res.meta['steps']} steps, stopped by {res.meta['stopped_by']}")
-    _print_metrics(summarize(res))
+    metrics, verdict = assess(res, onset_h=predicted_onset(args.phi, args.ordering,
+                                                          path_name=args.path))
+    _print_metrics(metrics)
+    print(textwrap.fill(f"chattering ({verdict.code}): {verdict.text}", width=100,
+                        subsequent_indent="  "))
     if args.out:
         out = Path(args.out)
         out.parent.mkdir(parents=True, exist_ok=True)
@@ -204,7 +229,20 @@ def _cmd_paper(args) -> int:
     return 0
 
 
-_COMMANDS = {"design": _cmd_design, "run": _cmd_run, "paper": _cmd_paper}
+def _cmd_compare(args) -> int:
+    from .compare import command
+
+    return command(args)
+
+
+def _cmd_study(args) -> int:
+    from .studies.cli import command
+
+    return command(args)
+
+
+_COMMANDS = {"design": _cmd_design, "run": _cmd_run, "paper": _cmd_paper, "compare": _cmd_compare,
+             "study": _cmd_study}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -213,6 +251,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     from .scenarios import FmuNotFoundError
 
     args = build_parser().parse_args(argv)
+    args.argv = list(sys.argv[1:] if argv is None else argv)  # for reports: how to rerun
     try:
         return _COMMANDS[args.command](args)
     except FmuNotFoundError as e:

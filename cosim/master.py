@@ -22,18 +22,23 @@ Orderings:
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Mapping
 
 import numpy as np
 
+from . import native
 from .fmus import Fmu
 
-__all__ = ["CosimResult", "run_closed_loop", "ORDERINGS", "PLANT_TO_CONTROLLER",
+__all__ = ["CosimResult", "run_closed_loop", "ORDERINGS", "ENGINES", "PLANT_TO_CONTROLLER",
            "CONTROLLER_TO_PLANT"]
 
 ORDERINGS = ("gauss-seidel", "jacobi")
+# Who runs the stepping loop: "python" is the loop below (the reference), "native" the same loop
+# in C (cosim/native, bit-identical), "auto" native where it can run, else Python with a message.
+ENGINES = ("auto", "native", "python")
 
 # (source output, destination input) pairs.
 PLANT_TO_CONTROLLER = (("x", "x"), ("y", "y"), ("theta", "theta"))
@@ -119,6 +124,7 @@ def run_closed_loop(
     record_every: int = 1,
     t0: float = 0.0,
     progress: Callable[[float, float], None] | None = None,
+    engine: str = "auto",
 ) -> CosimResult:
     """Co-simulate controller and plant FMUs at communication step ``h`` (DESIGN.md section 5).
 
@@ -144,6 +150,12 @@ def run_closed_loop(
     their values and report violations (e.g. of eq. (13)) as an :class:`~cosim.fmus.FmuError`
     carrying their log.  ``progress(t_k, t_end)`` is called about 100 times per run.  The FMUs
     are always terminated and freed, also on error.
+
+    ``engine`` chooses who runs the stepping loop (initialisation and termination are always
+    fmpy's): ``"python"`` the loop in this module, ``"native"`` the same FMI calls in C
+    (:mod:`cosim.native`, bit-identical results, built by ``python build_fmu.py``; raises if it
+    cannot run), ``"auto"`` native where possible, else Python with a one-time warning saying
+    why.  ``meta["engine"]`` tells which ran, ``meta["stepping_seconds"]`` the loop's wall time.
     """
     if ordering not in ORDERINGS:
         raise ValueError(f"unknown ordering {ordering!r}; choose one of {', '.join(ORDERINGS)}")
@@ -159,6 +171,8 @@ def run_closed_loop(
     if isinstance(record_every, bool) or int(record_every) != record_every or record_every < 1:
         raise ValueError(f"record_every must be an integer >= 1, got {record_every!r}")
     record_every = int(record_every)
+    if engine not in ENGINES:
+        raise ValueError(f"unknown engine {engine!r}; choose one of {', '.join(ENGINES)}")
     controller_params = dict(controller_params or {})
     plant_params = dict(plant_params or {})
     n_end = max(1, math.ceil((t_end - t0) / h - _STEP_COUNT_EPS))
@@ -173,7 +187,7 @@ def run_closed_loop(
         _check_interface(plant, "plant", [d for _, d in CONTROLLER_TO_PLANT],
                          [s for s, _ in PLANT_TO_CONTROLLER])
         return _run(controller, plant, h, t0, t_end, n_end, ordering, controller_params,
-                    plant_params, stop_on_path_done, record_every, progress)
+                    plant_params, stop_on_path_done, record_every, progress, engine)
     finally:
         # Close in reverse order of creation; a failure closing one must not leak the other.
         try:
@@ -184,8 +198,21 @@ def run_closed_loop(
                 controller.close()
 
 
+def _use_native(engine, controller, plant, c_names, p_names) -> bool:
+    if engine == "python":
+        return False
+    reason = native.why_not(controller, plant, c_names, p_names,
+                            [d for _, d in PLANT_TO_CONTROLLER], [d for _, d in CONTROLLER_TO_PLANT])
+    if reason is None:
+        return True
+    if engine == "native":
+        raise native.NativeUnavailable(f"engine='native' cannot run: {reason}")
+    native.note_fallback(reason)
+    return False
+
+
 def _run(controller: Fmu, plant: Fmu, h, t0, t_end, n_end, ordering, controller_params,
-         plant_params, stop_on_path_done, record_every, progress) -> CosimResult:
+         plant_params, stop_on_path_done, record_every, progress, engine) -> CosimResult:
     c_names = _recordable(controller)
     p_names = _recordable(plant)
     c_read = controller.reader(c_names)
@@ -203,6 +230,8 @@ def _run(controller: Fmu, plant: Fmu, h, t0, t_end, n_end, ordering, controller_
             f"recording {n_rows} samples would need {n_bytes / 1e9:.1f} GB; "
             f"raise record_every (now {record_every}) or h, or lower t_end"
         )
+
+    use_native = _use_native(engine, controller, plant, c_names, p_names)
 
     # --- initialisation (DESIGN.md section 5) --------------------------------------------
     controller.setup(t0)
@@ -226,33 +255,43 @@ def _run(controller: Fmu, plant: Fmu, h, t0, t_end, n_end, ordering, controller_
     c_do_step = controller.do_step
     p_do_step = plant.do_step
 
-    k = 0
-    while True:
-        t = t0 + k * h
-        p_out = p_read.read()                 # plant outputs at t_k (states: no feedthrough)
-        if gauss_seidel:
-            c_write.write(p_out[p_src])
-            c_out = c_read.read()             # controller outputs from plant(t_k)
-        else:
-            c_out = c_read.read()             # controller outputs from plant(t_k-1)
-        done = stop_on_path_done and c_out[i_done] != 0.0
-        last = done or k >= n_end or fmu_terminated
-        if last or k % record_every == 0:
-            steps[row] = k
-            c_rec[row] = c_out
-            p_rec[row] = p_out
-            row += 1
-        if last:
-            stopped_by = "path_done" if done else ("fmu_terminated" if fmu_terminated else "t_end")
-            break
-        if not gauss_seidel:
-            c_write.write(p_out[p_src])       # used by the controller at the next step
-        p_write.write(c_out[c_src])           # held by the plant over [t_k, t_k+1)
-        fmu_terminated = c_do_step(t, h) | p_do_step(t, h)
-        k += 1
-        if progress is not None and k % progress_every == 0:
-            progress(t0 + k * h, t_end)
+    started = time.perf_counter()
+    if use_native:
+        row, k, stopped_by = native.run_steps(
+            controller, plant, c_names=c_names, p_names=p_names,
+            c_inputs=c_write.names, c_inputs_src=p_src, p_inputs=p_write.names,
+            p_inputs_src=c_src, done_col=i_done, h=h, t0=t0, t_end=t_end, n_end=n_end,
+            gauss_seidel=gauss_seidel, record_every=record_every, steps=steps, c_rec=c_rec,
+            p_rec=p_rec, progress=progress, progress_every=progress_every)
+    else:
+        k = 0
+        while True:
+            t = t0 + k * h
+            p_out = p_read.read()                 # plant outputs at t_k (states: no feedthrough)
+            if gauss_seidel:
+                c_write.write(p_out[p_src])
+                c_out = c_read.read()             # controller outputs from plant(t_k)
+            else:
+                c_out = c_read.read()             # controller outputs from plant(t_k-1)
+            done = stop_on_path_done and c_out[i_done] != 0.0
+            last = done or k >= n_end or fmu_terminated
+            if last or k % record_every == 0:
+                steps[row] = k
+                c_rec[row] = c_out
+                p_rec[row] = p_out
+                row += 1
+            if last:
+                stopped_by = "path_done" if done else ("fmu_terminated" if fmu_terminated else "t_end")
+                break
+            if not gauss_seidel:
+                c_write.write(p_out[p_src])       # used by the controller at the next step
+            p_write.write(c_out[c_src])           # held by the plant over [t_k, t_k+1)
+            fmu_terminated = c_do_step(t, h) | p_do_step(t, h)
+            k += 1
+            if progress is not None and k % progress_every == 0:
+                progress(t0 + k * h, t_end)
 
+    stepping_seconds = time.perf_counter() - started
     if progress is not None:
         progress(t0 + k * h, t_end)
     controller.terminate()
@@ -273,6 +312,8 @@ def _run(controller: Fmu, plant: Fmu, h, t0, t_end, n_end, ordering, controller_
         "steps": k,
         "t_final": t0 + k * h,
         "stopped_by": stopped_by,
+        "engine": "native" if use_native else "python",
+        "stepping_seconds": stepping_seconds,
         "stop_on_path_done": stop_on_path_done,
         "controller_params": dict(controller_params),
         "plant_params": dict(plant_params),

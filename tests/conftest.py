@@ -1,6 +1,7 @@
 """Shared fixtures: the FMUs are built once per test session from the current sources."""
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
@@ -10,7 +11,8 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-MODELS = ("IsmController", "DubinsPlant")
+MODELS = ("IsmController", "DubinsPlant", "BalluchiController", "FosmController", "SosmController",
+          "LqdgController")
 FMI_VERSIONS = (2, 3)
 
 
@@ -20,8 +22,13 @@ def fmu_dir(tmp_path_factory) -> Path:
     test never runs against FMUs left over from older sources."""
     import build_fmu
 
+    from cosim import native
+
     out = tmp_path_factory.mktemp("fmu")
-    assert build_fmu.main(["--out", str(out), "--work", str(out / "work")]) == 0
+    assert build_fmu.main(["--out", str(out), "--work", str(out / "work"),
+                           "--native-dir", str(out / "native")]) == 0
+    # run_closed_loop (engine "auto") uses the native stepper built just now, not build/native/
+    os.environ[native.ENV_LIBRARY] = str(out / "native" / native.library_filename())
     return out
 
 
