@@ -184,11 +184,9 @@ def compile_plain_loop(work: Path) -> Path:
 
     exe = work / "plain_loop"
     include = Path(fmpy.__file__).parent / "c-code"
-    # -lm: the FMU binaries use libm without declaring it (no DT_NEEDED entry); Python, libcosim
-    # and ecos have it loaded already, a bare C program must bring it.
+    # No -lm: the FMU binaries declare libm themselves, as a bare C importer needs.
     cmd = [*compiler(), "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", f"-I{include}",
-           "-o", str(exe), str(ROOT / "benchmarks" / "plain_loop.c"), "-ldl", "-Wl,--no-as-needed",
-           "-lm"]
+           "-o", str(exe), str(ROOT / "benchmarks" / "plain_loop.c"), "-ldl"]
     subprocess.run(cmd, check=True)
     return exe
 

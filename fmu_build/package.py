@@ -77,6 +77,10 @@ def compile_binary(stage_dir: Path, cmake_dir: Path, quiet: bool = True) -> None
         shutil.rmtree(cmake_dir)
     cmake_dir.mkdir(parents=True)
     options = {"CMAKE_C_FLAGS:STRING": "-Werror", "CMAKE_C_EXTENSIONS:BOOL": "OFF"}
+    if fmpy.system != "windows":
+        # fmpy's CMake project links no libm; without it the binary only loads into hosts that
+        # happen to have libm loaded already (Python does, a bare C importer does not).
+        options["CMAKE_C_STANDARD_LIBRARIES:STRING"] = "-lm"
     if quiet:
         # fmpy runs cmake through subprocess.check_call; silence it unless asked to be verbose.
         import subprocess

@@ -145,5 +145,8 @@ def build_description(model: Model, source_files: list[str]) -> str:
              f"  <BuildConfiguration modelIdentifier={quoteattr(model.name)}>",
              '    <SourceFileSet language="C99">']
     lines += [f"      <SourceFile name={quoteattr(f)}/>" for f in source_files]
-    lines += ["    </SourceFileSet>", "  </BuildConfiguration>", "</fmiBuildDescription>"]
+    lines += ["    </SourceFileSet>",
+              '    <Library name="m" external="true" description="the C math library (libm); '
+              'link it on POSIX platforms"/>',
+              "  </BuildConfiguration>", "</fmiBuildDescription>"]
     return "\n".join(lines) + "\n"

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 import shutil
+import subprocess
 import zipfile
 
 import pytest
@@ -67,6 +68,19 @@ def test_fmu_carries_binary_and_rebuildable_sources(fmu_dir, model, version, tmp
             fmu.setup()
             values.append(fmu.get(list(fmu.output_names)))
     assert values[0] == values[1]
+
+
+@pytest.mark.parametrize("version", FMI_VERSIONS)
+def test_binary_declares_the_math_library(fmu_dir, version, tmp_path):
+    """A bare C importer (no libm loaded) must be able to dlopen the binary."""
+    readelf = shutil.which("readelf")
+    if readelf is None:
+        pytest.skip("readelf (binutils) not installed")
+    binary = "binaries/linux64/" if version == 2 else "binaries/x86_64-linux/"
+    with zipfile.ZipFile(fmu_path(fmu_dir, "DubinsPlant", version)) as zf:
+        so = zf.extract(f"{binary}DubinsPlant.so", tmp_path)
+    dynamic = subprocess.run([readelf, "-d", so], capture_output=True, text=True, check=True).stdout
+    assert "Shared library: [libm.so" in dynamic
 
 
 @pytest.mark.parametrize("model,version", PAIRS)

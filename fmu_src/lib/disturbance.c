@@ -46,6 +46,7 @@ void disturbance_init(DisturbanceChannel *ch, DisturbanceKind kind, double bound
     ch->frequency = frequency;
     ch->rng = seed * 2u + (uint64_t)channel_index;
     ch->next_switch = INFINITY;
+    ch->cached_t = NAN;
     if (kind == DIST_RANDOM) {
         for (int k = 0; k < DISTURBANCE_TERMS; k++) {
             ch->amplitude[k] = 0.5 + uniform(&ch->rng);
@@ -72,10 +73,13 @@ double disturbance_value(DisturbanceChannel *ch, double t) {
     case DIST_CONSTANT: return ch->bound;
     case DIST_SINE: return fabs(ch->bound) * sin(2.0 * M_PI * ch->frequency * t);
     case DIST_RANDOM: {
+        if (t == ch->cached_t) return ch->cached_value;
         double sum = 0.0;
         for (int k = 0; k < DISTURBANCE_TERMS; k++)
             sum += ch->amplitude[k] * sin(2.0 * M_PI * ch->term_frequency[k] * t + ch->phase[k]);
-        return fabs(ch->bound) * sum / ch->amplitude_sum;
+        ch->cached_t = t;
+        ch->cached_value = fabs(ch->bound) * sum / ch->amplitude_sum;
+        return ch->cached_value;
     }
     case DIST_TELEGRAPH: advance_telegraph(ch, t); return fabs(ch->bound) * ch->sign;
     }

@@ -21,6 +21,9 @@ typedef struct {
     /* telegraph: current sign on [last_switch, next_switch) and the generator state */
     double sign, next_switch;
     uint64_t rng;
+    /* The plant asks for the same instant several times per step (outputs, the RK4 stages at
+     * both ends of a sub-step); the smooth profiles cost 8 sines, so the last value is kept. */
+    double cached_t, cached_value;
 } DisturbanceChannel;
 
 /* Returns false for an unknown name. */
