@@ -14,6 +14,14 @@ static void append(Path *path, double x0, double y0, double theta0, double kappa
     seg->length = length;
     seg->s0 = path->length;
     path->length += length;
+    seg->cos_theta0 = cos(theta0);
+    seg->sin_theta0 = sin(theta0);
+    if (kappa != 0.0) {
+        seg->cx = x0 - sin(theta0) / kappa;
+        seg->cy = y0 + cos(theta0) / kappa;
+        seg->radius = 1.0 / fabs(kappa);
+        seg->phi0 = atan2(y0 - seg->cy, x0 - seg->cx);
+    }
 }
 
 /* The paper's path (Sec. 4): left half circle of radius 2 from (0,4) to (0,0), a line to
@@ -67,29 +75,23 @@ static double clamp(double v, double lo, double hi) { return v < lo ? lo : (v > 
 /* Local arc length of the point of `seg` nearest to (x, y). */
 static double nearest_u(const PathSegment *seg, double x, double y) {
     if (seg->kappa == 0.0)
-        return clamp((x - seg->x0) * cos(seg->theta0) + (y - seg->y0) * sin(seg->theta0), 0.0,
+        return clamp((x - seg->x0) * seg->cos_theta0 + (y - seg->y0) * seg->sin_theta0, 0.0,
                      seg->length);
-    double cx = seg->x0 - sin(seg->theta0) / seg->kappa;
-    double cy = seg->y0 + cos(seg->theta0) / seg->kappa;
-    double phi0 = atan2(seg->y0 - cy, seg->x0 - cx);
     /* Measuring the angle about the arc's middle puts the wrap cut opposite the arc, so points
      * beyond either end clamp to the nearer end. */
-    double phi_mid = phi0 + seg->kappa * seg->length / 2.0;
-    double beta = atan2(y - cy, x - cx);
+    double phi_mid = seg->phi0 + seg->kappa * seg->length / 2.0;
+    double beta = atan2(y - seg->cy, x - seg->cx);
     return clamp(wrap_angle(beta - phi_mid) / seg->kappa + seg->length / 2.0, 0.0, seg->length);
 }
 
 static void point_at(const PathSegment *seg, double u, double *x, double *y, double *theta) {
     if (seg->kappa == 0.0) {
-        *x = seg->x0 + u * cos(seg->theta0);
-        *y = seg->y0 + u * sin(seg->theta0);
+        *x = seg->x0 + u * seg->cos_theta0;
+        *y = seg->y0 + u * seg->sin_theta0;
     } else {
-        double cx = seg->x0 - sin(seg->theta0) / seg->kappa;
-        double cy = seg->y0 + cos(seg->theta0) / seg->kappa;
-        double r = 1.0 / fabs(seg->kappa);
-        double phi = atan2(seg->y0 - cy, seg->x0 - cx) + seg->kappa * u;
-        *x = cx + r * cos(phi);
-        *y = cy + r * sin(phi);
+        double phi = seg->phi0 + seg->kappa * u;
+        *x = seg->cx + seg->radius * cos(phi);
+        *y = seg->cy + seg->radius * sin(phi);
     }
     *theta = seg->theta0 + seg->kappa * u;
 }

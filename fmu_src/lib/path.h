@@ -17,6 +17,9 @@ typedef struct {
     double kappa;          /* signed curvature 1/Rhat: > 0 turns left, 0 is a straight line */
     double length;
     double s0; /* arc length at the segment start */
+    /* Derived once in append() because the projection runs every communication step:
+     * the start heading's cosine and sine; for arcs the centre, radius and start angle. */
+    double cos_theta0, sin_theta0, cx, cy, radius, phi0;
 } PathSegment;
 
 typedef struct {
