@@ -1,8 +1,8 @@
 #include "ism_law.h"
+#include "scalar.h"
 
 #include <math.h>
 
-static double sign(double x) { return (x > 0.0) - (x < 0.0); }
 
 void ism_law(const Path *path, double x, double y, double theta, double R, double v, double q,
              double phi, IsmLaw *out) {

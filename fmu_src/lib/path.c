@@ -1,4 +1,5 @@
 #include "path.h"
+#include "scalar.h"
 
 #include <math.h>
 #include <string.h>
@@ -70,7 +71,6 @@ double path_min_radius(const Path *path) {
     return r;
 }
 
-static double clamp(double v, double lo, double hi) { return v < lo ? lo : (v > hi ? hi : v); }
 
 /* Local arc length of the point of `seg` nearest to (x, y). */
 static double nearest_u(const PathSegment *seg, double x, double y) {

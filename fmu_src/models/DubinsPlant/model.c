@@ -2,6 +2,7 @@
 #include <math.h>
 
 #include "fmu_core.h"
+#include "scalar.h"
 
 Status model_setup(ModelInstance *inst) {
     ModelData *d = &inst->data;
@@ -20,9 +21,7 @@ Status model_setup(ModelInstance *inst) {
 }
 
 static void apply_limits(ModelData *d) {
-    d->v_applied = fmax(0.0, fmin(d->v, d->v_max));
-    double omega_max = d->v_applied / d->R;
-    d->omega_applied = fmax(-omega_max, fmin(d->omega, omega_max));
+    actuator_limits(d->v, d->omega, d->R, d->v_max, &d->v_applied, &d->omega_applied);
 }
 
 Status model_calculate_values(ModelInstance *inst) {

@@ -4,6 +4,7 @@
 #include <math.h>
 
 #include "fmu_core.h"
+#include "scalar.h"
 
 Status model_setup(ModelInstance *inst) {
     ModelData *d = &inst->data;
@@ -14,7 +15,6 @@ Status model_setup(ModelInstance *inst) {
     return ST_OK;
 }
 
-static double sign(double x) { return (x > 0.0) - (x < 0.0); }
 
 Status model_calculate_values(ModelInstance *inst) {
     ModelData *d = &inst->data;
@@ -33,9 +33,7 @@ Status model_calculate_values(ModelInstance *inst) {
     d->omega_law = ref.omega + d->rho2 * sign(e.s2);
     /* The vehicle's limits (eq. 2), exactly as DubinsPlant applies them, so that the command
      * reported here is the one the vehicle executes. */
-    d->v_cmd = fmax(0.0, fmin(d->v_law, d->v_max));
-    double omega_max = d->v_cmd / d->R;
-    d->omega = fmax(-omega_max, fmin(d->omega_law, omega_max));
+    actuator_limits(d->v_law, d->omega_law, d->R, d->v_max, &d->v_cmd, &d->omega);
     Projection pr;
     path_project(path, d->x, d->y, d->theta, &pr);
     d->y_tilde = pr.y_tilde;

@@ -4,6 +4,7 @@
 #include <math.h>
 
 #include "fmu_core.h"
+#include "scalar.h"
 
 Status model_setup(ModelInstance *inst) {
     ModelData *d = &inst->data;
@@ -26,10 +27,8 @@ Status model_calculate_values(ModelInstance *inst) {
     double e_y = pr.sgn * pr.y_tilde, e_psi = pr.sgn * pr.theta_tilde;
     d->u = -(d->k_y * e_y + d->k_psi * e_psi);
     d->omega_ff = d->v * pr.kappa;
-    /* The curvature limit (eq. 2), exactly as DubinsPlant applies it at v_applied = v. */
-    double omega_max = d->v / d->R;
-    d->omega = fmax(-omega_max, fmin(d->omega_ff + d->u, omega_max));
-    d->v_cmd = d->v;
+    /* The curvature limit (eq. 2), exactly as DubinsPlant applies it; v itself is not limited. */
+    actuator_limits(d->v, d->omega_ff + d->u, d->R, d->v, &d->v_cmd, &d->omega);
     d->path_done = pr.s >= path->length;
     return ST_OK;
 }

@@ -5,6 +5,7 @@
 #include <math.h>
 
 #include "fmu_core.h"
+#include "scalar.h"
 
 Status model_setup(ModelInstance *inst) {
     ModelData *d = &inst->data;
@@ -17,8 +18,6 @@ Status model_setup(ModelInstance *inst) {
     return ST_OK;
 }
 
-static double sign(double x) { return (x > 0.0) - (x < 0.0); }
-static double clamp(double v, double lo, double hi) { return v < lo ? lo : (v > hi ? hi : v); }
 
 Status model_calculate_values(ModelInstance *inst) {
     ModelData *d = &inst->data;
@@ -36,9 +35,7 @@ Status model_calculate_values(ModelInstance *inst) {
     d->v_law = d->vd * cos(e.e3) + d->lambda_v * sqrt(fabs(e.s1)) * sign(e.s1) + d->z_v;
     d->omega_law = ref.omega + d->lambda_w * sqrt(fabs(e.s2)) * sign(e.s2) + d->z_w;
     /* The vehicle's limits (eq. 2), exactly as DubinsPlant applies them. */
-    d->v_cmd = fmax(0.0, fmin(d->v_law, d->v_max));
-    double omega_max = d->v_cmd / d->R;
-    d->omega = fmax(-omega_max, fmin(d->omega_law, omega_max));
+    actuator_limits(d->v_law, d->omega_law, d->R, d->v_max, &d->v_cmd, &d->omega);
     Projection pr;
     path_project(path, d->x, d->y, d->theta, &pr);
     d->y_tilde = pr.y_tilde;
