@@ -46,6 +46,13 @@ def _path_names() -> tuple[str, ...]:
     return tuple(sorted(PATHS))
 
 
+def _path_radius(text: str) -> float | None:
+    """A positive radius, or 'none' to leave out the eq. (10) check."""
+    if text.strip().lower() == "none":
+        return None
+    return _positive_float(text)
+
+
 def _positive_float(text: str) -> float:
     try:
         x = float(text)
@@ -96,9 +103,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--q", type=float, default=d.q, help="sliding-manifold slope, eq. (18)")
     p.add_argument("--y-R-d", dest="y_R_d", type=float, default=d.y_R_d,
                    help="(y/R)_d, intercept of S, eq. (10)")
-    p.add_argument("--path-radius", type=float, default=2.0,
+    p.add_argument("--path-radius", type=_path_radius, default=2.0,
                    help="minimum |R_hat| of the path for eq. (10) (default: %(default)s, the paper "
-                        "path); a negative value skips the check")
+                        "path); 'none' skips the check")
 
     p = sub.add_parser("run", help="one co-simulated closed loop")
     _add_cosim_options(p, None)
@@ -155,7 +162,7 @@ def _cmd_design(args) -> int:
 
     params = DesignParameters(R=args.R, v=args.v, d1_bar=args.d1_bar, d2_bar=args.d2_bar,
                               p=args.p, q=args.q, y_R_d=args.y_R_d)
-    radius = None if args.path_radius < 0 else args.path_radius
+    radius = args.path_radius
     print(format_design(params, radius))
     # format_design already lists every violated condition; the exit status tells scripts.
     return 0 if check_design(params, radius).ok else 1

@@ -27,7 +27,10 @@ def test_design_checks_the_path_radius(capsys):
     # R_low = 1.156 m: a path of radius 1 is too tight for the paper design
     assert main(["design", "--path-radius", "1.0"]) == 1
     assert "eq. (10)" in capsys.readouterr().out
-    assert main(["design", "--path-radius", "-1"]) == 0  # check skipped
+    assert main(["design", "--path-radius", "none"]) == 0
+    assert "path min |R_hat|" not in capsys.readouterr().out  # eq. (10) reported as not checked
+    with pytest.raises(SystemExit):
+        main(["design", "--path-radius", "-1"])
 
 
 def test_run_prints_metrics_and_writes_csv(fmu_dir, tmp_path, capsys):
