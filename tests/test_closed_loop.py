@@ -71,3 +71,22 @@ def test_libcosim_gives_the_same_trajectory_as_the_jacobi_master(fmu_dir):
                                    err_msg=name)
     gap = np.max(np.abs(lc["plant.theta"] - ours["gauss-seidel"]["plant.theta"][1:n + 1]))
     assert gap > 1e-4
+
+
+@pytest.mark.parametrize("controller_model", ["BalluchiController", "FosmController",
+                                              "SosmController", "LqdgController"])
+def test_baseline_controllers_give_the_same_trajectory_in_libcosim(fmu_dir, controller_model):
+    """Every controller FMU behaves the same in a second importer (default parameters)."""
+    from cosim.libcosim_runner import run_libcosim
+
+    controller = fmu_path(fmu_dir, controller_model, 2)
+    plant = fmu_path(fmu_dir, "DubinsPlant", 2)
+    pparams = plant_parameters(initial_pose(*PAPER_INITIAL_ERRORS[0]), disturbance="random", seed=2)
+    h, n = 1e-3, 3000
+    lc = run_libcosim(controller, plant, h, n, None, pparams)
+    ours = run_closed_loop(controller, plant, h=h, t_end=n * h, ordering="jacobi",
+                           plant_params=pparams, stop_on_path_done=False)
+    compared = [k for k in lc if k != "time"]
+    assert {"controller.omega", "controller.v_cmd", "plant.x", "plant.y"} <= set(compared)
+    for name in compared:
+        np.testing.assert_allclose(lc[name], ours[name][1:n + 1], rtol=0, atol=1e-9, err_msg=name)
