@@ -1,6 +1,7 @@
 #include "disturbance.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 #ifndef M_PI
@@ -27,16 +28,18 @@ static const struct {
              {"random", DIST_RANDOM},
              {"telegraph", DIST_TELEGRAPH}};
 
-bool disturbance_kind_from_name(const char *name, DisturbanceKind *kind) {
-    for (size_t i = 0; i < sizeof KINDS / sizeof KINDS[0]; i++)
+bool disturbance_kind_from_name(const char *name, DisturbanceKind *kind, char *message, size_t size) {
+    size_t n = sizeof KINDS / sizeof KINDS[0];
+    for (size_t i = 0; i < n; i++)
         if (strcmp(name, KINDS[i].name) == 0) {
             *kind = KINDS[i].kind;
             return true;
         }
+    int used = snprintf(message, size, "Unknown disturbance '%s'; known profiles:", name);
+    for (size_t i = 0; i < n && used >= 0 && (size_t)used < size; i++)
+        used += snprintf(message + used, size - (size_t)used, "%s %s", i ? "," : "", KINDS[i].name);
     return false;
 }
-
-const char *disturbance_known_names(void) { return "none, constant, sine, random, telegraph"; }
 
 void disturbance_init(DisturbanceChannel *ch, DisturbanceKind kind, double bound, double frequency,
                       uint64_t seed, int channel_index) {

@@ -4,6 +4,7 @@
 #define DISTURBANCE_H
 
 #include <stdbool.h>
+#include <stddef.h>
 #include <stdint.h>
 
 #define DISTURBANCE_TERMS 8
@@ -26,9 +27,8 @@ typedef struct {
     double cached_t, cached_value;
 } DisturbanceChannel;
 
-/* Returns false for an unknown name. */
-bool disturbance_kind_from_name(const char *name, DisturbanceKind *kind);
-const char *disturbance_known_names(void);
+/* For an unknown name, writes the reason and the known names into `message` and returns false. */
+bool disturbance_kind_from_name(const char *name, DisturbanceKind *kind, char *message, size_t size);
 
 void disturbance_init(DisturbanceChannel *ch, DisturbanceKind kind, double bound, double frequency,
                       uint64_t seed, int channel_index);

@@ -2,6 +2,7 @@
 #include "scalar.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 double wrap_angle(double a) { return a - 2.0 * M_PI * floor((a + M_PI) / (2.0 * M_PI)); }
@@ -53,16 +54,18 @@ static const struct {
     void (*build)(Path *);
 } BUILTIN[] = {{"paper", paper_path}, {"straight", straight_path}, {"circle", circle_path}};
 
-bool path_from_name(const char *name, Path *path) {
-    for (size_t i = 0; i < sizeof BUILTIN / sizeof BUILTIN[0]; i++)
+bool path_from_name(const char *name, Path *path, char *message, size_t size) {
+    size_t n = sizeof BUILTIN / sizeof BUILTIN[0];
+    for (size_t i = 0; i < n; i++)
         if (strcmp(name, BUILTIN[i].name) == 0) {
             BUILTIN[i].build(path);
             return true;
         }
+    int used = snprintf(message, size, "Unknown path '%s'; known paths:", name);
+    for (size_t i = 0; i < n && used >= 0 && (size_t)used < size; i++)
+        used += snprintf(message + used, size - (size_t)used, "%s %s", i ? "," : "", BUILTIN[i].name);
     return false;
 }
-
-const char *path_known_names(void) { return "paper, straight, circle"; }
 
 double path_min_radius(const Path *path) {
     double r = INFINITY;

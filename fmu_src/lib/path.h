@@ -5,6 +5,7 @@
 #define PATH_H
 
 #include <stdbool.h>
+#include <stddef.h>
 
 #ifndef M_PI /* not in strict C99 */
 #define M_PI 3.14159265358979323846
@@ -39,9 +40,9 @@ typedef struct {
 
 double wrap_angle(double a);
 
-/* Fills `path` from a builtin name; returns false for an unknown name. */
-bool path_from_name(const char *name, Path *path);
-const char *path_known_names(void);
+/* Fills `path` from a builtin name. For an unknown name, writes the reason and the known
+ * names into `message` and returns false. */
+bool path_from_name(const char *name, Path *path, char *message, size_t size);
 
 /* Smallest |Rhat| over the path (infinity for a path made of lines only). */
 double path_min_radius(const Path *path);

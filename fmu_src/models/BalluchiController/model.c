@@ -7,8 +7,9 @@
 Status model_setup(ModelInstance *inst) {
     ModelData *d = &inst->data;
     ModelState *st = &inst->state;
-    if (!path_from_name(d->path, &st->path)) {
-        log_error(inst, "Unknown path '%s'; known paths: %s.", d->path, path_known_names());
+    char message[256];
+    if (!path_from_name(d->path, &st->path, message, sizeof message)) {
+        log_error(inst, "%s.", message);
         return ST_ERROR;
     }
     double R_low = ism_R_low(d->R, 0.0, 1.0);

@@ -7,9 +7,9 @@
 Status model_setup(ModelInstance *inst) {
     ModelData *d = &inst->data;
     DisturbanceKind kind;
-    if (!disturbance_kind_from_name(d->disturbance, &kind)) {
-        log_error(inst, "Unknown disturbance '%s'; known profiles: %s.", d->disturbance,
-                  disturbance_known_names());
+    char message[256];
+    if (!disturbance_kind_from_name(d->disturbance, &kind, message, sizeof message)) {
+        log_error(inst, "%s.", message);
         return ST_ERROR;
     }
     disturbance_init(&inst->state.d1, kind, d->d1_bar, d->d1_freq, (uint64_t)d->seed, 0);

@@ -6,13 +6,13 @@
 Status model_setup(ModelInstance *inst) {
     ModelData *d = &inst->data;
     ModelState *st = &inst->state;
-    if (!path_from_name(d->path, &st->path)) {
-        log_error(inst, "Unknown path '%s'; known paths: %s.", d->path, path_known_names());
+    char message[512];
+    if (!path_from_name(d->path, &st->path, message, sizeof message)) {
+        log_error(inst, "%s.", message);
         return ST_ERROR;
     }
     st->design = (IsmDesign){.R = d->R, .p = d->p, .q = d->q, .d1_bar = d->d1_bar,
                              .d2_bar = d->d2_bar, .y_R_d = d->y_R_d, .phi = d->phi};
-    char message[512];
     if (!ism_check_design(&st->design, path_min_radius(&st->path), message, sizeof message)) {
         log_error(inst, "Inadmissible parameters (Theorems 1-2): %s", message);
         return ST_ERROR;

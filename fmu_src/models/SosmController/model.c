@@ -9,8 +9,9 @@
 
 Status model_setup(ModelInstance *inst) {
     ModelData *d = &inst->data;
-    if (!path_from_name(d->path, &inst->state.path)) {
-        log_error(inst, "Unknown path '%s'; known paths: %s.", d->path, path_known_names());
+    char message[256];
+    if (!path_from_name(d->path, &inst->state.path, message, sizeof message)) {
+        log_error(inst, "%s.", message);
         return ST_ERROR;
     }
     d->z_v = 0.0;
