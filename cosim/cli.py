@@ -221,7 +221,7 @@ def _cmd_paper(args) -> int:
                                           ordering=args.ordering, phi=args.phi,
                                           progress=progress)
     d = DesignParameters()
-    fig = plot_fig1(results, named_path("paper"), d.R, d.p, d.q, out / "fig1.png", y_R_d=d.y_R_d,
+    fig = plot_fig1({"iSM": results}, named_path("paper"), out / "fig1.png", design=d,
                     title=f"iSM, FMI {args.fmi_version} co-simulation, h = {args.h:g} s, "
                           f"{args.disturbance} disturbance")
     summary.to_csv(out / "summary.csv", index=False)

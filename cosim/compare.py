@@ -36,7 +36,7 @@ from ism_controller.lqdg import design_lqdg
 from ism_controller.paths import Path, named_path
 
 from .master import CosimResult, run_closed_loop
-from .metrics import omega_tv_rate, settling_time, switching_rate, ultimate_bounds
+from .metrics import frenet_trajectory, omega_tv_rate, settling_time, switching_rate, ultimate_bounds
 from .scenarios import (
     PAPER_INITIAL_ERRORS,
     FmuNotFoundError,
@@ -126,14 +126,6 @@ def default_controller_parameters(key: str, design: DesignParameters | None = No
 
 
 # --- metrics from recorded trajectories -------------------------------------------------------
-def frenet_trajectory(result: CosimResult, path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(y_tilde, theta_tilde, s_hat) of every recorded plant pose (eq. 4), with the same
-    projection rules as the FMUs (:meth:`ism_controller.paths.Path.frenet_errors`)."""
-    x, y, th = result["plant.x"], result["plant.y"], result["plant.theta"]
-    errors = np.array([path.frenet_errors(a, b, c)[:3] for a, b, c in zip(x, y, th)])
-    return errors[:, 0], errors[:, 1], errors[:, 2]
-
-
 def run_metrics(result: CosimResult, path: Path,
                 window: tuple[float, float] | None = None) -> dict:
     """The comparison metrics of one run, recomputed from its recorded plant signals (see the
@@ -292,86 +284,21 @@ def run_comparison(fmu_dir: str | FsPath = "build/fmu", fmi_version: int = 2,
 
 
 # --- figure ------------------------------------------------------------------------------------
-def _offset_curve(path: Path, offset: float, n: int = 600):
-    ss = np.linspace(0.0, path.length, n)
-    x, y, th = np.array([path.evaluate(s)[:3] for s in ss]).T
-    return x - offset * np.sin(th), y + offset * np.cos(th)
-
-
 def plot_comparison(comparison: Comparison, out_png, title: str | None = None, dpi: int = 110,
                     max_points: int = 4000):
-    """The paper's Fig. 1 for every controller of ``comparison``: one column per initial error;
-    rows (a) x-y paths with the reference and the lateral band |y_tilde| <= (y/R)_d R of iSM's
-    invariant set S, (b) phase portraits (y_tilde, theta_tilde [deg]) with S (appendix reading)
-    and iSM's sliding manifold sigma = 0, (c) y_tilde against time; errors from the plant pose.
-    Curves are thinned to at most ``max_points`` points for drawing only.  Returns the path."""
-    import matplotlib
-
-    matplotlib.use("Agg")  # files only; never needs a display
-    import matplotlib.pyplot as plt
-
-    from ism_controller.invariant_set import boundary, sliding_manifold
+    """The paper's Fig. 1 with every controller of ``comparison`` (:func:`cosim.plotting.plot_fig1`:
+    paths with the band of iSM's S, phase portraits with S and iSM's sigma = 0, y_tilde against
+    time; errors from the plant pose). Returns the path."""
+    from .plotting import plot_fig1
 
     results = comparison.results
-    keys = list(results)
-    if not keys:
+    if not results:
         raise ValueError("plot_comparison needs at least one controller")
-    d = comparison.meta.get("design") or DesignParameters()
+    runs = {CONTROLLERS[key].label: results[key] for key in results}
+    colors = {CONTROLLERS[key].label: CONTROLLERS[key].color for key in results}
     path = named_path(comparison.meta.get("path_name", "paper"))
-    n = len(results[keys[0]])
-    fig, axes = plt.subplots(3, n, figsize=(3.5 * n, 9.2), squeeze=False)
-    xs, ys = path.sample(600)
-    band = d.y_R_d * d.R
-    band_curves = [_offset_curve(path, +band), _offset_curve(path, -band)]
-    s_y, s_th = boundary(d.R, d.p, d.y_R_d, reading="appendix")
-    th_m = np.linspace(-math.pi / 2, math.pi / 2, 401)
-    m_y = sliding_manifold(d.R, d.q, th_m)
-    keep = np.abs(m_y) <= 1.2 * band
-    for j in range(n):
-        ax_a, ax_b, ax_c = axes[0, j], axes[1, j], axes[2, j]
-        ax_a.plot(xs, ys, "k--", lw=0.9, label="reference")
-        for k, (bx, by) in enumerate(band_curves):
-            ax_a.plot(bx, by, color="0.75", lw=0.7, label="S: |ỹ| = (y/R)_d R" if k == 0 else None)
-        ax_b.fill(s_y, np.degrees(s_th), color="0.5", alpha=0.12, label="S (iSM)")
-        ax_b.plot(s_y, np.degrees(s_th), color="0.5", lw=0.8)
-        ax_b.plot(m_y[keep], np.degrees(th_m[keep]), "k:", lw=0.8, label="σ = 0 (iSM)")
-        for key in keys:
-            res = results[key][j]
-            spec = CONTROLLERS[key]
-            y_t, th_t, _ = frenet_trajectory(res, path)
-            step = max(1, len(y_t) // max_points)
-            sel = slice(None, None, step)
-            ax_a.plot(res["plant.x"][sel], res["plant.y"][sel], color=spec.color, lw=1.0,
-                      label=spec.label)
-            ax_b.plot(y_t[sel], np.degrees(th_t[sel]), color=spec.color, lw=0.9)
-            ax_c.plot(res.time[sel], y_t[sel], color=spec.color, lw=0.9, label=spec.label)
-        first = results[keys[0]][j]
-        ax_a.plot(first["plant.x"][:1], first["plant.y"][:1], "ko", ms=3)
-        m = first.meta
-        if "y_tilde0" in m:
-            ax_a.set_title(f"$\\tilde y_0 = {m['y_tilde0']:g}$ m, "
-                           f"$\\tilde\\theta_0 = {math.degrees(m['theta_tilde0']):g}^\\circ$",
-                           fontsize=10)
-        ax_a.set_aspect("equal", adjustable="datalim")
-        ax_a.set_xlabel("x [m]")
-        ax_a.set_ylabel("y [m]")
-        ax_b.set_xlabel("ỹ [m]")
-        ax_b.set_ylabel("θ̃ [deg]")
-        ax_c.axhline(0.0, color="0.6", lw=0.6)
-        ax_c.set_xlabel("t [s]")
-        ax_c.set_ylabel("ỹ [m]")
-        for ax in (ax_a, ax_b, ax_c):
-            ax.grid(True, lw=0.3)
-    axes[0, 0].legend(fontsize=6.5, loc="best")
-    axes[1, 0].legend(fontsize=6.5, loc="best")
-    if title:
-        fig.suptitle(title, fontsize=11)
-    fig.tight_layout()
-    out = FsPath(out_png)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=dpi)
-    plt.close(fig)
-    return out
+    return plot_fig1(runs, path, out_png, design=comparison.meta.get("design"), colors=colors,
+                     title=title, dpi=dpi, max_points=max_points)
 
 
 # --- command line (``ism-cosim compare``; registered in cosim/cli.py) ---------------------------

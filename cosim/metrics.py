@@ -22,6 +22,7 @@ from typing import Sequence
 import numpy as np
 
 __all__ = [
+    "frenet_trajectory",
     "Y_TOL",
     "THETA_TOL",
     "settling_time",
@@ -199,3 +200,12 @@ def summarize(result, window: tuple[float, float] | None = None,
         "path_done": bool(result["controller.path_done"][-1]),
         "in_S_always": bool(np.all(result["controller.in_S"])),
     }
+
+
+def frenet_trajectory(result, path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(y_tilde, theta_tilde, s_hat) of every recorded plant pose (eq. 4), with the same
+    projection rules as the FMUs (:meth:`ism_controller.paths.Path.frenet_errors`), so that
+    controllers that report other errors (or none) are measured by one rule."""
+    x, y, th = result["plant.x"], result["plant.y"], result["plant.theta"]
+    errors = np.array([path.frenet_errors(a, b, c)[:3] for a, b, c in zip(x, y, th)])
+    return errors[:, 0], errors[:, 1], errors[:, 2]

@@ -1,20 +1,25 @@
 """The paper's Fig. 1 from co-simulation results (paper Sec. 4; DESIGN.md section 3).
 
-Layout as in the paper: one column per initial error, three rows
+One figure function for every use: the paper scenario draws one controller, ``ism-cosim
+compare`` draws several on the same axes. Layout as in the paper: one column per initial
+error, three rows
 
 (a) x-y path of the vehicle with the reference path and the lateral band |y_tilde| <= (y/R)_d R
     of the invariant set S,
 (b) phase portrait (y_tilde, theta_tilde in degrees) with the boundary of S (eqs. (11)-(12),
     "appendix" reading, the one the FMU's ``in_S`` output uses) and the sliding manifold
-    sigma = 0 (eq. (9)),
+    sigma = 0 (eq. (9)) of the iSM design,
 (c) y_tilde against time.
+
+The errors are computed from the recorded plant pose (:func:`cosim.metrics.frenet_trajectory`),
+so every controller is drawn by the same rule, whatever errors its own FMU reports.
 """
 
 from __future__ import annotations
 
 import math
 from pathlib import Path as FsPath
-from typing import Sequence
+from typing import Mapping, Sequence
 
 import matplotlib
 
@@ -22,8 +27,11 @@ matplotlib.use("Agg")  # files only; never needs a display
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ism_controller.design import DesignParameters  # noqa: E402
 from ism_controller.invariant_set import boundary, sliding_manifold  # noqa: E402
 from ism_controller.paths import named_path  # noqa: E402
+
+from .metrics import frenet_trajectory  # noqa: E402
 
 __all__ = ["plot_fig1", "run_label"]
 
@@ -32,79 +40,83 @@ def run_label(result) -> str:
     """Column title from a result's initial error (meta y_tilde0, theta_tilde0), if known."""
     m = result.meta
     if "y_tilde0" in m and "theta_tilde0" in m:
-        return (f"$\\tilde y_0 = {m['y_tilde0']:g}$, "
+        return (f"$\\tilde y_0 = {m['y_tilde0']:g}$ m, "
                 f"$\\tilde\\theta_0 = {math.degrees(m['theta_tilde0']):g}^\\circ$")
     return ""
 
 
 def _offset_curve(path, offset: float, n: int = 600):
     ss = np.linspace(0.0, path.length, n)
-    pts = np.array([path.evaluate(s)[:3] for s in ss])
-    x, y, th = pts.T
+    x, y, th = np.array([path.evaluate(s)[:3] for s in ss]).T
     return x - offset * np.sin(th), y + offset * np.cos(th)
 
 
-def plot_fig1(results: Sequence, path, R: float, p: float, q: float, out_png,
-              y_R_d: float = 1.0, labels: Sequence[str] | None = None, title: str | None = None):
-    """Draw Fig. 1 for ``results`` (CosimResults, one column each) and save it to ``out_png``.
+def plot_fig1(runs: Mapping[str, Sequence], path, out_png, design: DesignParameters | None = None,
+              colors: Mapping[str, str] | None = None, title: str | None = None, dpi: int = 130,
+              max_points: int = 4000):
+    """Draw Fig. 1 and save it to ``out_png``; returns the output path.
 
-    ``path`` is an ``ism_controller.paths.Path`` or a path name.  R, p, q (and y_R_d) are the
-    controller's design values, used for S and the sliding manifold.  Returns the output path.
+    ``runs`` maps a legend label to that controller's CosimResults, one per column (every
+    controller the same initial errors in the same order). ``path`` is an
+    ``ism_controller.paths.Path`` or a path name; ``design`` (default: the paper's) gives S and
+    the sliding manifold. Curves are thinned to at most ``max_points`` points for drawing only.
     """
-    if not results:
+    labels = list(runs)
+    if not labels or not runs[labels[0]]:
         raise ValueError("plot_fig1 needs at least one result")
+    n = len(runs[labels[0]])
+    if any(len(runs[k]) != n for k in labels):
+        raise ValueError("every controller needs one result per initial error")
     if isinstance(path, str):
         path = named_path(path)
-    labels = list(labels) if labels is not None else [run_label(r) for r in results]
-    if len(labels) != len(results):
-        raise ValueError(f"{len(labels)} labels for {len(results)} results")
+    d = design or DesignParameters()
+    colors = dict(colors or {})
 
-    n = len(results)
-    fig, axes = plt.subplots(3, n, figsize=(3.6 * n, 9.6), squeeze=False)
+    fig, axes = plt.subplots(3, n, figsize=(3.5 * n, 9.2), squeeze=False)
     xs, ys = path.sample(600)
-    band = y_R_d * R
+    band = d.y_R_d * d.R
     band_curves = [_offset_curve(path, +band), _offset_curve(path, -band)]
-    s_y, s_th = boundary(R, p, y_R_d, reading="appendix")
+    s_y, s_th = boundary(d.R, d.p, d.y_R_d, reading="appendix")
     th_m = np.linspace(-math.pi / 2, math.pi / 2, 401)
-    m_y = sliding_manifold(R, q, th_m)
+    m_y = sliding_manifold(d.R, d.q, th_m)
     keep = np.abs(m_y) <= 1.2 * band  # the manifold far outside S only squeezes the axes
 
-    for j, (res, label) in enumerate(zip(results, labels)):
+    for j in range(n):
         ax_a, ax_b, ax_c = axes[0, j], axes[1, j], axes[2, j]
-        # (a) paths
-        ax_a.plot(xs, ys, "k--", lw=1.0, label="reference")
+        ax_a.plot(xs, ys, "k--", lw=0.9, label="reference")
         for k, (bx, by) in enumerate(band_curves):
-            ax_a.plot(bx, by, color="0.7", lw=0.8, label="S: |ỹ| = (y/R)_d R" if k == 0 else None)
-        px, py = res["plant.x"], res["plant.y"]
-        ax_a.plot(px, py, "C0", lw=1.2, label="iSM (co-simulation)")
-        ax_a.plot(px[:1], py[:1], "C0o", ms=4)
+            ax_a.plot(bx, by, color="0.75", lw=0.7, label="S: |ỹ| = (y/R)_d R" if k == 0 else None)
+        ax_b.fill(s_y, np.degrees(s_th), color="0.5", alpha=0.12, label="S")
+        ax_b.plot(s_y, np.degrees(s_th), color="0.5", lw=0.8)
+        ax_b.plot(m_y[keep], np.degrees(th_m[keep]), "k:", lw=0.8, label="σ = 0")
+        for i, label in enumerate(labels):
+            res = runs[label][j]
+            color = colors.get(label, f"C{i}")
+            y_t, th_t, _ = frenet_trajectory(res, path)
+            sel = slice(None, None, max(1, len(y_t) // max_points))
+            ax_a.plot(res["plant.x"][sel], res["plant.y"][sel], color=color, lw=1.0, label=label)
+            ax_b.plot(y_t[sel], np.degrees(th_t[sel]), color=color, lw=0.9)
+            ax_c.plot(res.time[sel], y_t[sel], color=color, lw=0.9, label=label)
+        first = runs[labels[0]][j]
+        ax_a.plot(first["plant.x"][:1], first["plant.y"][:1], "ko", ms=3)
+        ax_a.set_title(run_label(first), fontsize=10)
         ax_a.set_aspect("equal", adjustable="datalim")
         ax_a.set_xlabel("x [m]")
         ax_a.set_ylabel("y [m]")
-        ax_a.set_title(label, fontsize=10)
-        # (b) phase portrait
-        ax_b.fill(s_y, np.degrees(s_th), color="C2", alpha=0.15, label="S")
-        ax_b.plot(s_y, np.degrees(s_th), "C2", lw=1.0)
-        ax_b.plot(m_y[keep], np.degrees(th_m[keep]), "k:", lw=1.0, label="σ = 0")
-        yt, tht = res["controller.y_tilde"], res["controller.theta_tilde"]
-        ax_b.plot(yt, np.degrees(tht), "C0", lw=1.0)
-        ax_b.plot(yt[:1], np.degrees(tht[:1]), "C0o", ms=4)
         ax_b.set_xlabel("ỹ [m]")
         ax_b.set_ylabel("θ̃ [deg]")
-        # (c) lateral error
-        ax_c.plot(res["time"], yt, "C0", lw=1.0)
         ax_c.axhline(0.0, color="0.6", lw=0.6)
         ax_c.set_xlabel("t [s]")
         ax_c.set_ylabel("ỹ [m]")
         for ax in (ax_a, ax_b, ax_c):
             ax.grid(True, lw=0.3)
-    axes[0, 0].legend(fontsize=7, loc="best")
-    axes[1, 0].legend(fontsize=7, loc="best")
+    axes[0, 0].legend(fontsize=6.5, loc="best")
+    axes[1, 0].legend(fontsize=6.5, loc="best")
     if title:
-        fig.suptitle(title)
+        fig.suptitle(title, fontsize=11)
     fig.tight_layout()
     out = FsPath(out_png)
     out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=130)
+    fig.savefig(out, dpi=dpi)
     plt.close(fig)
     return out
