@@ -1,14 +1,20 @@
 #!/usr/bin/env python3
 """Build every FMU of the project, for FMI 2.0 and FMI 3.0 co-simulation.
 
-    python build_fmu.py                 # all models -> build/fmu/fmi2/<Model>.fmu, build/fmu/fmi3/<Model>.fmu
-    python build_fmu.py --out DIR       # another output root
+    python build_fmu.py                 # all models -> cosim/data/fmu/fmi2/<Model>.fmu, .../fmi3/<Model>.fmu
+    python build_fmu.py --out DIR       # another output root: DIR/fmi2/<Model>.fmu, DIR/fmi3/<Model>.fmu
     python build_fmu.py --model IsmController --fmi-version 3
     python build_fmu.py --readme        # regenerate the README's variable tables
 
 It also compiles the master's native stepping loop (cosim/native/stepper.c) into
-<out>/../native/ (default build/native/; ``--native-dir`` elsewhere).  If that fails, it says
-why and the master falls back to its Python loop.
+<out>/../native/ (default cosim/data/native/; ``--native-dir`` elsewhere).  If that fails, it
+says why and the master falls back to its Python loop (``--require-native``: fail instead).
+
+By default everything goes into the package folder cosim/data/, where an installed package
+carries the FMUs and the library it ships (cosim/locate.py): after ``pip install -e .`` and
+``python build_fmu.py``, ``ism-cosim`` finds them from any folder, as in a package installed
+from a wheel (whose build runs this script, hatch_build.py).  Staging and CMake files go to
+build/fmu-work/ (``--work``), outside the package.
 
 Each FMU holds its Linux x86-64 binary (compiled through fmpy.build with warnings as
 errors) and its C sources with sources/buildDescription.xml, so ``fmpy compile`` rebuilds it
@@ -21,21 +27,24 @@ import sys
 import time
 from pathlib import Path
 
+from cosim import locate
 from fmu_build import package
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--out", type=Path, default=package.ROOT / "build" / "fmu",
-                        help="output root (default: build/fmu)")
-    parser.add_argument("--work", type=Path, default=None,
-                        help="staging and CMake directory (default: <out>/../fmu-work)")
+    parser.add_argument("--out", type=Path, default=locate.SHIPPED_FMUS,
+                        help="output root (default: the package folder cosim/data/fmu)")
+    parser.add_argument("--work", type=Path, default=package.ROOT / "build" / "fmu-work",
+                        help="staging and CMake directory (default: build/fmu-work)")
     parser.add_argument("--model", action="append", choices=package.model_names(),
                         help="build only this model (repeatable)")
     parser.add_argument("--fmi-version", type=int, action="append", choices=package.FMI_VERSIONS,
                         help="build only this FMI version (repeatable)")
     parser.add_argument("--native-dir", type=Path, default=None,
                         help="where to put the native stepper library (default: <out>/../native)")
+    parser.add_argument("--require-native", action="store_true",
+                        help="fail (exit status 1) if the native stepper cannot be built")
     parser.add_argument("--verbose", action="store_true", help="show the CMake output")
     parser.add_argument("--readme", action="store_true",
                         help="only rewrite the variable tables in README.md from the variable tables")
@@ -48,18 +57,19 @@ def main(argv: list[str] | None = None) -> int:
         print("README.md updated" if changed else "README.md already up to date")
         return 0
     out = args.out.resolve()
-    work = (args.work or out.parent / "fmu-work").resolve()
+    work = args.work.resolve()
     for name in args.model or package.model_names():
         for version in args.fmi_version or package.FMI_VERSIONS:
             t0 = time.perf_counter()
             path = package.build(name, version, out, work, quiet=not args.verbose)
             print(f"built {path} ({time.perf_counter() - t0:.1f} s)", flush=True)
-    _build_native((args.native_dir or out.parent / "native").resolve())
-    return 0
+    built = _build_native((args.native_dir or out.parent / "native").resolve())
+    return 0 if built or not args.require_native else 1
 
 
-def _build_native(native_dir: Path) -> None:
-    """Compile the native stepper; a failure is reported, not fatal (Python master fallback)."""
+def _build_native(native_dir: Path) -> bool:
+    """Compile the native stepper; a failure is reported, and fatal only with --require-native
+    (otherwise the master falls back to its Python loop, saying why)."""
     from fmu_build import native
 
     t0 = time.perf_counter()
@@ -68,8 +78,9 @@ def _build_native(native_dir: Path) -> None:
     except native.NativeBuildError as e:
         print(f"warning: native stepper not built, run_closed_loop will use its Python loop: {e}",
               file=sys.stderr, flush=True)
-        return
+        return False
     print(f"built {path} ({time.perf_counter() - t0:.1f} s)", flush=True)
+    return True
 
 
 if __name__ == "__main__":

@@ -53,7 +53,7 @@ if str(ROOT) not in sys.path:
 import fmpy  # noqa: E402
 from fmpy import extract, read_model_description  # noqa: E402
 
-from cosim import native  # noqa: E402
+from cosim import locate, native  # noqa: E402
 from cosim.master import run_closed_loop  # noqa: E402
 from cosim.scenarios import (  # noqa: E402
     PAPER_INITIAL_ERRORS,
@@ -474,7 +474,8 @@ def study_wall_time(fmu_dir, workers: int):
 # --- main ------------------------------------------------------------------------------------
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--fmu-dir", type=Path, default=ROOT / "build" / "fmu")
+    parser.add_argument("--fmu-dir", type=Path, default=locate.SHIPPED_FMUS,
+                        help="root of the FMUs (default: the package folder cosim/data/fmu)")
     parser.add_argument("--reps", type=int, default=9, help="measured rounds (default: 9)")
     parser.add_argument("--skip-study", action="store_true", help="skip the step-size study")
     parser.add_argument("--child", choices=sorted(PEERS), help=argparse.SUPPRESS)
@@ -487,7 +488,7 @@ def main(argv=None) -> int:
     for v in (2, 3):
         for f in fmus(fmu_dir, v):
             if not f.is_file():
-                raise SystemExit(f"{f} not found: run `python build_fmu.py` first")
+                raise SystemExit(f"{f} not found: run `python build_fmu.py` first (or give --fmu-dir)")
     reason = native.unavailable_reason()
     if reason:
         raise SystemExit(f"the native stepping path is unavailable: {reason}")

@@ -16,9 +16,11 @@ Subcommands::
         Step-size / boundary-layer sweep (resumable; local pool or Dask); results.csv, plots, report.md.
     ism-cosim study cosim-error [--h ... --phi 0.01]
         Co-simulation error against a monolithic continuous-time reference and its order in h.
+    ism-cosim fmus --out DIR
+        Copy the FMUs shipped in the package to DIR/fmi2/<Model>.fmu and DIR/fmi3/<Model>.fmu.
 
-Exit status: 0 ok, 1 inadmissible design or an FMU error, 2 FMUs not built (run
-``python build_fmu.py``) or bad usage.
+The FMUs are those shipped in the package unless ``--fmu-dir DIR`` is given (cosim.locate).
+Exit status: 0 ok, 1 inadmissible design or an FMU error, 2 FMUs not found or bad usage.
 """
 
 from __future__ import annotations
@@ -64,8 +66,9 @@ def _positive_float(text: str) -> float:
 
 
 def _add_cosim_options(p: argparse.ArgumentParser, default_out: str | None) -> None:
-    p.add_argument("--fmu-dir", default="build/fmu",
-                   help="root of the built FMUs, <dir>/fmi<version>/<Model>.fmu (default: %(default)s)")
+    p.add_argument("--fmu-dir", default=None,
+                   help="root of the FMUs, <dir>/fmi<version>/<Model>.fmu (default: the FMUs "
+                        "shipped in the package)")
     p.add_argument("--fmi-version", type=int, choices=(2, 3), default=2,
                    help="FMI version of the FMUs to co-simulate (default: %(default)s)")
     p.add_argument("--h", type=_positive_float, default=1e-3,
@@ -89,7 +92,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="ism-cosim",
         description="Robust Dubins path tracking (iSM controller) as FMI co-simulation.",
     )
-    sub = parser.add_subparsers(dest="command", required=True, metavar="{paper,design,run,compare,study}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="{paper,design,run,compare,study,fmus}")
 
     p = sub.add_parser("paper", help="the paper's Sec. 4 runs and Fig. 1")
     _add_cosim_options(p, "results/paper")
@@ -127,6 +130,9 @@ def build_parser() -> argparse.ArgumentParser:
     from .studies.cli import add_study_parser
 
     add_study_parser(sub)
+
+    p = sub.add_parser("fmus", help="copy the FMUs shipped in the package to a folder, for other tools")
+    p.add_argument("--out", required=True, help="writes OUT/fmi2/<Model>.fmu and OUT/fmi3/<Model>.fmu")
     return parser
 
 
@@ -172,9 +178,10 @@ def _cmd_run(args) -> int:
     import textwrap
 
     from .chattering import assess, predicted_onset
-    from .scenarios import fmu_paths, run_scenario
+    from .locate import fmu_files
+    from .scenarios import MODELS, run_scenario
 
-    controller, plant = fmu_paths(args.fmu_dir, args.fmi_version)
+    controller, plant = fmu_files(MODELS, args.fmi_version, args.fmu_dir)
     res = run_scenario(controller, plant, args.y_tilde0, math.radians(args.theta_tilde0_deg),
                        h=args.h, phi=args.phi, disturbance=args.disturbance, seed=args.seed,
                        ordering=args.ordering, path_name=args.path, t_end=args.t_end)
@@ -202,9 +209,10 @@ def _cmd_paper(args) -> int:
     from ism_controller.paths import named_path
 
     from .plotting import plot_fig1
-    from .scenarios import fmu_paths, run_paper_scenario
+    from .locate import fmu_files
+    from .scenarios import MODELS, run_paper_scenario
 
-    fmu_paths(args.fmu_dir, args.fmi_version)  # fail fast (exit 2) before any work
+    fmu_files(MODELS, args.fmi_version, args.fmu_dir)  # fail fast (exit 2) before any work
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     print(f"paper scenario (Sec. 4): FMI {args.fmi_version}, h = {args.h:g} s, {args.ordering}, "
@@ -248,14 +256,22 @@ def _cmd_study(args) -> int:
     return command(args)
 
 
+def _cmd_fmus(args) -> int:
+    from .locate import export_fmus
+
+    for path in export_fmus(args.out):
+        print(f"wrote {path}")
+    return 0
+
+
 _COMMANDS = {"design": _cmd_design, "run": _cmd_run, "paper": _cmd_paper, "compare": _cmd_compare,
-             "study": _cmd_study}
+             "study": _cmd_study, "fmus": _cmd_fmus}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``ism-cosim`` (returns the exit status)."""
     from .fmus import FmuError
-    from .scenarios import FmuNotFoundError
+    from .locate import FmuNotFoundError
 
     args = build_parser().parse_args(argv)
     args.argv = list(sys.argv[1:] if argv is None else argv)  # for reports: how to rerun
@@ -263,7 +279,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _COMMANDS[args.command](args)
     except FmuNotFoundError as e:
         print(f"ism-cosim: {e}", file=sys.stderr)
-        print("ism-cosim: the FMUs are missing; run `python build_fmu.py` first.", file=sys.stderr)
         return 2
     except FmuError as e:
         print(f"ism-cosim: FMU error: {e}", file=sys.stderr)

@@ -35,11 +35,11 @@ from ism_controller.design import DesignParameters
 from ism_controller.lqdg import design_lqdg
 from ism_controller.paths import Path, named_path
 
+from .locate import fmu_file, fmu_files
 from .master import CosimResult, run_closed_loop
 from .metrics import frenet_trajectory, omega_tv_rate, settling_time, switching_rate, ultimate_bounds
 from .scenarios import (
     PAPER_INITIAL_ERRORS,
-    FmuNotFoundError,
     controller_parameters,
     default_t_end,
     initial_pose,
@@ -52,7 +52,6 @@ __all__ = [
     "DEFAULT_CONTROLLERS",
     "PAPER_ORDER",
     "Comparison",
-    "controller_fmu",
     "default_controller_parameters",
     "frenet_trajectory",
     "run_metrics",
@@ -92,16 +91,6 @@ PAPER_ORDER = ("ism", "sosm", "fosm")
 TABLE_COLUMNS = ("controller", "y_tilde0", "theta_tilde0_deg", "settling_time", "y_tilde_bound",
                  "theta_tilde_bound", "switching_rate", "omega_tv_rate", "mean_speed",
                  "t_path_end", "y_tilde_max", "stopped_by")
-
-
-def controller_fmu(fmu_dir: str | FsPath, fmi_version: int, model: str) -> FsPath:
-    """``<fmu_dir>/fmi<version>/<model>.fmu``; :class:`FmuNotFoundError` if it is not built."""
-    path = FsPath(fmu_dir) / f"fmi{int(fmi_version)}" / f"{model}.fmu"
-    if not path.is_file():
-        raise FmuNotFoundError(
-            f"FMU not found: {path}. Build it with `python build_fmu.py` "
-            f"(or `python build_fmu.py --out {fmu_dir}`).")
-    return path
 
 
 def default_controller_parameters(key: str, design: DesignParameters | None = None,
@@ -224,7 +213,7 @@ class Comparison:
     meta: dict = field(default_factory=dict)
 
 
-def run_comparison(fmu_dir: str | FsPath = "build/fmu", fmi_version: int = 2,
+def run_comparison(fmu_dir: str | FsPath | None = None, fmi_version: int = 2,
                    controllers: Iterable[str] = DEFAULT_CONTROLLERS,
                    initial_errors: Iterable[tuple[float, float]] = PAPER_INITIAL_ERRORS,
                    h: float = 1e-3, disturbance: str = "random", seed: int = 0,
@@ -256,8 +245,8 @@ def run_comparison(fmu_dir: str | FsPath = "build/fmu", fmi_version: int = 2,
     bad = set(overrides) - set(keys)
     if bad:
         raise ValueError(f"parameters given for controllers not in the run: {', '.join(sorted(bad))}")
-    plant_fmu = controller_fmu(fmu_dir, fmi_version, "DubinsPlant")
-    fmus = {k: controller_fmu(fmu_dir, fmi_version, CONTROLLERS[k].model) for k in keys}
+    plant_fmu = fmu_file("DubinsPlant", fmi_version, fmu_dir)
+    fmus = {k: fmu_file(CONTROLLERS[k].model, fmi_version, fmu_dir) for k in keys}
     stop = default_t_end(path_name, d) if t_end is None else float(t_end)
     results: dict[str, list[CosimResult]] = {}
     for key in keys:
@@ -323,9 +312,8 @@ def command(args) -> int:
     if unknown or not keys:
         raise ValueError(f"--controllers: unknown {', '.join(unknown) or '(empty)'}; "
                          f"choose from {', '.join(CONTROLLERS)}")
-    for k in keys + ["plant"]:  # fail fast (exit 2) before any work
-        controller_fmu(args.fmu_dir, args.fmi_version,
-                       "DubinsPlant" if k == "plant" else CONTROLLERS[k].model)
+    # fail fast (exit 2) before any work
+    fmu_files([CONTROLLERS[k].model for k in keys] + ["DubinsPlant"], args.fmi_version, args.fmu_dir)
     out = FsPath(args.out)
     out.mkdir(parents=True, exist_ok=True)
     setting = (f"FMI {args.fmi_version}, h = {args.h:g} s, {args.ordering}, phi = {args.phi:g} "

@@ -18,14 +18,13 @@ import pandas as pd
 from ism_controller.design import DesignParameters
 from ism_controller.paths import named_path
 
+from .locate import fmu_files
 from .master import CosimResult, run_closed_loop
 from .metrics import summarize
 
 __all__ = [
     "PAPER_INITIAL_ERRORS",
     "MODELS",
-    "FmuNotFoundError",
-    "fmu_paths",
     "initial_pose",
     "controller_parameters",
     "plant_parameters",
@@ -44,28 +43,6 @@ PAPER_INITIAL_ERRORS = (
 )
 
 MODELS = ("IsmController", "DubinsPlant")
-
-
-class FmuNotFoundError(FileNotFoundError):
-    """The FMUs have not been built (yet)."""
-
-
-def fmu_paths(fmu_dir: str | Path = "build/fmu", fmi_version: int = 2) -> tuple[Path, Path]:
-    """(controller, plant) FMU paths in ``<fmu_dir>/fmi<version>/``, as build_fmu.py lays them out.
-
-    Raises :class:`FmuNotFoundError` naming the missing files and how to build them.
-    """
-    if int(fmi_version) not in (2, 3):
-        raise ValueError(f"fmi_version must be 2 or 3, got {fmi_version!r}")
-    d = Path(fmu_dir) / f"fmi{int(fmi_version)}"
-    paths = tuple(d / f"{m}.fmu" for m in MODELS)
-    missing = [str(p) for p in paths if not p.is_file()]
-    if missing:
-        raise FmuNotFoundError(
-            f"FMU(s) not found: {', '.join(missing)}. Build them with `python build_fmu.py` "
-            f"(or `python build_fmu.py --out {fmu_dir}`)."
-        )
-    return paths  # type: ignore[return-value]
 
 
 def initial_pose(y_tilde0: float, theta_tilde0: float, path_name: str = "paper",
@@ -129,7 +106,7 @@ class ScenarioRun(NamedTuple):
     summary: pd.DataFrame
 
 
-def run_paper_scenario(fmu_dir: str | Path = "build/fmu", fmi_version: int = 2, h: float = 1e-3,
+def run_paper_scenario(fmu_dir: str | Path | None = None, fmi_version: int = 2, h: float = 1e-3,
                        disturbance: str = "random", seed: int = 0,
                        ordering: str = "gauss-seidel", phi: float = 0.0,
                        design: DesignParameters | None = None,
@@ -139,11 +116,12 @@ def run_paper_scenario(fmu_dir: str | Path = "build/fmu", fmi_version: int = 2, 
                        ) -> ScenarioRun:
     """Run the paper's Sec. 4 experiment: one closed loop per initial error.
 
-    Returns ``(results, summary)``; ``summary`` has one row per initial error with the
+    The FMUs are ``<fmu_dir>/fmi<version>/`` (default: those shipped in the package,
+    :mod:`cosim.locate`).  Returns ``(results, summary)``; ``summary`` has one row per initial error with the
     DESIGN.md section 6 metrics (:func:`cosim.metrics.summarize`).  ``progress(i, n, result)``
     is called after run i (1-based) of n.
     """
-    controller_fmu, plant_fmu = fmu_paths(fmu_dir, fmi_version)
+    controller_fmu, plant_fmu = fmu_files(MODELS, fmi_version, fmu_dir)
     errors = list(initial_errors)
     results, rows = [], []
     for i, (y0, th0) in enumerate(errors, start=1):

@@ -1,6 +1,7 @@
 """Close the loop IsmController -> DubinsPlant with nothing but fmpy (no project code).
 
-    python examples/closed_loop_fmpy.py [FMU_DIR]      # default FMU_DIR: build/fmu/fmi2
+    ism-cosim fmus --out fmus                          # the FMUs the package ships
+    python examples/closed_loop_fmpy.py [FMU_DIR]      # default FMU_DIR: fmus/fmi2
 
 This is what an importer does; `cosim.master.run_closed_loop` is the same loop with both
 orderings, FMI 3.0, recording and error reporting.
@@ -21,7 +22,7 @@ def load(path, name):
     return fmu, {v.name: v.valueReference for v in md.modelVariables}
 
 
-fmu_dir = Path(sys.argv[1] if len(sys.argv) > 1 else "build/fmu/fmi2")
+fmu_dir = Path(sys.argv[1] if len(sys.argv) > 1 else "fmus/fmi2")
 ctrl, c = load(str(fmu_dir / "IsmController.fmu"), "controller")
 plant, p = load(str(fmu_dir / "DubinsPlant.fmu"), "plant")
 

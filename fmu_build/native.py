@@ -1,6 +1,6 @@
 """Compile the master's native stepping loop (cosim/native/stepper.c) into a shared library.
 
-Built by ``python build_fmu.py`` next to the FMUs (default ``build/native/``), with the same
+Built by ``python build_fmu.py`` next to the FMUs (default ``cosim/data/native/``), with the same
 strictness as the FMU binaries (all warnings, warnings as errors).  A plain compiler call is
 enough for one C file without dependencies; CMake (what fmpy.build uses for the FMUs) would add
 nothing but start-up time.  The library embeds the digest of its source so that

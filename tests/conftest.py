@@ -27,7 +27,8 @@ def fmu_dir(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("fmu")
     assert build_fmu.main(["--out", str(out), "--work", str(out / "work"),
                            "--native-dir", str(out / "native")]) == 0
-    # run_closed_loop (engine "auto") uses the native stepper built just now, not build/native/
+    # run_closed_loop (engine "auto") uses the native stepper built just now, not the one in
+    # the package folder (cosim/data/native/, cosim.locate)
     os.environ[native.ENV_LIBRARY] = str(out / "native" / native.library_filename())
     return out
 

@@ -31,9 +31,12 @@ def test_plain_fmpy_example_runs(fmu_dir):
     assert "path end reached" in out.stdout and "in S: True" in out.stdout
 
 
-def test_readme_master_snippet_runs(fmu_dir, capsys):
+def test_readme_master_snippet_runs(fmu_dir, capsys, monkeypatch):
+    from cosim import locate
+
     text = (ROOT / "README.md").read_text()
     block = re.search(r"### With this project's master\n\n```python\n(.*?)```", text, re.S).group(1)
-    exec(block.replace("build/fmu/", f"{fmu_dir.as_posix()}/"), {})
+    monkeypatch.setattr(locate, "SHIPPED_FMUS", fmu_dir)  # the snippet takes the shipped FMUs
+    exec(block, {})
     printed = capsys.readouterr().out.split()
     assert printed[0] == "path_done" and float(printed[1]) > 0.4

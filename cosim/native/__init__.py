@@ -6,9 +6,10 @@ through the addresses fmpy resolved and records into the master's preallocated n
 It performs the same FMI calls in the same order as the Python loop in ``cosim/master.py`` (the
 readable reference), so the results are bit-identical (``tests/test_native_stepper.py``).
 
-The shared library is compiled by ``python build_fmu.py`` (``fmu_build/native.py``) into
-``build/native/``; the environment variable ``ISM_COSIM_NATIVE_LIB`` points to another copy
-(the tests use a freshly built one).  A library built from other sources than the ``stepper.c``
+The shared library is compiled (``fmu_build/native.py``) when the package is built, or in a
+checkout by ``python build_fmu.py``, and ships in the package; :mod:`cosim.locate` finds it
+(the environment variable ``ISM_COSIM_NATIVE_LIB`` points to another copy; the tests use a
+freshly built one).  A library built from other sources than the ``stepper.c``
 beside this file is refused, so a stale build never runs.
 """
 
@@ -24,13 +25,14 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-__all__ = ["SOURCE", "ENV_LIBRARY", "library_filename", "default_library", "library_path",
+from ..locate import ENV_LIBRARY, NATIVE_BUILD_HINT, library_filename
+from ..locate import native_library as library_path
+
+__all__ = ["SOURCE", "ENV_LIBRARY", "library_filename", "library_path",
            "source_digest", "unavailable_reason", "why_not", "note_fallback", "run_steps",
            "NativeUnavailable"]
 
 SOURCE = Path(__file__).resolve().parent / "stepper.c"
-ROOT = Path(__file__).resolve().parent.parent.parent
-ENV_LIBRARY = "ISM_COSIM_NATIVE_LIB"
 ABI = 1                      # ISM_STEPPER_ABI in stepper.c
 MAX_VARS = 64                # ISM_MAX_VARS in stepper.c
 
@@ -46,24 +48,6 @@ _STATUS_LABELS = ("OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING")
 
 class NativeUnavailable(RuntimeError):
     """The native stepping path cannot run here; the message says why and what to do."""
-
-
-def library_filename() -> str:
-    if sys.platform == "win32":
-        return "ism_stepper.dll"
-    if sys.platform == "darwin":
-        return "libism_stepper.dylib"
-    return "libism_stepper.so"
-
-
-def default_library() -> Path:
-    """Where ``python build_fmu.py`` puts the library: ``build/native/`` of the project."""
-    return ROOT / "build" / "native" / library_filename()
-
-
-def library_path() -> Path:
-    env = os.environ.get(ENV_LIBRARY)
-    return Path(env) if env else default_library()
 
 
 def source_digest() -> str:
@@ -103,7 +87,6 @@ class _State(ctypes.Structure):
 
 # --- loading ---------------------------------------------------------------------------------
 _loaded: dict[Path, ctypes.CDLL | NativeUnavailable] = {}
-_BUILD_HINT = "build it with `python build_fmu.py` (needs a C compiler)"
 
 
 def _load() -> ctypes.CDLL:
@@ -122,7 +105,7 @@ def _load() -> ctypes.CDLL:
 
 def _open(path: Path) -> ctypes.CDLL:
     if not path.is_file():
-        raise NativeUnavailable(f"the native stepper library {path} does not exist; {_BUILD_HINT}")
+        raise NativeUnavailable(f"the native stepper library {path} does not exist; {NATIVE_BUILD_HINT}")
     try:
         lib = ctypes.CDLL(str(path))
         lib.ism_stepper_abi.restype = ctypes.c_int
@@ -134,17 +117,17 @@ def _open(path: Path) -> ctypes.CDLL:
                                       ctypes.POINTER(_Loop), ctypes.POINTER(_State), ctypes.c_int64]
     except (OSError, AttributeError) as e:
         raise NativeUnavailable(f"cannot load the native stepper library {path}: {e}; "
-                                f"{_BUILD_HINT}") from None
+                                f"{NATIVE_BUILD_HINT}") from None
     digest = lib.ism_stepper_source_digest().decode()
     if SOURCE.is_file() and digest != source_digest():
         raise NativeUnavailable(f"the native stepper library {path} was built from other sources "
-                                f"than {SOURCE} (stale build); rebuild it with `python build_fmu.py`")
+                                f"than {SOURCE} (stale build); {NATIVE_BUILD_HINT}")
     sizes = tuple(lib.ism_stepper_sizeof(i) for i in range(3))
     expected = (ctypes.sizeof(_Fmu), ctypes.sizeof(_Loop), ctypes.sizeof(_State))
     if lib.ism_stepper_abi() != ABI or sizes != expected:
         raise NativeUnavailable(f"the native stepper library {path} does not match this version of "
-                                f"cosim.native (ABI/struct sizes differ); rebuild it with "
-                                f"`python build_fmu.py`")
+                                f"cosim.native (ABI/struct sizes differ); "
+                                f"{NATIVE_BUILD_HINT}")
     return lib
 
 

@@ -11,6 +11,8 @@ import math
 import shlex
 from pathlib import Path
 
+from ..locate import resolve_fmu
+
 __all__ = ["add_study_parser", "command"]
 
 
@@ -46,8 +48,9 @@ def _positive_int(text: str) -> int:
 
 
 def _fmu_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--fmu-dir", default="build/fmu",
-                   help="root of the built FMUs, <dir>/fmi<version>/<Model>.fmu (default: %(default)s)")
+    p.add_argument("--fmu-dir", default=None,
+                   help="root of the FMUs, <dir>/fmi<version>/<Model>.fmu (default: the FMUs "
+                        "shipped in the package)")
     p.add_argument("--fmi-version", type=int, choices=(2, 3), default=2,
                    help="FMI version of the FMUs (default: %(default)s)")
     p.add_argument("--controller-fmu", default="IsmController",
@@ -130,21 +133,6 @@ def add_study_parser(sub) -> None:
     p.add_argument("--out", default="results/cosim-error", help="output directory (default: %(default)s)")
 
 
-def _resolve_fmu(spec: str, fmu_dir: str, fmi_version: int) -> Path:
-    from ..scenarios import FmuNotFoundError
-
-    p = Path(spec)
-    if p.suffix == ".fmu" or p.is_file():
-        if not p.is_file():
-            raise FmuNotFoundError(f"FMU not found: {p}")
-        return p
-    p = Path(fmu_dir) / f"fmi{fmi_version}" / f"{spec}.fmu"
-    if not p.is_file():
-        raise FmuNotFoundError(
-            f"FMU not found: {p}. Build it with `python build_fmu.py` (or give a path to an .fmu).")
-    return p
-
-
 def _initial_errors(args) -> list[tuple[float, float]]:
     from ..scenarios import PAPER_INITIAL_ERRORS
 
@@ -172,8 +160,8 @@ def _cmd_step_size(args) -> int:
     from .runs import log_spaced
     from .step_size import run_step_size_study
 
-    controller = _resolve_fmu(args.controller_fmu, args.fmu_dir, args.fmi_version)
-    plant = _resolve_fmu(args.plant_fmu, args.fmu_dir, args.fmi_version)
+    controller = resolve_fmu(args.controller_fmu, args.fmi_version, args.fmu_dir)
+    plant = resolve_fmu(args.plant_fmu, args.fmi_version, args.fmu_dir)
     hs = sorted(set(args.h_list)) if args.h_list else log_spaced(args.h_min, args.h_max, args.n_h)
     errors = _initial_errors(args)
     print(f"step-size study: {controller.name} + {plant.name} (FMI {args.fmi_version}), "
@@ -210,8 +198,8 @@ def _cmd_step_size(args) -> int:
 def _cmd_cosim_error(args) -> int:
     from .cosim_error import orders, plot_cosim_error, run_cosim_error_study
 
-    controller = _resolve_fmu(args.controller_fmu, args.fmu_dir, args.fmi_version)
-    plant = _resolve_fmu(args.plant_fmu, args.fmu_dir, args.fmi_version)
+    controller = resolve_fmu(args.controller_fmu, args.fmi_version, args.fmu_dir)
+    plant = resolve_fmu(args.plant_fmu, args.fmi_version, args.fmu_dir)
     print(f"co-simulation error vs the continuous-time reference: phi = {args.phi:g}, "
           f"{args.disturbance} disturbance, t in [0, {args.t_end:g}] s", flush=True)
     errors = run_cosim_error_study(
