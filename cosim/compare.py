@@ -35,7 +35,7 @@ from ism_controller.design import DesignParameters
 from ism_controller.lqdg import design_lqdg
 from ism_controller.paths import Path, named_path
 
-from .locate import fmu_file, fmu_files
+from .locate import fmu_files
 from .master import CosimResult, run_closed_loop
 from .metrics import frenet_trajectory, omega_tv_rate, settling_time, switching_rate, ultimate_bounds
 from .scenarios import (
@@ -231,7 +231,8 @@ def run_comparison(fmu_dir: str | FsPath | None = None, fmi_version: int = 2,
     disturbance (the paper does not give its signals).  ``controller_params[key]`` overrides
     FMU parameters of one controller, ``plant_params`` those of the plant (for example
     ``{"d2_bar": -0.1}`` with ``disturbance="constant"`` for the worst constant case d1 = +d1_bar,
-    d2 = -d2_bar).  ``progress(key, i, n, result)`` is called after each run.
+    d2 = -d2_bar).  ``progress(key, i, n, result)`` is called after each run.  The FMUs are
+    ``<fmu_dir>/fmi<version>/`` (default: those shipped in the package, :mod:`cosim.locate`).
     """
     keys = list(controllers)
     unknown = [k for k in keys if k not in CONTROLLERS]
@@ -245,8 +246,9 @@ def run_comparison(fmu_dir: str | FsPath | None = None, fmi_version: int = 2,
     bad = set(overrides) - set(keys)
     if bad:
         raise ValueError(f"parameters given for controllers not in the run: {', '.join(sorted(bad))}")
-    plant_fmu = fmu_file("DubinsPlant", fmi_version, fmu_dir)
-    fmus = {k: fmu_file(CONTROLLERS[k].model, fmi_version, fmu_dir) for k in keys}
+    plant_fmu, *controller_fmus = fmu_files(["DubinsPlant", *(CONTROLLERS[k].model for k in keys)],
+                                            fmi_version, fmu_dir)
+    fmus = dict(zip(keys, controller_fmus))
     stop = default_t_end(path_name, d) if t_end is None else float(t_end)
     results: dict[str, list[CosimResult]] = {}
     for key in keys:

@@ -54,10 +54,11 @@ def _fmu_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--fmi-version", type=int, choices=(2, 3), default=2,
                    help="FMI version of the FMUs (default: %(default)s)")
     p.add_argument("--controller-fmu", default="IsmController",
-                   help="controller: a model name in --fmu-dir or a path to an .fmu "
-                        "(default: %(default)s)")
+                   help="controller: a model name (in --fmu-dir, else among the shipped FMUs) "
+                        "or a path to an .fmu (default: %(default)s)")
     p.add_argument("--plant-fmu", default="DubinsPlant",
-                   help="plant: a model name in --fmu-dir or a path to an .fmu (default: %(default)s)")
+                   help="plant: a model name (as --controller-fmu) or a path to an .fmu "
+                        "(default: %(default)s)")
     p.add_argument("--path", default="paper", help="reference path (default: %(default)s)")
 
 
