@@ -2,6 +2,7 @@
 
 One role per module:
 
+- :mod:`cosim.locate`    -- where the FMUs and the native stepper are (shipped in cosim/data/)
 - :mod:`cosim.fmus`      -- load and talk to one FMU through fmpy (:class:`Fmu`)
 - :mod:`cosim.master`    -- the fixed-step master algorithm (:func:`run_closed_loop`)
 - :mod:`cosim.metrics`   -- chattering and convergence metrics (DESIGN.md section 6)
