@@ -92,7 +92,8 @@ def build_parser() -> argparse.ArgumentParser:
         prog="ism-cosim",
         description="Robust Dubins path tracking (iSM controller) as FMI co-simulation.",
     )
-    sub = parser.add_subparsers(dest="command", required=True, metavar="{paper,design,run,compare,study,fmus}")
+    sub = parser.add_subparsers(dest="command", required=True,
+                                metavar="{paper,design,run,compare,study,fmus}")
 
     p = sub.add_parser("paper", help="the paper's Sec. 4 runs and Fig. 1")
     _add_cosim_options(p, "results/paper")

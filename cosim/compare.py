@@ -248,7 +248,7 @@ def run_comparison(fmu_dir: str | FsPath | None = None, fmi_version: int = 2,
         raise ValueError(f"parameters given for controllers not in the run: {', '.join(sorted(bad))}")
     plant_fmu, *controller_fmus = fmu_files(["DubinsPlant", *(CONTROLLERS[k].model for k in keys)],
                                             fmi_version, fmu_dir)
-    fmus = dict(zip(keys, controller_fmus))
+    fmus = dict(zip(keys, controller_fmus, strict=True))
     stop = default_t_end(path_name, d) if t_end is None else float(t_end)
     results: dict[str, list[CosimResult]] = {}
     for key in keys:

@@ -17,8 +17,6 @@ from __future__ import annotations
 
 import ctypes
 import hashlib
-import os
-import sys
 import warnings
 from pathlib import Path
 from typing import Callable, Sequence
