@@ -132,3 +132,17 @@ def test_installed_fmus_command_writes_twelve_valid_fmus(venv, tmp_path):
     assert proc.stdout.count("wrote ") == 12
     for name in sorted(written):
         assert validate_fmu(str(out / name)) == [], name
+
+
+def test_the_wheel_build_fails_rather_than_ship_without_the_native_stepper(tmp_path, monkeypatch,
+                                                                           capsys):
+    import build_fmu
+    from fmu_build import native as native_build
+
+    monkeypatch.setattr(native_build, "compiler", lambda: ["false"])  # a C compiler that fails
+    args = ["--out", str(tmp_path / "fmu"), "--work", str(tmp_path / "work"),
+            "--native-dir", str(tmp_path / "native"), "--model", "DubinsPlant", "--fmi-version", "2"]
+    assert build_fmu.main([*args, "--require-native"]) == 1  # what hatch_build.py asks for
+    assert "native stepper not built" in capsys.readouterr().err
+    assert (tmp_path / "fmu" / "fmi2" / "DubinsPlant.fmu").is_file()  # it did get that far
+    assert not (tmp_path / "native").exists() or not any((tmp_path / "native").iterdir())
