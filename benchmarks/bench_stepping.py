@@ -27,7 +27,7 @@ For simulate_fmu, which has no separate loop, "stepping" is the marginal cost
 It then shows that the cost grows linearly with the number of steps (native and Python), the
 wall time of a full step-size study on the local process pool against one worker (parallel
 efficiency), and checks the targets of the "co-simulation speed" issue.  Times are for
-orientation; the ratios, measured in one run, are the result (DESIGN.md section 8).
+orientation; the ratios, measured in one run, are the result (docs/design.md, "Benchmarks").
 This is a benchmark, not a test: nothing here asserts a wall-clock time.
 """
 from __future__ import annotations
@@ -267,7 +267,7 @@ def libcosim_execution(fmu_dir):
                                ("plant", fmus(fmu_dir, 2)[1], pp)):
         variables[name] = {v.name: v for v in read_model_description(str(path)).modelVariables}
         slave = CosimLocalSlave(fmu_path=str(path.resolve()), instance_name=name)
-        if not slave.ptr():  # libcosimpy segfaults on a NULL slave (DESIGN.md section 7)
+        if not slave.ptr():  # libcosimpy segfaults on a NULL slave (docs/design.md, "Importers")
             raise RuntimeError(f"libcosim could not load {path}")
         slaves.append(slave)
         index[name] = execution.add_local_slave(slave)

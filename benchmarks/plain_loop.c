@@ -1,8 +1,8 @@
 /*
  * The practical limit of a master: a plain C program that dlopen()s the two extracted FMU
- * binaries and runs the Gauss-Seidel closed loop (DESIGN.md section 5) with nothing else around
- * it.  Compiled and driven by benchmarks/bench_stepping.py, which writes the configuration
- * (FMU binaries, value references, parameters) to a file:
+ * binaries and runs the Gauss-Seidel closed loop (docs/design.md, "Master: orderings") with nothing
+ * else around it.  Compiled and driven by benchmarks/bench_stepping.py, which writes the
+ * configuration (FMU binaries, value references, parameters) to a file:
  *
  *   plain_loop CONFIG      prints, per repetition: steps, loop seconds, total seconds, final x, y
  *

@@ -1,10 +1,10 @@
-"""Co-simulation of the iSM controller and the Dubins plant FMUs (DESIGN.md section 5).
+"""Co-simulation of the iSM controller and the Dubins plant FMUs (docs/design.md, "Master").
 
 One role per module:
 
 - :mod:`cosim.fmus`      -- load and talk to one FMU through fmpy (:class:`Fmu`)
 - :mod:`cosim.master`    -- the fixed-step master algorithm (:func:`run_closed_loop`)
-- :mod:`cosim.metrics`   -- chattering and convergence metrics (DESIGN.md section 6)
+- :mod:`cosim.metrics`   -- chattering and convergence metrics (docs/design.md, "Metrics")
 - :mod:`cosim.chattering` -- the chattering verdict on one result (what sets the switching)
 - :mod:`cosim.reference` -- monolithic continuous-time reference of the loop (python-control)
 - :mod:`cosim.studies`   -- step-size / boundary-layer studies, local pool or Dask

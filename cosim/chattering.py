@@ -1,7 +1,7 @@
 """A chattering check on one co-simulation result: extra metrics and a plain-language verdict.
 
-The DESIGN.md section 6 metrics (:func:`cosim.metrics.summarize`) say how large the errors and
-the switching are; this module says what sets them.  Three facts from the sampled-relay theory
+The metrics of docs/design.md, "Metrics" (:func:`cosim.metrics.summarize`) say how large the errors
+and the switching are; this module says what sets them.  Three facts from the sampled-relay theory
 and from :mod:`ism_controller.sampling` decide the verdict:
 
 - a sign law (eq. 8) sampled at h chatters at the sampling rate: omega changes sign on about
@@ -14,7 +14,8 @@ and from :mod:`ism_controller.sampling` decide the verdict:
   at the sampling rate again (the onset is :func:`ism_controller.sampling.predicted_onset_step`);
   just below the onset the loop may already oscillate at the sampling rate inside the layer.
 
-Extra metrics (same evaluation window as the section 6 metrics, default the last half):
+Extra metrics (same evaluation window as the metrics of docs/design.md, "Metrics", default the last
+half):
 
 - ``switches_per_step``: switching rate times h, the fraction of communication steps at
   which omega changes sign (0.5 for the period-two relay of a sampled sign law);
@@ -89,7 +90,8 @@ def _fmt_rate(x: float) -> str:
 
 def verdict(metrics: dict, h: float, phi: float = 0.0,
             onset_h: float | None = None) -> Verdict:
-    """Plain-language verdict from the section 6 metrics plus :func:`chattering_metrics`.
+    """Plain-language verdict from the metrics of docs/design.md, "Metrics" plus
+    :func:`chattering_metrics`.
 
     ``metrics`` needs switching_rate, y_tilde_bound, theta_tilde_bound, switches_per_step and
     (for phi > 0) layer_exit_fraction / sigma_bound.  ``onset_h``, the predicted onset step of
@@ -154,7 +156,8 @@ def verdict(metrics: dict, h: float, phi: float = 0.0,
 
 def assess(result, window: tuple[float, float] | None = None,
            onset_h: float | None = None) -> tuple[dict, Verdict]:
-    """Section 6 metrics, :func:`chattering_metrics` and the :func:`verdict` of one result."""
+    """Metrics (docs/design.md, "Metrics"), :func:`chattering_metrics` and the :func:`verdict` of
+    one result."""
     from .metrics import summarize
 
     phi = float(result.meta.get("controller_params", {}).get("phi", 0.0))

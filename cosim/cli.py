@@ -5,8 +5,8 @@ Subcommands::
     ism-cosim design [--R 0.8 --v 0.8 --d1-bar 0.1 --d2-bar 0.1 --p 0.182 --q 0.59 ...]
         Theorems 1-2 check (eqs. (10), (13), (18), (19)); exit status 1 if inadmissible.
     ism-cosim run [--y-tilde0 -0.5 --theta-tilde0-deg 30 --h 1e-3 --phi 0 ...] [--out run.csv]
-        One co-simulated closed loop; prints the DESIGN.md section 6 metrics and a chattering
-        verdict (cosim.chattering).
+        One co-simulated closed loop; prints the metrics of docs/design.md, "Metrics" and a
+        chattering verdict (cosim.chattering).
     ism-cosim paper [--fmi-version 2 --h 1e-3 --disturbance random ...] [--out results/paper]
         The four initial errors of the paper's Fig. 1; writes fig1.png, summary.csv, summary.md.
     ism-cosim compare [--controllers ism,balluchi,fosm,sosm,lqdg ...] [--out results/compare]
@@ -229,8 +229,8 @@ def _cmd_paper(args) -> int:
     (out / "summary.md").write_text(
         f"Paper scenario: FMI {args.fmi_version}, h = {args.h:g} s, ordering {args.ordering}, "
         f"phi = {args.phi:g}, disturbance {args.disturbance} (seed {args.seed}).\n"
-        "Metrics as in DESIGN.md section 6 (bounds and rates over the last half of each run; "
-        "theta_tilde_bound in rad).\n\n" + md)
+        "Metrics as in docs/design.md, \"Metrics\" (bounds and rates over the last half of each "
+        "run; theta_tilde_bound in rad).\n\n" + md)
     print(md, end="")
     print(f"wrote {fig}, {out / 'summary.csv'}, {out / 'summary.md'}")
     return 0

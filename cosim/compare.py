@@ -1,5 +1,5 @@
-"""The paper's comparison (its Fig. 1, Sec. 4; DESIGN.md section 4): iSM side by side with the
-Balluchi (1996), FOSM, SOSM and LQDG baselines, all as FMUs on the same plant FMU.
+"""The paper's comparison (its Fig. 1, Sec. 4; docs/design.md, "Baselines: comparison"): iSM side by
+side with the Balluchi (1996), FOSM, SOSM and LQDG baselines, all as FMUs on the same plant FMU.
 
 Every controller runs on the same path, from the same initial errors, against the same
 disturbance realisation (same profile and seed) and the same actuator limits (the plant's
@@ -10,7 +10,7 @@ the recorded trajectories and judged the same way for every controller:
   are computed from the recorded *plant pose* with :mod:`ism_controller.paths` (not read from
   the controllers, whose own error outputs differ: FOSM/SOSM track a moving point);
 - settling time, ultimate bounds (last half of the run), switching rate and omega total-variation
-  rate are :mod:`cosim.metrics` (DESIGN.md section 6), the rates of the turn rate the vehicle
+  rate are :mod:`cosim.metrics` (docs/design.md, "Metrics"), the rates of the turn rate the vehicle
   applied (``plant.omega_applied``);
 - mean forward speed is the time average of ``plant.v_applied`` (each sample holds the speed
   applied over the step that ends there, see :mod:`cosim.master`);

@@ -1,10 +1,10 @@
-"""Load and talk to one co-simulation FMU through fmpy (DESIGN.md sections 5 and 7).
+"""Load and talk to one co-simulation FMU through fmpy (docs/design.md, "Master" and "Importers").
 
 :class:`Fmu` is the only place in the project that touches fmpy's low-level FMI API. It
 
 - reads the model description, extracts the archive and instantiates ``FMU2Slave`` or
   ``FMU3Slave`` according to ``fmiVersion`` (both FMI versions are built from the same C
-  sources, DESIGN.md section 5);
+  sources, docs/design.md, "FMU framework: FMI 2 and FMI 3");
 - collects the FMU's log messages in :attr:`Fmu.log` and puts them into every
   :class:`FmuError`, so that a user sees the FMU's own explanation (for example
   ``eq. (13) p range ...``) instead of a bare "status 3";

@@ -2,8 +2,9 @@
 
 libcosim is an independent importer: its trajectory must match this project's master in the
 ordering libcosim uses. Its fixed-step algorithm steps every slave from the values exchanged at
-the end of the previous step, which is the Jacobi ordering of DESIGN.md section 5 (the tests
-show it). libcosim counts time in integer nanoseconds, so h must be a whole number of them.
+the end of the previous step, which is the Jacobi ordering of docs/design.md, "Master: orderings"
+(the tests show it). libcosim counts time in integer nanoseconds, so h must be a whole number of
+them.
 """
 from __future__ import annotations
 
@@ -59,7 +60,8 @@ def run_libcosim(controller_fmu: str | Path, plant_fmu: str | Path, h: float, n_
             raise ValueError(f"libcosim imports FMI 2.0 only; {path} is FMI {md.fmiVersion}")
         variables[name] = {v.name: v for v in md.modelVariables}
         slave = CosimLocalSlave(fmu_path=str(path.resolve()), instance_name=name)
-        # libcosimpy does not check the pointer and add_local_slave segfaults on NULL (DESIGN.md sec. 7).
+        # libcosimpy does not check the pointer and add_local_slave segfaults on NULL
+        # (docs/design.md, "Importers").
         if not slave.ptr():
             raise RuntimeError(f"libcosim could not load {path}")
         slaves[name] = slave  # keep alive as long as the execution

@@ -1,11 +1,12 @@
-"""Fixed-step master algorithm for the controller + plant closed loop (DESIGN.md section 5).
+"""Fixed-step master algorithm for the controller + plant closed loop (docs/design.md, "Master").
 
 The communication step ``h`` is the controller's sampling period: the controller output is
 held by the plant over ``[t_k, t_k+1)``.  Time is ``t_k = t0 + k*h`` from an integer counter,
 never accumulated, so that FMI 2.0 and FMI 3.0 runs (and runs with different ``record_every``)
 see bit-identical communication points.
 
-Connections (fixed by the FMU interfaces, DESIGN.md section 1)::
+Connections (fixed by the FMU interfaces,
+docs/design.md, "Master: connections and initialisation")::
 
     plant.x, plant.y, plant.theta  ->  controller.x, controller.y, controller.theta
     controller.omega, controller.v_cmd  ->  plant.omega, plant.v
@@ -126,7 +127,7 @@ def run_closed_loop(
     progress: Callable[[float, float], None] | None = None,
     engine: str = "auto",
 ) -> CosimResult:
-    """Co-simulate controller and plant FMUs at communication step ``h`` (DESIGN.md section 5).
+    """Co-simulate controller and plant FMUs at communication step ``h`` (docs/design.md, "Master").
 
     Initialisation (both FMUs in initialization mode, so the controller output at ``t0`` is
     consistent with the plant's initial state): set the parameters, read the plant outputs at
@@ -144,7 +145,7 @@ def run_closed_loop(
     The run stops at the first sample whose ``controller.path_done`` is true (if
     ``stop_on_path_done``) or whose time reaches ``t_end``; that sample is recorded.  Every
     ``record_every``-th step is recorded, plus the final one.  Metrics that count switches need
-    ``record_every=1`` (DESIGN.md section 6).
+    ``record_every=1`` (docs/design.md, "Metrics").
 
     Parameters are set by name and type-checked (:meth:`Fmu.set_values`); the FMUs validate
     their values and report violations (e.g. of eq. (13)) as an :class:`~cosim.fmus.FmuError`
@@ -233,7 +234,7 @@ def _run(controller: Fmu, plant: Fmu, h, t0, t_end, n_end, ordering, controller_
 
     use_native = _use_native(engine, controller, plant, c_names, p_names)
 
-    # --- initialisation (DESIGN.md section 5) --------------------------------------------
+    # --- initialisation (docs/design.md, "Master: connections and initialisation") ----------------
     controller.setup(t0)
     plant.setup(t0)
     controller.set_values(controller_params)

@@ -1,4 +1,4 @@
-"""Convergence and chattering metrics, defined once (DESIGN.md section 6).
+"""Convergence and chattering metrics, defined once (docs/design.md, "Metrics").
 
 - settling time: the first time after which |y_tilde| <= 0.02 m and |theta_tilde| <= 2 deg for
   the rest of the run;
@@ -35,8 +35,8 @@ __all__ = [
     "summarize",
 ]
 
-Y_TOL = 0.02                   # m, DESIGN.md section 6
-THETA_TOL = math.radians(2.0)  # rad, DESIGN.md section 6
+Y_TOL = 0.02                   # m, docs/design.md, "Metrics"
+THETA_TOL = math.radians(2.0)  # rad, docs/design.md, "Metrics"
 
 
 def _as_1d(name: str, a) -> np.ndarray:
@@ -57,7 +57,7 @@ def _same_length(t: np.ndarray, **signals: np.ndarray) -> None:
 def settling_time(t, y_tilde, theta_tilde, y_tol: float = Y_TOL,
                   theta_tol: float = THETA_TOL) -> float:
     """First sample time after which |y_tilde| <= y_tol and |theta_tilde| <= theta_tol hold
-    at every remaining sample of the run (DESIGN.md section 6).
+    at every remaining sample of the run (docs/design.md, "Metrics").
 
     ``t[0]`` if the errors are within the tolerances throughout; ``nan`` if the last sample
     is outside (the run never settled).
@@ -74,7 +74,7 @@ def settling_time(t, y_tilde, theta_tilde, y_tol: float = Y_TOL,
 
 
 def evaluation_mask(t, window: tuple[float, float] | None = None) -> np.ndarray:
-    """Boolean mask of the samples in the evaluation window (DESIGN.md section 6).
+    """Boolean mask of the samples in the evaluation window (docs/design.md, "Metrics").
 
     ``window=None`` is the last half of the run: ``t >= t[0] + (t[-1] - t[0]) / 2``.  Otherwise
     ``window = (t_start, t_stop)`` selects ``t_start <= t <= t_stop``.
@@ -96,7 +96,7 @@ def evaluation_mask(t, window: tuple[float, float] | None = None) -> np.ndarray:
 
 def ultimate_bounds(t, y_tilde, theta_tilde,
                     window: tuple[float, float] | None = None) -> tuple[float, float]:
-    """(max |y_tilde|, max |theta_tilde|) over the evaluation window (DESIGN.md section 6)."""
+    """(max |y_tilde|, max |theta_tilde|) over the evaluation window (docs/design.md, "Metrics")."""
     t = _as_1d("t", t)
     y = _as_1d("y_tilde", y_tilde)
     th = _as_1d("theta_tilde", theta_tilde)
@@ -125,7 +125,7 @@ def _window_duration(t: np.ndarray, m: np.ndarray) -> float:
 
 
 def switching_rate(t, omega, window: tuple[float, float] | None = None) -> float:
-    """Sign changes of omega per second in the evaluation window (DESIGN.md section 6).
+    """Sign changes of omega per second in the evaluation window (docs/design.md, "Metrics").
 
     Counts :func:`sign_changes` of the window's samples and divides by the window's duration
     (last minus first sample time in the window).  A square wave of frequency f gives 2 f.
@@ -138,7 +138,7 @@ def switching_rate(t, omega, window: tuple[float, float] | None = None) -> float
 
 
 def omega_tv_rate(t, omega, window: tuple[float, float] | None = None) -> float:
-    """Total variation of omega per second in the evaluation window (DESIGN.md section 6):
+    """Total variation of omega per second in the evaluation window (docs/design.md, "Metrics"):
     sum of |omega[i+1] - omega[i]| over the window's samples divided by its duration."""
     t = _as_1d("t", t)
     w = _as_1d("omega", omega)
@@ -148,7 +148,7 @@ def omega_tv_rate(t, omega, window: tuple[float, float] | None = None) -> float:
 
 
 def fit_exponent(h_values: Sequence[float], metric_values: Sequence[float]) -> float:
-    """Least-squares slope of log(metric) against log(h) (DESIGN.md section 6).
+    """Least-squares slope of log(metric) against log(h) (docs/design.md, "Metrics").
 
     A metric that behaves like C * h**a gives a.  All values must be finite and > 0 (a zero
     bound or rate has no logarithm; drop such points explicitly rather than have them vanish),
@@ -172,7 +172,7 @@ def fit_exponent(h_values: Sequence[float], metric_values: Sequence[float]) -> f
 
 def summarize(result, window: tuple[float, float] | None = None,
               y_tol: float = Y_TOL, theta_tol: float = THETA_TOL) -> dict:
-    """The section 6 metrics of one :class:`cosim.master.CosimResult`.
+    """The metrics of docs/design.md, "Metrics" of one :class:`cosim.master.CosimResult`.
 
     Keys: settling_time [s], y_tilde_bound [m], theta_tilde_bound [rad], switching_rate [1/s],
     omega_tv_rate [rad/s^2], t_final [s], path_done (at the last sample), in_S_always (every

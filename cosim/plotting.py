@@ -1,4 +1,5 @@
-"""The paper's Fig. 1 from co-simulation results (paper Sec. 4; DESIGN.md section 3).
+"""The paper's Fig. 1 from co-simulation results (paper Sec. 4;
+docs/design.md, "The paper scenario").
 
 One figure function for every use: the paper scenario draws one controller, ``ism-cosim
 compare`` draws several on the same axes. Layout as in the paper: one column per initial

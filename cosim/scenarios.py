@@ -1,4 +1,5 @@
-"""The paper's Sec. 4 experiment as a co-simulation (DESIGN.md sections 3 and 5).
+"""The paper's Sec. 4 experiment as a co-simulation
+(docs/design.md, "The paper scenario" and "Master").
 
 Four initial Frenet errors (y_tilde0, theta_tilde0), placed at s = 0 of the paper path
 (left half-circle of radius 2, line, right half-circle; length 4*pi + 4), are tracked by the
@@ -72,7 +73,7 @@ def initial_pose(y_tilde0: float, theta_tilde0: float, path_name: str = "paper",
                  s: float = 0.0) -> tuple[float, float, float]:
     """Plant pose (x0, y0, theta0) whose Frenet errors (eq. (4)) at arc length ``s`` are
     (y_tilde0, theta_tilde0): position g(s) + sgn*y_tilde0*n(s), heading th_h(s) + sgn*theta_tilde0
-    (DESIGN.md section 3; the paper places its initial errors at s = 0)."""
+    (docs/design.md, "The paper scenario"; the paper places its initial errors at s = 0)."""
     return named_path(path_name).pose_from_error(s, y_tilde0, theta_tilde0)
 
 
@@ -140,8 +141,8 @@ def run_paper_scenario(fmu_dir: str | Path = "build/fmu", fmi_version: int = 2, 
     """Run the paper's Sec. 4 experiment: one closed loop per initial error.
 
     Returns ``(results, summary)``; ``summary`` has one row per initial error with the
-    DESIGN.md section 6 metrics (:func:`cosim.metrics.summarize`).  ``progress(i, n, result)``
-    is called after run i (1-based) of n.
+    metrics of docs/design.md, "Metrics" (:func:`cosim.metrics.summarize`).  ``progress(i, n,
+    result)`` is called after run i (1-based) of n.
     """
     controller_fmu, plant_fmu = fmu_paths(fmu_dir, fmi_version)
     errors = list(initial_errors)

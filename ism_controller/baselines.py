@@ -1,5 +1,5 @@
 """Reference implementations of the baseline controllers the paper compares iSM with
-(DESIGN.md section 4), one function (or class) per FMU, returning exactly the FMU's outputs.
+(docs/design.md, "Baselines"), one function (or class) per FMU, returning exactly the FMU's outputs.
 
 They exist to check the C inside the FMUs (``tests/test_baselines.py``); the operation order
 follows the C so the two agree to rounding.

@@ -2,7 +2,7 @@
 optional boundary layer of eq. (15)-(16).
 
 This is the reference the IsmController FMU is tested against: the operation
-order of each formula follows /tmp/conventions.md.  Balluchi et al. (1996) is
+order of each formula follows docs/design.md, "Sliding variable and law".  Balluchi et al. (1996) is
 the special case q = 0.
 """
 

@@ -1,6 +1,6 @@
 """Gains of the LQDG baseline: a zero-sum linear-quadratic differential game on the
 linearised transverse model (a SUBSTITUTE for Jha et al. 2019, whose design was not
-available here; DESIGN.md section 4).
+available here; docs/design.md, "Baselines: LQDG substitute").
 
 Model (path-following errors, unsigned: e_y positive to the left of the path, e_psi the
 heading error, both at the nearest path point):
@@ -25,7 +25,7 @@ only for gamma > gamma* = sqrt(r_u).
 
 Default weights (Bryson's rule: each weight is one over the square of what is acceptable):
 
-- q_y = 1/0.02^2 and q_psi = 1/(2 deg)^2: the settling tolerances of DESIGN.md section 6;
+- q_y = 1/0.02^2 and q_psi = 1/(2 deg)^2: the settling tolerances of docs/design.md, "Metrics";
 - r_u = 1/0.6^2: 0.6 rad/s is the turn-rate margin that the curvature limit |omega| <= v/R
   = 1 rad/s leaves above the feed-forward v/Rhat = 0.4 rad/s on the paper path's arcs;
 - gamma = 2 gamma*: a disturbance twice as expensive as the least the game tolerates.  Closer

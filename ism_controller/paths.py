@@ -2,7 +2,7 @@
 
 A path is a chain of arc-length parametrised line and circular-arc segments,
 which is what Dubins paths are made of and what the paper's Sec. 4 path is.
-Everything here follows /tmp/conventions.md to the operation, because the C
+Everything here follows docs/design.md, "Frenet errors" to the operation, because the C
 IsmController FMU implements the same formulas and the two must agree to
 ~1e-12: same segment formulas, same clamped nearest-point search, ties going to
 the earlier segment, sgn = +1 on lines, and the same angle wrap.

@@ -1,8 +1,8 @@
 """The boundary-layer loop (eq. 15-16) linearised inside the layer and sampled at h.
 
 This is the design-side answer to "which communication step h does a boundary layer phi
-tolerate?" (DESIGN.md section 6).  It is linear analysis with python-control; the
-co-simulation studies (:mod:`cosim.studies`) measure the same onset on the FMUs.
+tolerate?" (docs/design.md, "Studies: onset prediction").  It is linear analysis with
+python-control; the co-simulation studies (:mod:`cosim.studies`) measure the same onset on the FMUs.
 
 Linearisation (derived from eq. (6), (9), (15)-(16))
 ----------------------------------------------------

@@ -4,7 +4,7 @@ The paper does not publish its disturbance signals, so several are offered; all
 satisfy |d_i(t)| <= |d_i_bar| (the bound of eq. 1) and are reproducible from an
 integer seed.  The DubinsPlant FMU generates the same signals in C, so the
 random-number generator (splitmix64), the per-channel stream seeding
-(state = 2 seed + i) and the order of draws follow /tmp/conventions.md exactly.
+(state = 2 seed + i) and the order of draws follow docs/design.md, "Disturbances" exactly.
 
 Channel 0 is d1 (speed disturbance), channel 1 is d2 (turn-rate disturbance).
 Time t is absolute simulation time; profiles start at t = 0.

@@ -13,7 +13,7 @@ from cosim.metrics import settling_time
 from cosim.scenarios import PAPER_INITIAL_ERRORS, controller_parameters, initial_pose, plant_parameters
 
 #: every profile at the paper's bounds; "constant" is the worst constant case d1 = +d1_bar,
-#: d2 = -d2_bar (DESIGN.md sec. 3)
+#: d2 = -d2_bar (docs/design.md, "Disturbances")
 PROFILES = {
     "none": {},
     "constant": {"d1_bar": 0.1, "d2_bar": -0.1},

@@ -21,7 +21,7 @@ from cosim.compare import (
 from cosim.scenarios import PAPER_INITIAL_ERRORS
 from ism_controller.paths import paper_path
 
-TOL_Y, TOL_TH = 0.02, math.radians(2.0)  # the settling tolerances of DESIGN.md section 6
+TOL_Y, TOL_TH = 0.02, math.radians(2.0)  # the settling tolerances of docs/design.md, "Metrics"
 
 
 @pytest.fixture(scope="module")
@@ -53,7 +53,8 @@ def test_every_controller_converges_with_default_gains(comparison):
 
 
 def test_baselines_converge_under_the_worst_constant_disturbance(fmu_dir):
-    """d1 = +d1_bar, d2 = -d2_bar (the worst constant case, DESIGN.md sec. 3) all the run."""
+    """d1 = +d1_bar, d2 = -d2_bar (the worst constant case, docs/design.md, "Disturbances") all the
+    run."""
     cmp = run_comparison(fmu_dir, 2, ["balluchi", "fosm", "sosm", "lqdg"], disturbance="constant",
                          plant_params={"d1_bar": 0.1, "d2_bar": -0.1})
     _assert_converged(cmp.table, cmp.results)

@@ -1,4 +1,4 @@
-"""Master algorithm (DESIGN.md section 5) and the Fmu wrapper, against the built FMUs.
+"""Master algorithm (docs/design.md, "Master") and the Fmu wrapper, against the built FMUs.
 
 The FMUs come from the session fixture ``fmu_dir`` in conftest.py (built once from the current
 sources).  Runs are short (t_end of a few seconds, h >= 1e-2) to keep the suite fast.

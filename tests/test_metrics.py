@@ -1,4 +1,4 @@
-"""DESIGN.md section 6 metrics on synthetic signals with known answers."""
+"""docs/design.md, "Metrics" metrics on synthetic signals with known answers."""
 
 import math
 

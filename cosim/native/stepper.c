@@ -1,5 +1,6 @@
 /*
- * Native stepping loop of the closed-loop master (DESIGN.md section 5; issue "co-simulation speed").
+ * Native stepping loop of the closed-loop master (docs/design.md, "Master: native stepper"; issue
+ * "co-simulation speed").
  *
  * fmpy loads, instantiates, initialises and terminates the two FMUs; this file only runs the
  * communication steps between two points where Python is needed (progress, end of run).  It

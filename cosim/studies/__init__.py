@@ -1,4 +1,5 @@
-"""Studies: sweeps of co-simulations, run locally or on a Dask cluster (DESIGN.md sec. 1, 6).
+"""Studies: sweeps of co-simulations, run locally or on a Dask cluster
+(docs/design.md, "Studies" and "Metrics").
 
 One role per module:
 

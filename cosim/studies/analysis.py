@@ -8,7 +8,7 @@ a pandas DataFrame and return DataFrames; plotting and Markdown are in
   phi and ordering.  ``worst_case`` takes, for every curve and h, the worst metric over the
   cases (the largest bound or rate): what a user must design for;
 - exponents are least-squares slopes of log(metric) against log(h)
-  (:func:`cosim.metrics.fit_exponent`, DESIGN.md sec. 6) over the h values where the metric
+  (:func:`cosim.metrics.fit_exponent`, docs/design.md, "Metrics") over the h values where the metric
   is positive;
 - the measured **onset** of sampling-induced chattering for a phi > 0 is the smallest h at
   which a run leaves the boundary layer (some sample with |sigma| > phi in the evaluation

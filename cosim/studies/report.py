@@ -149,8 +149,9 @@ def markdown_report(*, command: str, n_runs: int, n_rows: int, judged: pd.DataFr
            f"Command: `{command}`", "",
            f"{n_rows} of {n_runs} runs in the table" + ("" if n_rows >= n_runs else
                                                           " (incomplete: rerun the command to resume)") + ".",
-           "Bounds and rates over the last half of each run (DESIGN.md sec. 6); each value below is "
-           "the worst case over the initial errors, disturbance profiles and seeds.", ""]
+           "Bounds and rates over the last half of each run (docs/design.md, \"Metrics\"); each "
+           "value below is the worst case over the initial errors, disturbance profiles and seeds.",
+           ""]
     if not curve_exponents.empty:
         e = curve_exponents[[*CURVE_COLUMNS, "h_min", "h_max",
                              *(f"{m}_exponent" for m in EXPONENT_METRICS)]].copy()

@@ -39,11 +39,11 @@ __all__ = [
 ]
 
 #: disturbance profiles of a study.  'constant' is the worst constant case of Theorem 1,
-#: d1 = +d1_bar, d2 = -d2_bar (DESIGN.md sec. 3); the others use the design's bounds.
+#: d1 = +d1_bar, d2 = -d2_bar (docs/design.md, "Disturbances"); the others use the design's bounds.
 PROFILES = ("none", "constant", "sine", "random", "telegraph")
 _SEEDED = ("random", "telegraph")  # profiles that depend on the seed
 
-#: metric columns of the results table (DESIGN.md sec. 6 and cosim.chattering)
+#: metric columns of the results table (docs/design.md, "Metrics" and cosim.chattering)
 METRIC_COLUMNS = (
     "settling_time", "y_tilde_bound", "theta_tilde_bound", "switching_rate", "omega_tv_rate",
     "t_final", "path_done", "in_S_always", "switches_per_step", "sigma_bound",

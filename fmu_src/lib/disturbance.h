@@ -1,5 +1,6 @@
-/* Bounded, seeded disturbance profiles d1(t), d2(t) of eq. (1). DESIGN.md sec. 3 leaves the
- * signals open; the definitions here are mirrored by plant_models/disturbances.py. */
+/* Bounded, seeded disturbance profiles d1(t), d2(t) of eq. (1). The paper leaves the
+ * signals open (docs/design.md, "Disturbances"); the definitions here are mirrored by
+ * plant_models/disturbances.py. */
 #ifndef DISTURBANCE_H
 #define DISTURBANCE_H
 

@@ -34,7 +34,7 @@ typedef struct {
     double s;                 /* arc length s_hat of the nearest point */
     double x_hat, y_hat, theta_hat;
     double kappa;
-    double sgn;               /* sign(Rhat(s_hat)); +1 on straight segments (DESIGN.md sec. 3) */
+    double sgn; /* sign(Rhat(s_hat)), +1 on lines (docs/design.md, "Frenet errors: sign convention") */
     double y_tilde, theta_tilde;
 } Projection;
 

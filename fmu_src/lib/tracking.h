@@ -1,7 +1,7 @@
 /* Trajectory tracking of a reference point that moves along a path (the FOSM and SOSM
- * baselines, DESIGN.md section 4, after Mera, Rios and Martinez 2020): the reference pose and
- * turn rate at arc length s_ref, the tracking errors e1, e2, e3 in the vehicle frame, and the
- * sliding variables s1 = e1, s2 = e3 - asin(f(e2)). */
+ * baselines, docs/design.md, "Baselines: FOSM", after Mera, Rios and Martinez 2020): the reference
+ * pose and turn rate at arc length s_ref, the tracking errors e1, e2, e3 in the vehicle frame, and
+ * the sliding variables s1 = e1, s2 = e3 - asin(f(e2)). */
 #ifndef TRACKING_H
 #define TRACKING_H
 

@@ -1,4 +1,4 @@
-/* FOSM trajectory tracking (DESIGN.md sec. 4, after Mera, Rios and Martinez 2020):
+/* FOSM trajectory tracking (docs/design.md, "Baselines: FOSM", after Mera, Rios and Martinez 2020):
  * v = vd cos e3 + rho1 sign(s1), omega = wd + rho2 sign(s2), with the reference point at
  * s_ref = vd (t - t_start) and wd = vd kappa(s_ref). */
 #include <math.h>

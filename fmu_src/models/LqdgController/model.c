@@ -1,6 +1,7 @@
-/* LQDG path following (a substitute for Jha et al. 2019, DESIGN.md sec. 4): the saddle-point
- * feedback of the LQ game on the linearised transverse model, u = -(k_y e_y + k_psi e_psi),
- * plus curvature feed-forward v kappa(s_hat). The gains come from ism_controller/lqdg.py. */
+/* LQDG path following (a substitute for Jha et al. 2019,
+ * docs/design.md, "Baselines: LQDG substitute"): the saddle-point feedback of the LQ game on the
+ * linearised transverse model, u = -(k_y e_y + k_psi e_psi), plus curvature feed-forward v
+ * kappa(s_hat). The gains come from ism_controller/lqdg.py. */
 #include <math.h>
 
 #include "fmu_core.h"

@@ -1,5 +1,5 @@
 /* Super-twisting trajectory tracking on the FOSM sliding variables (a substitute for the SOSM
- * controller of Mera et al., DESIGN.md sec. 4):
+ * controller of Mera et al., docs/design.md, "Baselines: SOSM substitute"):
  *   v = vd cos e3 + lambda_v sqrt|s1| sign(s1) + z_v,     z_v' = alpha_v sign(s1),
  *   omega = wd + lambda_w sqrt|s2| sign(s2) + z_w,        z_w' = alpha_w sign(s2). */
 #include <math.h>
