@@ -174,15 +174,15 @@ def repo(tmp_path):
 
 
 def test_missing_and_absolute_documents_are_found_urls_and_outputs_are_not(repo):
-    gone, notes = "gone" + ".md", "/tmp/notes" + ".md"
+    # File names are spelt in parts so that this file does not mention them itself.
+    a, b, gone, notes, report = (n + ".md" for n in ("docs/a", "b", "gone", "/tmp/notes", "report"))
     root, files = repo({
-        "README.md": f"See docs/a.md, [b](b.md), {gone} and {notes}; "
-                     f"https://example.org/{gone}\n",
-        "docs/a.md": "Back to ../README.md and the neighbour b.md.\n",
-        "docs/b.md": "",
-        "pkg/run.py": 'out = "report' + '.md"  # a study writes report' + '.md\n',
+        "README.md": f"See {a}, [b]({b}), {gone} and {notes}; https://example.org/{gone}\n",
+        a: f"Back to ../README.md and the neighbour {b}.\n",
+        "docs/" + b: "",
+        "pkg/run.py": f'out = "{report}"  # a study writes {report}\n',
     })
-    assert missing_documents(root, files) == [f"README.md:1: b.md", f"README.md:1: {gone}",
+    assert missing_documents(root, files) == [f"README.md:1: {b}", f"README.md:1: {gone}",
                                               f"README.md:1: {notes}"]
 
 
