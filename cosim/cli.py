@@ -257,6 +257,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     from .fmus import FmuError
     from .scenarios import FmuNotFoundError
 
+    import matplotlib
+
+    matplotlib.use("Agg")  # the command line only writes figure files; it never needs a display
     args = build_parser().parse_args(argv)
     args.argv = list(sys.argv[1:] if argv is None else argv)  # for reports: how to rerun
     try:

@@ -138,7 +138,8 @@ def _decode(b) -> str:
     return str(b)
 
 
-def _label(status: int) -> str:
+def status_label(status: int) -> str:
+    """The FMI status name of a status code (fmi2Status and fmi3Status share the numbering)."""
     return _STATUS_LABELS[status] if 0 <= status < len(_STATUS_LABELS) else f"status {status}"
 
 
@@ -243,7 +244,7 @@ class Fmu:
         self._slave = slave
 
     def _append_log(self, status, category, message) -> None:
-        self.log.append(LogMessage(_label(int(status)), _decode(category), _decode(message)))
+        self.log.append(LogMessage(status_label(int(status)), _decode(category), _decode(message)))
 
     def _error(self, message: str, exc: FMICallException | None = None) -> FmuError:
         return FmuError(
@@ -259,7 +260,7 @@ class Fmu:
         try:
             return fn(*args)
         except FMICallException as e:
-            raise self._error(f"{what} failed with status {_label(e.status)}", e) from e
+            raise self._error(f"{what} failed with status {status_label(e.status)}", e) from e
 
     # --- introspection --------------------------------------------------------------------
     def _names(self, *causalities: str) -> tuple[str, ...]:
@@ -344,14 +345,14 @@ class Fmu:
             except FMICallException as e:
                 self._state = "error"
                 raise self._error(f"fmi2DoStep(t={t!r}, h={h!r}) failed with status "
-                                  f"{_label(e.status)}", e) from e
+                                  f"{status_label(e.status)}", e) from e
             return False
         try:
             self._slave.fmi3DoStep(self._slave.component, t, h, True, *self._ds_refs)
         except FMICallException as e:
             self._state = "error"
             raise self._error(f"fmi3DoStep(t={t!r}, h={h!r}) failed with status "
-                              f"{_label(e.status)}", e) from e
+                              f"{status_label(e.status)}", e) from e
         return bool(self._ds_out[1].value)
 
     def terminate(self) -> None:
@@ -554,7 +555,7 @@ class VariableReader:
                 values[index] = view
         except FMICallException as e:
             raise self.fmu._error(f"reading {', '.join(self.names)} failed with status "
-                                  f"{_label(e.status)}", e) from e
+                                  f"{status_label(e.status)}", e) from e
         return values
 
     def index(self, name: str) -> int:
@@ -578,4 +579,4 @@ class VariableWriter:
         except FMICallException as e:
             raise self.fmu._error(
                 f"setting {', '.join(f'{n}={v!r}' for n, v in zip(self.names, values))} "
-                f"failed with status {_label(e.status)}", e) from e
+                f"failed with status {status_label(e.status)}", e) from e

@@ -186,8 +186,10 @@ def run_closed_loop(
                          + (["path_done"] if stop_on_path_done else []))
         _check_interface(plant, "plant", [d for _, d in CONTROLLER_TO_PLANT],
                          [s for s, _ in PLANT_TO_CONTROLLER])
-        return _run(controller, plant, h, t0, t_end, n_end, ordering, controller_params,
-                    plant_params, stop_on_path_done, record_every, progress, engine)
+        settings = LoopSettings(h=h, t0=t0, t_end=t_end, n_end=n_end, ordering=ordering,
+                                stop_on_path_done=stop_on_path_done, record_every=record_every,
+                                engine=engine, progress=progress)
+        return _run(controller, plant, settings, controller_params, plant_params)
     finally:
         # Close in reverse order of creation; a failure closing one must not leak the other.
         try:
@@ -211,110 +213,179 @@ def _use_native(engine, controller, plant, c_names, p_names) -> bool:
     return False
 
 
-def _run(controller: Fmu, plant: Fmu, h, t0, t_end, n_end, ordering, controller_params,
-         plant_params, stop_on_path_done, record_every, progress, engine) -> CosimResult:
-    c_names = _recordable(controller)
-    p_names = _recordable(plant)
-    c_read = controller.reader(c_names)
-    p_read = plant.reader(p_names)
-    c_write = controller.writer([d for _, d in PLANT_TO_CONTROLLER])
-    p_write = plant.writer([d for _, d in CONTROLLER_TO_PLANT])
-    # Positions of the connected signals in the reader vectors.
-    p_src = np.array([p_names.index(s) for s, _ in PLANT_TO_CONTROLLER])
-    c_src = np.array([c_names.index(s) for s, _ in CONTROLLER_TO_PLANT])
-    i_done = c_names.index("path_done") if stop_on_path_done else -1
-    n_rows = n_end // record_every + 2  # every record_every-th step, plus the final sample
-    n_bytes = n_rows * (len(c_names) + len(p_names) + 1) * 8
-    if n_bytes > _MAX_RECORD_BYTES:
-        raise ValueError(
-            f"recording {n_rows} samples would need {n_bytes / 1e9:.1f} GB; "
-            f"raise record_every (now {record_every}) or h, or lower t_end"
-        )
+@dataclass(frozen=True)
+class LoopSettings:
+    """What one run of the stepping loop needs besides the FMUs (checked by run_closed_loop)."""
 
-    use_native = _use_native(engine, controller, plant, c_names, p_names)
+    h: float
+    t0: float
+    t_end: float
+    n_end: int                 # the run stops at step k = n_end at the latest
+    ordering: str
+    stop_on_path_done: bool
+    record_every: int
+    engine: str
+    progress: Callable[[float, float], None] | None = None
 
-    # --- initialisation (DESIGN.md section 5) --------------------------------------------
+    @property
+    def gauss_seidel(self) -> bool:
+        return self.ordering == "gauss-seidel"
+
+    @property
+    def n_rows(self) -> int:
+        """Rows to preallocate: every record_every-th step, plus the final sample."""
+        return self.n_end // self.record_every + 2
+
+    @property
+    def progress_every(self) -> int:
+        return max(1, self.n_end // 100)
+
+
+@dataclass
+class _Wiring:
+    """The connections of the loop as reader/writer objects and index vectors into the readers."""
+
+    c_names: tuple[str, ...]
+    p_names: tuple[str, ...]
+    c_read: object
+    p_read: object
+    c_write: object
+    p_write: object
+    p_src: np.ndarray          # positions in p_names of the signals the controller reads
+    c_src: np.ndarray          # positions in c_names of the signals the plant reads
+    i_done: int                # position of path_done in c_names, -1 if not watched
+
+    @classmethod
+    def connect(cls, controller: Fmu, plant: Fmu, stop_on_path_done: bool) -> "_Wiring":
+        c_names = _recordable(controller)
+        p_names = _recordable(plant)
+        return cls(
+            c_names=c_names, p_names=p_names,
+            c_read=controller.reader(c_names), p_read=plant.reader(p_names),
+            c_write=controller.writer([d for _, d in PLANT_TO_CONTROLLER]),
+            p_write=plant.writer([d for _, d in CONTROLLER_TO_PLANT]),
+            p_src=np.array([p_names.index(s) for s, _ in PLANT_TO_CONTROLLER]),
+            c_src=np.array([c_names.index(s) for s, _ in CONTROLLER_TO_PLANT]),
+            i_done=c_names.index("path_done") if stop_on_path_done else -1)
+
+
+@dataclass
+class _Records:
+    """Preallocated sample rows; ``row`` of them are filled."""
+
+    steps: np.ndarray
+    c_rec: np.ndarray
+    p_rec: np.ndarray
+    row: int = 0
+
+    @classmethod
+    def allocate(cls, settings: LoopSettings, wiring: _Wiring) -> "_Records":
+        n_rows = settings.n_rows
+        n_bytes = n_rows * (len(wiring.c_names) + len(wiring.p_names) + 1) * 8
+        if n_bytes > _MAX_RECORD_BYTES:
+            raise ValueError(
+                f"recording {n_rows} samples would need {n_bytes / 1e9:.1f} GB; "
+                f"raise record_every (now {settings.record_every}) or h, or lower t_end"
+            )
+        return cls(steps=np.empty(n_rows, dtype=np.int64),
+                   c_rec=np.empty((n_rows, len(wiring.c_names))),
+                   p_rec=np.empty((n_rows, len(wiring.p_names))))
+
+
+def _initialise(controller: Fmu, plant: Fmu, wiring: _Wiring, t0: float,
+                controller_params: dict, plant_params: dict) -> None:
+    """Both FMUs in Initialization Mode, parameters set, the loop closed once at t0, so that the
+    controller output at t0 is consistent with the plant's initial state (docs/design.md,
+    "Master: orderings")."""
     controller.setup(t0)
     plant.setup(t0)
     controller.set_values(controller_params)
     plant.set_values(plant_params)
-    c_write.write(p_read.read()[p_src])
-    p_write.write(c_read.read()[c_src])
+    wiring.c_write.write(wiring.p_read.read()[wiring.p_src])
+    wiring.p_write.write(wiring.c_read.read()[wiring.c_src])
     plant.exit_init()
     controller.exit_init()
 
-    # --- preallocated records --------------------------------------------------------------
-    steps = np.empty(n_rows, dtype=np.int64)
-    c_rec = np.empty((n_rows, len(c_names)))
-    p_rec = np.empty((n_rows, len(p_names)))
-    row = 0
-    progress_every = max(1, n_end // 100)
-    gauss_seidel = ordering == "gauss-seidel"
-    stopped_by = "t_end"
-    fmu_terminated = False
+
+def _step_python(controller: Fmu, plant: Fmu, wiring: _Wiring, settings: LoopSettings,
+                 rec: _Records) -> tuple[int, str]:
+    """The reference stepping loop (cosim.native runs the same FMI calls in C); returns the
+    last step k and why the run stopped."""
+    h, t0, n_end = settings.h, settings.t0, settings.n_end
+    gauss_seidel = settings.gauss_seidel
+    stop_on_path_done, i_done = settings.stop_on_path_done, wiring.i_done
+    record_every, progress, progress_every = (settings.record_every, settings.progress,
+                                              settings.progress_every)
+    p_read, c_read, c_write, p_write = wiring.p_read, wiring.c_read, wiring.c_write, wiring.p_write
+    p_src, c_src = wiring.p_src, wiring.c_src
+    steps, c_rec, p_rec = rec.steps, rec.c_rec, rec.p_rec
     c_do_step = controller.do_step
     p_do_step = plant.do_step
+    row = rec.row
+    fmu_terminated = False
+    k = 0
+    while True:
+        t = t0 + k * h
+        p_out = p_read.read()                 # plant outputs at t_k (states: no feedthrough)
+        if gauss_seidel:
+            c_write.write(p_out[p_src])
+            c_out = c_read.read()             # controller outputs from plant(t_k)
+        else:
+            c_out = c_read.read()             # controller outputs from plant(t_k-1)
+        done = stop_on_path_done and c_out[i_done] != 0.0
+        last = done or k >= n_end or fmu_terminated
+        if last or k % record_every == 0:
+            steps[row] = k
+            c_rec[row] = c_out
+            p_rec[row] = p_out
+            row += 1
+        if last:
+            rec.row = row
+            return k, ("path_done" if done else ("fmu_terminated" if fmu_terminated else "t_end"))
+        if not gauss_seidel:
+            c_write.write(p_out[p_src])       # used by the controller at the next step
+        p_write.write(c_out[c_src])           # held by the plant over [t_k, t_k+1)
+        fmu_terminated = c_do_step(t, h) | p_do_step(t, h)
+        k += 1
+        if progress is not None and k % progress_every == 0:
+            progress(t0 + k * h, settings.t_end)
 
-    started = time.perf_counter()
-    if use_native:
-        row, k, stopped_by = native.run_steps(
-            controller, plant, c_names=c_names, p_names=p_names,
-            c_inputs=c_write.names, c_inputs_src=p_src, p_inputs=p_write.names,
-            p_inputs_src=c_src, done_col=i_done, h=h, t0=t0, t_end=t_end, n_end=n_end,
-            gauss_seidel=gauss_seidel, record_every=record_every, steps=steps, c_rec=c_rec,
-            p_rec=p_rec, progress=progress, progress_every=progress_every)
-    else:
-        k = 0
-        while True:
-            t = t0 + k * h
-            p_out = p_read.read()                 # plant outputs at t_k (states: no feedthrough)
-            if gauss_seidel:
-                c_write.write(p_out[p_src])
-                c_out = c_read.read()             # controller outputs from plant(t_k)
-            else:
-                c_out = c_read.read()             # controller outputs from plant(t_k-1)
-            done = stop_on_path_done and c_out[i_done] != 0.0
-            last = done or k >= n_end or fmu_terminated
-            if last or k % record_every == 0:
-                steps[row] = k
-                c_rec[row] = c_out
-                p_rec[row] = p_out
-                row += 1
-            if last:
-                stopped_by = "path_done" if done else ("fmu_terminated" if fmu_terminated else "t_end")
-                break
-            if not gauss_seidel:
-                c_write.write(p_out[p_src])       # used by the controller at the next step
-            p_write.write(c_out[c_src])           # held by the plant over [t_k, t_k+1)
-            fmu_terminated = c_do_step(t, h) | p_do_step(t, h)
-            k += 1
-            if progress is not None and k % progress_every == 0:
-                progress(t0 + k * h, t_end)
 
-    stepping_seconds = time.perf_counter() - started
-    if progress is not None:
-        progress(t0 + k * h, t_end)
-    controller.terminate()
-    plant.terminate()
+def _step_native(controller: Fmu, plant: Fmu, wiring: _Wiring, settings: LoopSettings,
+                 rec: _Records) -> tuple[int, str]:
+    row, k, stopped_by = native.run_steps(
+        controller, plant, c_names=wiring.c_names, p_names=wiring.p_names,
+        c_inputs=wiring.c_write.names, c_inputs_src=wiring.p_src, p_inputs=wiring.p_write.names,
+        p_inputs_src=wiring.c_src, done_col=wiring.i_done, h=settings.h, t0=settings.t0,
+        t_end=settings.t_end, n_end=settings.n_end, gauss_seidel=settings.gauss_seidel,
+        record_every=settings.record_every, steps=rec.steps, c_rec=rec.c_rec, p_rec=rec.p_rec,
+        progress=settings.progress, progress_every=settings.progress_every)
+    rec.row = row
+    return k, stopped_by
 
-    steps = steps[:row]
-    arrays: dict[str, np.ndarray] = {"time": t0 + steps * h}
-    for prefix, fmu, names, rec in (("controller", controller, c_names, c_rec),
-                                    ("plant", plant, p_names, p_rec)):
+
+def _collect(controller: Fmu, plant: Fmu, wiring: _Wiring, settings: LoopSettings,
+             rec: _Records, k: int, stopped_by: str, use_native: bool, stepping_seconds: float,
+             controller_params: dict, plant_params: dict) -> CosimResult:
+    row = rec.row
+    steps = rec.steps[:row]
+    arrays: dict[str, np.ndarray] = {"time": settings.t0 + steps * settings.h}
+    for prefix, fmu, names, values in (("controller", controller, wiring.c_names, rec.c_rec),
+                                       ("plant", plant, wiring.p_names, rec.p_rec)):
         for j, n in enumerate(names):
-            arrays[f"{prefix}.{n}"] = rec[:row, j].astype(_DTYPES[fmu.kind(n)])
+            arrays[f"{prefix}.{n}"] = values[:row, j].astype(_DTYPES[fmu.kind(n)])
     meta = {
-        "h": h,
-        "t0": t0,
-        "t_end": t_end,
-        "ordering": ordering,
-        "record_every": record_every,
+        "h": settings.h,
+        "t0": settings.t0,
+        "t_end": settings.t_end,
+        "ordering": settings.ordering,
+        "record_every": settings.record_every,
         "steps": k,
-        "t_final": t0 + k * h,
+        "t_final": settings.t0 + k * settings.h,
         "stopped_by": stopped_by,
         "engine": "native" if use_native else "python",
         "stepping_seconds": stepping_seconds,
-        "stop_on_path_done": stop_on_path_done,
+        "stop_on_path_done": settings.stop_on_path_done,
         "controller_params": dict(controller_params),
         "plant_params": dict(plant_params),
         "controller_fmu": str(controller.path),
@@ -325,3 +396,21 @@ def _run(controller: Fmu, plant: Fmu, h, t0, t_end, n_end, ordering, controller_
         "plant_log": [str(m) for m in plant.log],
     }
     return CosimResult(arrays=arrays, step=steps, meta=meta)
+
+
+def _run(controller: Fmu, plant: Fmu, settings: LoopSettings, controller_params: dict,
+         plant_params: dict) -> CosimResult:
+    wiring = _Wiring.connect(controller, plant, settings.stop_on_path_done)
+    rec = _Records.allocate(settings, wiring)
+    use_native = _use_native(settings.engine, controller, plant, wiring.c_names, wiring.p_names)
+    _initialise(controller, plant, wiring, settings.t0, controller_params, plant_params)
+    started = time.perf_counter()
+    step = _step_native if use_native else _step_python
+    k, stopped_by = step(controller, plant, wiring, settings, rec)
+    stepping_seconds = time.perf_counter() - started
+    if settings.progress is not None:
+        settings.progress(settings.t0 + k * settings.h, settings.t_end)
+    controller.terminate()
+    plant.terminate()
+    return _collect(controller, plant, wiring, settings, rec, k, stopped_by, use_native,
+                    stepping_seconds, controller_params, plant_params)

@@ -21,17 +21,14 @@ import math
 from pathlib import Path as FsPath
 from typing import Mapping, Sequence
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
 
-matplotlib.use("Agg")  # files only; never needs a display
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from ism_controller.design import DesignParameters
+from ism_controller.invariant_set import boundary, sliding_manifold
+from ism_controller.paths import named_path
 
-from ism_controller.design import DesignParameters  # noqa: E402
-from ism_controller.invariant_set import boundary, sliding_manifold  # noqa: E402
-from ism_controller.paths import named_path  # noqa: E402
-
-from .metrics import frenet_trajectory  # noqa: E402
+from .metrics import frenet_trajectory
 
 __all__ = ["plot_fig1", "run_label"]
 

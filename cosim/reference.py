@@ -149,9 +149,10 @@ def cosim_error(result, reference: ReferenceRun, path_name: str = "paper") -> di
     t = result.time
     if t.shape != reference.time.shape or not np.allclose(t, reference.time, rtol=0, atol=1e-12):
         raise ValueError("the reference must be evaluated at the co-simulation's times")
-    path = named_path(path_name)
+    from .metrics import frenet_trajectory
+
     x, y, th = result["plant.x"], result["plant.y"], result["plant.theta"]
-    y_tilde = np.array([path.frenet_errors(*pose)[0] for pose in zip(x, y, th)])
+    y_tilde = frenet_trajectory(result, named_path(path_name))[0]
     return {
         "position_error": float(np.max(np.hypot(x - reference["x"], y - reference["y"]))),
         "heading_error": float(np.max(np.abs(th - reference["theta"]))),

@@ -173,10 +173,9 @@ def check_design(
                 COND_DBAR, f"{name} = {val!r} must lie in [0, 1)"))
 
     if dbar_ok:
-        r = _ratio(P.d1_bar, P.d2_bar)
-        pmin = 1.0 - r
-        qr = (pmin, r)
-        admissible = (1.0 - P.d2_bar) >= 0.5 * (1.0 + P.d1_bar) - TOL
+        pmin = p_min(P.d1_bar, P.d2_bar)
+        qr = q_range(P.d1_bar, P.d2_bar)
+        admissible = disturbances_admissible(P.d1_bar, P.d2_bar)
         if not admissible:
             violations.append(Violation(
                 COND_ADMISSIBLE,
@@ -197,10 +196,7 @@ def check_design(
         violations.append(Violation(
             COND_Y_R_D, f"(y/R)_d = {P.y_R_d!r} must lie in (0, 1]"))
 
-    if P.p < 1.0 and P.R > 0.0:
-        rlow = 2.0 * P.R / (1.0 - P.p) - P.y_R_d * P.R
-    else:
-        rlow = math.inf
+    rlow = R_low(P.R, P.p, P.y_R_d) if P.p < 1.0 and P.R > 0.0 else math.inf
     if path_min_radius is not None:
         if not (path_min_radius >= rlow - TOL):
             violations.append(Violation(

@@ -34,14 +34,16 @@ def _random_poses(path, rng, n):
 
 
 @pytest.mark.parametrize("version", FMI_VERSIONS)
-@pytest.mark.parametrize("path_name,params", [
-    ("paper", {}),
-    ("paper", {"phi": 0.05, "q": 0.3, "p": 0.3, "y_R_d": 0.7}),
-    ("circle", {"phi": 0.2, "R": 0.5, "v": 0.6}),
-    ("straight", {"q": 0.8}),
+@pytest.mark.parametrize("seed,path_name,params", [
+    (1, "paper", {}),
+    (2, "paper", {"phi": 0.05, "q": 0.3, "p": 0.3, "y_R_d": 0.7}),
+    (3, "circle", {"phi": 0.2, "R": 0.5, "v": 0.6}),
+    (4, "straight", {"q": 0.8}),
 ])
-def test_controller_outputs_match_reference_on_random_states(fmu_dir, version, path_name, params):
-    rng = np.random.default_rng(hash((path_name, version, len(params))) % 2**32)
+def test_controller_outputs_match_reference_on_random_states(fmu_dir, version, seed, path_name,
+                                                              params):
+    # A fixed seed per case (not hash(), which Python salts per process), so a failure replays.
+    rng = np.random.default_rng(100 * seed + version)
     path = named_path(path_name)
     design = dict(R=0.8, v=0.8, q=0.59, phi=0.0, p=0.182, d1_bar=0.1, d2_bar=0.1, y_R_d=1.0)
     design.update(params)

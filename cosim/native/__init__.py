@@ -41,7 +41,6 @@ _CALLS = {1: "get_real", 2: "get_boolean", 3: "set_real", 4: "do_step"}
 
 # Declared types the native loop handles: outputs read as reals or Booleans, inputs set as reals.
 _REAL_TYPES = {2: "Real", 3: "Float64"}
-_STATUS_LABELS = ("OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING")
 
 
 class NativeUnavailable(RuntimeError):
@@ -272,7 +271,9 @@ def _fmi_error(fmu, state: _State, outputs, inputs, h):
     from fmpy.fmi1 import FMICallException
 
     status = state.error_status
-    label = _STATUS_LABELS[status] if 0 <= status < len(_STATUS_LABELS) else f"status {status}"
+    from ..fmus import status_label
+
+    label = status_label(status)
     call = _CALLS.get(state.error_call, "?")
     v = fmu.fmi_major
     t = state.error_time

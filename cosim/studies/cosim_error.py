@@ -21,7 +21,7 @@ from ism_controller.design import DesignParameters
 from ..master import run_closed_loop
 from ..metrics import fit_exponent
 from ..reference import cosim_error, simulate_reference
-from .runs import RunSpec, _controller_parameters, _plant_parameters, fmu_info
+from .runs import RunSpec, controller_parameters_for, plant_parameters_for, fmu_info
 
 __all__ = ["ERROR_COLUMNS", "run_cosim_error_study", "orders", "plot_cosim_error"]
 
@@ -49,10 +49,10 @@ def run_cosim_error_study(controller_fmu: str | Path, plant_fmu: str | Path, *,
                            ordering=ordering, y_tilde0=y_tilde0, theta_tilde0_deg=theta_tilde0_deg,
                            disturbance=disturbance, seed=seed, path=path, t_end=t_end, R=d.R,
                            v=d.v, q=d.q, p=d.p, d1_bar=d.d1_bar, d2_bar=d.d2_bar, y_R_d=d.y_R_d)
-            pparams = _plant_parameters(spec)
+            pparams = plant_parameters_for(spec)
             result = run_closed_loop(controller_fmu, plant_fmu, h=h, t_end=t_end,
                                      ordering=ordering,
-                                     controller_params=_controller_parameters(spec, c_info.parameters),
+                                     controller_params=controller_parameters_for(spec, c_info.parameters),
                                      plant_params=pparams, stop_on_path_done=False)
             ref = simulate_reference((pparams["x0"], pparams["y0"], pparams["theta0"]),
                                      result.time, phi, design=d, path_name=path,
@@ -80,9 +80,6 @@ def orders(errors: pd.DataFrame) -> pd.DataFrame:
 
 
 def plot_cosim_error(errors: pd.DataFrame, fitted: pd.DataFrame, out: str | Path) -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, len(ERROR_COLUMNS), figsize=(14, 4.5))

@@ -24,6 +24,9 @@ from typing import Iterable, Sequence
 import numpy as np
 
 from ism_controller.design import DesignParameters
+from plant_models.disturbances import KINDS
+
+from ..metrics import frenet_trajectory
 
 __all__ = [
     "RunSpec",
@@ -40,7 +43,7 @@ __all__ = [
 
 #: disturbance profiles of a study.  'constant' is the worst constant case of Theorem 1,
 #: d1 = +d1_bar, d2 = -d2_bar (DESIGN.md sec. 3); the others use the design's bounds.
-PROFILES = ("none", "constant", "sine", "random", "telegraph")
+PROFILES = tuple(KINDS)
 _SEEDED = ("random", "telegraph")  # profiles that depend on the seed
 
 #: metric columns of the results table (DESIGN.md sec. 6 and cosim.chattering)
@@ -201,7 +204,7 @@ def step_size_grid(controller: FmuInfo, plant: FmuInfo, h_values: Sequence[float
 
 
 # --- worker side --------------------------------------------------------------------------
-def _plant_parameters(spec: RunSpec) -> dict:
+def plant_parameters_for(spec: RunSpec) -> dict:
     from cosim.scenarios import initial_pose, plant_parameters
 
     pose = initial_pose(spec.y_tilde0, math.radians(spec.theta_tilde0_deg), spec.path)
@@ -211,7 +214,7 @@ def _plant_parameters(spec: RunSpec) -> dict:
     return params
 
 
-def _controller_parameters(spec: RunSpec, accepted: Sequence[str]) -> dict:
+def controller_parameters_for(spec: RunSpec, accepted: Sequence[str]) -> dict:
     """The iSM parameters (cosim.scenarios.controller_parameters) that this controller FMU
     declares; another controller gets only those it has (e.g. R, v, path)."""
     from cosim.scenarios import controller_parameters
@@ -231,13 +234,12 @@ def _add_frenet_signals(result, path_name: str, design: DesignParameters) -> Non
                if f"controller.{n}" not in result]
     if not missing:
         return
-    err = np.array([path.frenet_errors(x, y, th)[:3] for x, y, th in
-                    zip(result["plant.x"], result["plant.y"], result["plant.theta"])])
+    y_tilde, theta_tilde, s_hat = frenet_trajectory(result, path)
     computed = {
-        "y_tilde": err[:, 0],
-        "theta_tilde": err[:, 1],
-        "in_S": np.asarray(in_S(err[:, 0], err[:, 1], design.R, design.p, design.y_R_d), dtype=bool),
-        "path_done": err[:, 2] >= path.length,
+        "y_tilde": y_tilde,
+        "theta_tilde": theta_tilde,
+        "in_S": np.asarray(in_S(y_tilde, theta_tilde, design.R, design.p, design.y_R_d), dtype=bool),
+        "path_done": s_hat >= path.length,
     }
     for n in missing:
         result.arrays[f"controller.{n}"] = computed[n]
@@ -262,8 +264,8 @@ def execute_run(spec: RunSpec, controller_fmu: str | Path, plant_fmu: str | Path
         stop_on_done = "path_done" in info.outputs
         result = run_closed_loop(
             controller_fmu, plant_fmu, h=spec.h, t_end=spec.t_end, ordering=spec.ordering,
-            controller_params=_controller_parameters(spec, info.parameters),
-            plant_params=_plant_parameters(spec), stop_on_path_done=stop_on_done)
+            controller_params=controller_parameters_for(spec, info.parameters),
+            plant_params=plant_parameters_for(spec), stop_on_path_done=stop_on_done)
         _add_frenet_signals(result, spec.path, spec.design)
         metrics = summarize(result)
         metrics.update(chattering_metrics(result, phi=spec.phi))
