@@ -65,8 +65,8 @@ def fmu_files(models: Iterable[str], fmi_version: int = 2,
     if missing:
         if fmu_dir is None:
             raise FmuNotFoundError(
-                f"FMU(s) not found: {', '.join(missing)}. This installation of the package ships "
-                f"no built FMUs: {_BUILD_HINT}; or give --fmu-dir DIR with FMUs built by "
+                f"FMU(s) not found: {', '.join(missing)}. This installation of the package does "
+                f"not ship them: {_BUILD_HINT}; or give --fmu-dir DIR with FMUs built by "
                 f"`python build_fmu.py --out DIR`.")
         raise FmuNotFoundError(
             f"FMU(s) not found: {', '.join(missing)}. Build them with `python build_fmu.py "
