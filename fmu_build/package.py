@@ -76,7 +76,8 @@ def compile_binary(stage_dir: Path, cmake_dir: Path, quiet: bool = True) -> None
     if cmake_dir.exists():
         shutil.rmtree(cmake_dir)
     cmake_dir.mkdir(parents=True)
-    options = {"CMAKE_C_FLAGS:STRING": "-Werror", "CMAKE_C_EXTENSIONS:BOOL": "OFF"}
+    # -fvisibility=hidden repeats what the sources declare (fmu_core.h), for a header that forgets.
+    options = {"CMAKE_C_FLAGS:STRING": "-Werror -fvisibility=hidden", "CMAKE_C_EXTENSIONS:BOOL": "OFF"}
     if fmpy.system != "windows":
         # fmpy's CMake project links no libm; without it the binary only loads into hosts that
         # happen to have libm loaded already (Python does, a bare C importer does not).

@@ -114,6 +114,11 @@ def load_model(directory: Path, extra_digest: bytes = b"") -> Model:
         if vtype == "String" and start is not None:
             _check(isinstance(start, str) and len(start) < 256, where, "bad string start")
         lo, hi = entry.get("min"), entry.get("max")
+        if causality in ("parameter", "input") and vtype in ("Real", "Integer"):
+            # Importers see the range in modelDescription.xml and the FMU refuses values outside
+            # it; an unbounded parameter or input is how huge finite values reached the laws.
+            _check(lo is not None and hi is not None, where,
+                   "parameters and inputs of type Real or Integer need a declared min and max")
         if start is not None and vtype in ("Real", "Integer"):
             _check(lo is None or start >= lo, where, "start below min")
             _check(hi is None or start <= hi, where, "start above max")

@@ -4,10 +4,11 @@ The paper does not publish its disturbance signals, so several are offered; all
 satisfy |d_i(t)| <= |d_i_bar| (the bound of eq. 1) and are reproducible from an
 integer seed.  The DubinsPlant FMU generates the same signals in C, so the
 random-number generator (splitmix64), the per-channel stream seeding
-(state = 2 seed + i) and the order of draws follow /tmp/conventions.md exactly.
+(state = 2 seed + i) and the order of draws follow fmu_src/lib/disturbance.c exactly.
 
 Channel 0 is d1 (speed disturbance), channel 1 is d2 (turn-rate disturbance).
-Time t is absolute simulation time; profiles start at t = 0.
+Time t is absolute simulation time; every profile is defined for any t, and the
+cost of one value is bounded independently of t and of the parameters.
 """
 
 from __future__ import annotations
@@ -24,6 +25,9 @@ KINDS = ("none", "constant", "sine", "random", "telegraph")
 
 # Number of sinusoidal terms of the smooth random profile.
 RANDOM_TERMS = 8
+
+# Switch instants per window of the telegraph profile (M; TELEGRAPH_SWITCHES in disturbance.h).
+TELEGRAPH_SWITCHES = 8
 
 
 class SplitMix64:
@@ -104,35 +108,76 @@ class _Random(_Channel):
         return self.amp * num / self.a_sum
 
 
+def _mix64(z: int) -> int:
+    """The splitmix64 finaliser (a bijective 64-bit mix): the key of a telegraph window."""
+    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & MASK64
+    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & MASK64
+    return z ^ (z >> 31)
+
+
 class _Telegraph(_Channel):
-    """Random telegraph (bang-bang) signal +-amp with exponential dwell times of
-    mean 1/f; right-continuous at the switch instants.  Switch instants are drawn
-    lazily, in order, so the stream is identical however far ahead one looks."""
+    """Random telegraph (bang-bang) signal +-amp with mean switching rate f, right-continuous at
+    the switch instants, whose state at any t costs TELEGRAPH_SWITCHES + 1 draws however large
+    t or f (a counter-based stream, as fmu_src/lib/disturbance.c):
+
+    time is cut into windows [k W, (k+1) W) with W = (M + 1/2)/f, M = TELEGRAPH_SWITCHES.
+    Window k seeds splitmix64 with state mix64(mix64(2 seed + channel) + k); its first draw gives
+    the start sign (+1 if < 1/2), the next M draws u give switch instants k W + u W, where the
+    sign flips.  A fresh start sign makes the sign jump at a window boundary with probability
+    1/2, so the mean rate is (M + 1/2)/W = f; inside a window the instants are those of a
+    Poisson process conditioned on M points.  An instant that rounds onto the window end counts
+    as the next window's start.
+    """
 
     def __init__(self, amp: float, f: float, rng: SplitMix64):
         self.amp = amp
         self.f = f
-        self.rng = rng
-        self.s0 = 1.0 if rng.uniform() < 0.5 else -1.0
-        self._T: List[float] = []
+        self.W = (TELEGRAPH_SWITCHES + 0.5) / f
+        self.key = _mix64(rng.state)
+        self._k = None  # the last window evaluated, as in the C (a cache, not state)
 
-    def _extend_past(self, t: float) -> None:
-        if self.f <= 0.0:
-            return  # no switching at zero rate
-        while not self._T or self._T[-1] <= t:
-            tau = -math.log(1.0 - self.rng.uniform()) / self.f
-            self._T.append((self._T[-1] if self._T else 0.0) + tau)
+    def window_of(self, t: float) -> int:
+        """Index k of the window [k W, (k+1) W) holding t, settled against the bounds as
+        computed (floor(t / W) may be off by one at a bound after rounding)."""
+        k = int(math.floor(t / self.W))
+        if t < float(k) * self.W:
+            k -= 1
+        elif t >= float(k + 1) * self.W:
+            k += 1
+        return k
+
+    def window(self, k: int) -> Tuple[float, float, float, List[float]]:
+        """(start, end, start sign, sorted switch instants < end) of window k."""
+        if self._k != k:
+            g = SplitMix64(_mix64((self.key + k) & MASK64))
+            start, end = float(k) * self.W, float(k + 1) * self.W
+            sign = 1.0 if g.uniform() < 0.5 else -1.0
+            # Python's sort and the C insertion sort order equal values alike (they are equal).
+            sw = sorted(start + g.uniform() * self.W for _ in range(TELEGRAPH_SWITCHES))
+            self._k, self._w = k, (start, end, sign, [x for x in sw if x < end])
+        return self._w
+
+    def sign(self, t: float) -> float:
+        _, _, sign, sw = self.window(self.window_of(t))
+        n = bisect.bisect_right(sw, t)  # switches at or before t
+        return sign * (-1.0 if n % 2 else 1.0)
 
     def value(self, t: float) -> float:
-        self._extend_past(t)
-        n = bisect.bisect_right(self._T, t)  # number of T_j <= t
-        return self.amp * self.s0 * (-1.0 if n % 2 else 1.0)
+        return self.amp * self.sign(t)
 
     def discontinuities(self, t0: float, t1: float) -> List[float]:
-        self._extend_past(t1)
-        lo = bisect.bisect_right(self._T, t0)
-        hi = bisect.bisect_left(self._T, t1)
-        return self._T[lo:hi]
+        """The instants in (t0, t1) where the sign actually jumps: switch instants, and window
+        boundaries where the next start sign differs from the sign at the window's end."""
+        out: List[float] = []
+        if not t1 > t0:
+            return out
+        for k in range(self.window_of(t0), self.window_of(t1) + 1):
+            _, end, sign, sw = self.window(k)
+            out += [x for x in sw if t0 < x < t1]
+            end_sign = sign * (-1.0 if len(sw) % 2 else 1.0)
+            if t0 < end < t1 and self.window(k + 1)[2] != end_sign:
+                out.append(end)
+        return out
 
 
 class Disturbance:
@@ -193,6 +238,8 @@ def make_disturbance(kind: str, d1_bar: float, d2_bar: float, d1_freq: float = 0
     for name, f in (("d1_freq", d1_freq), ("d2_freq", d2_freq)):
         if not (f >= 0.0 and math.isfinite(f)):
             raise ValueError(f"{name} = {f!r} must be a finite frequency >= 0 (Hz)")
+        if kind == "telegraph" and not f > 0.0:
+            raise ValueError(f"{name} = {f!r}: the telegraph profile needs a switching rate > 0 (Hz)")
 
     d_bars = (float(d1_bar), float(d2_bar))
     freqs = (float(d1_freq), float(d2_freq))

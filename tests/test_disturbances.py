@@ -5,7 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from plant_models.disturbances import KINDS, SplitMix64, make_disturbance
+from plant_models.disturbances import (KINDS, TELEGRAPH_SWITCHES, SplitMix64, _mix64,
+                                       make_disturbance)
 
 TS = np.linspace(0.0, 60.0, 3001)
 
@@ -72,20 +73,56 @@ def test_random_profile_follows_draw_order():
 
 
 def test_telegraph_follows_draw_order():
+    """Window k of channel c draws from splitmix64 seeded with mix64(mix64(2 seed + c) + k): the
+    start sign, then M = 8 switch instants k W + u W, W = (M + 1/2)/f (fmu_src/lib/disturbance.c)."""
     seed, f1 = 11, 0.5
+    W = (TELEGRAPH_SWITCHES + 0.5) / f1
     d = make_disturbance("telegraph", 0.1, 0.1, d1_freq=f1, seed=seed)
-    g = SplitMix64(seed * 2 + 0)
-    s0 = 1.0 if g.uniform() < 0.5 else -1.0
-    T, t = [], 0.0
-    for _ in range(5):
-        t = t + (-math.log(1.0 - g.uniform()) / f1)
-        T.append(t)
-    got = [x for x in d.discontinuities(0.0, T[-1] + 1e-9)]
-    # The merged list also holds channel-1 switches; channel 0's must all be there.
-    for Tj in T:
-        assert any(x == Tj for x in got)
-    assert d.value(0.0)[0] == 0.1 * s0
-    assert d.value(0.5 * (T[0] + T[1]))[0] == -0.1 * s0
+    key = _mix64(seed * 2 + 0)
+    for k in (0, 1, 7, -3, 10**9):
+        g = SplitMix64(_mix64((key + k) & ((1 << 64) - 1)))
+        s0 = 1.0 if g.uniform() < 0.5 else -1.0
+        T = sorted(k * W + g.uniform() * W for _ in range(TELEGRAPH_SWITCHES))
+        if T[0] > k * W:
+            assert d.value(k * W)[0] == 0.1 * s0
+        for j, Tj in enumerate(T):
+            assert d.value(Tj)[0] == 0.1 * s0 * (-1.0) ** (j + 1)  # right-continuous flips
+        inside = [x for x in d.discontinuities(k * W, (k + 1) * W) if x < (k + 1) * W]
+        assert set(T) <= set(inside)
+
+
+def test_telegraph_mean_rate_and_balance():
+    """The mean switching rate is f and the two signs are equally likely (long-run averages over
+    4000 expected switches per channel; the bounds are 5 standard deviations wide)."""
+    d = make_disturbance("telegraph", 0.1, 0.2, d1_freq=2.0, d2_freq=0.5, seed=3)
+    T = 2000.0
+    ch0 = d._channels[0]
+    n = len(ch0.discontinuities(0.0, T))
+    assert abs(n - 2.0 * T) < 5 * math.sqrt(2.0 * T)
+    ts = np.linspace(0.0, T, 400001)
+    mean = np.mean([ch0.sign(t) for t in ts])
+    assert abs(mean) < 0.05
+
+
+def test_telegraph_cost_is_independent_of_time_and_rate():
+    """Point 2 of issue 9: the state at any t is computed from its own window, TELEGRAPH_SWITCHES
+    + 1 draws, not by walking every switch since t = 0 (which hung at t = 1e8 or f = 1e300)."""
+    calls = []
+    real_next = SplitMix64.next
+
+    def counting_next(self):
+        calls.append(1)
+        return real_next(self)
+
+    SplitMix64.next = counting_next
+    try:
+        for f, t in ((0.5, 1e9), (1e3, 1e9), (1e3, 1e9 - 1e-3), (1e-9, 12.0)):
+            d = make_disturbance("telegraph", 0.1, 0.1, d1_freq=f, d2_freq=f, seed=5)
+            calls.clear()
+            d.value(t)
+            assert len(calls) <= 2 * (TELEGRAPH_SWITCHES + 1)
+    finally:
+        SplitMix64.next = real_next
 
 
 def test_telegraph_right_continuous_at_switches():

@@ -89,9 +89,10 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
                                fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
     (void)toleranceDefined;
     (void)tolerance;
-    (void)stopTimeDefined;
-    (void)stopTime;
     ENTER(c, "fmi2SetupExperiment", MODE_INSTANTIATED);
+    if (core_check_experiment(inst, "fmi2SetupExperiment", startTime, stopTimeDefined != fmi2False,
+                              stopTime) >= ST_ERROR)
+        return fmi2Error;
     inst->start_time = inst->time = startTime;
     return fmi2OK;
 }
@@ -116,7 +117,7 @@ fmi2Status fmi2Reset(fmi2Component c) {
     return (fmi2Status)core_reset(inst);
 }
 
-/* The array getters and setters stop at the first failing element: the core has logged it. */
+/* The array getters stop at the first failing element: the core has logged it. */
 #define ARRAY_ACCESS(call)                                                                       \
     if (nvr > 0 && (!vr || !value)) {                                                            \
         log_error(inst, "NULL array passed with nvr = %zu.", nvr);                               \
@@ -124,6 +125,21 @@ fmi2Status fmi2Reset(fmi2Component c) {
     }                                                                                            \
     for (size_t i = 0; i < nvr; i++) {                                                           \
         Status s = (call);                                                                       \
+        if (s >= ST_ERROR) return (fmi2Status)s;                                                 \
+    }                                                                                            \
+    return fmi2OK
+
+/* The array setters are all or nothing: every element is checked before any is applied, so a
+ * call that fails on one element leaves all variables as they were. */
+#define ARRAY_SET(check, apply)                                                                  \
+    if (nvr > 0 && (!vr || !value)) {                                                            \
+        log_error(inst, "NULL array passed with nvr = %zu.", nvr);                               \
+        return fmi2Error;                                                                        \
+    }                                                                                            \
+    for (size_t i = 0; i < nvr; i++)                                                             \
+        if ((check) >= ST_ERROR) return fmi2Error;                                               \
+    for (size_t i = 0; i < nvr; i++) {                                                           \
+        Status s = (apply);                                                                      \
         if (s >= ST_ERROR) return (fmi2Status)s;                                                 \
     }                                                                                            \
     return fmi2OK
@@ -161,25 +177,29 @@ fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                        const fmi2Real value[]) {
     ENTER(c, "fmi2SetReal", MASK_ALL);
-    ARRAY_ACCESS(core_set_real(inst, "fmi2SetReal", vr[i], value[i]));
+    ARRAY_SET(core_check_real(inst, "fmi2SetReal", vr[i], value[i]),
+              core_set_real(inst, "fmi2SetReal", vr[i], value[i]));
 }
 
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           const fmi2Integer value[]) {
     ENTER(c, "fmi2SetInteger", MASK_ALL);
-    ARRAY_ACCESS(core_set_integer(inst, "fmi2SetInteger", vr[i], value[i]));
+    ARRAY_SET(core_check_integer(inst, "fmi2SetInteger", vr[i], value[i]),
+              core_set_integer(inst, "fmi2SetInteger", vr[i], value[i]));
 }
 
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           const fmi2Boolean value[]) {
     ENTER(c, "fmi2SetBoolean", MASK_ALL);
-    ARRAY_ACCESS(core_set_boolean(inst, "fmi2SetBoolean", vr[i], value[i] != fmi2False));
+    ARRAY_SET(core_check_boolean(inst, "fmi2SetBoolean", vr[i]),
+              core_set_boolean(inst, "fmi2SetBoolean", vr[i], value[i] != fmi2False));
 }
 
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                          const fmi2String value[]) {
     ENTER(c, "fmi2SetString", MASK_ALL);
-    ARRAY_ACCESS(core_set_string(inst, "fmi2SetString", vr[i], value[i]));
+    ARRAY_SET(core_check_string(inst, "fmi2SetString", vr[i], value[i]),
+              core_set_string(inst, "fmi2SetString", vr[i], value[i]));
 }
 
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,

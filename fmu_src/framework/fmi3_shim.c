@@ -129,9 +129,10 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance c, fmi3Boolean toleranceDefi
                                        fmi3Boolean stopTimeDefined, fmi3Float64 stopTime) {
     (void)toleranceDefined;
     (void)tolerance;
-    (void)stopTimeDefined;
-    (void)stopTime;
     ENTER(c, "fmi3EnterInitializationMode", MODE_INSTANTIATED);
+    if (core_check_experiment(inst, "fmi3EnterInitializationMode", startTime,
+                              stopTimeDefined != fmi3False, stopTime) >= ST_ERROR)
+        return fmi3Error;
     return (fmi3Status)core_enter_initialization(inst, startTime);
 }
 
@@ -167,6 +168,26 @@ fmi3Status fmi3Reset(fmi3Instance c) {
     }                                                                                            \
     return fmi3OK
 
+/* The array setters are all or nothing: every element is checked before any is applied, so a
+ * call that fails on one element leaves all variables as they were. */
+#define ARRAY_SET(name, check, apply)                                                            \
+    if (nValues != nValueReferences) {                                                           \
+        log_error(inst, "%s: nValues = %zu differs from nValueReferences = %zu (all variables "   \
+                  "are scalars).", name, nValues, nValueReferences);                             \
+        return fmi3Error;                                                                        \
+    }                                                                                            \
+    if (nValueReferences > 0 && (!valueReferences || !values)) {                                 \
+        log_error(inst, "%s: NULL array passed.", name);                                         \
+        return fmi3Error;                                                                        \
+    }                                                                                            \
+    for (size_t i = 0; i < nValueReferences; i++)                                                \
+        if ((check) >= ST_ERROR) return fmi3Error;                                               \
+    for (size_t i = 0; i < nValueReferences; i++) {                                              \
+        Status s = (apply);                                                                      \
+        if (s >= ST_ERROR) return (fmi3Status)s;                                                 \
+    }                                                                                            \
+    return fmi3OK
+
 fmi3Status fmi3GetFloat64(fmi3Instance c, const fmi3ValueReference valueReferences[],
                           size_t nValueReferences, fmi3Float64 values[], size_t nValues) {
     ENTER(c, "fmi3GetFloat64", MASK_ALL);
@@ -176,7 +197,8 @@ fmi3Status fmi3GetFloat64(fmi3Instance c, const fmi3ValueReference valueReferenc
 fmi3Status fmi3SetFloat64(fmi3Instance c, const fmi3ValueReference valueReferences[],
                           size_t nValueReferences, const fmi3Float64 values[], size_t nValues) {
     ENTER(c, "fmi3SetFloat64", MASK_ALL);
-    ARRAY_ACCESS("fmi3SetFloat64", core_set_real(inst, "fmi3SetFloat64", valueReferences[i], values[i]));
+    ARRAY_SET("fmi3SetFloat64", core_check_real(inst, "fmi3SetFloat64", valueReferences[i], values[i]),
+              core_set_real(inst, "fmi3SetFloat64", valueReferences[i], values[i]));
 }
 
 fmi3Status fmi3GetInt32(fmi3Instance c, const fmi3ValueReference valueReferences[],
@@ -188,7 +210,8 @@ fmi3Status fmi3GetInt32(fmi3Instance c, const fmi3ValueReference valueReferences
 fmi3Status fmi3SetInt32(fmi3Instance c, const fmi3ValueReference valueReferences[],
                         size_t nValueReferences, const fmi3Int32 values[], size_t nValues) {
     ENTER(c, "fmi3SetInt32", MASK_ALL);
-    ARRAY_ACCESS("fmi3SetInt32", core_set_integer(inst, "fmi3SetInt32", valueReferences[i], values[i]));
+    ARRAY_SET("fmi3SetInt32", core_check_integer(inst, "fmi3SetInt32", valueReferences[i], values[i]),
+              core_set_integer(inst, "fmi3SetInt32", valueReferences[i], values[i]));
 }
 
 fmi3Status fmi3GetBoolean(fmi3Instance c, const fmi3ValueReference valueReferences[],
@@ -200,7 +223,8 @@ fmi3Status fmi3GetBoolean(fmi3Instance c, const fmi3ValueReference valueReferenc
 fmi3Status fmi3SetBoolean(fmi3Instance c, const fmi3ValueReference valueReferences[],
                           size_t nValueReferences, const fmi3Boolean values[], size_t nValues) {
     ENTER(c, "fmi3SetBoolean", MASK_ALL);
-    ARRAY_ACCESS("fmi3SetBoolean", core_set_boolean(inst, "fmi3SetBoolean", valueReferences[i], values[i]));
+    ARRAY_SET("fmi3SetBoolean", core_check_boolean(inst, "fmi3SetBoolean", valueReferences[i]),
+              core_set_boolean(inst, "fmi3SetBoolean", valueReferences[i], values[i]));
 }
 
 fmi3Status fmi3GetString(fmi3Instance c, const fmi3ValueReference valueReferences[],
@@ -212,7 +236,8 @@ fmi3Status fmi3GetString(fmi3Instance c, const fmi3ValueReference valueReference
 fmi3Status fmi3SetString(fmi3Instance c, const fmi3ValueReference valueReferences[],
                          size_t nValueReferences, const fmi3String values[], size_t nValues) {
     ENTER(c, "fmi3SetString", MASK_ALL);
-    ARRAY_ACCESS("fmi3SetString", core_set_string(inst, "fmi3SetString", valueReferences[i], values[i]));
+    ARRAY_SET("fmi3SetString", core_check_string(inst, "fmi3SetString", valueReferences[i], values[i]),
+              core_set_string(inst, "fmi3SetString", valueReferences[i], values[i]));
 }
 
 /* No variable has these types: any value reference is an error, an empty request is fine. */

@@ -60,6 +60,23 @@ Status core_reset(ModelInstance *inst) {
     return ST_OK;
 }
 
+/* The rule of every FMU: an output is a finite number or the call that computed it fails. The
+ * declared ranges keep the laws finite; this catches whatever they do not, naming the output. */
+static Status check_outputs_finite(ModelInstance *inst) {
+    for (uint32_t vr = 0; vr < MODEL_NVARS; vr++) {
+        const VarInfo *v = &MODEL_VARS[vr];
+        if (v->type != VT_REAL || v->causality != CAUS_OUTPUT) continue;
+        double value = *(const double *)((const char *)&inst->data + v->offset);
+        if (!isfinite(value)) {
+            log_error(inst, "The output %s = %g is not finite at t = %.17g; the inputs or "
+                      "parameters are outside what %s can evaluate.", v->name, value, inst->time,
+                      MODEL_NAME);
+            return ST_ERROR;
+        }
+    }
+    return ST_OK;
+}
+
 /* Parameters are applied lazily so that outputs read in Initialization Mode already reflect
  * them, and a parameter set twice is validated once. */
 static Status ensure_values(ModelInstance *inst) {
@@ -71,17 +88,31 @@ static Status ensure_values(ModelInstance *inst) {
     }
     if (inst->values_stale) {
         Status s = model_calculate_values(inst);
+        if (s < ST_ERROR) s = check_outputs_finite(inst);
         if (s >= ST_ERROR) return s;
         inst->values_stale = false;
     }
     return ST_OK;
 }
 
-Status core_enter_initialization(ModelInstance *inst, double start_time) {
-    if (!isfinite(start_time)) {
-        log_error(inst, "The start time %g is not finite.", start_time);
+Status core_check_experiment(ModelInstance *inst, const char *function, double start_time,
+                             bool stop_time_defined, double stop_time) {
+    if (!(fabs(start_time) <= TIME_HORIZON)) {
+        log_error(inst, "%s: the start time %g is outside the time horizon [-%g, %g] s.", function,
+                  start_time, TIME_HORIZON, TIME_HORIZON);
         return ST_ERROR;
     }
+    if (stop_time_defined && !(stop_time >= start_time && stop_time <= TIME_HORIZON)) {
+        log_error(inst, "%s: the stop time %g must lie between the start time %g and the time "
+                  "horizon %g s.", function, stop_time, start_time, TIME_HORIZON);
+        return ST_ERROR;
+    }
+    return ST_OK;
+}
+
+Status core_enter_initialization(ModelInstance *inst, double start_time) {
+    if (core_check_experiment(inst, "EnterInitializationMode", start_time, false, 0.0) >= ST_ERROR)
+        return ST_ERROR;
     inst->time = inst->start_time = start_time;
     inst->mode = MODE_INITIALIZATION;
     return ST_OK;
@@ -109,6 +140,11 @@ Status core_do_step(ModelInstance *inst, double t, double h) {
     if (fabs(t - inst->time) > tolerance) {
         log_error(inst, "currentCommunicationPoint %.17g does not match the FMU time %.17g.", t,
                   inst->time);
+        return ST_ERROR;
+    }
+    if (!(t + h <= TIME_HORIZON)) {
+        log_error(inst, "doStep from t = %g with h = %g would end beyond the time horizon %g s.", t,
+                  h, TIME_HORIZON);
         return ST_ERROR;
     }
     Status s = ensure_values(inst);
@@ -169,7 +205,13 @@ Status core_get_real(ModelInstance *inst, const char *function, uint32_t vr, dou
     if (!v) return ST_ERROR;
     Status s = prepare_get(inst, function, v);
     if (s >= ST_ERROR) return s;
-    *value = v->causality == CAUS_INDEPENDENT ? inst->time : *(double *)field(inst, v);
+    double x = v->causality == CAUS_INDEPENDENT ? inst->time : *(double *)field(inst, v);
+    if (!isfinite(x)) { /* only reachable in the Error state, after a failed calculation */
+        log_error(inst, "%s: %s = %g is not finite (its last calculation failed).", function,
+                  v->name, x);
+        return ST_ERROR;
+    }
+    *value = x;
     return ST_OK;
 }
 
@@ -200,26 +242,37 @@ Status core_get_string(ModelInstance *inst, const char *function, uint32_t vr, c
     return ST_OK;
 }
 
-/* Checks that v may be set now; marks what the new value invalidates. */
-static Status prepare_set(ModelInstance *inst, const char *function, const VarInfo *v) {
+/* Checks that v may be set now; changes nothing. */
+static Status settable(ModelInstance *inst, const char *function, const VarInfo *v) {
     switch (v->causality) {
     case CAUS_PARAMETER:
         if (!core_allowed(inst, function, MODE_INSTANTIATED | MODE_INITIALIZATION)) {
             log_error(inst, "%s: parameter '%s' is fixed after initialization.", function, v->name);
             return ST_ERROR;
         }
-        inst->setup_done = false;
         return ST_OK;
     case CAUS_INPUT:
         if (!core_allowed(inst, function, MODE_INSTANTIATED | MODE_INITIALIZATION | MODE_STEP))
             return ST_ERROR;
-        inst->values_stale = true;
         return ST_OK;
     default:
         log_error(inst, "%s: variable '%s' is an %s and cannot be set.", function, v->name,
                   v->causality == CAUS_OUTPUT ? "output" : "independent variable");
         return ST_ERROR;
     }
+}
+
+/* Marks what a new value of v invalidates. */
+static void mark_set(ModelInstance *inst, const VarInfo *v) {
+    if (v->causality == CAUS_PARAMETER) inst->setup_done = false;
+    inst->values_stale = true;
+}
+
+/* settable() then mark_set(): the single-value path of the setters below. */
+static Status prepare_set(ModelInstance *inst, const char *function, const VarInfo *v) {
+    if (settable(inst, function, v) >= ST_ERROR) return ST_ERROR;
+    mark_set(inst, v);
+    return ST_OK;
 }
 
 static Status check_range(ModelInstance *inst, const char *function, const VarInfo *v, double x) {
@@ -236,7 +289,7 @@ static Status check_range(ModelInstance *inst, const char *function, const VarIn
     return ST_OK;
 }
 
-Status core_set_real(ModelInstance *inst, const char *function, uint32_t vr, double value) {
+Status core_check_real(ModelInstance *inst, const char *function, uint32_t vr, double value) {
     const VarInfo *v = lookup(inst, function, vr, VT_REAL);
     if (!v) return ST_ERROR;
     if (!isfinite(value)) {
@@ -245,29 +298,47 @@ Status core_set_real(ModelInstance *inst, const char *function, uint32_t vr, dou
         return ST_ERROR;
     }
     if (check_range(inst, function, v, value) >= ST_ERROR) return ST_ERROR;
-    if (prepare_set(inst, function, v) >= ST_ERROR) return ST_ERROR;
+    return settable(inst, function, v);
+}
+
+Status core_set_real(ModelInstance *inst, const char *function, uint32_t vr, double value) {
+    if (core_check_real(inst, function, vr, value) >= ST_ERROR) return ST_ERROR;
+    const VarInfo *v = &MODEL_VARS[vr];
+    mark_set(inst, v);
     *(double *)field(inst, v) = value;
     return ST_OK;
 }
 
-Status core_set_integer(ModelInstance *inst, const char *function, uint32_t vr, int32_t value) {
+Status core_check_integer(ModelInstance *inst, const char *function, uint32_t vr, int32_t value) {
     const VarInfo *v = lookup(inst, function, vr, VT_INTEGER);
     if (!v) return ST_ERROR;
     if (check_range(inst, function, v, (double)value) >= ST_ERROR) return ST_ERROR;
-    if (prepare_set(inst, function, v) >= ST_ERROR) return ST_ERROR;
+    return settable(inst, function, v);
+}
+
+Status core_set_integer(ModelInstance *inst, const char *function, uint32_t vr, int32_t value) {
+    if (core_check_integer(inst, function, vr, value) >= ST_ERROR) return ST_ERROR;
+    const VarInfo *v = &MODEL_VARS[vr];
+    mark_set(inst, v);
     *(int32_t *)field(inst, v) = value;
     return ST_OK;
 }
 
-Status core_set_boolean(ModelInstance *inst, const char *function, uint32_t vr, bool value) {
+Status core_check_boolean(ModelInstance *inst, const char *function, uint32_t vr) {
     const VarInfo *v = lookup(inst, function, vr, VT_BOOLEAN);
     if (!v) return ST_ERROR;
-    if (prepare_set(inst, function, v) >= ST_ERROR) return ST_ERROR;
+    return settable(inst, function, v);
+}
+
+Status core_set_boolean(ModelInstance *inst, const char *function, uint32_t vr, bool value) {
+    if (core_check_boolean(inst, function, vr) >= ST_ERROR) return ST_ERROR;
+    const VarInfo *v = &MODEL_VARS[vr];
+    mark_set(inst, v);
     *(bool *)field(inst, v) = value;
     return ST_OK;
 }
 
-Status core_set_string(ModelInstance *inst, const char *function, uint32_t vr, const char *value) {
+Status core_check_string(ModelInstance *inst, const char *function, uint32_t vr, const char *value) {
     const VarInfo *v = lookup(inst, function, vr, VT_STRING);
     if (!v) return ST_ERROR;
     if (!value) {
@@ -279,6 +350,12 @@ Status core_set_string(ModelInstance *inst, const char *function, uint32_t vr, c
                   v->name, STRING_CAPACITY - 1);
         return ST_ERROR;
     }
+    return settable(inst, function, v);
+}
+
+Status core_set_string(ModelInstance *inst, const char *function, uint32_t vr, const char *value) {
+    if (core_check_string(inst, function, vr, value) >= ST_ERROR) return ST_ERROR;
+    const VarInfo *v = &MODEL_VARS[vr];
     if (prepare_set(inst, function, v) >= ST_ERROR) return ST_ERROR;
     snprintf((char *)field(inst, v), STRING_CAPACITY, "%s", value);
     return ST_OK;

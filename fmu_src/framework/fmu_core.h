@@ -8,9 +8,23 @@
 #ifndef FMU_CORE_H
 #define FMU_CORE_H
 
+#include <math.h>
 #include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* Only the FMI functions leave the binary (their headers mark them visibility "default").
+ * Everything declared from here on is hidden, in what build_fmu.py builds and in what an
+ * importer builds from sources/ (fmpy compile) alike: with default visibility, an importer that
+ * loads two FMUs with RTLD_GLOBAL binds the second FMU's core_* and model_* calls to the first
+ * FMU's code. The C library headers above are included first so that their declarations keep
+ * default visibility (a hidden extern `cos` cannot be linked from libm). */
+#if defined(__GNUC__)
+#pragma GCC visibility push(hidden)
+#endif
 
 typedef enum { ST_OK = 0, ST_WARNING = 1, ST_DISCARD = 2, ST_ERROR = 3, ST_FATAL = 4 } Status;
 
@@ -27,6 +41,12 @@ typedef enum { VT_REAL, VT_INTEGER, VT_BOOLEAN, VT_STRING } VarType;
 typedef enum { CAUS_INDEPENDENT, CAUS_PARAMETER, CAUS_INPUT, CAUS_OUTPUT } Causality;
 
 #define STRING_CAPACITY 256
+
+/* The time horizon: start time, communication points and t + h must lie in
+ * [-TIME_HORIZON, TIME_HORIZON] seconds (about 32 years). Within it every law and profile is
+ * evaluated with a finite, bounded cost and finite results (README, "What the FMUs refuse");
+ * beyond it a double no longer resolves a millisecond step (ulp(1e9) = 1.2e-7 s). */
+#define TIME_HORIZON 1e9
 
 typedef struct {
     const char *name;
@@ -65,6 +85,9 @@ ModelInstance *core_instantiate(const char *instance_name, bool logging_on, LogF
                                 void *environment);
 void core_free(ModelInstance *inst);
 Status core_reset(ModelInstance *inst);
+/* Checks an experiment's start time (and stop time, if defined) against the time horizon. */
+Status core_check_experiment(ModelInstance *inst, const char *function, double start_time,
+                             bool stop_time_defined, double stop_time);
 Status core_enter_initialization(ModelInstance *inst, double start_time);
 Status core_exit_initialization(ModelInstance *inst);
 Status core_do_step(ModelInstance *inst, double t, double h);
@@ -78,6 +101,12 @@ Status core_get_real(ModelInstance *inst, const char *function, uint32_t vr, dou
 Status core_get_integer(ModelInstance *inst, const char *function, uint32_t vr, int32_t *value);
 Status core_get_boolean(ModelInstance *inst, const char *function, uint32_t vr, bool *value);
 Status core_get_string(ModelInstance *inst, const char *function, uint32_t vr, const char **value);
+/* core_check_<type> answers what core_set_<type> would answer, without applying anything: the
+ * shims check every element of a multi-value set before applying any (all or nothing). */
+Status core_check_real(ModelInstance *inst, const char *function, uint32_t vr, double value);
+Status core_check_integer(ModelInstance *inst, const char *function, uint32_t vr, int32_t value);
+Status core_check_boolean(ModelInstance *inst, const char *function, uint32_t vr);
+Status core_check_string(ModelInstance *inst, const char *function, uint32_t vr, const char *value);
 Status core_set_real(ModelInstance *inst, const char *function, uint32_t vr, double value);
 Status core_set_integer(ModelInstance *inst, const char *function, uint32_t vr, int32_t value);
 Status core_set_boolean(ModelInstance *inst, const char *function, uint32_t vr, bool value);
@@ -93,9 +122,15 @@ void fmu_log(ModelInstance *inst, Status status, const char *category, const cha
 
 /* Model hooks (model.c). model_setup validates the parameters and prepares the state from
  * them; model_calculate_values computes outputs from inputs and state; model_do_step
- * advances the state from t to t + h with inputs held. Each returns ST_ERROR after logging why. */
+ * advances the state from t to t + h with inputs held. Each returns ST_ERROR after logging why.
+ * After model_calculate_values the core refuses (with an error naming it) any Real output that
+ * is not finite, so no importer ever reads a NaN or infinity with status OK. */
 Status model_setup(ModelInstance *inst);
 Status model_calculate_values(ModelInstance *inst);
 Status model_do_step(ModelInstance *inst, double t, double h);
+
+#if defined(__GNUC__)
+#pragma GCC visibility pop
+#endif
 
 #endif

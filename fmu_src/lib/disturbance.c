@@ -41,33 +41,82 @@ bool disturbance_kind_from_name(const char *name, DisturbanceKind *kind, char *m
     return false;
 }
 
+/* The finaliser of splitmix64: a bijective 64-bit mix, so that window k of a channel gets a
+ * generator state unrelated to its neighbours' (a counter-based stream). */
+static uint64_t mix64(uint64_t z) {
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+    return z ^ (z >> 31);
+}
+
 void disturbance_init(DisturbanceChannel *ch, DisturbanceKind kind, double bound, double frequency,
                       uint64_t seed, int channel_index) {
     memset(ch, 0, sizeof *ch);
     ch->kind = kind;
     ch->bound = bound;
     ch->frequency = frequency;
-    ch->rng = seed * 2u + (uint64_t)channel_index;
-    ch->next_switch = INFINITY;
     ch->cached_t = NAN;
+    uint64_t rng = seed * 2u + (uint64_t)channel_index;
     if (kind == DIST_RANDOM) {
         for (int k = 0; k < DISTURBANCE_TERMS; k++) {
-            ch->amplitude[k] = 0.5 + uniform(&ch->rng);
-            ch->term_frequency[k] = frequency * (0.25 + 1.5 * uniform(&ch->rng));
-            ch->phase[k] = 2.0 * M_PI * uniform(&ch->rng);
+            ch->amplitude[k] = 0.5 + uniform(&rng);
+            ch->term_frequency[k] = frequency * (0.25 + 1.5 * uniform(&rng));
+            ch->phase[k] = 2.0 * M_PI * uniform(&rng);
             ch->amplitude_sum += ch->amplitude[k];
         }
     } else if (kind == DIST_TELEGRAPH) {
-        ch->sign = uniform(&ch->rng) < 0.5 ? 1.0 : -1.0;
-        ch->next_switch = -log(1.0 - uniform(&ch->rng)) / frequency;
+        ch->window = (TELEGRAPH_SWITCHES + 0.5) / frequency;
+        ch->key = mix64(rng);
     }
 }
 
-static void advance_telegraph(DisturbanceChannel *ch, double t) {
-    while (ch->next_switch <= t) {
-        ch->sign = -ch->sign;
-        ch->next_switch += -log(1.0 - uniform(&ch->rng)) / ch->frequency;
+/* The telegraph profile (README, "Disturbance profiles"): time is cut into windows
+ * [k W, (k+1) W), W = (M + 1/2)/f, M = TELEGRAPH_SWITCHES. Window k draws, from a splitmix64
+ * generator with state mix64(mix64(2 seed + channel) + k), its start sign (first draw < 1/2
+ * gives +1) and M switch instants k W + u W (the next M draws), where the sign flips. At a window
+ * boundary the sign jumps with probability 1/2 (a fresh start sign), so the mean switching rate
+ * is (M + 1/2)/W = f, and the state at any t needs only its own window: no walk over the
+ * switches since t = 0. */
+static void telegraph_window(DisturbanceChannel *ch, double t) {
+    double q = floor(t / ch->window);
+    /* |q| <= 2^52 keeps the int64 conversion exact and defined; the time horizon keeps far
+     * below it (|t| <= 1e9 s, W >= 8.5e-3 s: |q| <= 1.2e11). */
+    int64_t k = fabs(q) <= 0x1p52 ? (int64_t)q : 0;
+    /* Window bounds are (double)k * W exactly as computed here; floor(t / W) can be off by one
+     * at a bound after rounding, so t's window is settled against those bounds (one step
+     * suffices; at most one, so that no input can make this loop). */
+    if (t < (double)k * ch->window)
+        k--;
+    else if (t >= (double)(k + 1) * ch->window)
+        k++;
+    if (ch->have_window && ch->window_index == k) return;
+    ch->have_window = true;
+    ch->window_index = k;
+    ch->window_start = (double)k * ch->window;
+    ch->window_end = (double)(k + 1) * ch->window;
+    uint64_t state = mix64(ch->key + (uint64_t)k);
+    ch->start_sign = uniform(&state) < 0.5 ? 1.0 : -1.0;
+    double *sw = ch->switches;
+    for (int j = 0; j < TELEGRAPH_SWITCHES; j++) {
+        double x = ch->window_start + uniform(&state) * ch->window;
+        int i = j; /* insertion sort of at most M values */
+        while (i > 0 && sw[i - 1] > x) {
+            sw[i] = sw[i - 1];
+            i--;
+        }
+        sw[i] = x;
     }
+    /* An instant rounded onto the window end belongs to the next window's fresh start sign. */
+    ch->n_switches = 0;
+    while (ch->n_switches < TELEGRAPH_SWITCHES && sw[ch->n_switches] < ch->window_end)
+        ch->n_switches++;
+}
+
+static double telegraph_sign(DisturbanceChannel *ch, double t) {
+    telegraph_window(ch, t);
+    double sign = ch->start_sign;
+    for (int j = 0; j < ch->n_switches && ch->switches[j] <= t; j++) sign = -sign;
+    return sign;
 }
 
 double disturbance_value(DisturbanceChannel *ch, double t) {
@@ -84,13 +133,22 @@ double disturbance_value(DisturbanceChannel *ch, double t) {
         ch->cached_value = fabs(ch->bound) * sum / ch->amplitude_sum;
         return ch->cached_value;
     }
-    case DIST_TELEGRAPH: advance_telegraph(ch, t); return fabs(ch->bound) * ch->sign;
+    case DIST_TELEGRAPH: return fabs(ch->bound) * telegraph_sign(ch, t);
     }
     return 0.0;
 }
 
 double disturbance_next_switch(DisturbanceChannel *ch, double t) {
     if (ch->kind != DIST_TELEGRAPH) return INFINITY;
-    advance_telegraph(ch, t);
-    return ch->next_switch;
+    telegraph_window(ch, t);
+    for (int j = 0; j < ch->n_switches; j++)
+        if (ch->switches[j] > t) return ch->switches[j];
+    return ch->window_end;
+}
+
+double disturbance_max_splits(const DisturbanceChannel *ch, double h) {
+    if (ch->kind != DIST_TELEGRAPH) return 0.0;
+    /* An interval of length h meets at most floor(h/W) + 2 windows, each with M switches and
+     * its end. */
+    return (TELEGRAPH_SWITCHES + 1.0) * (floor(h / ch->window) + 2.0);
 }

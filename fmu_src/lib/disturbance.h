@@ -1,5 +1,5 @@
-/* Bounded, seeded disturbance profiles d1(t), d2(t) of eq. (1). DESIGN.md sec. 3 leaves the
- * signals open; the definitions here are mirrored by plant_models/disturbances.py. */
+/* Bounded, seeded disturbance profiles d1(t), d2(t) of eq. (1). The paper leaves the signals
+ * open; the definitions here are mirrored by plant_models/disturbances.py. */
 #ifndef DISTURBANCE_H
 #define DISTURBANCE_H
 
@@ -7,7 +7,14 @@
 #include <stddef.h>
 #include <stdint.h>
 
+/* Internal to the FMU binary: see the visibility note in fmu_core.h. */
+#if defined(__GNUC__)
+#pragma GCC visibility push(hidden)
+#endif
+
 #define DISTURBANCE_TERMS 8
+/* Switch instants per window of the telegraph profile (M, even or odd; see disturbance.c). */
+#define TELEGRAPH_SWITCHES 8
 
 typedef enum { DIST_NONE, DIST_CONSTANT, DIST_SINE, DIST_RANDOM, DIST_TELEGRAPH } DisturbanceKind;
 
@@ -19,9 +26,15 @@ typedef struct {
     /* random: sum of sinusoids */
     double amplitude[DISTURBANCE_TERMS], term_frequency[DISTURBANCE_TERMS], phase[DISTURBANCE_TERMS];
     double amplitude_sum;
-    /* telegraph: current sign on [last_switch, next_switch) and the generator state */
-    double sign, next_switch;
-    uint64_t rng;
+    /* telegraph: window length W, the channel's stream key, and the last window evaluated (its
+     * index, bounds, start sign and sorted switch instants inside it) */
+    double window;
+    uint64_t key;
+    bool have_window;
+    int64_t window_index;
+    double window_start, window_end, start_sign;
+    double switches[TELEGRAPH_SWITCHES];
+    int n_switches;
     /* The plant asks for the same instant several times per step (outputs, the RK4 stages at
      * both ends of a sub-step); the smooth profiles cost 8 sines, so the last value is kept. */
     double cached_t, cached_value;
@@ -33,11 +46,22 @@ bool disturbance_kind_from_name(const char *name, DisturbanceKind *kind, char *m
 void disturbance_init(DisturbanceChannel *ch, DisturbanceKind kind, double bound, double frequency,
                       uint64_t seed, int channel_index);
 
-/* Value at time t (right-continuous). Telegraph channels advance monotonically: t must not
- * decrease between calls beyond the last switch already passed. */
+/* Value at time t (right-continuous), for any t in any order. The cost of a call is bounded
+ * independently of t and of the parameters: at most TELEGRAPH_SWITCHES + 1 random draws. The
+ * caller keeps |t| within the time horizon (fmu_core.h), so t/W fits an int64 exactly. */
 double disturbance_value(DisturbanceChannel *ch, double t);
 
-/* First discontinuity strictly after t (INFINITY if none). */
+/* A time after t at or before the next discontinuity: the next telegraph switch strictly after
+ * t, or the end of t's window, where the signal may or may not jump (INFINITY if the profile is
+ * continuous). Splitting an integration at these instants never straddles a jump. */
 double disturbance_next_switch(DisturbanceChannel *ch, double t);
+
+/* An upper bound on how many instants disturbance_next_switch yields in any interval of length
+ * h: what an integrator that splits at them adds to its step count. */
+double disturbance_max_splits(const DisturbanceChannel *ch, double h);
+
+#if defined(__GNUC__)
+#pragma GCC visibility pop
+#endif
 
 #endif

@@ -7,6 +7,11 @@
 #include <stdbool.h>
 #include <stddef.h>
 
+/* Internal to the FMU binary: see the visibility note in fmu_core.h. */
+#if defined(__GNUC__)
+#pragma GCC visibility push(hidden)
+#endif
+
 typedef struct {
     double R, p, q, d1_bar, d2_bar, y_R_d, phi;
 } IsmDesign;
@@ -25,5 +30,9 @@ bool ism_check_design(const IsmDesign *d, double path_min_radius, char *message,
 /* S as the appendix's proof uses it (eq. 11-12): |y_tilde| <= (y/R)_d R, |theta_tilde| <= pi/2,
  * Gamma1 >= 0 where theta_tilde >= 0 and Gamma2 >= 0 where theta_tilde <= 0. */
 bool ism_in_S(const IsmDesign *d, double y_tilde, double theta_tilde);
+
+#if defined(__GNUC__)
+#pragma GCC visibility pop
+#endif
 
 #endif

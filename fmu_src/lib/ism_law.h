@@ -7,6 +7,11 @@
 
 #include "path.h"
 
+/* Internal to the FMU binary: see the visibility note in fmu_core.h. */
+#if defined(__GNUC__)
+#pragma GCC visibility push(hidden)
+#endif
+
 typedef struct {
     Projection pr; /* nearest path point and the Frenet errors y_tilde, theta_tilde (eq. 4) */
     double sigma;  /* eq. (9) */
@@ -15,5 +20,9 @@ typedef struct {
 
 void ism_law(const Path *path, double x, double y, double theta, double R, double v, double q,
              double phi, IsmLaw *out);
+
+#if defined(__GNUC__)
+#pragma GCC visibility pop
+#endif
 
 #endif

@@ -11,6 +11,11 @@
 #define M_PI 3.14159265358979323846
 #endif
 
+/* Internal to the FMU binary: see the visibility note in fmu_core.h. */
+#if defined(__GNUC__)
+#pragma GCC visibility push(hidden)
+#endif
+
 #define PATH_MAX_SEGMENTS 64
 
 typedef struct {
@@ -54,5 +59,9 @@ void path_project(const Path *path, double x, double y, double theta, Projection
  * ism_controller.paths.Path.evaluate). Used by the trajectory-tracking baselines, whose
  * reference point moves along the path. */
 void path_point(const Path *path, double s, double *x, double *y, double *theta, double *kappa);
+
+#if defined(__GNUC__)
+#pragma GCC visibility pop
+#endif
 
 #endif

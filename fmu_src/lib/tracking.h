@@ -7,6 +7,11 @@
 
 #include "path.h"
 
+/* Internal to the FMU binary: see the visibility note in fmu_core.h. */
+#if defined(__GNUC__)
+#pragma GCC visibility push(hidden)
+#endif
+
 typedef struct {
     double x, y, theta; /* reference pose x_d, y_d, theta_d */
     double kappa;       /* path curvature 1/Rhat at s_ref (0 beyond the path end) */
@@ -31,5 +36,9 @@ double tracking_f(double e2, double delta1, double delta2);
  * s1 = e1, s2 = e3 - asin(f(e2)). */
 void tracking_errors(const TrackingReference *ref, double x, double y, double theta,
                      double delta1, double delta2, TrackingErrors *e);
+
+#if defined(__GNUC__)
+#pragma GCC visibility pop
+#endif
 
 #endif

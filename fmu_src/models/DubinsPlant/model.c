@@ -71,9 +71,14 @@ Status model_do_step(ModelInstance *inst, double t, double h) {
     /* Equal sub-steps covering h exactly: no remainder is dropped or added. The 1e-9 keeps an
      * h that is a multiple of max_step up to rounding from gaining an extra sub-step. */
     double n_real = ceil(h / d->max_step - 1e-9);
-    if (n_real > 1e9) {
-        log_error(inst, "The step h = %g needs more than 1e9 sub-steps of max_step = %g.", h,
-                  d->max_step);
+    double splits = disturbance_max_splits(&inst->state.d1, h) +
+                    disturbance_max_splits(&inst->state.d2, h);
+    if (!(n_real + splits <= PLANT_MAX_RK4_STEPS)) {
+        log_error(inst,
+                  "The step h = %g needs %.0f RK4 sub-steps of max_step = %g (plus up to %.0f "
+                  "splits at telegraph switches), beyond the bound of %.0f RK4 steps per doStep; "
+                  "take shorter communication steps or a larger max_step.",
+                  h, n_real, d->max_step, splits, PLANT_MAX_RK4_STEPS);
         return ST_ERROR;
     }
     long n = n_real < 1.0 ? 1 : (long)n_real;
