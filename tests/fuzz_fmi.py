@@ -586,7 +586,7 @@ def run_batch(target: Target, seed: int, seeds: int, calls: int, timeout: float)
     except subprocess.TimeoutExpired as e:
         out = e.stdout.decode() if isinstance(e.stdout, bytes) else (e.stdout or "")
         started = re.findall(r"seed (\d+)", out)
-        return 0, (f"{target.label}: HANG (no answer within {timeout:.0f} s) at seed "
+        return 0, (f"{target.label}: HANG (no answer within {timeout:g} s) at seed "
                    f"{started[-1] if started else seed}; reproduce: {repro}")
     started = re.findall(r"^seed (\d+)", proc.stdout, re.M)
     where = started[-1] if started else seed
