@@ -621,7 +621,7 @@ def fuzz(targets: list[Target], batches: int, seeds_per_batch: int, calls: int, 
                 failures.append(failure)
             if progress and (done % max(1, len(work) // 10) == 0 or done == len(work)):
                 progress(f"fuzz: {done}/{len(work)} batches, {total} calls, "
-                         f"{len(failures)} failures, {time.perf_counter() - t0:.1f} s")
+                         f"{len(failures)} failures, {time.perf_counter() - t0:.1f} s", flush=True)
     return total, failures
 
 
@@ -653,6 +653,7 @@ def main(argv=None) -> int:
         parser.error("give --fmu-dir or --fmu")
     if args.sanitize and asan_runtime() is None:
         parser.error("--sanitize: the C compiler has no ASan runtime (libasan.so)")
+    started = time.perf_counter()
     work = Path(tempfile.mkdtemp(prefix="fuzz_fmi_"))
     try:
         targets = prepare_targets(fmus, work, args.sanitize)
@@ -662,7 +663,8 @@ def main(argv=None) -> int:
         shutil.rmtree(work, ignore_errors=True)
     for f in failures:
         print("FAILED:", f)
-    print(f"{total} FMI calls on {len(targets)} binaries, {len(failures)} failures")
+    print(f"{total} FMI calls on {len(targets)} binaries, {len(failures)} failures, "
+          f"{time.perf_counter() - started:.0f} s")
     return 1 if failures else 0
 
 

@@ -263,7 +263,7 @@ def test_a_step_beyond_the_sub_step_bound_is_refused_with_h_max_step_and_the_bou
             fmu.do_step(0.0, 1e6)
         message = str(info.value)
         assert "h = 1e+06 needs 1000000000 RK4 sub-steps of max_step = 0.001" in message
-        assert "beyond the bound of 1000000 RK4 steps per doStep" in message
+        assert "beyond the bound of 100000 RK4 steps per doStep" in message
 
 
 @pytest.mark.parametrize("version", FMI_VERSIONS)
@@ -273,17 +273,17 @@ def test_the_bound_counts_telegraph_splits_and_admits_steps_below_it(fmu_dir, ve
         fmu.set(max_step=1e-3, disturbance="telegraph", d1_freq=1e3, d2_freq=1e3)
         fmu.exit_init()
         # M = 8 switches per window of W = 8.5/f: 9 (floor(h/W) + 2) splits per channel at most
-        splits = 2 * 9 * (math.floor(900.0 / (8.5 / 1e3)) + 2)
-        with pytest.raises(FmuError, match=rf"needs 900000 RK4 sub-steps of max_step = 0.001 \(plus "
+        splits = 2 * 9 * (math.floor(90.0 / (8.5 / 1e3)) + 2)
+        with pytest.raises(FmuError, match=rf"needs 90000 RK4 sub-steps of max_step = 0.001 \(plus "
                                            rf"up to {splits} splits at telegraph switches\)"):
-            fmu.do_step(0.0, 900.0)
+            fmu.do_step(0.0, 90.0)
     with Fmu(fmu_path(fmu_dir, "DubinsPlant", version)) as fmu:
         fmu.setup()
         fmu.set(max_step=1e-3, disturbance="none")
         fmu.exit_init()
         fmu.set(v=0.5)
-        fmu.do_step(0.0, 900.0)  # 900000 sub-steps: within the bound
-        assert fmu.get("x") == pytest.approx(450.0, rel=1e-12)
+        fmu.do_step(0.0, 90.0)  # 90000 sub-steps: within the bound
+        assert fmu.get("x") == pytest.approx(45.0, rel=1e-12)
 
 
 # ---- 4. symbol visibility ---------------------------------------------------------------------

@@ -4,9 +4,10 @@
 #include "disturbance.h"
 
 /* The most RK4 steps one doStep may take: its sub-steps of at most max_step plus the splits at
- * telegraph switches (disturbance_max_splits). About 0.1 s of computing, so that no call
- * blocks an importer for long; a longer step is refused with a message, not truncated. */
-#define PLANT_MAX_RK4_STEPS 1e6
+ * telegraph switches (disturbance_max_splits). Each costs at most 48 sines (the random profile
+ * at three stage times, two channels), so no call blocks an importer for long; a longer step
+ * is refused with a message, not truncated. 1e5 admits h = 100 s at the default max_step. */
+#define PLANT_MAX_RK4_STEPS 1e5
 
 typedef struct {
     DisturbanceChannel d1, d2;
