@@ -345,11 +345,13 @@ Status core_check_string(ModelInstance *inst, const char *function, uint32_t vr,
         log_error(inst, "%s: %s must not be NULL.", function, v->name);
         return ST_ERROR;
     }
+#ifdef STRING_CAPACITY /* fixed-capacity string fields; heap strings of any length need no check */
     if (strlen(value) >= STRING_CAPACITY) {
         log_error(inst, "%s: %s is longer than %d characters; the value was rejected.", function,
                   v->name, STRING_CAPACITY - 1);
         return ST_ERROR;
     }
+#endif
     return settable(inst, function, v);
 }
 
