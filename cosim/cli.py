@@ -16,6 +16,8 @@ Subcommands::
         Step-size / boundary-layer sweep (resumable; local pool or Dask); results.csv, plots, report.md.
     ism-cosim study cosim-error [--h ... --phi 0.01]
         Co-simulation error against a monolithic continuous-time reference and its order in h.
+    ism-cosim export [--out results/export --fmi-version 2 --h 1e-3 --disturbance random ...]
+        The closed loop for other tools: ClosedLoop.ssp (SSP 1.0) and ClosedLoop.fmu (container).
 
 Exit status: 0 ok, 1 inadmissible design or an FMU error, 2 FMUs not built (run
 ``python build_fmu.py``) or bad usage.
@@ -89,7 +91,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="ism-cosim",
         description="Robust Dubins path tracking (iSM controller) as FMI co-simulation.",
     )
-    sub = parser.add_subparsers(dest="command", required=True, metavar="{paper,design,run,compare,study}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="{paper,design,run,compare,study,export}")
 
     p = sub.add_parser("paper", help="the paper's Sec. 4 runs and Fig. 1")
     _add_cosim_options(p, "results/paper")
@@ -127,6 +129,27 @@ def build_parser() -> argparse.ArgumentParser:
     from .studies.cli import add_study_parser
 
     add_study_parser(sub)
+
+    p = sub.add_parser("export", help="the closed loop as an SSP archive and a container FMU")
+    p.add_argument("--out", default="results/export",
+                   help="output directory for ClosedLoop.ssp and ClosedLoop.fmu (default: %(default)s)")
+    p.add_argument("--fmu-dir", default="build/fmu",
+                   help="root of the built FMUs, <dir>/fmi<version>/<Model>.fmu (default: %(default)s)")
+    p.add_argument("--fmi-version", type=int, choices=(2, 3), default=2,
+                   help="FMI version of the exported FMUs (default: %(default)s)")
+    p.add_argument("--h", type=_positive_float, default=1e-3,
+                   help="communication step = controller sampling period [s] (default: %(default)s)")
+    p.add_argument("--phi", type=float, default=0.0, help="boundary-layer width of eq. (15)-(16)")
+    p.add_argument("--disturbance", choices=_disturbance_kinds(), default="random",
+                   help="disturbance profile of the plant (default: %(default)s)")
+    p.add_argument("--seed", type=int, default=0, help="disturbance seed (default: %(default)s)")
+    p.add_argument("--y-tilde0", type=float, default=-0.5, help="initial lateral error [m]")
+    p.add_argument("--theta-tilde0-deg", type=float, default=30.0, help="initial heading error [deg]")
+    p.add_argument("--t-end", type=_positive_float, default=None,
+                   help="stop time of the default experiment [s] (default: 3x the path travel time)")
+    p.add_argument("--path", choices=_path_names(), default="paper", help="reference path")
+    p.add_argument("--no-container", action="store_true",
+                   help="write only ClosedLoop.ssp (no fmu-manipulation-toolbox needed)")
     return parser
 
 
@@ -248,8 +271,26 @@ def _cmd_study(args) -> int:
     return command(args)
 
 
+def _cmd_export(args) -> int:
+    from .export import export
+    from .export.container import ContainerBuildError
+
+    try:
+        written = export(args.out, args.fmu_dir, args.fmi_version, container=not args.no_container,
+                         h=args.h, y_tilde0=args.y_tilde0,
+                         theta_tilde0=math.radians(args.theta_tilde0_deg), phi=args.phi,
+                         disturbance=args.disturbance, seed=args.seed, path_name=args.path,
+                         t_end=args.t_end)
+    except ContainerBuildError as e:
+        print(f"ism-cosim: {e}", file=sys.stderr)
+        return 2
+    for path in written.values():
+        print(f"wrote {path}")
+    return 0
+
+
 _COMMANDS = {"design": _cmd_design, "run": _cmd_run, "paper": _cmd_paper, "compare": _cmd_compare,
-             "study": _cmd_study}
+             "study": _cmd_study, "export": _cmd_export}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -77,19 +77,54 @@ def run_libcosim(controller_fmu: str | Path, plant_fmu: str | Path, h: float, n_
     for (src, out), (dst, inp) in CONNECTIONS:
         execution.connect_real_variables(index[src], variables[src][out].valueReference,
                                          index[dst], variables[dst][inp].valueReference)
+    refs = {name: [(v.name, v.valueReference) for v in variables[name].values()
+                   if v.causality == "output" and v.type == "Real"] for name in paths}
+    return _record(execution, CosimObserver, {name: index[name] for name in paths}, refs, n_steps)
+
+
+def run_libcosim_ssp(ssp_path: str | Path, n_steps: int) -> dict[str, np.ndarray]:
+    """Run an SSP archive (or a directory with SystemStructure.ssd) in libcosim as it stands:
+    libcosim reads the step from the archive's ``osp:FixedStepAlgorithm`` annotation and applies
+    the first parameter binding of every component.  Returns the real outputs of every
+    component after each of the ``n_steps`` steps, keyed ``"<component in lower case>.<name>"``
+    (``"plant.x"`` for the component ``Plant``, as in :class:`cosim.master.CosimResult`), and
+    ``"time"``."""
+    CosimExecution, CosimLogLevel, log_output_level, CosimObserver, _ = _import_libcosim()
+    from libcosimpy.CosimEnums import CosimVariableCausality, CosimVariableType
+
+    if n_steps < 1:
+        raise ValueError("n_steps must be at least 1")
+    if not Path(ssp_path).exists():
+        raise FileNotFoundError(f"SSP archive not found: {ssp_path}")
+    log_output_level(CosimLogLevel.ERROR)
+    execution = CosimExecution.from_ssp_file(str(ssp_path))
+    if execution is None or execution.num_slaves() < 1:
+        raise RuntimeError(f"libcosim could not load {ssp_path}")
+    index, refs = {}, {}
+    for info in execution.slave_infos():
+        name = info.name.decode()
+        index[name.lower()] = info.index
+        refs[name.lower()] = [
+            (v.name.decode(), v.reference) for v in execution.slave_variables(info.index)
+            if v.causality == CosimVariableCausality.OUTPUT.value
+            and v.type == CosimVariableType.REAL.value]
+    return _record(execution, CosimObserver, index, refs, n_steps)
+
+
+def _record(execution, CosimObserver, index: Mapping[str, int],
+            refs: Mapping[str, list[tuple[str, int]]], n_steps: int) -> dict[str, np.ndarray]:
+    """Step ``n_steps`` times, recording the listed (name, value reference) reals of each slave."""
     observer = CosimObserver.create_last_value()
     execution.add_observer(observer)
-    real_outputs = {name: [v for v in variables[name].values()
-                           if v.causality == "output" and v.type == "Real"] for name in paths}
-    record = {f"{name}.{v.name}": np.empty(n_steps) for name in paths for v in real_outputs[name]}
+    record = {f"{slave}.{name}": np.empty(n_steps) for slave in refs for name, _ in refs[slave]}
     time = np.empty(n_steps)
     for k in range(n_steps):
         if not execution.step(1):
             raise RuntimeError(f"libcosim failed at step {k}")
         time[k] = execution.status().current_time / NANOSECONDS
-        for name in paths:
-            refs = [v.valueReference for v in real_outputs[name]]
-            for v, value in zip(real_outputs[name], observer.last_real_values(index[name], refs)):
-                record[f"{name}.{v.name}"][k] = value
+        for slave, pairs in refs.items():
+            values = observer.last_real_values(index[slave], [vr for _, vr in pairs])
+            for (name, _), value in zip(pairs, values):
+                record[f"{slave}.{name}"][k] = value
     record["time"] = time
     return record

@@ -1,0 +1,44 @@
+"""The closed loop for other tools (``ism-cosim export``): an SSP archive and a container FMU.
+
+- :mod:`cosim.export.system`: the closed loop as components, connectors, connections and
+  parameter sets, from the variable tables, the master's connections and the scenarios;
+- :mod:`cosim.export.ssp`: ``ClosedLoop.ssp`` (SSP 1.0), validated against the SSP schema;
+- :mod:`cosim.export.container`: ``ClosedLoop.fmu``, one co-simulation FMU built with
+  fmu-manipulation-toolbox (Gauss-Seidel).
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+__all__ = ["export", "SSP_FILE", "CONTAINER_FILE"]
+
+SSP_FILE = "ClosedLoop.ssp"
+CONTAINER_FILE = "ClosedLoop.fmu"
+
+
+def export(out_dir: str | Path, fmu_dir: str | Path = "build/fmu", fmi_version: int = 2, *,
+           container: bool = True, **scenario) -> dict[str, Path]:
+    """Write ``out_dir/ClosedLoop.ssp`` and (if ``container``) ``out_dir/ClosedLoop.fmu`` from
+    the FMUs in ``fmu_dir``.  ``scenario`` takes the keyword arguments of
+    :func:`cosim.export.system.closed_loop_system` (h, y_tilde0, theta_tilde0, phi, disturbance,
+    seed, path_name, t_end).  Returns the written paths by kind ("ssp", "container")."""
+    from .ssp import write_ssp
+    from .system import closed_loop_system
+
+    if container:
+        from .container import ContainerBuildError
+
+        try:
+            import fmu_manipulation_toolbox  # noqa: F401  (fail before writing anything)
+        except ImportError as e:
+            raise ContainerBuildError(
+                "building ClosedLoop.fmu needs fmu-manipulation-toolbox: pip install "
+                "'ism-dubins-fmi[export]' (or leave the container out)") from e
+    system = closed_loop_system(fmu_dir, fmi_version, **scenario)
+    out = Path(out_dir)
+    written = {"ssp": write_ssp(system, out / SSP_FILE)}
+    if container:
+        from .container import build_container
+
+        written["container"] = build_container(system, out / CONTAINER_FILE)
+    return written

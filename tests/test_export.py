@@ -1,0 +1,323 @@
+"""``ism-cosim export``: the SSP archive and the container FMU, each run in importers this
+project did not write (libcosim, ecos, fmpy) against the master in the ordering that importer
+uses."""
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+import zipfile
+
+import numpy as np
+import pytest
+from lxml import etree
+
+from conftest import fmu_path
+from cosim.cli import main
+from cosim.export import CONTAINER_FILE, SSP_FILE
+from cosim.export.container import container_interface
+from cosim.export.ssp import NS, SspValidationError, parameter_set_path, validate_ssp
+from cosim.export.system import CONTROLLER, PLANT, SHARED_PARAMETERS, closed_loop_system, load_table
+from cosim.master import CONTROLLER_TO_PLANT, PLANT_TO_CONTROLLER, run_closed_loop
+from cosim.scenarios import (PAPER_INITIAL_ERRORS, controller_parameters, initial_pose,
+                             plant_parameters)
+
+H = 1e-3
+N_STEPS = 3000
+#: the scenario exported by the fixture (options of ism-cosim export)
+SCENARIO = dict(y_tilde0=0.5, theta_tilde0_deg=-30.0, disturbance="telegraph", seed=7)
+
+
+def _need_toolbox():
+    pytest.importorskip("fmu_manipulation_toolbox",
+                        reason="fmu-manipulation-toolbox is not installed (pip install -e '.[test]')")
+
+
+def _need_ecos():
+    try:
+        import ecospy  # noqa: F401
+    except ImportError:
+        pytest.skip("ecospy is not installed (pip install -e '.[test]')")
+    except OSError as e:  # its library needs libtbb, a system package (.ci/run installs it)
+        pytest.skip(f"ecospy cannot load its library, libtbb is missing (apt-get install libtbb12): {e}")
+
+
+@pytest.fixture(scope="module")
+def exports(fmu_dir, tmp_path_factory):
+    """FMI version -> output directory of `ism-cosim export` for SCENARIO."""
+    _need_toolbox()
+    outs = {}
+    for version in (2, 3):
+        out = outs[version] = tmp_path_factory.mktemp(f"export{version}")
+        argv = ["export", "--fmu-dir", str(fmu_dir), "--out", str(out), "--fmi-version",
+                str(version), "--h", str(H), "--y-tilde0", str(SCENARIO["y_tilde0"]),
+                "--theta-tilde0-deg", str(SCENARIO["theta_tilde0_deg"]),
+                "--disturbance", SCENARIO["disturbance"], "--seed", str(SCENARIO["seed"])]
+        assert main(argv) == 0
+    return outs
+
+
+@pytest.fixture(params=[2, 3], ids=["fmi2", "fmi3"])
+def exported(request, exports):
+    """(FMI version, output directory) of the export, for each FMI version."""
+    return request.param, exports[request.param]
+
+
+def _scenario_params(y_tilde0, theta_tilde0):
+    pose = initial_pose(y_tilde0, theta_tilde0)
+    return (controller_parameters(), plant_parameters(pose, disturbance=SCENARIO["disturbance"],
+                                                      seed=SCENARIO["seed"]))
+
+
+DEFAULT_PARAMS = _scenario_params(SCENARIO["y_tilde0"], math.radians(SCENARIO["theta_tilde0_deg"]))
+
+
+def _master(fmu_dir, version, ordering, params=DEFAULT_PARAMS, n=N_STEPS):
+    cparams, pparams = params
+    return run_closed_loop(fmu_path(fmu_dir, "IsmController", version),
+                           fmu_path(fmu_dir, "DubinsPlant", version), h=H, t_end=n * H,
+                           ordering=ordering, controller_params=cparams, plant_params=pparams,
+                           stop_on_path_done=False)
+
+
+def _ssd(ssp):
+    with zipfile.ZipFile(ssp) as zf:
+        return etree.fromstring(zf.read("SystemStructure.ssd")), zf.namelist()
+
+
+# --- the archive itself ------------------------------------------------------------------------
+def test_ssp_archive_is_valid_ssp_and_holds_the_loop(exported):
+    version, out = exported
+    ssp = out / SSP_FILE
+    checked = validate_ssp(ssp)
+    assert len(checked) == 1 + 5 * 2  # the .ssd, and 5 parameter sets x 2 components
+    from fmpy.ssp.ssd import read_ssd
+
+    read_ssd(str(ssp), validate=True)  # fmpy's reader validates too
+    root, names = _ssd(ssp)
+    assert {"resources/IsmController.fmu", "resources/DubinsPlant.fmu"} <= set(names)
+    comps = {c.get("name"): c for c in root.findall("ssd:System/ssd:Elements/ssd:Component", NS)}
+    assert set(comps) == {CONTROLLER, PLANT}
+    for name, model in ((CONTROLLER, "IsmController"), (PLANT, "DubinsPlant")):
+        connectors = [(k.get("name"), k.get("kind"), etree.QName(k[0]).localname)
+                      for k in comps[name].findall("ssd:Connectors/ssd:Connector", NS)]
+        assert connectors == [(v.name, v.causality, v.type) for v in load_table(model).variables]
+        bindings = [b.get("source") for b in
+                    comps[name].findall("ssd:ParameterBindings/ssd:ParameterBinding", NS)]
+        assert bindings[0] == parameter_set_path("default", name)  # the default first
+        assert len(bindings) == 5
+        hint = comps[name].find("ssd:Annotations/ssc:Annotation/osp:StepSizeHint", NS)
+        assert float(hint.get("value")) == H
+    connections = {(c.get("startElement"), c.get("startConnector"), c.get("endElement"),
+                    c.get("endConnector"))
+                   for c in root.findall("ssd:System/ssd:Connections/ssd:Connection", NS)}
+    assert connections == ({(PLANT, s, CONTROLLER, d) for s, d in PLANT_TO_CONTROLLER}
+                           | {(CONTROLLER, s, PLANT, d) for s, d in CONTROLLER_TO_PLANT})
+    algorithm = root.find("ssd:DefaultExperiment/ssd:Annotations/ssc:Annotation/osp:Algorithm/"
+                          "osp:FixedStepAlgorithm", NS)
+    assert float(algorithm.get("baseStepSize")) == H
+    assert float(root.find("ssd:DefaultExperiment", NS).get("stopTime")) > 20.0  # path travel
+
+
+def _ssv_values(ssp, set_name, component):
+    with zipfile.ZipFile(ssp) as zf:
+        root = etree.fromstring(zf.read(parameter_set_path(set_name, component)))
+    assert root.get("name") == set_name
+    values = {}
+    for p in root.findall("ssv:Parameters/ssv:Parameter", NS):
+        (typed,) = list(p)
+        kind, text = etree.QName(typed).localname, typed.get("value")
+        values[p.get("name")] = {"Real": float, "Integer": int, "String": str,
+                                 "Boolean": lambda t: t == "true"}[kind](text)
+    return values
+
+
+def test_parameter_sets_are_the_scenarios(exported):
+    """The default set is the exported scenario, fig1a-d the paper's four initial errors, each
+    exactly what the master sets (values read back bit for bit)."""
+    _, out = exported
+    expected = {"default": DEFAULT_PARAMS}
+    for letter, error in zip("abcd", PAPER_INITIAL_ERRORS):
+        expected[f"fig1{letter}"] = _scenario_params(*error)
+    for name, (cparams, pparams) in expected.items():
+        assert _ssv_values(out / SSP_FILE, name, CONTROLLER) == cparams
+        assert _ssv_values(out / SSP_FILE, name, PLANT) == pparams
+
+
+def test_invalid_archives_are_refused(exported, tmp_path):
+    _, out = exported
+    broken = tmp_path / "broken.ssp"
+    with zipfile.ZipFile(out / SSP_FILE) as src, zipfile.ZipFile(broken, "w") as dst:
+        for item in src.namelist():
+            data = src.read(item)
+            if item == "SystemStructure.ssd":  # a connector without its required kind
+                data = data.replace(b' kind="output"', b"", 1)
+            dst.writestr(item, data)
+    with pytest.raises(SspValidationError, match="kind"):
+        validate_ssp(broken)
+
+
+def test_exports_fail_clearly_without_fmus(tmp_path, capsys):
+    assert main(["export", "--fmu-dir", str(tmp_path / "none"), "--out", str(tmp_path)]) == 2
+    assert "python build_fmu.py" in capsys.readouterr().err
+
+
+# --- libcosim ----------------------------------------------------------------------------------
+def test_libcosim_runs_the_archive_as_the_jacobi_master(exports, fmu_dir):
+    """libcosim (FMI 1.0 and 2.0 only) loads the archive alone: the step from
+    osp:FixedStepAlgorithm, the default parameter set from the first bindings; its trajectory
+    is the Jacobi master's."""
+    version, out = 2, exports[2]
+    from cosim.libcosim_runner import run_libcosim_ssp
+
+    lc = run_libcosim_ssp(out / SSP_FILE, N_STEPS)
+    ours = _master(fmu_dir, version, "jacobi")
+    np.testing.assert_allclose(lc["time"], ours.time[1:], rtol=0, atol=1e-12)
+    compared = [k for k in lc if k != "time"]
+    assert {"plant.x", "plant.y", "plant.theta", "controller.omega", "controller.y_tilde"} <= set(compared)
+    for name in compared:
+        np.testing.assert_allclose(lc[name], ours[name][1:], rtol=0, atol=1e-9, err_msg=name)
+    # the parameter set was applied: the run starts from the exported pose, not the defaults
+    assert abs(lc["plant.y"][0] - DEFAULT_PARAMS[1]["y0"]) < 0.01
+    gs = _master(fmu_dir, version, "gauss-seidel")
+    assert np.max(np.abs(lc["plant.theta"] - gs["plant.theta"][1:])) > 1e-4
+
+
+# --- ecos --------------------------------------------------------------------------------------
+def _assert_ecos_is_jacobi(record, ours, version):
+    """ecos's states are the Jacobi master's samples k+1; outputs with direct feedthrough it
+    re-reads after delivering the new inputs, which the master records at k+2."""
+    models = {"controller": load_table("IsmController"), "plant": load_table("DubinsPlant")}
+    n = len(record["time"])
+    np.testing.assert_allclose(record["time"], ours.time[1:n + 1], rtol=0, atol=1e-12)
+    compared = [k for k in record if k != "time"]
+    assert {"plant.x", "plant.y", "plant.theta", "controller.omega", "plant.omega_applied"} <= set(compared)
+    for name in compared:
+        prefix, var = name.split(".", 1)
+        if models[prefix].by_name(var).depends:
+            np.testing.assert_allclose(record[name][:-1], ours[name][2:n + 1], rtol=0, atol=1e-9,
+                                       err_msg=f"{name} (FMI {version})")
+        else:
+            np.testing.assert_allclose(record[name], ours[name][1:n + 1], rtol=0, atol=1e-9,
+                                       err_msg=f"{name} (FMI {version})")
+
+
+def test_ecos_runs_the_archive_as_the_jacobi_master(exported, fmu_dir):
+    _need_ecos()
+    from cosim.ecos_runner import run_ecos_ssp
+
+    version, out = exported
+    record = run_ecos_ssp(out / SSP_FILE, N_STEPS, parameter_set="default")
+    _assert_ecos_is_jacobi(record, _master(fmu_dir, version, "jacobi", n=N_STEPS + 1), version)
+    fig1b = run_ecos_ssp(out / SSP_FILE, 10, parameter_set="fig1b")
+    assert abs(fig1b["plant.y"][0] - plant_parameters(initial_pose(*PAPER_INITIAL_ERRORS[1]))["y0"]) < 0.01
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_ecos_runs_the_loose_fmus_as_the_jacobi_master(fmu_dir, version):
+    _need_ecos()
+    from cosim.ecos_runner import run_ecos
+
+    cparams, pparams = DEFAULT_PARAMS
+    record = run_ecos(fmu_path(fmu_dir, "IsmController", version),
+                      fmu_path(fmu_dir, "DubinsPlant", version), H, N_STEPS, cparams, pparams)
+    _assert_ecos_is_jacobi(record, _master(fmu_dir, version, "jacobi", n=N_STEPS + 1), version)
+
+
+# --- fmpy's SSP reader ---------------------------------------------------------------------------
+def test_fmpy_simulate_ssp_ignores_the_parameter_sets(exported, fmu_dir):
+    """What fmpy.ssp.simulate_ssp does with the archive (README, Use in other tools): it applies
+    no ParameterBinding, so the FMUs run with their defaults; its connectors start at 0.0 and
+    every row, labelled with the time at the start of a step, holds the values at its end.  For
+    the defaults (plant at the origin, no disturbance) that is exactly the Jacobi master with
+    the FMUs' default parameters.  It cannot set String parameters, nor run FMI 3.0 FMUs."""
+    from fmpy.ssp.simulation import simulate_ssp
+    from fmpy.ssp.ssd import Parameter, ParameterSet
+
+    version, out = exported
+    if version == 3:
+        with pytest.raises(Exception, match="IsmController"):  # it loads FMI 2.0 binaries only
+            simulate_ssp(str(out / SSP_FILE), stop_time=10 * H, step_size=H)
+        return
+    n = 1000
+    rows = simulate_ssp(str(out / SSP_FILE), stop_time=n * H, step_size=H)
+    defaults = run_closed_loop(fmu_path(fmu_dir, "IsmController", 2),
+                               fmu_path(fmu_dir, "DubinsPlant", 2), h=H, t_end=n * H,
+                               ordering="jacobi", stop_on_path_done=False)
+    assert rows["Plant.y"][0] == 0.0 != DEFAULT_PARAMS[1]["y0"]  # the default set was not applied
+    for name in ("x", "y", "theta"):
+        np.testing.assert_allclose(rows[f"Plant.{name}"][:n], defaults[f"plant.{name}"][:n],
+                                   rtol=0, atol=1e-12, err_msg=name)
+    for name in ("omega", "y_tilde", "sigma"):
+        np.testing.assert_allclose(rows[f"Controller.{name}"][1:n], defaults[f"controller.{name}"][1:n],
+                                   rtol=0, atol=1e-12, err_msg=name)
+    # a parameter set with a String value (disturbance, path) is refused
+    strings = ParameterSet(parameters=[Parameter(name="Plant.disturbance", type="String",
+                                                       value="telegraph")])
+    with pytest.raises(Exception, match="String"):
+        simulate_ssp(str(out / SSP_FILE), stop_time=10 * H, step_size=H, parameter_set=strings)
+
+
+# --- the container FMU -------------------------------------------------------------------------
+REQUIRED_PARAMETERS = {"x0", "y0", "theta0", "disturbance", "seed", "R", "v", "q", "phi", "p",
+                       "d1_bar", "d2_bar", "y_R_d", "path"}
+REQUIRED_OUTPUTS = {"x", "y", "theta", "omega", "y_tilde", "theta_tilde", "in_S", "path_done"}
+
+
+def test_container_exposes_the_loop_and_passes_the_checkers(exported):
+    version, out = exported
+    container = out / CONTAINER_FILE
+    from fmpy import read_model_description
+    from fmpy.validation import validate_fmu
+
+    assert validate_fmu(str(container)) == []
+    check = subprocess.run([sys.executable, "-m", "fmu_manipulation_toolbox.cli.fmutool",
+                            "-input", str(container), "-check"], capture_output=True, text=True)
+    assert check.returncode == 0, check.stdout + check.stderr
+    assert "ERROR" not in check.stdout + check.stderr
+    md = read_model_description(str(container))
+    assert md.fmiVersion.startswith(str(version)) and md.coSimulation is not None
+    by_causality = {}
+    for v in md.modelVariables:
+        by_causality.setdefault(v.causality, set()).add(v.name)
+    assert REQUIRED_PARAMETERS <= by_causality["parameter"]
+    assert REQUIRED_OUTPUTS <= by_causality["output"]
+    assert "input" not in by_causality  # the loop is closed inside
+
+
+def test_container_interface_is_generated_from_the_tables(fmu_dir):
+    system = closed_loop_system(fmu_dir, 2)
+    inputs, outputs = container_interface(system)
+    ctrl, plant = load_table("IsmController"), load_table("DubinsPlant")
+    fed = {target for targets in inputs.values() for target in targets}
+    assert fed == ({(CONTROLLER, v.name) for v in ctrl.variables if v.causality == "parameter"}
+                   | {(PLANT, v.name) for v in plant.variables if v.causality == "parameter"})
+    for name, plant_name in SHARED_PARAMETERS.items():
+        assert inputs[name] == [(CONTROLLER, name), (PLANT, plant_name)]
+        # one value for both is what every scenario sets
+        assert controller_parameters()[name] == plant_parameters((0, 0, 0))[plant_name]
+    assert set(outputs.values()) == (
+        {(CONTROLLER, v.name) for v in ctrl.variables if v.causality == "output"}
+        | {(PLANT, v.name) for v in plant.variables if v.causality == "output"})
+
+
+def test_container_in_fmpy_equals_the_gauss_seidel_master(exported, fmu_dir):
+    """fmpy's simulate_fmu on ClosedLoop.fmu, with the initial pose and the disturbance set
+    through the container's parameters, is the Gauss-Seidel master's run."""
+    from fmpy import simulate_fmu
+
+    version, out = exported
+    error = PAPER_INITIAL_ERRORS[3]
+    cparams, pparams = _scenario_params(*error)
+    start = {k: pparams[k] for k in ("x0", "y0", "theta0", "disturbance", "seed")}
+    names = sorted(REQUIRED_OUTPUTS | {"sigma", "d1", "omega_applied"})
+    rows = simulate_fmu(str(out / CONTAINER_FILE), start_time=0.0, stop_time=N_STEPS * H,
+                        step_size=H, output_interval=H, start_values=start, output=names)
+    ours = _master(fmu_dir, version, "gauss-seidel", params=(cparams, pparams))
+    assert len(rows) == len(ours) == N_STEPS + 1
+    np.testing.assert_allclose(rows["time"], ours.time, rtol=0, atol=1e-12)
+    for name in names:
+        key = f"plant.{name}" if f"plant.{name}" in ours else f"controller.{name}"
+        np.testing.assert_allclose(rows[name].astype(float), ours[key].astype(float), rtol=0,
+                                   atol=1e-9, err_msg=name)
+    assert np.ptp(rows["d1"]) > 0.1  # the telegraph disturbance ran, not the default "none"
