@@ -147,7 +147,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--theta-tilde0-deg", type=float, default=30.0, help="initial heading error [deg]")
     p.add_argument("--t-end", type=_positive_float, default=None,
                    help="stop time of the default experiment [s] (default: 3x the path travel time)")
-    p.add_argument("--path", choices=_path_names(), default="paper", help="reference path")
+    p.add_argument("--path", default="paper",
+                   help="reference path: a name (" + ", ".join(_path_names()) + ") or a JSON path "
+                        "document FILE.json, written into the controller's path parameter "
+                        "(default: %(default)s)")
     p.add_argument("--no-container", action="store_true",
                    help="write only ClosedLoop.ssp (no fmu-manipulation-toolbox needed)")
     return parser
@@ -275,11 +278,18 @@ def _cmd_export(args) -> int:
     from .export import export
     from .export.container import ContainerBuildError
 
+    path = args.path
+    if path.endswith(".json"):  # the document itself goes into the String parameter
+        try:
+            path = Path(path).read_text()
+        except OSError as e:
+            print(f"ism-cosim: cannot read the path document {args.path}: {e}", file=sys.stderr)
+            return 2
     try:
         written = export(args.out, args.fmu_dir, args.fmi_version, container=not args.no_container,
                          h=args.h, y_tilde0=args.y_tilde0,
                          theta_tilde0=math.radians(args.theta_tilde0_deg), phi=args.phi,
-                         disturbance=args.disturbance, seed=args.seed, path_name=args.path,
+                         disturbance=args.disturbance, seed=args.seed, path_name=path,
                          t_end=args.t_end)
     except ContainerBuildError as e:
         print(f"ism-cosim: {e}", file=sys.stderr)
