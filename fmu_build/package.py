@@ -42,8 +42,13 @@ def load(name: str) -> Model:
     return load_model(MODELS / name, extra_digest=_source_digest(name))
 
 
+#: The Model Exchange core, compiled into the FMUs of models with continuous states only.
+ME_CORE = "fmu_me.c"
+
+
 def compiled_sources(model: Model, version: int) -> list[str]:
-    return ["fmu_core.c", SHIMS[version], "model_vars.c", *model.sources, "model.c"]
+    me = [ME_CORE] if model.states else []
+    return ["fmu_core.c", *me, SHIMS[version], "model_vars.c", *model.sources, "model.c"]
 
 
 def stage(model: Model, version: int, stage_dir: Path) -> None:
@@ -53,7 +58,8 @@ def stage(model: Model, version: int, stage_dir: Path) -> None:
     sources = stage_dir / "sources"
     sources.mkdir(parents=True)
     headers = [FRAMEWORK / "fmu_core.h", *sorted(LIB.glob("*.h")), model.directory / "model.h"]
-    c_files = [FRAMEWORK / "fmu_core.c", FRAMEWORK / SHIMS[version],
+    c_files = [FRAMEWORK / "fmu_core.c", *([FRAMEWORK / ME_CORE] if model.states else []),
+               FRAMEWORK / SHIMS[version],
                *(LIB / s for s in model.sources), model.directory / "model.c"]
     for f in headers + c_files:
         shutil.copy2(f, sources / f.name)

@@ -24,6 +24,8 @@ UNITS = {
     "rad/s": {"rad": 1, "s": -1},
     "Hz": {"s": -1},
 }
+#: unit of the time derivative of a state in the given unit
+DERIVATIVE_UNITS = {"m": "m/s", "rad": "rad/s", "1": "Hz"}
 
 
 @dataclass(frozen=True)
@@ -38,12 +40,21 @@ class Variable:
     min: float | None = None
     max: float | None = None
     depends: tuple[str, ...] | None = None
+    #: a continuous state of the Model Exchange interface (a Real output; table key ``state``)
+    state: bool = False
+    #: for the generated derivative ``der(<state>)``: the name of its state
+    derivative_of: str | None = None
 
     @property
     def variability(self) -> str:
         if self.causality == "parameter":
             return "fixed"
         return "continuous" if self.type == "Real" else "discrete"
+
+    @property
+    def c_name(self) -> str:
+        """Its field in the generated C ModelData (``der(x)`` is ``der_x``)."""
+        return f"der_{self.derivative_of}" if self.derivative_of else self.name
 
 
 @dataclass(frozen=True)
@@ -55,12 +66,36 @@ class Model:
     step_size: float
     variables: tuple[Variable, ...]
     digest: str = field(default="")
+    #: state name -> the inputs and states its derivative depends on (table key
+    #: ``derivative_depends`` of the state)
+    derivative_depends: dict = field(default_factory=dict)
 
     def by_name(self, name: str) -> Variable:
-        for v in self.variables:
+        for v in self.all_variables:
             if v.name == name:
                 return v
         raise KeyError(name)
+
+    @property
+    def states(self) -> tuple[Variable, ...]:
+        """The continuous states: a model with states also has a Model Exchange interface."""
+        return tuple(v for v in self.variables if v.state)
+
+    @property
+    def derivatives(self) -> tuple[Variable, ...]:
+        """``der(<state>)`` for each state, generated (not in the table): local Real variables
+        with the value references after the table's, so the table's own stay as they are."""
+        first = len(self.variables) + 1
+        return tuple(Variable(
+            name=f"der({v.name})", value_reference=first + i, causality="local", type="Real",
+            description=f"time derivative of {v.name}, eq. (1)", unit=DERIVATIVE_UNITS[v.unit],
+            depends=self.derivative_depends[v.name], derivative_of=v.name)
+            for i, v in enumerate(self.states))
+
+    @property
+    def all_variables(self) -> tuple[Variable, ...]:
+        """The table's variables, then the generated derivatives (value reference order)."""
+        return self.variables + self.derivatives
 
     @property
     def instantiation_token(self) -> str:
@@ -90,6 +125,7 @@ def load_model(directory: Path, extra_digest: bytes = b"") -> Model:
     name = meta.get("name", directory.name)
     _check(name == directory.name, str(path), f"model name {name!r} differs from its folder")
     variables = []
+    derivative_depends: dict[str, tuple[str, ...]] = {}
     seen = set()
     for index, entry in enumerate(table.get("variable", []), start=1):
         where = f"{path} variable #{index}"
@@ -123,15 +159,30 @@ def load_model(directory: Path, extra_digest: bytes = b"") -> Model:
             _check(lo is None or start >= lo, where, "start below min")
             _check(hi is None or start <= hi, where, "start above max")
         depends = entry.get("depends")
+        state = entry.get("state", False)
+        _check(isinstance(state, bool), where, "state must be true or false")
+        if state:
+            _check(causality == "output" and vtype == "Real", where, "a state must be a Real output")
+            _check(unit in DERIVATIVE_UNITS, where, f"a state needs a unit of {sorted(DERIVATIVE_UNITS)}")
+            _check(isinstance(entry.get("derivative_depends"), list), where,
+                   "a state must list what its derivative depends on (derivative_depends)")
+            derivative_depends[vname] = tuple(entry["derivative_depends"])
+        else:
+            _check("derivative_depends" not in entry, where, "derivative_depends without state")
         variables.append(Variable(
             name=vname, value_reference=index, causality=causality, type=vtype,
             description=entry.get("description", ""), start=start, unit=unit,
-            min=lo, max=hi, depends=tuple(depends) if depends is not None else None))
+            min=lo, max=hi, depends=tuple(depends) if depends is not None else None, state=state))
     inputs = {v.name for v in variables if v.causality == "input"}
     for v in variables:
         for dep in v.depends or ():
             _check(dep in inputs, f"{path} {v.name}", f"dependency {dep!r} is not an input")
+    states = {v.name for v in variables if v.state}
+    for state_name, deps in derivative_depends.items():
+        for dep in deps:
+            _check(dep in inputs or dep in states, f"{path} {state_name}",
+                   f"derivative dependency {dep!r} is neither an input nor a state")
     digest = hashlib.sha256(raw + extra_digest).hexdigest()
     return Model(name=name, description=meta.get("description", ""), directory=directory,
                  sources=tuple(meta.get("sources", ())), step_size=float(meta.get("step_size", 1e-3)),
-                 variables=tuple(variables), digest=digest)
+                 variables=tuple(variables), digest=digest, derivative_depends=derivative_depends)

@@ -70,8 +70,21 @@ def _dependencies(model: Model, v: Variable) -> str:
     return f'dependencies="{deps}" dependenciesKind="{kinds}"'
 
 
+def _model_exchange_fmi2(model: Model, source_files: list[str]) -> list[str]:
+    """The Model Exchange interface of a model with continuous states: the same binary (model
+    identifier) as its co-simulation interface."""
+    if not model.states:
+        return []
+    return ([f'  <ModelExchange modelIdentifier={quoteattr(model.name)} '
+             'completedIntegratorStepNotNeeded="true" canNotUseMemoryManagementFunctions="true">',
+             "    <SourceFiles>"]
+            + [f"      <File name={quoteattr(f)}/>" for f in source_files]
+            + ["    </SourceFiles>", "  </ModelExchange>"])
+
+
 def model_description_fmi2(model: Model, source_files: list[str]) -> str:
     lines = _header(model, "2.0", "guid")
+    lines += _model_exchange_fmi2(model, source_files)
     lines += [f'  <CoSimulation modelIdentifier={quoteattr(model.name)} '
               'canHandleVariableCommunicationStepSize="true" canNotUseMemoryManagementFunctions="true">',
               "    <SourceFiles>"]
@@ -82,7 +95,7 @@ def model_description_fmi2(model: Model, source_files: list[str]) -> str:
     lines.append("  <ModelVariables>")
     # FMI 2 makes the independent variable optional, and FMI Library (libcosim's importer)
     # rejects a declared one without a start value, so time (value reference 0) is left out.
-    for v in model.variables:
+    for v in model.all_variables:
         lines.append(f'    <ScalarVariable name={quoteattr(v.name)} valueReference="{v.value_reference}" '
                      f'causality="{v.causality}" variability="{v.variability}" '
                      f'description={quoteattr(v.description)}>')
@@ -90,7 +103,9 @@ def model_description_fmi2(model: Model, source_files: list[str]) -> str:
             lines.append(f"      <String start={quoteattr(v.start)}/>")
         else:
             attrs = _type_attrs(v, with_start=True)
-            lines.append(f"      <{v.type}{' ' + attrs if attrs else ''}/>")
+            if v.derivative_of:
+                attrs += f' derivative="{model.by_name(v.derivative_of).value_reference}"'
+            lines.append(f"      <{v.type}{' ' + attrs.strip() if attrs.strip() else ''}/>")
         lines.append("    </ScalarVariable>")
     lines.append("  </ModelVariables>")
     # FMI 2 refers to variables by 1-based position, which equals the value reference here.
@@ -100,8 +115,13 @@ def model_description_fmi2(model: Model, source_files: list[str]) -> str:
     for v in outputs:
         lines.append(f'      <Unknown index="{v.value_reference}" {_dependencies(model, v)}/>')
     lines.append("    </Outputs>")
+    if model.derivatives:
+        lines.append("    <Derivatives>")
+        for v in model.derivatives:
+            lines.append(f'      <Unknown index="{v.value_reference}" {_dependencies(model, v)}/>')
+        lines.append("    </Derivatives>")
     lines.append("    <InitialUnknowns>")
-    lines += [f'      <Unknown index="{v.value_reference}"/>' for v in outputs]
+    lines += [f'      <Unknown index="{v.value_reference}"/>' for v in outputs + list(model.derivatives)]
     lines.append("    </InitialUnknowns>")
     lines.append("  </ModelStructure>")
     lines.append("</fmiModelDescription>")
@@ -110,6 +130,9 @@ def model_description_fmi2(model: Model, source_files: list[str]) -> str:
 
 def model_description_fmi3(model: Model) -> str:
     lines = _header(model, "3.0", "instantiationToken")
+    if model.states:  # the same binary serves Model Exchange and co-simulation
+        lines.append(f'  <ModelExchange modelIdentifier={quoteattr(model.name)} '
+                     'needsCompletedIntegratorStep="false"/>')
     lines.append(f'  <CoSimulation modelIdentifier={quoteattr(model.name)} '
                  'canHandleVariableCommunicationStepSize="true"/>')
     lines += _units(model) + _log_categories()
@@ -117,12 +140,15 @@ def model_description_fmi3(model: Model) -> str:
     lines.append("  <ModelVariables>")
     lines.append('    <Float64 name="time" valueReference="0" causality="independent" '
                  'variability="continuous" unit="s" description="simulation time"/>')
-    for v in model.variables:
+    for v in model.all_variables:
         tag = _FMI3_TYPES[v.type]
         head = (f'    <{tag} name={quoteattr(v.name)} valueReference="{v.value_reference}" '
                 f'causality="{v.causality}" variability="{v.variability}" '
                 f'description={quoteattr(v.description)}')
         attrs = _type_attrs(v, with_start=True)
+        if v.derivative_of:
+            attrs += f' derivative="{model.by_name(v.derivative_of).value_reference}"'
+        attrs = attrs.strip()
         if v.type == "String":
             lines.append(f"{head}><Start value={quoteattr(v.start)}/></{tag}>")
         else:
@@ -132,7 +158,11 @@ def model_description_fmi3(model: Model) -> str:
     lines.append("  <ModelStructure>")
     for v in outputs:
         lines.append(f'    <Output valueReference="{v.value_reference}" {_dependencies(model, v)}/>')
-    lines += [f'    <InitialUnknown valueReference="{v.value_reference}"/>' for v in outputs]
+    for v in model.derivatives:
+        lines.append(f'    <ContinuousStateDerivative valueReference="{v.value_reference}" '
+                     f'{_dependencies(model, v)}/>')
+    lines += [f'    <InitialUnknown valueReference="{v.value_reference}"/>'
+              for v in outputs + list(model.derivatives)]
     lines.append("  </ModelStructure>")
     lines.append("</fmiModelDescription>")
     return "\n".join(lines) + "\n"

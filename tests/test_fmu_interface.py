@@ -171,10 +171,12 @@ def test_unknown_disturbance_is_refused(fmu_dir, version):
 
 
 def test_fmi3_refuses_model_exchange_with_a_message(fmu_dir):
+    """The controllers are sampled: co-simulation only (the plant serves Model Exchange too,
+    tests/test_model_exchange.py)."""
     from fmpy import extract
     from fmpy.fmi3 import FMU3Model
 
-    path = fmu_path(fmu_dir, "DubinsPlant", 3)
+    path = fmu_path(fmu_dir, "IsmController", 3)
     md = read_model_description(str(path))
     messages = []
     model = FMU3Model(guid=md.guid, unzipDirectory=extract(str(path)),
@@ -182,7 +184,7 @@ def test_fmi3_refuses_model_exchange_with_a_message(fmu_dir):
     with pytest.raises(Exception):
         model.instantiate(logMessage=lambda env, status, cat, msg: messages.append(msg.decode()))
     model.freeLibrary()
-    assert messages == ["DubinsPlant implements co-simulation only, not model exchange."]
+    assert messages == ["IsmController implements co-simulation only, not model exchange."]
 
 
 @pytest.mark.parametrize("version", FMI_VERSIONS)

@@ -57,9 +57,11 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     (void)visible;
     const char *name = instanceName ? instanceName : "";
     if (!functions || !functions->logger) return NULL;
-    if (fmuType != fmi2CoSimulation) {
+    /* Models with continuous states (MODEL_NX > 0) serve Model Exchange from the same binary. */
+    if (fmuType != fmi2CoSimulation && !(MODEL_NX > 0 && fmuType == fmi2ModelExchange)) {
         functions->logger(functions->componentEnvironment, name, fmi2Error, "logStatusError",
-                          "%s supports only co-simulation.", MODEL_NAME);
+                          MODEL_NX > 0 ? "%s supports co-simulation and model exchange only."
+                                       : "%s supports only co-simulation.", MODEL_NAME);
         return NULL;
     }
     if (!fmuGUID || strcmp(fmuGUID, INSTANTIATION_TOKEN) != 0) {
@@ -76,6 +78,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         free(comp);
         return NULL;
     }
+    comp->inst->model_exchange = fmuType == fmi2ModelExchange;
     return comp;
 }
 
@@ -296,3 +299,83 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
     (void)dvUnknown;
     return unsupported(c, "fmi2GetDirectionalDerivative");
 }
+
+#if MODEL_NX > 0
+/* ---- Model Exchange (fmu_me.c) ----------------------------------------------------------- */
+
+fmi2Status fmi2SetTime(fmi2Component c, fmi2Real time) {
+    ENTER(c, "fmi2SetTime", MASK_ALL);
+    return (fmi2Status)core_me_set_time(inst, "fmi2SetTime", time);
+}
+
+fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t nx) {
+    ENTER(c, "fmi2SetContinuousStates", MASK_ALL);
+    return (fmi2Status)core_me_set_states(inst, "fmi2SetContinuousStates", x, nx);
+}
+
+fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx) {
+    ENTER(c, "fmi2GetContinuousStates", MASK_ALL);
+    return (fmi2Status)core_me_get_states(inst, "fmi2GetContinuousStates", x, nx);
+}
+
+fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real derivatives[], size_t nx) {
+    ENTER(c, "fmi2GetDerivatives", MASK_ALL);
+    return (fmi2Status)core_me_get_derivatives(inst, "fmi2GetDerivatives", derivatives, nx);
+}
+
+fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x_nominal[], size_t nx) {
+    ENTER(c, "fmi2GetNominalsOfContinuousStates", MASK_ALL);
+    return (fmi2Status)core_me_get_nominals(inst, "fmi2GetNominalsOfContinuousStates", x_nominal, nx);
+}
+
+fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real eventIndicators[], size_t ni) {
+    (void)eventIndicators;
+    ENTER(c, "fmi2GetEventIndicators", MASK_ALL);
+    return (fmi2Status)core_me_check_event_indicators(inst, "fmi2GetEventIndicators", ni);
+}
+
+fmi2Status fmi2EnterEventMode(fmi2Component c) {
+    ENTER(c, "fmi2EnterEventMode", MASK_ALL);
+    return (fmi2Status)core_me_enter_event_mode(inst, "fmi2EnterEventMode");
+}
+
+fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *eventInfo) {
+    ENTER(c, "fmi2NewDiscreteStates", MASK_ALL);
+    if (!eventInfo) {
+        log_error(inst, "fmi2NewDiscreteStates: NULL eventInfo passed.");
+        return fmi2Error;
+    }
+    bool next_defined = false;
+    double next_time = 0.0;
+    Status s = core_me_update_discrete_states(inst, "fmi2NewDiscreteStates", &next_defined,
+                                              &next_time);
+    if (s >= ST_ERROR) return (fmi2Status)s;
+    eventInfo->newDiscreteStatesNeeded = fmi2False;
+    eventInfo->terminateSimulation = fmi2False;
+    eventInfo->nominalsOfContinuousStatesChanged = fmi2False;
+    eventInfo->valuesOfContinuousStatesChanged = fmi2False;
+    eventInfo->nextEventTimeDefined = next_defined ? fmi2True : fmi2False;
+    eventInfo->nextEventTime = next_time;
+    return fmi2OK;
+}
+
+fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) {
+    ENTER(c, "fmi2EnterContinuousTimeMode", MASK_ALL);
+    return (fmi2Status)core_me_enter_continuous_time_mode(inst, "fmi2EnterContinuousTimeMode");
+}
+
+fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetFMUStatePriorToCurrentPoint,
+                                       fmi2Boolean *enterEventMode, fmi2Boolean *terminateSimulation) {
+    (void)noSetFMUStatePriorToCurrentPoint;
+    ENTER(c, "fmi2CompletedIntegratorStep", MASK_ALL);
+    if (!enterEventMode || !terminateSimulation) {
+        log_error(inst, "fmi2CompletedIntegratorStep: NULL argument passed.");
+        return fmi2Error;
+    }
+    Status s = core_me_completed_integrator_step(inst, "fmi2CompletedIntegratorStep");
+    if (s >= ST_ERROR) return (fmi2Status)s;
+    *enterEventMode = fmi2False; /* no step events: every event is a time event */
+    *terminateSimulation = fmi2False;
+    return fmi2OK;
+}
+#endif

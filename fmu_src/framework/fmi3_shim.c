@@ -31,7 +31,7 @@ static void fmi3_log(ModelInstance *inst, Status status, const char *category, c
 
 static fmi3Status unsupported(fmi3Instance c, const char *name) {
     if (!c) return fmi3Error;
-    log_error(((Fmi3Component *)c)->inst, "%s is not supported by this co-simulation FMU.", name);
+    log_error(((Fmi3Component *)c)->inst, "%s is not supported by this FMU.", name);
     return fmi3Error;
 }
 
@@ -45,6 +45,10 @@ fmi3Status fmi3SetDebugLogging(fmi3Instance c, fmi3Boolean loggingOn, size_t nCa
     inst->logging_on = loggingOn;
     return fmi3OK;
 }
+
+static fmi3Instance new_component(fmi3String instanceName, fmi3String instantiationToken,
+                                  fmi3Boolean loggingOn, fmi3InstanceEnvironment instanceEnvironment,
+                                  fmi3LogMessageCallback logMessage, bool model_exchange);
 
 fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String instantiationToken,
                                          fmi3String resourcePath, fmi3Boolean visible,
@@ -62,6 +66,14 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
     (void)requiredIntermediateVariables;
     (void)nRequiredIntermediateVariables;
     (void)intermediateUpdate;
+    return new_component(instanceName, instantiationToken, loggingOn, instanceEnvironment,
+                         logMessage, false);
+}
+
+/* One instance of either interface (model_exchange), once the token matches this binary. */
+static fmi3Instance new_component(fmi3String instanceName, fmi3String instantiationToken,
+                                  fmi3Boolean loggingOn, fmi3InstanceEnvironment instanceEnvironment,
+                                  fmi3LogMessageCallback logMessage, bool model_exchange) {
     if (!instantiationToken || strcmp(instantiationToken, INSTANTIATION_TOKEN) != 0) {
         if (logMessage)
             logMessage(instanceEnvironment, fmi3Error, "logStatusError",
@@ -77,13 +89,15 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
         free(comp);
         return NULL;
     }
+    comp->inst->model_exchange = model_exchange;
     return comp;
 }
 
 static fmi3Instance refuse_interface(fmi3InstanceEnvironment env, fmi3LogMessageCallback log,
                                      const char *interface_name) {
     char message[160];
-    snprintf(message, sizeof message, "%s implements co-simulation only, not %s.", MODEL_NAME,
+    snprintf(message, sizeof message, "%s implements %s, not %s.", MODEL_NAME,
+             MODEL_NX > 0 ? "co-simulation and model exchange" : "co-simulation only",
              interface_name);
     if (log) log(env, fmi3Error, "logStatusError", message);
     return NULL;
@@ -94,12 +108,17 @@ fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName, fmi3String in
                                           fmi3Boolean loggingOn,
                                           fmi3InstanceEnvironment instanceEnvironment,
                                           fmi3LogMessageCallback logMessage) {
-    (void)instanceName;
-    (void)instantiationToken;
     (void)resourcePath;
     (void)visible;
+#if MODEL_NX > 0 /* the same binary serves Model Exchange (fmu_me.c) */
+    return new_component(instanceName, instantiationToken, loggingOn, instanceEnvironment,
+                         logMessage, true);
+#else
+    (void)instanceName;
+    (void)instantiationToken;
     (void)loggingOn;
     return refuse_interface(instanceEnvironment, logMessage, "model exchange");
+#endif
 }
 
 fmi3Instance fmi3InstantiateScheduledExecution(
@@ -400,6 +419,108 @@ fmi3Status fmi3SetShiftFraction(fmi3Instance c, const fmi3ValueReference valueRe
 fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance c) {
     return unsupported(c, "fmi3EvaluateDiscreteStates");
 }
+#if MODEL_NX > 0
+/* ---- Model Exchange (fmu_me.c) ----------------------------------------------------------- */
+
+fmi3Status fmi3UpdateDiscreteStates(fmi3Instance c, fmi3Boolean *discreteStatesNeedUpdate,
+                                    fmi3Boolean *terminateSimulation,
+                                    fmi3Boolean *nominalsOfContinuousStatesChanged,
+                                    fmi3Boolean *valuesOfContinuousStatesChanged,
+                                    fmi3Boolean *nextEventTimeDefined, fmi3Float64 *nextEventTime) {
+    ENTER(c, "fmi3UpdateDiscreteStates", MASK_ALL);
+    if (!discreteStatesNeedUpdate || !terminateSimulation || !nominalsOfContinuousStatesChanged ||
+        !valuesOfContinuousStatesChanged || !nextEventTimeDefined || !nextEventTime) {
+        log_error(inst, "fmi3UpdateDiscreteStates: NULL argument passed.");
+        return fmi3Error;
+    }
+    bool next_defined = false;
+    double next_time = 0.0;
+    Status s = core_me_update_discrete_states(inst, "fmi3UpdateDiscreteStates", &next_defined,
+                                              &next_time);
+    if (s >= ST_ERROR) return (fmi3Status)s;
+    *discreteStatesNeedUpdate = fmi3False;
+    *terminateSimulation = fmi3False;
+    *nominalsOfContinuousStatesChanged = fmi3False;
+    *valuesOfContinuousStatesChanged = fmi3False;
+    *nextEventTimeDefined = next_defined ? fmi3True : fmi3False;
+    *nextEventTime = next_time;
+    return fmi3OK;
+}
+fmi3Status fmi3EnterEventMode(fmi3Instance c) {
+    ENTER(c, "fmi3EnterEventMode", MASK_ALL);
+    return (fmi3Status)core_me_enter_event_mode(inst, "fmi3EnterEventMode");
+}
+fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance c) {
+    ENTER(c, "fmi3EnterContinuousTimeMode", MASK_ALL);
+    return (fmi3Status)core_me_enter_continuous_time_mode(inst, "fmi3EnterContinuousTimeMode");
+}
+fmi3Status fmi3CompletedIntegratorStep(fmi3Instance c, fmi3Boolean noSetFMUStatePriorToCurrentPoint,
+                                       fmi3Boolean *enterEventMode,
+                                       fmi3Boolean *terminateSimulation) {
+    ENTER(c, "fmi3CompletedIntegratorStep", MASK_ALL);
+    if (!enterEventMode || !terminateSimulation) {
+        log_error(inst, "fmi3CompletedIntegratorStep: NULL argument passed.");
+        return fmi3Error;
+    }
+    Status s = core_me_completed_integrator_step(inst, "fmi3CompletedIntegratorStep");
+    if (s >= ST_ERROR) return (fmi3Status)s;
+    *enterEventMode = fmi3False; /* no step events: every event is a time event */
+    *terminateSimulation = fmi3False;
+    return fmi3OK;
+}
+fmi3Status fmi3SetTime(fmi3Instance c, fmi3Float64 time) {
+    ENTER(c, "fmi3SetTime", MASK_ALL);
+    return (fmi3Status)core_me_set_time(inst, "fmi3SetTime", time);
+}
+fmi3Status fmi3SetContinuousStates(fmi3Instance c, const fmi3Float64 continuousStates[],
+                                   size_t nContinuousStates) {
+    ENTER(c, "fmi3SetContinuousStates", MASK_ALL);
+    return (fmi3Status)core_me_set_states(inst, "fmi3SetContinuousStates", continuousStates,
+                                          nContinuousStates);
+}
+fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance c, fmi3Float64 derivatives[],
+                                             size_t nContinuousStates) {
+    ENTER(c, "fmi3GetContinuousStateDerivatives", MASK_ALL);
+    return (fmi3Status)core_me_get_derivatives(inst, "fmi3GetContinuousStateDerivatives",
+                                               derivatives, nContinuousStates);
+}
+fmi3Status fmi3GetEventIndicators(fmi3Instance c, fmi3Float64 eventIndicators[],
+                                  size_t nEventIndicators) {
+    ENTER(c, "fmi3GetEventIndicators", MASK_ALL);
+    return (fmi3Status)core_me_check_event_indicators(inst, "fmi3GetEventIndicators",
+                                                      nEventIndicators);
+}
+fmi3Status fmi3GetContinuousStates(fmi3Instance c, fmi3Float64 continuousStates[],
+                                   size_t nContinuousStates) {
+    ENTER(c, "fmi3GetContinuousStates", MASK_ALL);
+    return (fmi3Status)core_me_get_states(inst, "fmi3GetContinuousStates", continuousStates,
+                                          nContinuousStates);
+}
+fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance c, fmi3Float64 nominals[],
+                                             size_t nContinuousStates) {
+    ENTER(c, "fmi3GetNominalsOfContinuousStates", MASK_ALL);
+    return (fmi3Status)core_me_get_nominals(inst, "fmi3GetNominalsOfContinuousStates", nominals,
+                                            nContinuousStates);
+}
+fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance c, size_t *nEventIndicators) {
+    ENTER(c, "fmi3GetNumberOfEventIndicators", MASK_ALL);
+    if (!nEventIndicators) {
+        log_error(inst, "fmi3GetNumberOfEventIndicators: NULL argument passed.");
+        return fmi3Error;
+    }
+    *nEventIndicators = 0;
+    return fmi3OK;
+}
+fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance c, size_t *nContinuousStates) {
+    ENTER(c, "fmi3GetNumberOfContinuousStates", MASK_ALL);
+    if (!nContinuousStates) {
+        log_error(inst, "fmi3GetNumberOfContinuousStates: NULL argument passed.");
+        return fmi3Error;
+    }
+    *nContinuousStates = MODEL_NX;
+    return fmi3OK;
+}
+#else
 fmi3Status fmi3UpdateDiscreteStates(fmi3Instance c, fmi3Boolean *discreteStatesNeedUpdate,
                                     fmi3Boolean *terminateSimulation,
                                     fmi3Boolean *nominalsOfContinuousStatesChanged,
@@ -443,6 +564,7 @@ fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance c, size_t *nEventIndicato
 fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance c, size_t *nContinuousStates) {
     return unsupported(c, "fmi3GetNumberOfContinuousStates");
 }
+#endif
 fmi3Status fmi3GetOutputDerivatives(fmi3Instance c, const fmi3ValueReference valueReferences[],
                                     size_t nValueReferences, const fmi3Int32 orders[],
                                     fmi3Float64 values[], size_t nValues) {

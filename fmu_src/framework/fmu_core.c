@@ -65,7 +65,8 @@ Status core_reset(ModelInstance *inst) {
 static Status check_outputs_finite(ModelInstance *inst) {
     for (uint32_t vr = 0; vr < MODEL_NVARS; vr++) {
         const VarInfo *v = &MODEL_VARS[vr];
-        if (v->type != VT_REAL || v->causality != CAUS_OUTPUT) continue;
+        if (v->type != VT_REAL || (v->causality != CAUS_OUTPUT && v->causality != CAUS_LOCAL))
+            continue;
         double value = *(const double *)((const char *)&inst->data + v->offset);
         if (!isfinite(value)) {
             log_error(inst, "The output %s = %g is not finite at t = %.17g; the inputs or "
@@ -125,10 +126,16 @@ Status core_exit_initialization(ModelInstance *inst) {
         return s;
     }
     inst->mode = MODE_STEP;
+    inst->event_mode = inst->model_exchange; /* Model Exchange starts in Event Mode */
     return ST_OK;
 }
 
 Status core_do_step(ModelInstance *inst, double t, double h) {
+    if (inst->model_exchange) {
+        log_error(inst, "doStep: this instance was instantiated for Model Exchange, which has no "
+                  "doStep; the importer integrates its states.");
+        return ST_ERROR;
+    }
     if (!isfinite(t) || !isfinite(h) || h <= 0) {
         log_error(inst, "doStep needs a finite time and a positive finite step, got t = %g, h = %g.",
                   t, h);
@@ -196,7 +203,8 @@ static const unsigned GET_MODES = MODE_INITIALIZATION | MODE_STEP | MODE_TERMINA
 static Status prepare_get(ModelInstance *inst, const char *function, const VarInfo *v) {
     if (!core_allowed(inst, function, GET_MODES)) return ST_ERROR;
     /* In the Error state the last values are returned for diagnosis, without recomputing. */
-    if (v->causality == CAUS_OUTPUT && inst->mode != MODE_ERROR) return ensure_values(inst);
+    if ((v->causality == CAUS_OUTPUT || v->causality == CAUS_LOCAL) && inst->mode != MODE_ERROR)
+        return ensure_values(inst);
     return ST_OK;
 }
 
@@ -257,7 +265,9 @@ static Status settable(ModelInstance *inst, const char *function, const VarInfo 
         return ST_OK;
     default:
         log_error(inst, "%s: variable '%s' is an %s and cannot be set.", function, v->name,
-                  v->causality == CAUS_OUTPUT ? "output" : "independent variable");
+                  v->causality == CAUS_OUTPUT  ? "output"
+                  : v->causality == CAUS_LOCAL ? "calculated local variable"
+                                               : "independent variable");
         return ST_ERROR;
     }
 }

@@ -38,7 +38,9 @@ typedef enum {
 } Mode;
 
 typedef enum { VT_REAL, VT_INTEGER, VT_BOOLEAN, VT_STRING } VarType;
-typedef enum { CAUS_INDEPENDENT, CAUS_PARAMETER, CAUS_INPUT, CAUS_OUTPUT } Causality;
+/* CAUS_LOCAL: calculated like an output but not one (the state derivatives der(x) of Model
+ * Exchange); readable, never settable. */
+typedef enum { CAUS_INDEPENDENT, CAUS_PARAMETER, CAUS_INPUT, CAUS_OUTPUT, CAUS_LOCAL } Causality;
 
 #define STRING_CAPACITY 256
 
@@ -78,6 +80,10 @@ typedef struct ModelInstance {
     bool values_stale;    /* inputs changed since the last model_calculate_values */
     ModelData data;
     ModelState state;
+    /* Model Exchange (fmu_me.c): the instance was created for it, and, after initialization,
+     * whether it is in Event Mode (else Continuous-Time Mode). MODE_STEP stands for both. */
+    bool model_exchange;
+    bool event_mode;
 } ModelInstance;
 
 /* Lifecycle. */
@@ -128,6 +134,32 @@ void fmu_log(ModelInstance *inst, Status status, const char *category, const cha
 Status model_setup(ModelInstance *inst);
 Status model_calculate_values(ModelInstance *inst);
 Status model_do_step(ModelInstance *inst, double t, double h);
+
+#if MODEL_NX > 0
+/* ---- Model Exchange (fmu_me.c; models with continuous states, MODEL_NX > 0) --------------
+ * The states are output variables (MODEL_STATE_VRS), their derivatives local variables
+ * (MODEL_DERIVATIVE_VRS) that model_calculate_values computes at inst->time. The shims map
+ * fmi2/fmi3 Model Exchange calls onto these; each checks the mode and logs what it refuses. */
+Status core_me_set_time(ModelInstance *inst, const char *function, double time);
+Status core_me_set_states(ModelInstance *inst, const char *function, const double x[], size_t nx);
+Status core_me_get_states(ModelInstance *inst, const char *function, double x[], size_t nx);
+Status core_me_get_derivatives(ModelInstance *inst, const char *function, double dx[], size_t nx);
+Status core_me_get_nominals(ModelInstance *inst, const char *function, double nominals[], size_t nx);
+Status core_me_check_event_indicators(ModelInstance *inst, const char *function, size_t nz);
+Status core_me_enter_event_mode(ModelInstance *inst, const char *function);
+Status core_me_enter_continuous_time_mode(ModelInstance *inst, const char *function);
+/* The event update of Event Mode: applies the discrete changes at inst->time and tells the next
+ * time event (*next_defined false if there is none). */
+Status core_me_update_discrete_states(ModelInstance *inst, const char *function,
+                                      bool *next_defined, double *next_time);
+Status core_me_completed_integrator_step(ModelInstance *inst, const char *function);
+
+/* Model hooks for Model Exchange. model_event_update takes the discrete changes at inst->time
+ * (the instant of a time event, or the end of initialization); model_next_time_event gives the
+ * first time event after inst->time, INFINITY if there is none. */
+Status model_event_update(ModelInstance *inst);
+double model_next_time_event(ModelInstance *inst);
+#endif
 
 #if defined(__GNUC__)
 #pragma GCC visibility pop

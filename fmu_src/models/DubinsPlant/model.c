@@ -17,7 +17,17 @@ Status model_setup(ModelInstance *inst) {
     d->x = d->x0;
     d->y = d->y0;
     d->theta = d->theta0;
+    inst->state.latched = false;
     return ST_OK;
+}
+
+typedef struct {
+    double x, y, theta;
+} Pose;
+
+/* Eq. (1) with the applied (limited) inputs. */
+static Pose rhs(Pose p, double d1, double d2, double v, double omega) {
+    return (Pose){cos(p.theta) * (1.0 + d1) * v, sin(p.theta) * (1.0 + d1) * v, (1.0 + d2) * omega};
 }
 
 static void apply_limits(ModelData *d) {
@@ -26,18 +36,38 @@ static void apply_limits(ModelData *d) {
 
 Status model_calculate_values(ModelInstance *inst) {
     ModelData *d = &inst->data;
+    ModelState *st = &inst->state;
     apply_limits(d);
-    d->d1 = disturbance_value(&inst->state.d1, inst->time);
-    d->d2 = disturbance_value(&inst->state.d2, inst->time);
+    if (st->latched) {
+        d->d1 = st->d1_latched;
+        d->d2 = st->d2_latched;
+    } else {
+        d->d1 = disturbance_value(&st->d1, inst->time);
+        d->d2 = disturbance_value(&st->d2, inst->time);
+    }
+    /* The state derivatives (Model Exchange; in co-simulation, the derivative at the
+     * communication point). */
+    Pose dp = rhs((Pose){d->x, d->y, d->theta}, d->d1, d->d2, d->v_applied, d->omega_applied);
+    d->der_x = dp.x;
+    d->der_y = dp.y;
+    d->der_theta = dp.theta;
     return ST_OK;
 }
 
-typedef struct {
-    double x, y, theta;
-} Pose;
+Status model_event_update(ModelInstance *inst) {
+    ModelState *st = &inst->state;
+    st->latched = st->d1.kind == DIST_TELEGRAPH;
+    if (st->latched) {
+        st->d1_latched = disturbance_value(&st->d1, inst->time);
+        st->d2_latched = disturbance_value(&st->d2, inst->time);
+    }
+    return ST_OK;
+}
 
-static Pose rhs(Pose p, double d1, double d2, double v, double omega) {
-    return (Pose){cos(p.theta) * (1.0 + d1) * v, sin(p.theta) * (1.0 + d1) * v, (1.0 + d2) * omega};
+/* The telegraph switches (and window ends, where the sign may jump) are the time events. */
+double model_next_time_event(ModelInstance *inst) {
+    return fmin(disturbance_next_switch(&inst->state.d1, inst->time),
+                disturbance_next_switch(&inst->state.d2, inst->time));
 }
 
 static Pose axpy(Pose p, double a, Pose k) {

@@ -10,6 +10,12 @@
 
 typedef struct {
     DisturbanceChannel d1, d2;
+    /* Model Exchange: a piecewise-constant (telegraph) disturbance is a discrete state, taken
+     * at each event (model_event_update) and held in Continuous-Time Mode, so that an
+     * integrator evaluating at or beyond the next switch before its time event still sees
+     * the current piece. Co-simulation never latches. */
+    bool latched;
+    double d1_latched, d2_latched;
 } ModelState;
 
 #endif
