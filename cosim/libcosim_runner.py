@@ -1,4 +1,6 @@
-"""Run the FMI 2.0 closed loop in libcosim (OSP, through ``libcosimpy``) as a third-party check.
+"""Run the FMI 2.0 closed loop in libcosim (OSP, through ``libcosimpy``) as a third-party check:
+from the loose FMUs (:func:`run_libcosim`) or from an SSP archive alone (:func:`run_libcosim_ssp`,
+e.g. the ``ClosedLoop.ssp`` of ``ism-cosim export``).
 
 libcosim is an independent importer: its trajectory must match this project's master in the
 ordering libcosim uses. Its fixed-step algorithm steps every slave from the values exchanged at

@@ -89,6 +89,16 @@ def main(out: Path, fmu_dir: Path) -> None:
                                                     else f"controller.{n}"][:len(rows)])))
                     for n in names)
         print(f"{'fmpy simulate_fmu, ClosedLoop.fmu':<40} {'gauss-seidel':<13} {worst:.2e}")
+    plant_fmu = out / "DubinsPlant.fmu"
+    if plant_fmu.is_file():  # the plant alone: CVode on Model Exchange, held inputs, 10 s
+        start = {**{k: pparams[k] for k in ("x0", "y0", "theta0", "disturbance", "seed")},
+                 "omega": 0.7, "v": 0.9}
+        runs = [simulate_fmu(str(plant_fmu), fmi_type=kind, stop_time=10.0, output_interval=0.1,
+                             relative_tolerance=1e-12, record_events=False, step_size=1e-3,
+                             start_values=start, output=["x", "y", "theta"])
+                for kind in ("ModelExchange", "CoSimulation")]
+        worst = max(float(np.max(np.abs(runs[0][n] - runs[1][n]))) for n in ("x", "y", "theta"))
+        print(f"{'fmpy CVode, DubinsPlant.fmu (ME)':<40} {'vs its CS':<13} {worst:.2e}")
 
 
 if __name__ == "__main__":

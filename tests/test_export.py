@@ -14,7 +14,7 @@ from lxml import etree
 
 from conftest import fmu_path
 from cosim.cli import main
-from cosim.export import CONTAINER_FILE, SSP_FILE
+from cosim.export import CONTAINER_FILE, PLANT_FILE, SSP_FILE
 from cosim.export.container import container_interface
 from cosim.export.ssp import NS, SspValidationError, parameter_set_path, validate_ssp
 from cosim.export.system import CONTROLLER, PLANT, SHARED_PARAMETERS, closed_loop_system, load_table
@@ -96,6 +96,10 @@ def test_ssp_archive_is_valid_ssp_and_holds_the_loop(exported):
     read_ssd(str(ssp), validate=True)  # fmpy's reader validates too
     root, names = _ssd(ssp)
     assert {"resources/IsmController.fmu", "resources/DubinsPlant.fmu"} <= set(names)
+    from fmpy import read_model_description
+
+    plant = read_model_description(str(out / PLANT_FILE))  # the plant alone, both interfaces
+    assert plant.fmiVersion.startswith(str(version)) and plant.modelExchange and plant.coSimulation
     comps = {c.get("name"): c for c in root.findall("ssd:System/ssd:Elements/ssd:Component", NS)}
     assert set(comps) == {CONTROLLER, PLANT}
     for name, model in ((CONTROLLER, "IsmController"), (PLANT, "DubinsPlant")):

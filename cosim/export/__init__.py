@@ -4,24 +4,29 @@
   parameter sets, from the variable tables, the master's connections and the scenarios;
 - :mod:`cosim.export.ssp`: ``ClosedLoop.ssp`` (SSP 1.0), validated against the SSP schema;
 - :mod:`cosim.export.container`: ``ClosedLoop.fmu``, one co-simulation FMU built with
-  fmu-manipulation-toolbox (Gauss-Seidel).
+  fmu-manipulation-toolbox (Gauss-Seidel);
+- next to them, a copy of ``DubinsPlant.fmu``: the plant alone, for Model Exchange (an
+  importer's own solver) as well as co-simulation.
 """
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
-__all__ = ["export", "SSP_FILE", "CONTAINER_FILE"]
+__all__ = ["export", "SSP_FILE", "CONTAINER_FILE", "PLANT_FILE"]
 
 SSP_FILE = "ClosedLoop.ssp"
 CONTAINER_FILE = "ClosedLoop.fmu"
+PLANT_FILE = "DubinsPlant.fmu"
 
 
 def export(out_dir: str | Path, fmu_dir: str | Path = "build/fmu", fmi_version: int = 2, *,
            container: bool = True, **scenario) -> dict[str, Path]:
-    """Write ``out_dir/ClosedLoop.ssp`` and (if ``container``) ``out_dir/ClosedLoop.fmu`` from
-    the FMUs in ``fmu_dir``.  ``scenario`` takes the keyword arguments of
-    :func:`cosim.export.system.closed_loop_system` (h, y_tilde0, theta_tilde0, phi, disturbance,
-    seed, path_name, t_end).  Returns the written paths by kind ("ssp", "container")."""
+    """Write ``out_dir/ClosedLoop.ssp``, (if ``container``) ``out_dir/ClosedLoop.fmu`` and
+    ``out_dir/DubinsPlant.fmu`` from the FMUs in ``fmu_dir``.  ``scenario`` takes the keyword
+    arguments of :func:`cosim.export.system.closed_loop_system` (h, y_tilde0, theta_tilde0, phi,
+    disturbance, seed, path_name, t_end).  Returns the written paths by kind ("ssp",
+    "container", "plant")."""
     from .ssp import write_ssp
     from .system import closed_loop_system
 
@@ -41,4 +46,7 @@ def export(out_dir: str | Path, fmu_dir: str | Path = "build/fmu", fmi_version: 
         from .container import build_container
 
         written["container"] = build_container(system, out / CONTAINER_FILE)
+    plant = system.component("Plant").fmu
+    written["plant"] = out / PLANT_FILE
+    shutil.copyfile(plant, written["plant"])
     return written
