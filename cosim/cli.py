@@ -18,6 +18,8 @@ Subcommands::
         Co-simulation error against a monolithic continuous-time reference and its order in h.
     ism-cosim fmus --out DIR
         Copy the FMUs shipped in the package to DIR/fmi2/<Model>.fmu and DIR/fmi3/<Model>.fmu.
+    ism-cosim export [--out results/export --fmi-version 2 --h 1e-3 --disturbance random ...]
+        The closed loop for other tools: ClosedLoop.ssp (SSP 1.0) and ClosedLoop.fmu (container).
 
 The FMUs are those shipped in the package unless ``--fmu-dir DIR`` is given (cosim.locate).
 Exit status: 0 ok, 1 inadmissible design or an FMU error, 2 FMUs not found or bad usage.
@@ -93,7 +95,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Robust Dubins path tracking (iSM controller) as FMI co-simulation.",
     )
     sub = parser.add_subparsers(dest="command", required=True,
-                                metavar="{paper,design,run,compare,study,fmus}")
+                                metavar="{paper,design,run,compare,study,fmus,export}")
 
     p = sub.add_parser("paper", help="the paper's Sec. 4 runs and Fig. 1")
     _add_cosim_options(p, "results/paper")
@@ -134,6 +136,29 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("fmus", help="copy the FMUs shipped in the package to a folder, for other tools")
     p.add_argument("--out", required=True, help="writes OUT/fmi2/<Model>.fmu and OUT/fmi3/<Model>.fmu")
+    p = sub.add_parser("export", help="the closed loop as an SSP archive and a container FMU")
+    p.add_argument("--out", default="results/export",
+                   help="output directory for ClosedLoop.ssp and ClosedLoop.fmu (default: %(default)s)")
+    p.add_argument("--fmu-dir", default="build/fmu",
+                   help="root of the built FMUs, <dir>/fmi<version>/<Model>.fmu (default: %(default)s)")
+    p.add_argument("--fmi-version", type=int, choices=(2, 3), default=2,
+                   help="FMI version of the exported FMUs (default: %(default)s)")
+    p.add_argument("--h", type=_positive_float, default=1e-3,
+                   help="communication step = controller sampling period [s] (default: %(default)s)")
+    p.add_argument("--phi", type=float, default=0.0, help="boundary-layer width of eq. (15)-(16)")
+    p.add_argument("--disturbance", choices=_disturbance_kinds(), default="random",
+                   help="disturbance profile of the plant (default: %(default)s)")
+    p.add_argument("--seed", type=int, default=0, help="disturbance seed (default: %(default)s)")
+    p.add_argument("--y-tilde0", type=float, default=-0.5, help="initial lateral error [m]")
+    p.add_argument("--theta-tilde0-deg", type=float, default=30.0, help="initial heading error [deg]")
+    p.add_argument("--t-end", type=_positive_float, default=None,
+                   help="stop time of the default experiment [s] (default: 3x the path travel time)")
+    p.add_argument("--path", default="paper",
+                   help="reference path: a name (" + ", ".join(_path_names()) + ") or a JSON path "
+                        "document FILE.json, written into the controller's path parameter "
+                        "(default: %(default)s)")
+    p.add_argument("--no-container", action="store_true",
+                   help="write only ClosedLoop.ssp (no fmu-manipulation-toolbox needed)")
     return parser
 
 
@@ -265,8 +290,33 @@ def _cmd_fmus(args) -> int:
     return 0
 
 
+def _cmd_export(args) -> int:
+    from .export import export
+    from .export.container import ContainerBuildError
+
+    path = args.path
+    if path.endswith(".json"):  # the document itself goes into the String parameter
+        try:
+            path = Path(path).read_text()
+        except OSError as e:
+            print(f"ism-cosim: cannot read the path document {args.path}: {e}", file=sys.stderr)
+            return 2
+    try:
+        written = export(args.out, args.fmu_dir, args.fmi_version, container=not args.no_container,
+                         h=args.h, y_tilde0=args.y_tilde0,
+                         theta_tilde0=math.radians(args.theta_tilde0_deg), phi=args.phi,
+                         disturbance=args.disturbance, seed=args.seed, path_name=path,
+                         t_end=args.t_end)
+    except ContainerBuildError as e:
+        print(f"ism-cosim: {e}", file=sys.stderr)
+        return 2
+    for path in written.values():
+        print(f"wrote {path}")
+    return 0
+
+
 _COMMANDS = {"design": _cmd_design, "run": _cmd_run, "paper": _cmd_paper, "compare": _cmd_compare,
-             "study": _cmd_study, "fmus": _cmd_fmus}
+             "study": _cmd_study, "fmus": _cmd_fmus, "export": _cmd_export}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
