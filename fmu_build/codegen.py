@@ -24,7 +24,8 @@ def model_vars_h(model: Model) -> str:
     fields = []
     for v in model.variables:
         if v.type == "String":
-            fields.append(f"    char {v.name}[STRING_CAPACITY];")
+            # a literal start value or a heap copy owned by fmu_core.c (any length)
+            fields.append(f"    const char *{v.name};")
         else:
             fields.append(f"    {_C_TYPES[v.type]} {v.name};")
     refs = ["    VR_time = 0,"] + [f"    VR_{v.name} = {v.value_reference}," for v in model.variables]
@@ -68,7 +69,7 @@ def model_vars_c(model: Model) -> str:
             f"{_c_double(v.min if v.min is not None else 0.0)}, "
             f"{_c_double(v.max if v.max is not None else 0.0)}}},")
         if v.type == "String":
-            defaults.append(f"    snprintf(data->{v.name}, STRING_CAPACITY, \"%s\", {start_string});")
+            defaults.append(f"    data->{v.name} = MODEL_VARS[VR_{v.name}].start_string;")
         elif v.start is not None:
             value = {"Real": _c_double(v.start), "Integer": str(int(v.start)),
                      "Boolean": "true" if v.start else "false"}[v.type]

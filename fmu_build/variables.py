@@ -112,7 +112,7 @@ def load_model(directory: Path, extra_digest: bytes = b"") -> Model:
         if vtype == "Real" and start is not None:
             _check(isinstance(start, (int, float)) and math.isfinite(start), where, "bad start")
         if vtype == "String" and start is not None:
-            _check(isinstance(start, str) and len(start) < 256, where, "bad string start")
+            _check(isinstance(start, str) and "\0" not in start, where, "bad string start")
         lo, hi = entry.get("min"), entry.get("max")
         if start is not None and vtype in ("Real", "Integer"):
             _check(lo is None or start >= lo, where, "start below min")

@@ -48,9 +48,33 @@ ModelInstance *core_instantiate(const char *instance_name, bool logging_on, LogF
     return inst;
 }
 
-void core_free(ModelInstance *inst) { free(inst); }
+static void *field(ModelInstance *inst, const VarInfo *v);
+
+/* Frees the heap copies of string variables (a start value is a literal, not owned). */
+static void free_strings(ModelInstance *inst) {
+    for (uint32_t vr = 0; vr < MODEL_NVARS; vr++) {
+        const VarInfo *v = &MODEL_VARS[vr];
+        if (v->type != VT_STRING) continue;
+        const char **value = field(inst, v);
+        if (*value != v->start_string) free((char *)*value);
+        *value = v->start_string;
+    }
+}
+
+void core_free(ModelInstance *inst) {
+    if (!inst) return;
+#ifdef MODEL_HAS_RELEASE
+    model_release(inst);
+#endif
+    free_strings(inst);
+    free(inst);
+}
 
 Status core_reset(ModelInstance *inst) {
+#ifdef MODEL_HAS_RELEASE
+    model_release(inst);
+#endif
+    free_strings(inst);
     model_vars_set_defaults(&inst->data);
     memset(&inst->state, 0, sizeof inst->state);
     inst->mode = MODE_INSTANTIATED;
@@ -196,7 +220,7 @@ Status core_get_string(ModelInstance *inst, const char *function, uint32_t vr, c
     if (!v) return ST_ERROR;
     Status s = prepare_get(inst, function, v);
     if (s >= ST_ERROR) return s;
-    *value = (const char *)field(inst, v);
+    *value = *(const char **)field(inst, v);
     return ST_OK;
 }
 
@@ -274,12 +298,18 @@ Status core_set_string(ModelInstance *inst, const char *function, uint32_t vr, c
         log_error(inst, "%s: %s must not be NULL.", function, v->name);
         return ST_ERROR;
     }
-    if (strlen(value) >= STRING_CAPACITY) {
-        log_error(inst, "%s: %s is longer than %d characters; the value was rejected.", function,
-                  v->name, STRING_CAPACITY - 1);
+    if (prepare_set(inst, function, v) >= ST_ERROR) return ST_ERROR;
+    /* Any length: a path document of 1e5 segments is megabytes. */
+    size_t n = strlen(value) + 1;
+    char *copy = malloc(n);
+    if (!copy) {
+        log_error(inst, "%s: no memory for the %zu characters of %s; the value was rejected.",
+                  function, n - 1, v->name);
         return ST_ERROR;
     }
-    if (prepare_set(inst, function, v) >= ST_ERROR) return ST_ERROR;
-    snprintf((char *)field(inst, v), STRING_CAPACITY, "%s", value);
+    memcpy(copy, value, n);
+    const char **stored = field(inst, v);
+    if (*stored != v->start_string) free((char *)*stored);
+    *stored = copy;
     return ST_OK;
 }

@@ -26,7 +26,8 @@ typedef enum {
 typedef enum { VT_REAL, VT_INTEGER, VT_BOOLEAN, VT_STRING } VarType;
 typedef enum { CAUS_INDEPENDENT, CAUS_PARAMETER, CAUS_INPUT, CAUS_OUTPUT } Causality;
 
-#define STRING_CAPACITY 256
+/* String variables are held in ModelData as `const char *`: the start value (a literal of
+ * MODEL_VARS) until set, then a heap copy of any length that the core owns and frees. */
 
 typedef struct {
     const char *name;
@@ -97,5 +98,11 @@ void fmu_log(ModelInstance *inst, Status status, const char *category, const cha
 Status model_setup(ModelInstance *inst);
 Status model_calculate_values(ModelInstance *inst);
 Status model_do_step(ModelInstance *inst, double t, double h);
+
+#ifdef MODEL_HAS_RELEASE
+/* Optional hook (a model defines MODEL_HAS_RELEASE in model.h): frees what model_setup
+ * allocated in ModelState. Called by core_free and core_reset; must accept a zeroed state. */
+void model_release(ModelInstance *inst);
+#endif
 
 #endif

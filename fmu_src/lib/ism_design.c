@@ -15,7 +15,21 @@ double ism_p_min(double d1_bar, double d2_bar) { return 1.0 - (1.0 - d2_bar) / (
 double ism_q_max(double d1_bar, double d2_bar) { return (1.0 - d2_bar) / (1.0 + d1_bar); }
 double ism_R_low(double R, double p, double y_R_d) { return 2.0 * R / (1.0 - p) - y_R_d * R; }
 
-bool ism_check_design(const IsmDesign *d, double path_min_radius, char *message, size_t size) {
+bool ism_check_path_radius(double R_hat_min, int segment, double R, double p, double y_R_d,
+                           char *message, size_t size) {
+    double R_low = ism_R_low(R, p, y_R_d);
+    if (R_hat_min < R_low - SLACK) {
+        snprintf(message, size,
+                 "eq. (10) minimum path radius violated: segment %d has |R_hat| = %g m, below "
+                 "R_low = %g m (R = %g, p = %g, (y/R)_d = %g)",
+                 segment, R_hat_min, R_low, R, p, y_R_d);
+        return false;
+    }
+    return true;
+}
+
+bool ism_check_design(const IsmDesign *d, double R_hat_min, int segment, char *message,
+                      size_t size) {
     if (1.0 - d->d2_bar < 0.5 * (1.0 + d->d1_bar) - SLACK) {
         snprintf(message, size,
                  "eq. (19) admissible disturbances violated: need (1 - d2_bar) >= 0.5 (1 + d1_bar), "
@@ -35,15 +49,7 @@ bool ism_check_design(const IsmDesign *d, double path_min_radius, char *message,
                  d->q, p_min, q_max);
         return false;
     }
-    double R_low = ism_R_low(d->R, d->p, d->y_R_d);
-    if (path_min_radius < R_low - SLACK) {
-        snprintf(message, size,
-                 "eq. (10) minimum path radius violated: the path's smallest |Rhat| is %g, but "
-                 "R_low = 2R/(1-p) - (y/R)_d R = %.6g for R = %g, p = %g, (y/R)_d = %g.",
-                 path_min_radius, R_low, d->R, d->p, d->y_R_d);
-        return false;
-    }
-    return true;
+    return ism_check_path_radius(R_hat_min, segment, d->R, d->p, d->y_R_d, message, size);
 }
 
 bool ism_in_S(const IsmDesign *d, double y_tilde, double theta_tilde) {

@@ -18,9 +18,18 @@ double ism_q_max(double d1_bar, double d2_bar);
 /* R_low = 2R/(1-p) - (y/R)_d R (eq. 10). */
 double ism_R_low(double R, double p, double y_R_d);
 
-/* Checks eq. (19), (13), (18), (10) in that order. Returns true if all hold; otherwise writes
- * the first violated condition, with the admissible range, into `message`. */
-bool ism_check_design(const IsmDesign *d, double path_min_radius, char *message, size_t size);
+/* Eq. (10) on the path: R_hat_min >= R_low(R, p, y_R_d), with slack 1e-12 in the user's favour.
+ * Otherwise writes which segment (index `segment`) has |R_hat| = R_hat_min, and R_low
+ * (docs/design.md, Paths: eq. (10) on the user's path). BalluchiController calls it with p = 0,
+ * (y/R)_d = 1, where R_low = R. */
+bool ism_check_path_radius(double R_hat_min, int segment, double R, double p, double y_R_d,
+                           char *message, size_t size);
+
+/* Checks eq. (19), (13), (18) and, on the path, (10) in that order. Returns true if all hold;
+ * otherwise writes the first violated condition, with the admissible range, into `message`.
+ * R_hat_min = INFINITY checks the design alone. */
+bool ism_check_design(const IsmDesign *d, double R_hat_min, int segment, char *message,
+                      size_t size);
 
 /* S as the appendix's proof uses it (eq. 11-12): |y_tilde| <= (y/R)_d R, |theta_tilde| <= pi/2,
  * Gamma1 >= 0 where theta_tilde >= 0 and Gamma2 >= 0 where theta_tilde <= 0. */

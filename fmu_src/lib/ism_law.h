@@ -8,12 +8,11 @@
 #include "path.h"
 
 typedef struct {
-    Projection pr; /* nearest path point and the Frenet errors y_tilde, theta_tilde (eq. 4) */
     double sigma;  /* eq. (9) */
     double omega;  /* eq. (8) for phi == 0, eq. (15-16) for phi > 0 */
 } IsmLaw;
 
-void ism_law(const Path *path, double x, double y, double theta, double R, double v, double q,
-             double phi, IsmLaw *out);
+/* The law at the nearest path point `pr` (its Frenet errors y_tilde, theta_tilde, eq. 4). */
+void ism_law(const Projection *pr, double R, double v, double q, double phi, IsmLaw *out);
 
 #endif

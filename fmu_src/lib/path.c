@@ -3,12 +3,73 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 double wrap_angle(double a) { return a - 2.0 * M_PI * floor((a + M_PI) / (2.0 * M_PI)); }
 
-static void append(Path *path, double x0, double y0, double theta0, double kappa, double length) {
+void path_init(Path *path, double x, double y, double theta) {
+    memset(path, 0, sizeof *path);
+    path->start_x = x;
+    path->start_y = y;
+    path->start_theta = theta;
+    path->R_hat_min = INFINITY;
+    path->min_radius_segment = -1;
+}
+
+void path_free(Path *path) {
+    free(path->segments);
+    path_init(path, 0.0, 0.0, 0.0);
+}
+
+static void point_at(const PathSegment *seg, double u, double *x, double *y, double *theta) {
+    if (seg->kappa == 0.0) {
+        *x = seg->x0 + u * seg->cos_theta0;
+        *y = seg->y0 + u * seg->sin_theta0;
+    } else {
+        double phi = seg->phi0 + seg->kappa * u;
+        *x = seg->cx + seg->radius * cos(phi);
+        *y = seg->cy + seg->radius * sin(phi);
+    }
+    *theta = seg->theta0 + seg->kappa * u;
+}
+
+void path_end_pose(const Path *path, double *x, double *y, double *theta) {
+    if (path->n_segments == 0) {
+        *x = path->start_x;
+        *y = path->start_y;
+        *theta = path->start_theta;
+        return;
+    }
+    const PathSegment *last = &path->segments[path->n_segments - 1];
+    point_at(last, last->length, x, y, theta);
+}
+
+bool path_append(Path *path, double kappa, double length, char *message, size_t size) {
+    if (path->n_segments >= PATH_SEGMENTS_LIMIT) {
+        snprintf(message, size, "path: more than %d segments", PATH_SEGMENTS_LIMIT);
+        return false;
+    }
+    if (path->length + length > PATH_LENGTH_LIMIT) {
+        snprintf(message, size, "path: total length above %g m", PATH_LENGTH_LIMIT);
+        return false;
+    }
+    if (path->n_segments == path->capacity) {
+        /* Geometric growth: documents of 1e5 segments are built in linear time. */
+        int capacity = path->capacity ? 2 * path->capacity : 16;
+        if (capacity > PATH_SEGMENTS_LIMIT) capacity = PATH_SEGMENTS_LIMIT;
+        PathSegment *grown = realloc(path->segments, (size_t)capacity * sizeof *grown);
+        if (!grown) {
+            snprintf(message, size, "path: out of memory for %d segments", capacity);
+            return false;
+        }
+        path->segments = grown;
+        path->capacity = capacity;
+    }
+    double x0, y0, theta0;
+    path_end_pose(path, &x0, &y0, &theta0);
     PathSegment *seg = &path->segments[path->n_segments++];
+    memset(seg, 0, sizeof *seg);
     seg->x0 = x0;
     seg->y0 = y0;
     seg->theta0 = theta0;
@@ -24,56 +85,22 @@ static void append(Path *path, double x0, double y0, double theta0, double kappa
         seg->radius = 1.0 / fabs(kappa);
         seg->phi0 = atan2(y0 - seg->cy, x0 - seg->cx);
     }
+    return true;
 }
 
-/* The paper's path (Sec. 4): left half circle of radius 2 from (0,4) to (0,0), a line to
- * (4,0), a right half circle of radius 2 to (4,-4). */
-static void paper_path(Path *path) {
-    path->n_segments = 0;
-    path->length = 0.0;
-    append(path, 0.0, 4.0, M_PI, 0.5, 2.0 * M_PI);
-    append(path, 0.0, 0.0, 0.0, 0.0, 4.0);
-    append(path, 4.0, 0.0, 0.0, -0.5, 2.0 * M_PI);
-}
-
-/* Test paths: a 20 m straight line, and a full left circle of radius 2 through the origin. */
-static void straight_path(Path *path) {
-    path->n_segments = 0;
-    path->length = 0.0;
-    append(path, 0.0, 0.0, 0.0, 0.0, 20.0);
-}
-
-static void circle_path(Path *path) {
-    path->n_segments = 0;
-    path->length = 0.0;
-    append(path, 0.0, 0.0, 0.0, 0.5, 4.0 * M_PI);
-}
-
-static const struct {
-    const char *name;
-    void (*build)(Path *);
-} BUILTIN[] = {{"paper", paper_path}, {"straight", straight_path}, {"circle", circle_path}};
-
-bool path_from_name(const char *name, Path *path, char *message, size_t size) {
-    size_t n = sizeof BUILTIN / sizeof BUILTIN[0];
-    for (size_t i = 0; i < n; i++)
-        if (strcmp(name, BUILTIN[i].name) == 0) {
-            BUILTIN[i].build(path);
-            return true;
+void path_finish(Path *path) {
+    path->R_hat_min = INFINITY;
+    path->min_radius_segment = -1;
+    for (int i = 0; i < path->n_segments; i++) {
+        const PathSegment *seg = &path->segments[i];
+        if (seg->kappa != 0.0 && seg->radius < path->R_hat_min) {
+            path->R_hat_min = seg->radius;
+            path->min_radius_segment = i;
         }
-    int used = snprintf(message, size, "Unknown path '%s'; known paths:", name);
-    for (size_t i = 0; i < n && used >= 0 && (size_t)used < size; i++)
-        used += snprintf(message + used, size - (size_t)used, "%s %s", i ? "," : "", BUILTIN[i].name);
-    return false;
+    }
+    path->Lambda = path->min_radius_segment < 0 ? path->length
+                                                : fmin(M_PI * path->R_hat_min, path->length);
 }
-
-double path_min_radius(const Path *path) {
-    double r = INFINITY;
-    for (int i = 0; i < path->n_segments; i++)
-        if (path->segments[i].kappa != 0.0) r = fmin(r, 1.0 / fabs(path->segments[i].kappa));
-    return r;
-}
-
 
 /* Local arc length of the point of `seg` nearest to (x, y). */
 static double nearest_u(const PathSegment *seg, double x, double y) {
@@ -87,45 +114,132 @@ static double nearest_u(const PathSegment *seg, double x, double y) {
     return clamp(wrap_angle(beta - phi_mid) / seg->kappa + seg->length / 2.0, 0.0, seg->length);
 }
 
-static void point_at(const PathSegment *seg, double u, double *x, double *y, double *theta) {
-    if (seg->kappa == 0.0) {
-        *x = seg->x0 + u * seg->cos_theta0;
-        *y = seg->y0 + u * seg->sin_theta0;
-    } else {
-        double phi = seg->phi0 + seg->kappa * u;
-        *x = seg->cx + seg->radius * cos(phi);
-        *y = seg->cy + seg->radius * sin(phi);
-    }
-    *theta = seg->theta0 + seg->kappa * u;
+typedef struct {
+    int segment;
+    double u, x, y, theta, d2;
+} Candidate;
+
+static void candidate(const Path *path, int j, double x, double y, Candidate *c) {
+    const PathSegment *seg = &path->segments[j];
+    c->segment = j;
+    c->u = nearest_u(seg, x, y);
+    point_at(seg, c->u, &c->x, &c->y, &c->theta);
+    c->d2 = (x - c->x) * (x - c->x) + (y - c->y) * (y - c->y);
 }
 
-void path_project(const Path *path, double x, double y, double theta, Projection *out) {
-    double best_d2 = INFINITY;
-    for (int i = 0; i < path->n_segments; i++) {
-        const PathSegment *seg = &path->segments[i];
-        double u = nearest_u(seg, x, y), px, py, pth;
-        point_at(seg, u, &px, &py, &pth);
-        double d2 = (x - px) * (x - px) + (y - py) * (y - py);
-        if (d2 < best_d2) { /* strict: on a tie the earlier segment wins */
-            best_d2 = d2;
-            out->s = seg->s0 + u;
-            out->x_hat = px;
-            out->y_hat = py;
-            out->theta_hat = pth;
-            out->kappa = seg->kappa;
-        }
+/* Candidates come in path order: the first is taken as is, so the result is defined even where
+ * every d2 overflows to infinity; a later one wins only if strictly nearer (ties: earlier). */
+static void consider(const Candidate *c, Candidate *best) {
+    if (c->d2 < best->d2) *best = *c;
+}
+
+static void search_global(const Path *path, double x, double y, Candidate *best) {
+    candidate(path, 0, x, y, best);
+    for (int j = 1; j < path->n_segments; j++) {
+        Candidate c;
+        candidate(path, j, x, y, &c);
+        consider(&c, best);
     }
+}
+
+/* The window of docs/design.md, Paths: projection: segment k and its neighbours whose arc
+ * length distance from s_k is <= W = 2 d_k + Lambda, never a segment twice. */
+static void search_local(const Path *path, const PathHint *hint, double x, double y,
+                         Candidate *best) {
+    const int n = path->n_segments, k = hint->segment;
+    const double L = path->length, s_k = hint->s;
+    Candidate own;
+    candidate(path, k, x, y, &own);
+    const double W = 2.0 * sqrt(own.d2) + path->Lambda;
+    int forward = 0, backward = 0;
+    while (1 + forward < n) {
+        int m = k + forward + 1;
+        if (m >= n && !path->closed) break;
+        int j = m % n;
+        double dist = m >= n ? path->segments[j].s0 + L - s_k : path->segments[j].s0 - s_k;
+        if (!(dist <= W)) break;
+        forward++;
+    }
+    while (1 + forward + backward < n) {
+        int m = k - backward - 1;
+        if (m < 0 && !path->closed) break;
+        int j = m < 0 ? m + n : m;
+        const PathSegment *seg = &path->segments[j];
+        double end = seg->s0 + seg->length;
+        double dist = m < 0 ? s_k + L - end : s_k - end;
+        if (!(dist <= W)) break;
+        backward++;
+    }
+    for (int m = -backward; m <= forward; m++) {
+        Candidate c;
+        if (m == 0)
+            c = own;
+        else
+            candidate(path, ((k + m) % n + n) % n, x, y, &c);
+        if (m == -backward)
+            *best = c;
+        else
+            consider(&c, best);
+    }
+}
+
+void path_project(const Path *path, const PathHint *hint, double x, double y, double theta,
+                  Projection *out) {
+    memset(out, 0, sizeof *out);
+    out->sgn = 1.0;
+    if (path->n_segments == 0) return; /* never reached: set-up refuses an empty path */
+    Candidate best;
+    if (hint && hint->valid && hint->segment >= 0 && hint->segment < path->n_segments)
+        search_local(path, hint, x, y, &best);
+    else
+        search_global(path, x, y, &best);
+    const PathSegment *seg = &path->segments[best.segment];
+    out->segment = best.segment;
+    out->u = best.u;
+    out->s = seg->s0 + best.u;
+    if (path->closed && out->s >= path->length) out->s -= path->length;
+    out->x_hat = best.x;
+    out->y_hat = best.y;
+    out->theta_hat = best.theta;
+    out->kappa = seg->kappa;
     out->sgn = out->kappa < 0.0 ? -1.0 : 1.0;
     out->y_tilde =
         out->sgn * ((y - out->y_hat) * cos(out->theta_hat) - (x - out->x_hat) * sin(out->theta_hat));
     out->theta_tilde = out->sgn * wrap_angle(theta - out->theta_hat);
 }
 
+int path_laps(const Path *path, const PathHint *hint, const Projection *pr) {
+    if (!path->closed || !hint || !hint->valid) return 0;
+    double ds = pr->s - path_wrap_s(path, hint->s);
+    if (ds < -path->length / 2.0) return hint->laps + 1;
+    if (ds > path->length / 2.0) return hint->laps - 1;
+    return hint->laps;
+}
+
+double path_wrap_s(const Path *path, double s) {
+    return path->closed ? s - path->length * floor(s / path->length) : s;
+}
+
 void path_point(const Path *path, double s, double *x, double *y, double *theta, double *kappa) {
-    s = clamp(s, 0.0, path->length);
-    int i = path->n_segments - 1;
-    while (i > 0 && s < path->segments[i].s0) i--;
-    const PathSegment *seg = &path->segments[i];
+    if (path->n_segments == 0) {
+        *x = path->start_x;
+        *y = path->start_y;
+        *theta = path->start_theta;
+        *kappa = 0.0;
+        return;
+    }
+    s = path->closed ? path_wrap_s(path, s) : clamp(s, 0.0, path->length);
+    /* Binary search for the last segment with s0 <= s: the reference point of the tracking
+     * baselines moves every step, and a linear scan would grow with the segment count. */
+    int lo = 0, hi = path->n_segments - 1;
+    while (lo < hi) {
+        int mid = lo + (hi - lo + 1) / 2;
+        if (path->segments[mid].s0 <= s)
+            lo = mid;
+        else
+            hi = mid - 1;
+    }
+    const PathSegment *seg = &path->segments[lo];
     point_at(seg, clamp(s - seg->s0, 0.0, seg->length), x, y, theta);
     *kappa = seg->kappa;
 }

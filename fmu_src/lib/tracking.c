@@ -3,7 +3,8 @@
 #include <math.h>
 
 void tracking_reference(const Path *path, double s_ref, double vd, TrackingReference *ref) {
-    if (s_ref <= path->length) {
+    if (path->closed || s_ref <= path->length) {
+        /* path_point wraps s_ref - L floor(s_ref / L) on a closed path */
         path_point(path, s_ref, &ref->x, &ref->y, &ref->theta, &ref->kappa);
     } else {
         double xe, ye, the, ke;

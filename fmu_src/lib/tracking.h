@@ -18,9 +18,10 @@ typedef struct {
     double s1, s2;     /* sliding variables */
 } TrackingErrors;
 
-/* The reference point at arc length s_ref >= 0 moving at speed vd. Beyond the path end it
- * runs on along the end tangent (kappa = 0), so that a vehicle lagging behind it still reaches
- * the path end, where the run stops (path_done). */
+/* The reference point at arc length s_ref >= 0 moving at speed vd. On a closed path s_ref
+ * wraps modulo the length (docs/design.md, Paths: closed paths). Beyond the end of an open path
+ * it runs on along the end tangent (kappa = 0), so that a vehicle lagging behind it still
+ * reaches the path end, where the run stops (path_done). */
 void tracking_reference(const Path *path, double s_ref, double vd, TrackingReference *ref);
 
 /* f(e2) = -min(delta1/|e2|, delta2) e2, written as the equal -clamp(delta2 e2, -delta1, delta1)

@@ -6,19 +6,15 @@
 
 Status model_setup(ModelInstance *inst) {
     ModelData *d = &inst->data;
-    ModelState *st = &inst->state;
-    char message[256];
-    if (!path_from_name(d->path, &st->path, message, sizeof message)) {
-        log_error(inst, "%s.", message);
+    PathFollower *f = &inst->state.follower;
+    char message[PATH_MESSAGE_SIZE + 64];
+    if (!path_follower_setup(f, d->path, d->R, message, sizeof message)) {
+        log_error(inst, "%s", message);
         return ST_ERROR;
     }
-    double R_low = ism_R_low(d->R, 0.0, 1.0);
-    double radius = path_min_radius(&st->path);
-    if (radius < R_low - 1e-12) {
-        log_error(inst,
-                  "Balluchi (1996) needs a path with |Rhat| >= R (eq. 10 with p = 0): the path's "
-                  "smallest |Rhat| is %g, R = %g.",
-                  radius, d->R);
+    if (!ism_check_path_radius(f->path.R_hat_min, f->path.min_radius_segment, d->R, 0.0, 1.0,
+                               message, sizeof message)) {
+        log_error(inst, "Balluchi (1996) needs a path with |Rhat| >= R: %s", message);
         return ST_ERROR;
     }
     return ST_OK;
@@ -26,22 +22,22 @@ Status model_setup(ModelInstance *inst) {
 
 Status model_calculate_values(ModelInstance *inst) {
     ModelData *d = &inst->data;
+    PathFollower *f = &inst->state.follower;
     IsmLaw law;
-    ism_law(&inst->state.path, d->x, d->y, d->theta, d->R, d->v, 0.0, d->phi, &law);
-    d->y_tilde = law.pr.y_tilde;
-    d->theta_tilde = law.pr.theta_tilde;
-    d->s = law.pr.s;
+    ism_law(path_follower_project(f, d->x, d->y, d->theta), d->R, d->v, 0.0, d->phi, &law);
+    PATH_FOLLOWER_OUTPUTS(f, d);
     d->sigma = law.sigma;
     d->omega = law.omega;
     d->v_cmd = d->v;
-    d->path_done = law.pr.s >= inst->state.path.length;
     return ST_OK;
 }
 
 Status model_do_step(ModelInstance *inst, double t, double h) {
-    /* Memoryless: the outputs follow the inputs, which the importer holds over the step. */
-    (void)inst;
+    /* The law is memoryless; the nearest point is committed as the next step's search hint. */
     (void)t;
     (void)h;
+    path_follower_commit(&inst->state.follower);
     return ST_OK;
 }
+
+void model_release(ModelInstance *inst) { path_follower_release(&inst->state.follower); }

@@ -3,11 +3,14 @@
 
 #include "ism_design.h"
 #include "ism_law.h"
-#include "path.h"
+#include "path_follower.h"
 
-/* The path, built from the `path` parameter at set-up; the controller itself is memoryless. */
+/* The path, built from the `path` parameter at set-up, and the committed nearest point the
+ * projection searches around; the control law itself is memoryless. */
 typedef struct {
-    Path path;
+    PathFollower follower;
 } ModelState;
+
+#define MODEL_HAS_RELEASE
 
 #endif

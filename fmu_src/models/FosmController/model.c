@@ -8,9 +8,10 @@
 
 Status model_setup(ModelInstance *inst) {
     ModelData *d = &inst->data;
-    char message[256];
-    if (!path_from_name(d->path, &inst->state.path, message, sizeof message)) {
-        log_error(inst, "%s.", message);
+    char message[PATH_MESSAGE_SIZE + 64];
+    /* "radius": "R_low" is the vehicle's minimum turning radius R. */
+    if (!path_follower_setup(&inst->state.follower, d->path, d->R, message, sizeof message)) {
+        log_error(inst, "%s", message);
         return ST_ERROR;
     }
     return ST_OK;
@@ -19,8 +20,8 @@ Status model_setup(ModelInstance *inst) {
 
 Status model_calculate_values(ModelInstance *inst) {
     ModelData *d = &inst->data;
-    const Path *path = &inst->state.path;
-    d->s_ref = d->vd * (inst->time - inst->start_time);
+    const Path *path = &inst->state.follower.path;
+    d->s_ref = path_wrap_s(path, d->vd * (inst->time - inst->start_time));
     TrackingReference ref;
     TrackingErrors e;
     tracking_reference(path, d->s_ref, d->vd, &ref);
@@ -35,19 +36,18 @@ Status model_calculate_values(ModelInstance *inst) {
     /* The vehicle's limits (eq. 2), exactly as DubinsPlant applies them, so that the command
      * reported here is the one the vehicle executes. */
     actuator_limits(d->v_law, d->omega_law, d->R, d->v_max, &d->v_cmd, &d->omega);
-    Projection pr;
-    path_project(path, d->x, d->y, d->theta, &pr);
-    d->y_tilde = pr.y_tilde;
-    d->theta_tilde = pr.theta_tilde;
-    d->s = pr.s;
-    d->path_done = pr.s >= path->length;
+    path_follower_project(&inst->state.follower, d->x, d->y, d->theta);
+    PATH_FOLLOWER_OUTPUTS(&inst->state.follower, d);
     return ST_OK;
 }
 
 Status model_do_step(ModelInstance *inst, double t, double h) {
-    /* No state: the reference point follows the FMU time, which the core advances. */
-    (void)inst;
+    /* The reference point follows the FMU time, which the core advances; the nearest point is
+     * committed as the next step's search hint. */
     (void)t;
     (void)h;
+    path_follower_commit(&inst->state.follower);
     return ST_OK;
 }
+
+void model_release(ModelInstance *inst) { path_follower_release(&inst->state.follower); }

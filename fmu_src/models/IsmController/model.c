@@ -1,19 +1,29 @@
 /* iSM path-tracking control law: sigma of eq. (9), omega of eq. (8) or, with a boundary
  * layer phi > 0, eq. (15-16); the law itself is lib/ism_law.c, shared with
  * BalluchiController. This model adds the design checks of Theorems 1-2 and in_S. */
+#include <math.h>
+
 #include "fmu_core.h"
 
 Status model_setup(ModelInstance *inst) {
     ModelData *d = &inst->data;
     ModelState *st = &inst->state;
-    char message[512];
-    if (!path_from_name(d->path, &st->path, message, sizeof message)) {
-        log_error(inst, "%s.", message);
-        return ST_ERROR;
-    }
+    char message[PATH_MESSAGE_SIZE + 64];
     st->design = (IsmDesign){.R = d->R, .p = d->p, .q = d->q, .d1_bar = d->d1_bar,
                              .d2_bar = d->d2_bar, .y_R_d = d->y_R_d, .phi = d->phi};
-    if (!ism_check_design(&st->design, path_min_radius(&st->path), message, sizeof message)) {
+    /* The design first (eq. 19, 13, 18): "radius": "R_low" needs a valid R_low. */
+    if (!ism_check_design(&st->design, INFINITY, -1, message, sizeof message)) {
+        log_error(inst, "Inadmissible parameters (Theorems 1-2): %s", message);
+        return ST_ERROR;
+    }
+    double R_low = ism_R_low(d->R, d->p, d->y_R_d);
+    if (!path_follower_setup(&st->follower, d->path, R_low, message, sizeof message)) {
+        log_error(inst, "%s", message);
+        return ST_ERROR;
+    }
+    const Path *path = &st->follower.path;
+    if (!ism_check_design(&st->design, path->R_hat_min, path->min_radius_segment, message,
+                          sizeof message)) {
         log_error(inst, "Inadmissible parameters (Theorems 1-2): %s", message);
         return ST_ERROR;
     }
@@ -23,23 +33,23 @@ Status model_setup(ModelInstance *inst) {
 Status model_calculate_values(ModelInstance *inst) {
     ModelData *d = &inst->data;
     ModelState *st = &inst->state;
+    const Projection *pr = path_follower_project(&st->follower, d->x, d->y, d->theta);
     IsmLaw law;
-    ism_law(&st->path, d->x, d->y, d->theta, d->R, d->v, d->q, d->phi, &law);
-    d->y_tilde = law.pr.y_tilde;
-    d->theta_tilde = law.pr.theta_tilde;
-    d->s = law.pr.s;
+    ism_law(pr, d->R, d->v, d->q, d->phi, &law);
+    PATH_FOLLOWER_OUTPUTS(&st->follower, d);
     d->sigma = law.sigma;
     d->omega = law.omega;
     d->v_cmd = d->v;
-    d->in_S = ism_in_S(&st->design, law.pr.y_tilde, law.pr.theta_tilde);
-    d->path_done = law.pr.s >= st->path.length;
+    d->in_S = ism_in_S(&st->design, pr->y_tilde, pr->theta_tilde);
     return ST_OK;
 }
 
 Status model_do_step(ModelInstance *inst, double t, double h) {
-    /* Memoryless: the outputs follow the inputs, which the importer holds over the step. */
-    (void)inst;
+    /* The law is memoryless; the nearest point is committed as the next step's search hint. */
     (void)t;
     (void)h;
+    path_follower_commit(&inst->state.follower);
     return ST_OK;
 }
+
+void model_release(ModelInstance *inst) { path_follower_release(&inst->state.follower); }

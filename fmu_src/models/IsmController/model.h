@@ -3,12 +3,15 @@
 
 #include "ism_design.h"
 #include "ism_law.h"
-#include "path.h"
+#include "path_follower.h"
 
-/* State derived from the parameters at set-up; the controller itself is memoryless. */
+/* State derived from the parameters at set-up, and the committed nearest point the projection
+ * searches around; the control law itself is memoryless. */
 typedef struct {
-    Path path;
+    PathFollower follower;
     IsmDesign design;
 } ModelState;
+
+#define MODEL_HAS_RELEASE
 
 #endif

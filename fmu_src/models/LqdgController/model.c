@@ -8,9 +8,10 @@
 
 Status model_setup(ModelInstance *inst) {
     ModelData *d = &inst->data;
-    char message[256];
-    if (!path_from_name(d->path, &inst->state.path, message, sizeof message)) {
-        log_error(inst, "%s.", message);
+    char message[PATH_MESSAGE_SIZE + 64];
+    /* "radius": "R_low" is the vehicle's minimum turning radius R. */
+    if (!path_follower_setup(&inst->state.follower, d->path, d->R, message, sizeof message)) {
+        log_error(inst, "%s", message);
         return ST_ERROR;
     }
     return ST_OK;
@@ -18,26 +19,24 @@ Status model_setup(ModelInstance *inst) {
 
 Status model_calculate_values(ModelInstance *inst) {
     ModelData *d = &inst->data;
-    const Path *path = &inst->state.path;
-    Projection pr;
-    path_project(path, d->x, d->y, d->theta, &pr);
-    d->y_tilde = pr.y_tilde;
-    d->theta_tilde = pr.theta_tilde;
-    d->s = pr.s;
+    PathFollower *f = &inst->state.follower;
+    const Projection pr = *path_follower_project(f, d->x, d->y, d->theta);
+    PATH_FOLLOWER_OUTPUTS(f, d);
     /* The game lives in unsigned errors (e_y left-positive); eq. (4) signs them with sgn. */
     double e_y = pr.sgn * pr.y_tilde, e_psi = pr.sgn * pr.theta_tilde;
     d->u = -(d->k_y * e_y + d->k_psi * e_psi);
     d->omega_ff = d->v * pr.kappa;
     /* The curvature limit (eq. 2), exactly as DubinsPlant applies it; v itself is not limited. */
     actuator_limits(d->v, d->omega_ff + d->u, d->R, d->v, &d->v_cmd, &d->omega);
-    d->path_done = pr.s >= path->length;
     return ST_OK;
 }
 
 Status model_do_step(ModelInstance *inst, double t, double h) {
-    /* Memoryless: the outputs follow the inputs, which the importer holds over the step. */
-    (void)inst;
+    /* The law is memoryless; the nearest point is committed as the next step's search hint. */
     (void)t;
     (void)h;
+    path_follower_commit(&inst->state.follower);
     return ST_OK;
 }
+
+void model_release(ModelInstance *inst) { path_follower_release(&inst->state.follower); }

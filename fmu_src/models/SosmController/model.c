@@ -9,9 +9,10 @@
 
 Status model_setup(ModelInstance *inst) {
     ModelData *d = &inst->data;
-    char message[256];
-    if (!path_from_name(d->path, &inst->state.path, message, sizeof message)) {
-        log_error(inst, "%s.", message);
+    char message[PATH_MESSAGE_SIZE + 64];
+    /* "radius": "R_low" is the vehicle's minimum turning radius R. */
+    if (!path_follower_setup(&inst->state.follower, d->path, d->R, message, sizeof message)) {
+        log_error(inst, "%s", message);
         return ST_ERROR;
     }
     d->z_v = 0.0;
@@ -22,8 +23,8 @@ Status model_setup(ModelInstance *inst) {
 
 Status model_calculate_values(ModelInstance *inst) {
     ModelData *d = &inst->data;
-    const Path *path = &inst->state.path;
-    d->s_ref = d->vd * (inst->time - inst->start_time);
+    const Path *path = &inst->state.follower.path;
+    d->s_ref = path_wrap_s(path, d->vd * (inst->time - inst->start_time));
     TrackingReference ref;
     TrackingErrors e;
     tracking_reference(path, d->s_ref, d->vd, &ref);
@@ -37,12 +38,8 @@ Status model_calculate_values(ModelInstance *inst) {
     d->omega_law = ref.omega + d->lambda_w * sqrt(fabs(e.s2)) * sign(e.s2) + d->z_w;
     /* The vehicle's limits (eq. 2), exactly as DubinsPlant applies them. */
     actuator_limits(d->v_law, d->omega_law, d->R, d->v_max, &d->v_cmd, &d->omega);
-    Projection pr;
-    path_project(path, d->x, d->y, d->theta, &pr);
-    d->y_tilde = pr.y_tilde;
-    d->theta_tilde = pr.theta_tilde;
-    d->s = pr.s;
-    d->path_done = pr.s >= path->length;
+    path_follower_project(&inst->state.follower, d->x, d->y, d->theta);
+    PATH_FOLLOWER_OUTPUTS(&inst->state.follower, d);
     return ST_OK;
 }
 
@@ -54,6 +51,7 @@ Status model_do_step(ModelInstance *inst, double t, double h) {
      * the bounds |z_v| <= v_max, |z_w| <= v_max/R keep it within the actuator range. */
     ModelData *d = &inst->data;
     (void)t;
+    path_follower_commit(&inst->state.follower); /* the next step's search hint */
     double sv = sign(d->s1), sw = sign(d->s2);
     if (!((d->v_law > d->v_cmd && sv > 0.0) || (d->v_law < d->v_cmd && sv < 0.0)))
         d->z_v = clamp(d->z_v + h * d->alpha_v * sv, -d->v_max, d->v_max);
@@ -62,3 +60,5 @@ Status model_do_step(ModelInstance *inst, double t, double h) {
         d->z_w = clamp(d->z_w + h * d->alpha_w * sw, -z_w_max, z_w_max);
     return ST_OK;
 }
+
+void model_release(ModelInstance *inst) { path_follower_release(&inst->state.follower); }
