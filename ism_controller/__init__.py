@@ -19,12 +19,14 @@ from .design import (
     q_range,
 )
 from .invariant_set import L1, L2, boundary, gamma1, gamma2, in_S, sliding_manifold
-from .paths import PATHS, Path, Projection, Segment, named_path, paper_path, wrap_angle
+from .paths import (PATHS, Path, PathError, PathTracker, Projection, Segment, named_path,
+                    paper_path, parse_path, plan_dubins, wrap_angle)
 
 __all__ = [
     "DesignParameters", "DesignReport", "Violation", "R_low", "check_design",
     "disturbances_admissible", "format_design", "largest_invariant_set", "p_min", "q_range",
     "L1", "L2", "boundary", "gamma1", "gamma2", "in_S", "sliding_manifold",
-    "PATHS", "Path", "Projection", "Segment", "named_path", "paper_path", "wrap_angle",
+    "PATHS", "Path", "PathError", "PathTracker", "Projection", "Segment", "named_path",
+    "paper_path", "parse_path", "plan_dubins", "wrap_angle",
     "ism_outputs", "omega", "sigma",
 ]

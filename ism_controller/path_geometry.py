@@ -1,0 +1,393 @@
+"""Path geometry: segments, paths, the nearest point of eq. (4)-(5) and the windowed tracker.
+
+A path is a chain of arc-length parametrised line and circular-arc segments, which is what
+Dubins paths are made of and what the paper's Sec. 4 path is.  Everything here follows
+docs/design.md, "Paths: segments and chaining" and "Paths: projection", to the operation,
+because the controller FMUs implement the same formulas in C (fmu_src/lib/path.c) and the
+two must agree to ~1e-12: same segment formulas, same clamped nearest-point search, ties going
+to the earlier segment, sgn = +1 on lines, and the same angle wrap.
+
+Scalar geometry uses the ``math`` module (libm, as the C code) rather than numpy, whose
+vectorised transcendental functions may differ by an ulp.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+from dataclasses import dataclass, field, replace
+from typing import Iterable, NamedTuple, Optional, Tuple
+
+import numpy as np
+
+__all__ = ["TWO_PI", "wrap_angle", "Segment", "Projection", "Path", "PathTracker"]
+
+TWO_PI = 2.0 * math.pi
+
+
+def wrap_angle(a):
+    """Wrap to [-pi, pi): a - 2 pi floor((a + pi)/(2 pi)).  Used for theta_tilde
+    in eq. (4) and the arc nearest-point search.  Works on arrays too."""
+    if np.ndim(a) == 0:
+        a = float(a)
+        return a - TWO_PI * math.floor((a + math.pi) / TWO_PI)
+    a = np.asarray(a, dtype=float)
+    return a - TWO_PI * np.floor((a + math.pi) / TWO_PI)
+
+
+def _sign(x: float) -> float:
+    return 1.0 if x > 0 else (-1.0 if x < 0 else 0.0)
+
+
+def _clamp(x: float, lo: float, hi: float) -> float:
+    return lo if x < lo else (hi if x > hi else x)
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One line (``kind="line"``, k = 0) or circular arc (``kind="arc"``, k != 0;
+    k > 0 turns left, k < 0 right) of a path.
+
+    (x0, y0) and th0 are the start point and heading, ``length`` the arc length,
+    ``s0`` the cumulative arc length at the start (set by :class:`Path`).  The derived
+    geometry (cos/sin of th0, and for arcs the centre, radius and start angle phi0) is
+    computed once, as the C segment stores it: the projection runs every step.
+    """
+
+    kind: str
+    x0: float
+    y0: float
+    th0: float
+    k: float
+    length: float
+    s0: float = 0.0
+    cos_th0: float = field(init=False, repr=False, compare=False)
+    sin_th0: float = field(init=False, repr=False, compare=False)
+    cx: float = field(init=False, repr=False, compare=False)
+    cy: float = field(init=False, repr=False, compare=False)
+    r: float = field(init=False, repr=False, compare=False)
+    phi0: float = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        if self.kind not in ("line", "arc"):
+            raise ValueError(f"segment kind {self.kind!r} must be 'line' or 'arc'")
+        if self.kind == "line" and self.k != 0.0:
+            raise ValueError("a line segment must have curvature k = 0")
+        if self.kind == "arc" and self.k == 0.0:
+            raise ValueError("an arc segment needs non-zero curvature k")
+        if not self.length > 0.0:
+            raise ValueError(f"segment length {self.length!r} must be > 0")
+        put = object.__setattr__
+        put(self, "cos_th0", math.cos(self.th0))
+        put(self, "sin_th0", math.sin(self.th0))
+        if self.kind == "arc":
+            cx = self.x0 - math.sin(self.th0) / self.k
+            cy = self.y0 + math.cos(self.th0) / self.k
+            put(self, "cx", cx)
+            put(self, "cy", cy)
+            put(self, "r", 1.0 / abs(self.k))
+            put(self, "phi0", math.atan2(self.y0 - cy, self.x0 - cx))
+        else:
+            put(self, "cx", math.nan)
+            put(self, "cy", math.nan)
+            put(self, "r", math.inf)
+            put(self, "phi0", math.nan)
+
+    @classmethod
+    def line(cls, x0: float, y0: float, th0: float, length: float) -> "Segment":
+        return cls("line", float(x0), float(y0), float(th0), 0.0, float(length))
+
+    @classmethod
+    def arc(cls, x0: float, y0: float, th0: float, k: float, length: float) -> "Segment":
+        return cls("arc", float(x0), float(y0), float(th0), float(k), float(length))
+
+    # --- arc geometry -------------------------------------------------------
+    @property
+    def centre(self) -> Tuple[float, float]:
+        return (self.cx, self.cy)
+
+    @property
+    def radius(self) -> float:
+        """|R_hat| (Assumption 1-B); inf on lines."""
+        return self.r
+
+    @property
+    def sgn(self) -> float:
+        """sign(R_hat) of eq. (4); +1 on lines so that eq. (8) stays active there."""
+        return _sign(self.k) if self.kind == "arc" else 1.0
+
+    def point(self, u: float) -> Tuple[float, float, float]:
+        """(x, y, heading) at local arc length u (not clamped); the heading is not wrapped."""
+        if self.kind == "line":
+            return (self.x0 + u * self.cos_th0, self.y0 + u * self.sin_th0, self.th0)
+        phi = self.phi0 + self.k * u
+        return (self.cx + self.r * math.cos(phi), self.cy + self.r * math.sin(phi),
+                self.th0 + self.k * u)
+
+    def end(self) -> Tuple[float, float, float]:
+        """End pose: where the next segment of a chain starts."""
+        return self.point(self.length)
+
+    def nearest_u(self, px: float, py: float) -> float:
+        """Clamped local arc length of the point nearest to (px, py)."""
+        if self.kind == "line":
+            u = (px - self.x0) * self.cos_th0 + (py - self.y0) * self.sin_th0
+            return _clamp(u, 0.0, self.length)
+        beta = math.atan2(py - self.cy, px - self.cx)
+        # Measuring the angle from the arc midpoint puts the cut of wrap() on the
+        # far side of the circle, so the clamp picks the nearer arc end.
+        phim = self.phi0 + self.k * self.length / 2.0
+        u = wrap_angle(beta - phim) / self.k + self.length / 2.0
+        return _clamp(u, 0.0, self.length)
+
+
+class Projection(NamedTuple):
+    """Nearest path point to a position (eq. 5: x_tilde = 0) on segment ``index``.
+
+    ``s`` is the arc length (on closed paths wrapped into [0, length)), ``u`` the local
+    arc length on the segment and ``d2`` the squared distance from the position."""
+
+    s: float
+    x: float
+    y: float
+    heading: float
+    kappa: float
+    sgn: float
+    index: int = 0
+    u: float = 0.0
+    d2: float = 0.0
+
+
+class Path:
+    """A chain of :class:`Segment` objects; s0 is recomputed as the running sum
+    of the lengths in the given order (so ``length == s0_last + len_last``).
+
+    ``closed`` paths wrap the arc length modulo the length (docs/design.md, "Paths: closed
+    paths"); whether the chain really closes is checked by the parser, not here."""
+
+    def __init__(self, segments: Iterable[Segment], closed: bool = False):
+        segs = []
+        s0 = 0.0
+        for seg in segments:
+            segs.append(seg if seg.s0 == s0 else replace(seg, s0=s0))
+            s0 = s0 + seg.length
+        if not segs:
+            raise ValueError("a path needs at least one segment")
+        self.segments: Tuple[Segment, ...] = tuple(segs)
+        self.length: float = segs[-1].s0 + segs[-1].length
+        self.closed: bool = bool(closed)
+        self._s0 = [seg.s0 for seg in segs]
+        r_min, i_min = math.inf, None
+        for i, seg in enumerate(segs):
+            if seg.r < r_min:  # strict: the first segment that attains the minimum
+                r_min, i_min = seg.r, i
+        self._min_radius = r_min
+        self._min_radius_segment = i_min
+
+    @property
+    def min_radius(self) -> float:
+        """R_hat_min = min |R_hat(s)| over the path (inf for lines only); eq. (10) input."""
+        return self._min_radius
+
+    @property
+    def min_radius_segment(self) -> Optional[int]:
+        """Index of the first segment with |R_hat| = min_radius (None for lines only)."""
+        return self._min_radius_segment
+
+    @property
+    def window(self) -> float:
+        """Lambda = min(pi R_hat_min, length) of the local projection (``length`` for a
+        path of lines only); docs/design.md, "Paths: projection"."""
+        if self._min_radius_segment is None:
+            return self.length
+        return min(math.pi * self._min_radius, self.length)
+
+    def wrap_s(self, s: float) -> float:
+        """s on a closed path wrapped as s - L floor(s/L); unchanged on an open path."""
+        s = float(s)
+        if self.closed:
+            return s - self.length * math.floor(s / self.length)
+        return s
+
+    def _segment_index_at(self, s: float) -> int:
+        # At a joint the later segment owns s, so kappa is right-continuous in s.
+        return max(bisect.bisect_right(self._s0, s) - 1, 0)
+
+    def _segment_at(self, s: float) -> Segment:
+        return self.segments[self._segment_index_at(s)]
+
+    def evaluate(self, s: float) -> Tuple[float, float, float, float]:
+        """(x_hat, y_hat, theta_hat, kappa) at arc length s: wrapped on a closed path,
+        then clamped to [0, length].
+
+        theta_hat is not wrapped (th0 + k u); eq. (4) wraps the difference.
+        """
+        s = _clamp(self.wrap_s(s), 0.0, self.length)
+        seg = self._segment_at(s)
+        u = _clamp(s - seg.s0, 0.0, seg.length)
+        x, y, th = seg.point(u)
+        return (x, y, th, seg.k)
+
+    def candidate(self, i: int, px: float, py: float) -> Projection:
+        """The nearest point of segment ``i`` alone (one candidate of the search)."""
+        seg = self.segments[i]
+        u = seg.nearest_u(px, py)
+        xh, yh, th = seg.point(u)
+        dx = px - xh
+        dy = py - yh
+        s = seg.s0 + u
+        if self.closed and s >= self.length:
+            s = s - self.length
+        return Projection(s, xh, yh, th, seg.k, seg.sgn, i, u, dx * dx + dy * dy)
+
+    def project(self, x: float, y: float) -> Projection:
+        """Global nearest point s_hat (eq. 5); the strictly closest segment wins, ties go
+        to the earlier one."""
+        px, py = float(x), float(y)
+        best = None
+        for i in range(len(self.segments)):
+            c = self.candidate(i, px, py)
+            if best is None or c.d2 < best.d2:
+                best = c
+        if not best.d2 == best.d2:  # only if the position is NaN
+            raise ValueError(f"cannot project position ({x!r}, {y!r})")
+        return best
+
+    @staticmethod
+    def errors_at(pr: Projection, x: float, y: float, theta: float) -> Tuple[float, float, float, float]:
+        """Frenet errors of eq. (4) at the projection: (y_tilde, theta_tilde, s_hat, sgn)."""
+        c = math.cos(pr.heading)
+        sn = math.sin(pr.heading)
+        y_tilde = pr.sgn * ((float(y) - pr.y) * c - (float(x) - pr.x) * sn)
+        theta_tilde = pr.sgn * wrap_angle(float(theta) - pr.heading)
+        return (y_tilde, theta_tilde, pr.s, pr.sgn)
+
+    def frenet_errors(self, x: float, y: float, theta: float) -> Tuple[float, float, float, float]:
+        """Frenet errors of eq. (4) at the global s_hat: (y_tilde, theta_tilde, s_hat, sgn)."""
+        return self.errors_at(self.project(x, y), x, y, theta)
+
+    def pose_from_error(self, s: float, y_tilde0: float, theta_tilde0: float) -> Tuple[float, float, float]:
+        """Pose (x, y, theta) whose Frenet errors at s are (y_tilde0, theta_tilde0):
+        g(s) + sgn y_tilde0 n(s) with n the left normal, heading theta_hat(s) + sgn theta_tilde0
+        (the paper's Sec. 4 initial conditions are placed at s = 0)."""
+        x, y, th, k = self.evaluate(s)
+        s_c = _clamp(self.wrap_s(s), 0.0, self.length)
+        sgn = self._segment_at(s_c).sgn
+        nx = -math.sin(th)
+        ny = math.cos(th)
+        return (x + sgn * y_tilde0 * nx, y + sgn * y_tilde0 * ny, th + sgn * theta_tilde0)
+
+    def sample(self, n: int = 500) -> Tuple[np.ndarray, np.ndarray]:
+        """n points equally spaced in s (for plotting); a closed path ends at its start."""
+        ss = np.linspace(0.0, self.length, int(n))
+        pts = [self.evaluate(s) for s in ss[:-1]] + [self.segments[-1].end()]
+        return (np.array([p[0] for p in pts]), np.array([p[1] for p in pts]))
+
+    def __repr__(self) -> str:
+        closed = ", closed" if self.closed else ""
+        return f"Path({len(self.segments)} segments, length={self.length:.6g}{closed})"
+
+
+class PathTracker:
+    """The controller FMUs' committed projection state (docs/design.md, "Paths: projection").
+
+    Until the first :meth:`commit` the projection is the global search of :meth:`Path.project`;
+    afterwards it searches the window around the committed segment k: the segments whose arc
+    length from s_k is at most W = 2 d_k + Lambda, walking forward from k, then backward
+    (wrapping around on closed paths, no segment twice), the strictly closest winning and ties
+    going to the candidate earliest along the path from the window's start.
+
+    Typical use, one co-simulation step: ``pr = t.project(x, y)``; outputs from
+    ``t.errors_at(pr, ...)`` and ``t.laps_for(pr)``; then ``t.commit(pr)``.
+    """
+
+    def __init__(self, path: Path):
+        self.path = path
+        self.index: Optional[int] = None   # committed segment k (None: nothing committed)
+        self.u: float = 0.0                # committed local arc length on segment k
+        self.s: float = 0.0                # committed (wrapped) arc length
+        self.laps: int = 0                 # committed lap count
+
+    @property
+    def committed(self) -> bool:
+        return self.index is not None
+
+    def _window(self, px: float, py: float) -> list:
+        """Candidate indices in order along the path from the window's start."""
+        path = self.path
+        segs = path.segments
+        n = len(segs)
+        k = self.index
+        # Arc lengths of the window are measured from the unwrapped s_k = s0_k + u_k (on the
+        # last segment of a closed path the wrapped s would be 0 and break the walk).
+        s_k = segs[k].s0 + self.u
+        c = path.candidate(k, px, py)
+        W = 2.0 * math.sqrt(c.d2) + path.window
+        forward = []
+        j, wrapped = k, False
+        while len(forward) < n - 1:
+            j += 1
+            if j == n:
+                if not path.closed:
+                    break
+                j, wrapped = 0, True
+            gap = segs[j].s0 - s_k
+            if wrapped:
+                gap = gap + path.length
+            if not gap <= W:
+                break
+            forward.append(j)
+        backward = []
+        j, wrapped = k, False
+        while len(forward) + len(backward) < n - 1:
+            j -= 1
+            if j < 0:
+                if not path.closed:
+                    break
+                j, wrapped = n - 1, True
+            gap = s_k - (segs[j].s0 + segs[j].length)
+            if wrapped:
+                gap = gap + path.length
+            if not gap <= W:
+                break
+            backward.append(j)
+        return backward[::-1] + [k] + forward
+
+    def project(self, x: float, y: float) -> Projection:
+        """Nearest point: global before the first commit, else the windowed local search."""
+        if self.index is None:
+            return self.path.project(x, y)
+        px, py = float(x), float(y)
+        best = None
+        for i in self._window(px, py):
+            c = self.path.candidate(i, px, py)
+            if best is None or c.d2 < best.d2:
+                best = c
+        if not best.d2 == best.d2:
+            raise ValueError(f"cannot project position ({x!r}, {y!r})")
+        return best
+
+    def laps_for(self, pr: Projection) -> int:
+        """Lap count at projection ``pr`` (0 on open paths and before the first commit)."""
+        if not self.path.closed or self.index is None:
+            return self.laps
+        half = self.path.length / 2.0
+        ds = pr.s - self.s
+        if ds < -half:
+            return self.laps + 1
+        if ds > half:
+            return self.laps - 1
+        return self.laps
+
+    errors_at = staticmethod(Path.errors_at)
+
+    def errors(self, x: float, y: float, theta: float) -> Tuple[float, float, float, float]:
+        """(y_tilde, theta_tilde, s, sgn) of eq. (4) at this tracker's projection (not committed)."""
+        return Path.errors_at(self.project(x, y), x, y, theta)
+
+    def commit(self, pr: Projection) -> None:
+        """Make ``pr`` the committed nearest point (as the FMU does at each doStep)."""
+        self.laps = self.laps_for(pr)
+        self.index = int(pr.index)
+        self.u = float(pr.u)
+        self.s = float(pr.s)
