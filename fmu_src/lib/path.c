@@ -50,10 +50,6 @@ bool path_append(Path *path, double kappa, double length, char *message, size_t 
         snprintf(message, size, "path: more than %d segments", PATH_SEGMENTS_LIMIT);
         return false;
     }
-    if (path->length + length > PATH_LENGTH_LIMIT) {
-        snprintf(message, size, "path: total length above %g m", PATH_LENGTH_LIMIT);
-        return false;
-    }
     if (path->n_segments == path->capacity) {
         /* Geometric growth: documents of 1e5 segments are built in linear time. */
         int capacity = path->capacity ? 2 * path->capacity : 16;
@@ -156,8 +152,9 @@ static void search_local(const Path *path, const PathHint *hint, double x, doubl
         int m = k + forward + 1;
         if (m >= n && !path->closed) break;
         int j = m % n;
-        double dist = m >= n ? path->segments[j].s0 + L - s_k : path->segments[j].s0 - s_k;
-        if (!(dist <= W)) break;
+        double gap = path->segments[j].s0 - s_k;
+        if (m >= n) gap = gap + L; /* wrapped past the end of a closed path */
+        if (!(gap <= W)) break;
         forward++;
     }
     while (1 + forward + backward < n) {
@@ -165,9 +162,9 @@ static void search_local(const Path *path, const PathHint *hint, double x, doubl
         if (m < 0 && !path->closed) break;
         int j = m < 0 ? m + n : m;
         const PathSegment *seg = &path->segments[j];
-        double end = seg->s0 + seg->length;
-        double dist = m < 0 ? s_k + L - end : s_k - end;
-        if (!(dist <= W)) break;
+        double gap = s_k - (seg->s0 + seg->length);
+        if (m < 0) gap = gap + L; /* wrapped past the start of a closed path */
+        if (!(gap <= W)) break;
         backward++;
     }
     for (int m = -backward; m <= forward; m++) {
@@ -210,7 +207,7 @@ void path_project(const Path *path, const PathHint *hint, double x, double y, do
 
 int path_laps(const Path *path, const PathHint *hint, const Projection *pr) {
     if (!path->closed || !hint || !hint->valid) return 0;
-    double ds = pr->s - path_wrap_s(path, hint->s);
+    double ds = pr->s - hint->s_wrapped;
     if (ds < -path->length / 2.0) return hint->laps + 1;
     if (ds > path->length / 2.0) return hint->laps - 1;
     return hint->laps;

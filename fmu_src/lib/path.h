@@ -15,7 +15,7 @@
 
 /* Limits of docs/design.md, Paths: the string parameter `path` (validation). */
 #define PATH_SEGMENTS_LIMIT 100000
-#define PATH_LENGTH_LIMIT 1e7
+#define PATH_LENGTH_LIMIT 1e7 /* checked on the finished path */
 
 typedef struct {
     double x0, y0, theta0; /* start point and heading */
@@ -55,7 +55,8 @@ typedef struct {
 typedef struct {
     bool valid; /* false: no doStep yet, the projection is global */
     int segment;
-    double s;
+    double s;         /* s0 + u of the committed projection on `segment` */
+    double s_wrapped; /* its output s (wrapped on a closed path), which laps compare against */
     int laps;
 } PathHint;
 

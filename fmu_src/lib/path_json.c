@@ -43,6 +43,7 @@ typedef struct {
     char *message;
     size_t size;
     bool failed;
+    int max_depth; /* deepest container nesting seen, the top level counting 1 */
 } Reader;
 
 static void fail(Reader *r, const char *format, ...) {
@@ -54,8 +55,9 @@ static void fail(Reader *r, const char *format, ...) {
     va_end(args);
 }
 
+/* `at` is the offset in the whole string; the message counts characters from 1. */
 static void syntax(Reader *r, size_t at, const char *what) {
-    fail(r, "path: malformed JSON at character %zu: %s", at, what);
+    fail(r, "path: malformed JSON at character %zu: %s", at + 1, what);
 }
 
 static int new_node(Reader *r, JType type) {
@@ -200,7 +202,8 @@ static bool read_string(Reader *r, size_t *offset, size_t *length) {
 }
 
 /* A number token per the JSON grammar, converted with strtod on a copy that uses the current
- * locale's decimal point. */
+ * locale's decimal point. As in Python's json, a fraction or exponent without digits ends the
+ * number before it (the next character is then the error). */
 static bool read_number(Reader *r, double *value) {
     const char *t = r->text;
     size_t start = r->pos, p = r->pos;
@@ -210,26 +213,21 @@ static bool read_number(Reader *r, double *value) {
     } else if (t[p] >= '1' && t[p] <= '9') {
         while (isdigit((unsigned char)t[p])) p++;
     } else {
-        syntax(r, start, "invalid number");
+        syntax(r, start, "expected a value");
         return false;
     }
     size_t point = 0;
-    if (t[p] == '.') {
+    if (t[p] == '.' && isdigit((unsigned char)t[p + 1])) {
         point = p++;
-        if (!isdigit((unsigned char)t[p])) {
-            syntax(r, start, "invalid number");
-            return false;
-        }
         while (isdigit((unsigned char)t[p])) p++;
     }
     if (t[p] == 'e' || t[p] == 'E') {
-        p++;
-        if (t[p] == '+' || t[p] == '-') p++;
-        if (!isdigit((unsigned char)t[p])) {
-            syntax(r, start, "invalid number");
-            return false;
+        size_t q = p + 1;
+        if (t[q] == '+' || t[q] == '-') q++;
+        if (isdigit((unsigned char)t[q])) {
+            p = q;
+            while (isdigit((unsigned char)t[p])) p++;
         }
-        while (isdigit((unsigned char)t[p])) p++;
     }
     const char *decimal = localeconv()->decimal_point;
     if (!decimal || !*decimal) decimal = ".";
@@ -282,7 +280,7 @@ static int read_container(Reader *r, int depth, bool object) {
         size_t key = 0, key_len = 0;
         if (object) {
             if (r->text[r->pos] != '"') {
-                syntax(r, r->pos, "expected a string key");
+                syntax(r, r->pos, "expected a key in double quotes");
                 return -1;
             }
             if (!read_string(r, &key, &key_len)) return -1;
@@ -320,13 +318,18 @@ static int read_container(Reader *r, int depth, bool object) {
     }
 }
 
+/* Recursion stops here whatever the document; between PATH_JSON_MAX_DEPTH and this the reader
+ * goes on, so that a syntax error anywhere is reported first, as Python's json does. */
+#define HARD_DEPTH 256
+
 static int read_value(Reader *r, int depth) {
     char c = r->text[r->pos];
-    if ((c == '{' || c == '[') && depth >= PATH_JSON_MAX_DEPTH) {
-        char what[64];
-        snprintf(what, sizeof what, "nesting deeper than %d", PATH_JSON_MAX_DEPTH);
-        syntax(r, r->pos, what);
-        return -1;
+    if (c == '{' || c == '[') {
+        if (depth + 1 > r->max_depth) r->max_depth = depth + 1;
+        if (depth + 1 > HARD_DEPTH) {
+            fail(r, "path: JSON nesting deeper than %d", PATH_JSON_MAX_DEPTH);
+            return -1;
+        }
     }
     if (c == '{') return read_container(r, depth, true);
     if (c == '[') return read_container(r, depth, false);
@@ -358,21 +361,33 @@ static int read_value(Reader *r, int depth) {
     return new_node(r, type);
 }
 
-/* ---- document forms ------------------------------------------------------------------------ */
-
-static const char *const KEYS[] = {"start", "segments", "waypoints", "poses", "radius", "closed"};
-enum { K_START, K_SEGMENTS, K_WAYPOINTS, K_POSES, K_RADIUS, K_CLOSED, N_KEYS };
+/* ---- document forms ------------------------------------------------------------------------
+ * The checks and their messages follow the catalogue of docs/design.md, Paths: the string
+ * parameter `path`, in its order, so C and Python report the same first failure. */
 
 static const char *arena_str(const Reader *r, size_t offset) { return r->arena + offset; }
 
-/* A key for a message: printable ASCII, at most 40 characters. */
+/* "path: <place>: <what>", or "path: <what>" for the top level. */
+static void fail_at(Reader *r, const char *place, const char *format, ...) {
+    if (r->failed) return;
+    char what[PATH_MESSAGE_SIZE];
+    va_list args;
+    va_start(args, format);
+    vsnprintf(what, sizeof what, format, args);
+    va_end(args);
+    if (*place)
+        fail(r, "path: %s: %s", place, what);
+    else
+        fail(r, "path: %s", what);
+}
+
+/* A string for a message: printable ASCII, long ones shortened with "...". */
 static void printable(const char *s, size_t n, char *out, size_t size) {
     size_t k = 0;
     for (size_t i = 0; i < n && k + 4 < size; i++) {
-        if (i == 40) {
-            out[k++] = '.';
-            out[k++] = '.';
-            out[k++] = '.';
+        if (i == 200) {
+            memcpy(out + k, "...", 3);
+            k += 3;
             break;
         }
         unsigned char c = (unsigned char)s[i];
@@ -385,60 +400,133 @@ static bool key_is(const Reader *r, const JNode *n, const char *key) {
     return n->key_len == strlen(key) && memcmp(arena_str(r, n->key), key, n->key_len) == 0;
 }
 
+static bool same_key(const Reader *r, const JNode *a, const JNode *b) {
+    return a->key_len == b->key_len &&
+           memcmp(arena_str(r, a->key), arena_str(r, b->key), a->key_len) == 0;
+}
+
 static const JNode *child(const Reader *r, const JNode *n, int i) {
     int c = n->first;
     while (i-- > 0 && c >= 0) c = r->nodes[c].next;
     return c >= 0 ? &r->nodes[c] : NULL;
 }
 
-/* A finite number at `where`. */
-static bool get_number(Reader *r, const JNode *n, const char *where, double *value) {
+/* The first key (in document order) equal to an earlier one, or NULL. A hash set keeps this
+ * linear for objects with many keys (a hostile document must not make set-up quadratic). */
+static const JNode *first_duplicate(Reader *r, const JNode *obj) {
+    size_t cap = 16;
+    while (cap < 2 * (size_t)obj->count) cap *= 2;
+    int *table = malloc(cap * sizeof *table);
+    if (!table) {
+        fail(r, "path: out of memory reading the document");
+        return NULL;
+    }
+    for (size_t i = 0; i < cap; i++) table[i] = -1;
+    const JNode *found = NULL;
+    for (int c = obj->first; c >= 0 && !found; c = r->nodes[c].next) {
+        const JNode *m = &r->nodes[c];
+        uint64_t h = 1469598103934665603u; /* FNV-1a */
+        for (size_t i = 0; i < m->key_len; i++) h = (h ^ (unsigned char)r->arena[m->key + i]) * 1099511628211u;
+        for (size_t slot = (size_t)(h & (cap - 1));; slot = (slot + 1) & (cap - 1)) {
+            if (table[slot] < 0) {
+                table[slot] = c;
+                break;
+            }
+            if (same_key(r, &r->nodes[table[slot]], m)) {
+                found = m;
+                break;
+            }
+        }
+    }
+    free(table);
+    return found;
+}
+
+/* Duplicate keys first, then unknown ones, each in document order. */
+static bool check_keys(Reader *r, const JNode *obj, const char *place, const char *const *allowed,
+                       int n_allowed) {
+    const JNode *dup = first_duplicate(r, obj);
+    if (r->failed) return false;
+    char key[256];
+    if (dup) {
+        printable(arena_str(r, dup->key), dup->key_len, key, sizeof key);
+        fail_at(r, place, "duplicate key '%s'", key);
+        return false;
+    }
+    for (int c = obj->first; c >= 0; c = r->nodes[c].next) {
+        const JNode *m = &r->nodes[c];
+        int k = 0;
+        while (k < n_allowed && !key_is(r, m, allowed[k])) k++;
+        if (k == n_allowed) {
+            printable(arena_str(r, m->key), m->key_len, key, sizeof key);
+            fail_at(r, place, "unknown key '%s'", key);
+            return false;
+        }
+    }
+    return true;
+}
+
+static const JNode *member(const Reader *r, const JNode *obj, const char *key) {
+    for (int c = obj->first; c >= 0; c = r->nodes[c].next)
+        if (key_is(r, &r->nodes[c], key)) return &r->nodes[c];
+    return NULL;
+}
+
+static bool number(Reader *r, const JNode *n, const char *place, const char *name, double *v) {
     if (!n || n->type != J_NUMBER) {
-        fail(r, "path: %s: expected a number", where);
+        fail_at(r, place, "%s: expected a number", name);
         return false;
     }
-    if (!isfinite(n->number)) {
-        fail(r, "path: %s: must be finite, got %g", where, n->number);
-        return false;
-    }
-    *value = n->number;
+    *v = n->number;
     return true;
 }
 
-static bool check_abs(Reader *r, const char *where, const char *name, double v, double limit) {
-    if (fabs(v) > limit) {
-        fail(r, "path: %s: |%s| must be <= %g, got %g", where, name, limit, v);
-        return false;
-    }
-    return true;
-}
-
-static bool check_positive(Reader *r, const char *where, const char *name, double v) {
-    if (!(v > 0.0)) {
-        fail(r, "path: %s: %s must be > 0, got %g", where, name, v);
-        return false;
-    }
-    if (v > 1e6) {
-        fail(r, "path: %s: %s must be <= 1e6, got %g", where, name, v);
+/* |v| <= 1e6 (an overflowing literal, inf, fails here). */
+static bool coordinate(Reader *r, const JNode *n, const char *place, const char *name, double *v) {
+    if (!number(r, n, place, name, v)) return false;
+    if (!(fabs(*v) <= 1e6)) {
+        fail_at(r, place, "|%s| must be <= 1e6, got %g", name, *v);
         return false;
     }
     return true;
 }
 
-/* [x, y] or [x, y, heading_deg] at `where`; the heading is returned in degrees. */
-static bool get_point(Reader *r, const JNode *n, const char *where, int arity, double out[3]) {
-    if (!n || n->type != J_ARRAY || n->count != arity) {
-        fail(r, "path: %s: expected %s", where, arity == 2 ? "[x, y]" : "[x, y, heading_deg]");
+/* 0 < v <= 1e6. */
+static bool positive(Reader *r, const JNode *n, const char *place, const char *name, double *v) {
+    if (!number(r, n, place, name, v)) return false;
+    if (!(*v > 0.0)) {
+        fail_at(r, place, "%s must be > 0, got %g", name, *v);
         return false;
     }
-    static const char *const NAMES[] = {"x", "y", "heading_deg"};
-    for (int i = 0; i < arity; i++) {
-        char at[96];
-        snprintf(at, sizeof at, "%s[%d]", where, i);
-        if (!get_number(r, child(r, n, i), at, &out[i])) return false;
-        if (!check_abs(r, at, NAMES[i], out[i], 1e6)) return false;
+    if (!(*v <= 1e6)) {
+        fail_at(r, place, "%s must be <= 1e6, got %g", name, *v);
+        return false;
     }
     return true;
+}
+
+static bool tuple(Reader *r, const JNode *n, int count, const char *place, const char *shape) {
+    if (!n || n->type != J_ARRAY || n->count != count) {
+        fail_at(r, place, "expected %s", shape);
+        return false;
+    }
+    return true;
+}
+
+/* [x, y, heading_deg]; the heading is returned in radians. */
+static bool pose(Reader *r, const JNode *n, const char *place, double out[3]) {
+    if (!tuple(r, n, 3, place, "[x, y, heading_deg]")) return false;
+    if (!coordinate(r, child(r, n, 0), place, "x", &out[0]) ||
+        !coordinate(r, child(r, n, 1), place, "y", &out[1]) ||
+        !coordinate(r, child(r, n, 2), place, "heading", &out[2]))
+        return false;
+    out[2] = out[2] * DEG;
+    return true;
+}
+
+static bool point(Reader *r, const JNode *n, const char *place, double out[2]) {
+    return tuple(r, n, 2, place, "[x, y]") && coordinate(r, child(r, n, 0), place, "x", &out[0]) &&
+           coordinate(r, child(r, n, 1), place, "y", &out[1]);
 }
 
 static bool append(Reader *r, Path *path, double kappa, double length) {
@@ -450,118 +538,131 @@ static bool append(Reader *r, Path *path, double kappa, double length) {
     return true;
 }
 
-static bool build_segments(Reader *r, const JNode *start, const JNode *segments, Path *path) {
-    double pose[3];
-    if (!get_point(r, start, "start", 3, pose)) return false;
-    path_init(path, pose[0], pose[1], pose[2] * DEG);
-    if (!segments || segments->type != J_ARRAY || segments->count == 0) {
-        fail(r, "path: segments: expected a non-empty array");
+static bool build_segments(Reader *r, const JNode *doc, Path *path) {
+    double start[3];
+    if (!pose(r, member(r, doc, "start"), "start", start)) return false;
+    path_init(path, start[0], start[1], start[2]);
+    const JNode *list = member(r, doc, "segments");
+    if (list->type != J_ARRAY || list->count == 0) {
+        fail_at(r, "segments", "expected a non-empty array");
         return false;
     }
+    if (list->count > PATH_SEGMENTS_LIMIT) {
+        fail_at(r, "", "more than %d segments", PATH_SEGMENTS_LIMIT);
+        return false;
+    }
+    static const char *const ELEMENT_KEYS[] = {"line", "arc"};
     int i = 0;
-    for (int c = segments->first; c >= 0; c = r->nodes[c].next, i++) {
+    for (int c = list->first; c >= 0; c = r->nodes[c].next, i++) {
         const JNode *e = &r->nodes[c];
-        char where[64];
-        snprintf(where, sizeof where, "segments[%d]", i);
-        if (e->type != J_OBJECT || e->count != 1) {
-            fail(r, "path: %s: expected {\"line\": L} or {\"arc\": [radius, angle_deg]}", where);
+        char place[64], at[80];
+        snprintf(place, sizeof place, "segments[%d]", i);
+        if (e->type != J_OBJECT) {
+            fail_at(r, place, "expected {\"line\": length} or {\"arc\": [radius, angle_deg]}");
+            return false;
+        }
+        if (!check_keys(r, e, place, ELEMENT_KEYS, 2)) return false;
+        if (e->count != 1) {
+            fail_at(r, place, "expected exactly one key, 'line' or 'arc'");
             return false;
         }
         const JNode *v = child(r, e, 0);
-        char at[96];
         if (key_is(r, v, "line")) {
-            snprintf(at, sizeof at, "%s.line", where);
+            snprintf(at, sizeof at, "%s.line", place);
             double length;
-            if (!get_number(r, v, at, &length) || !check_positive(r, at, "length", length))
+            if (!positive(r, v, at, "length", &length) || !append(r, path, 0.0, length))
                 return false;
-            if (!append(r, path, 0.0, length)) return false;
-        } else if (key_is(r, v, "arc")) {
-            snprintf(at, sizeof at, "%s.arc", where);
-            if (v->type != J_ARRAY || v->count != 2) {
-                fail(r, "path: %s: expected [radius, angle_deg]", at);
-                return false;
-            }
-            double radius, angle_deg;
-            char item[112];
-            snprintf(item, sizeof item, "%s[0]", at);
-            if (!get_number(r, child(r, v, 0), item, &radius)) return false;
-            snprintf(item, sizeof item, "%s[1]", at);
-            if (!get_number(r, child(r, v, 1), item, &angle_deg)) return false;
-            if (!check_positive(r, at, "radius", radius)) return false;
-            if (angle_deg == 0.0) {
-                fail(r, "path: %s: angle_deg must be != 0", at);
-                return false;
-            }
-            if (!check_abs(r, at, "angle_deg", angle_deg, 1e6)) return false;
-            double a = angle_deg * DEG;
-            if (!append(r, path, (a > 0 ? 1.0 : -1.0) / radius, radius * fabs(a))) return false;
-        } else {
-            char key[64];
-            printable(arena_str(r, v->key), v->key_len, key, sizeof key);
-            fail(r, "path: %s: unknown key '%s'", where, key);
+            continue;
+        }
+        snprintf(at, sizeof at, "%s.arc", place);
+        double radius, angle;
+        if (!tuple(r, v, 2, at, "[radius, angle_deg]") ||
+            !positive(r, child(r, v, 0), at, "radius", &radius) ||
+            !number(r, child(r, v, 1), at, "angle", &angle))
+            return false;
+        if (angle == 0.0) {
+            fail_at(r, at, "angle must be != 0, got 0");
             return false;
         }
+        if (!(fabs(angle) <= 1e6)) {
+            fail_at(r, at, "|angle| must be <= 1e6, got %g", angle);
+            return false;
+        }
+        double a = angle * DEG;
+        double length = radius * fabs(a);
+        double kappa = (a > 0 ? 1.0 : -1.0) / radius;
+        if (!(length > 0.0 && isfinite(kappa))) {
+            fail_at(r, at, "radius %g and angle %g give no usable arc (too small)", radius, angle);
+            return false;
+        }
+        if (!append(r, path, kappa, length)) return false;
     }
     return true;
 }
 
-/* The fillet arc turning by delta (radians) with radius rad, left out for delta == 0. */
-static bool append_fillet(Reader *r, Path *path, double delta, double rad) {
-    if (delta == 0.0) return true;
-    return append(r, path, (delta > 0 ? 1.0 : -1.0) / rad, rad * fabs(delta));
-}
-
 static bool build_waypoints(Reader *r, const JNode *list, double rad, bool closed, Path *path) {
-    if (!list || list->type != J_ARRAY || list->count < 2) {
-        fail(r, "path: waypoints: expected an array of at least 2 points [x, y]");
+    if (list->type != J_ARRAY || list->count < 2) {
+        fail_at(r, "waypoints", "expected an array of at least 2 waypoints [x, y]");
         return false;
     }
     int n = list->count;
-    double *P = malloc((size_t)n * 2 * sizeof *P);
-    /* per waypoint: leg direction h and length l of the leg leaving it, turn delta, tangent t */
-    double *h = malloc((size_t)n * sizeof *h), *l = malloc((size_t)n * sizeof *l);
-    double *delta = malloc((size_t)n * sizeof *delta), *t = malloc((size_t)n * sizeof *t);
+    /* per waypoint P: the leg leaving it (direction h, length l), the turn delta and the
+     * fillet's tangent length t there */
+    double *P = malloc((size_t)n * 2 * sizeof *P), *h = malloc((size_t)n * sizeof *h);
+    double *l = malloc((size_t)n * sizeof *l), *delta = malloc((size_t)n * sizeof *delta);
+    double *t = malloc((size_t)n * sizeof *t);
     bool ok = P && h && l && delta && t;
     if (!ok) fail(r, "path: out of memory for %d waypoints", n);
     int i = 0;
     for (int c = list->first; ok && c >= 0; c = r->nodes[c].next, i++) {
-        char where[64];
-        snprintf(where, sizeof where, "waypoints[%d]", i);
-        double pt[3];
-        ok = get_point(r, &r->nodes[c], where, 2, pt);
-        if (!ok) break;
-        P[2 * i] = pt[0];
-        P[2 * i + 1] = pt[1];
-        if (i > 0 && pt[0] == P[2 * i - 2] && pt[1] == P[2 * i - 1]) {
-            fail(r, "path: %s: equals waypoints[%d]", where, i - 1);
+        char place[64];
+        snprintf(place, sizeof place, "waypoints[%d]", i);
+        ok = point(r, &r->nodes[c], place, &P[2 * i]);
+    }
+    for (i = 1; ok && i < n; i++)
+        if (hypot(P[2 * i] - P[2 * i - 2], P[2 * i + 1] - P[2 * i - 1]) <= 1e-9) {
+            char place[64];
+            snprintf(place, sizeof place, "waypoints[%d]", i);
+            fail_at(r, place, "equals waypoints[%d]", i - 1);
             ok = false;
         }
-    }
-    if (ok && closed && hypot(P[2 * n - 2] - P[0], P[2 * n - 1] - P[1]) <= 1e-9) n--;
-    if (ok && closed && n < 3) {
-        fail(r, "path: waypoints: a closed path needs at least 3 distinct waypoints");
-        ok = false;
+    if (ok && closed) {
+        if (hypot(P[2 * n - 2] - P[0], P[2 * n - 1] - P[1]) <= 1e-9) n--;
+        if (n < 3) {
+            fail_at(r, "waypoints", "a closed path needs at least 3 distinct waypoints");
+            ok = false;
+        }
     }
     int legs = closed ? n : n - 1;
     for (i = 0; ok && i < legs; i++) {
         int j = (i + 1) % n;
-        double dx = P[2 * j] - P[2 * i], dy = P[2 * j + 1] - P[2 * i + 1];
+        double dx = P[2 * j] - P[2 * i];
+        double dy = P[2 * j + 1] - P[2 * i + 1];
         h[i] = atan2(dy, dx);
         l[i] = hypot(dx, dy);
     }
     for (i = 0; ok && i < n; i++) {
-        bool corner = closed || (i > 0 && i < n - 1);
         delta[i] = 0.0;
         t[i] = 0.0;
-        if (!corner) continue;
-        int before = (i - 1 + n) % n;
-        delta[i] = wrap_angle(h[i] - h[before]);
-        if (fabs(delta[i]) > M_PI - 1e-9) {
-            fail(r, "path: waypoints[%d]: the path reverses there", i);
+        if (!closed && (i == 0 || i == n - 1)) continue;
+        double d = wrap_angle(h[i] - h[(i - 1 + n) % n]); /* h[n-1]: the closing leg */
+        if (fabs(d) > M_PI - 1e-9) {
+            char place[64];
+            snprintf(place, sizeof place, "waypoints[%d]", i);
+            fail_at(r, place, "the path turns back on itself there (a 180 deg turn)");
             ok = false;
             break;
         }
-        t[i] = rad * tan(fabs(delta[i]) / 2.0);
+        delta[i] = d;
+        t[i] = d != 0.0 ? rad * tan(fabs(d) / 2.0) : 0.0;
+    }
+    for (i = 0; ok && i < legs; i++) {
+        int j = (i + 1) % n;
+        if (l[i] - t[i] - t[j] < -1e-9) {
+            fail_at(r, "", "leg %d (waypoints[%d] to waypoints[%d]) is %g m long but its fillets need %g m",
+                    i, i, j, l[i], t[i] + t[j]);
+            ok = false;
+        }
     }
     if (ok) {
         if (closed)
@@ -572,16 +673,9 @@ static bool build_waypoints(Reader *r, const JNode *list, double rad, bool close
     for (i = 0; ok && i < legs; i++) {
         int j = (i + 1) % n;
         double line = l[i] - t[i] - t[j];
-        if (line < -1e-9) {
-            fail(r,
-                 "path: leg %d (waypoints[%d] to waypoints[%d]) is %g m long but its fillets "
-                 "need %g m",
-                 i, i, j, l[i], t[i] + t[j]);
-            ok = false;
-            break;
-        }
         if (line >= 1e-9) ok = append(r, path, 0.0, line);
-        if (ok) ok = append_fillet(r, path, delta[j], rad);
+        if (ok && delta[j] != 0.0)
+            ok = append(r, path, (delta[j] > 0 ? 1.0 : -1.0) / rad, rad * fabs(delta[j]));
     }
     free(P);
     free(h);
@@ -591,127 +685,151 @@ static bool build_waypoints(Reader *r, const JNode *list, double rad, bool close
     return ok;
 }
 
-static bool build_poses(Reader *r, const JNode *list, double rad, Path *path) {
-    if (!list || list->type != J_ARRAY || list->count < 2) {
-        fail(r, "path: poses: expected an array of at least 2 poses [x, y, heading_deg]");
+static bool same_pose(const double *a, const double *b) {
+    return hypot(a[0] - b[0], a[1] - b[1]) <= 1e-9 && fabs(wrap_angle(a[2] - b[2])) <= 1e-9;
+}
+
+static bool build_poses(Reader *r, const JNode *list, double rad, bool closed, Path *path) {
+    if (list->type != J_ARRAY || list->count < 2) {
+        fail_at(r, "poses", "expected an array of at least 2 poses [x, y, heading_deg]");
         return false;
     }
-    double before[3] = {0.0, 0.0, 0.0};
+    int n = list->count;
+    double *poses = malloc((size_t)n * 3 * sizeof *poses);
+    if (!poses) {
+        fail(r, "path: out of memory for %d poses", n);
+        return false;
+    }
+    bool ok = true;
     int i = 0;
-    for (int c = list->first; c >= 0; c = r->nodes[c].next, i++) {
-        char where[64];
-        snprintf(where, sizeof where, "poses[%d]", i);
-        double pose[3];
-        if (!get_point(r, &r->nodes[c], where, 3, pose)) return false;
-        pose[2] *= DEG;
-        if (i == 0) {
-            path_init(path, pose[0], pose[1], pose[2]);
-        } else {
-            if (hypot(pose[0] - before[0], pose[1] - before[1]) <= 1e-9 &&
-                fabs(wrap_angle(pose[2] - before[2])) <= 1e-9) {
-                fail(r, "path: %s: equals poses[%d]", where, i - 1);
-                return false;
-            }
-            /* Each leg starts from the end pose of the path so far, so rounding does not add up. */
+    for (int c = list->first; ok && c >= 0; c = r->nodes[c].next, i++) {
+        char place[64];
+        snprintf(place, sizeof place, "poses[%d]", i);
+        ok = pose(r, &r->nodes[c], place, &poses[3 * i]);
+    }
+    for (i = 1; ok && i < n; i++)
+        if (same_pose(&poses[3 * i], &poses[3 * i - 3])) {
+            char place[64];
+            snprintf(place, sizeof place, "poses[%d]", i);
+            fail_at(r, place, "equals poses[%d]", i - 1);
+            ok = false;
+        }
+    if (ok) {
+        /* goals: poses 1 .. n-1; a closed path drops a last pose equal to the first and
+         * plans a final leg back to the first */
+        int last = n - 1;
+        if (closed && same_pose(&poses[3 * (n - 1)], poses)) last = n - 2;
+        path_init(path, poses[0], poses[1], poses[2]);
+        for (i = 1; ok && i <= last + (closed ? 1 : 0); i++) {
+            const double *goal = i <= last ? &poses[3 * i] : poses;
+            /* From the end pose of the path so far, so rounding does not add up. */
             double from[3];
             path_end_pose(path, &from[0], &from[1], &from[2]);
             DubinsPlan plan;
-            if (!dubins_shortest(from, pose, rad, &plan)) {
-                fail(r, "path: %s: no Dubins path found", where);
-                return false;
+            if (!dubins_shortest(from, goal, rad, &plan)) {
+                fail(r, "path: poses[%d]: no Dubins path found", i <= last ? i : 0);
+                ok = false;
+                break;
             }
-            for (int k = 0; k < 3; k++) {
+            for (int k = 0; ok && k < 3; k++) {
                 double length = rad * plan.piece[k];
-                if (length > 0.0 && !append(r, path, plan.kappa[k], length)) return false;
+                if (length > 0.0) ok = append(r, path, plan.kappa[k], length);
             }
         }
-        memcpy(before, pose, sizeof before);
+        if (ok && path->n_segments == 0) {
+            fail_at(r, "poses", "the poses give an empty path");
+            ok = false;
+        }
     }
-    return true;
+    free(poses);
+    return ok;
 }
 
 static bool get_radius(Reader *r, const JNode *n, double R_low, double *rad) {
-    if (n->type == J_STRING && n->str_len == 5 && memcmp(arena_str(r, n->str), "R_low", 5) == 0) {
-        if (!(R_low > 0.0) || !isfinite(R_low)) {
-            fail(r, "path: radius: \"R_low\" is not available here (R_low = %g)", R_low);
+    if (n->type == J_STRING) {
+        if (!(n->str_len == 5 && memcmp(arena_str(r, n->str), "R_low", 5) == 0)) {
+            char text[256];
+            printable(arena_str(r, n->str), n->str_len, text, sizeof text);
+            fail_at(r, "", "radius must be a number or \"R_low\", got \"%s\"", text);
+            return false;
+        }
+        if (isnan(R_low)) {
+            fail_at(r, "", "radius \"R_low\" needs a controller design (no R_low given)");
+            return false;
+        }
+        if (!(isfinite(R_low) && R_low > 0.0)) {
+            fail_at(r, "", "radius \"R_low\" = %g must be > 0", R_low);
+            return false;
+        }
+        if (!(R_low <= 1e6)) {
+            fail_at(r, "", "radius \"R_low\" = %g must be <= 1e6", R_low);
             return false;
         }
         *rad = R_low;
-    } else if (n->type != J_NUMBER) {
-        fail(r, "path: radius: expected a number or \"R_low\"");
-        return false;
-    } else if (!get_number(r, n, "radius", rad)) {
-        return false;
+        return true;
     }
-    return check_positive(r, "radius", "radius", *rad);
+    return positive(r, n, "", "radius", rad);
 }
+
+static const char *const KEYS[] = {"start", "segments", "waypoints", "poses", "radius", "closed"};
+static const char *const FORMS[] = {"segments", "waypoints", "poses"};
 
 static bool build_document(Reader *r, int root, double R_low, Path *path) {
     const JNode *doc = &r->nodes[root];
     if (doc->type != J_OBJECT) {
-        fail(r, "path: the document must be a JSON object");
+        fail_at(r, "", "the document must be a JSON object");
         return false;
     }
-    const JNode *member[N_KEYS] = {NULL};
-    for (int c = doc->first; c >= 0; c = r->nodes[c].next) {
-        const JNode *m = &r->nodes[c];
-        int k = 0;
-        while (k < N_KEYS && !key_is(r, m, KEYS[k])) k++;
-        char key[64];
-        printable(arena_str(r, m->key), m->key_len, key, sizeof key);
-        if (k == N_KEYS) {
-            fail(r, "path: unknown key '%s'", key);
-            return false;
-        }
-        if (member[k]) {
-            fail(r, "path: duplicate key '%s'", key);
-            return false;
-        }
-        member[k] = m;
-    }
+    if (!check_keys(r, doc, "", KEYS, 6)) return false;
     int form = -1;
-    for (int k = K_SEGMENTS; k <= K_POSES; k++) {
-        if (!member[k]) continue;
+    for (int f = 0; f < 3; f++) {
+        if (!member(r, doc, FORMS[f])) continue;
         if (form >= 0) {
-            fail(r, "path: the keys '%s' and '%s' exclude each other", KEYS[form], KEYS[k]);
+            fail_at(r, "", "keys '%s' and '%s' cannot be used together", FORMS[form], FORMS[f]);
             return false;
         }
-        form = k;
+        form = f;
     }
     if (form < 0) {
-        fail(r, "path: the document needs one of the keys 'segments', 'waypoints', 'poses'");
+        fail_at(r, "", "missing key: one of 'segments', 'waypoints', 'poses'");
         return false;
     }
-    int needed = form == K_SEGMENTS ? K_START : K_RADIUS;
-    int foreign = form == K_SEGMENTS ? K_RADIUS : K_START;
-    if (member[foreign]) {
-        fail(r, "path: key '%s' does not belong with '%s'", KEYS[foreign], KEYS[form]);
-        return false;
+    const char *required = form == 0 ? "start" : "radius";
+    for (int c = doc->first; c >= 0; c = r->nodes[c].next) {
+        const JNode *m = &r->nodes[c];
+        if (!key_is(r, m, FORMS[form]) && !key_is(r, m, required) && !key_is(r, m, "closed")) {
+            char key[256];
+            printable(arena_str(r, m->key), m->key_len, key, sizeof key);
+            fail_at(r, "", "key '%s' does not belong to the %s form", key, FORMS[form]);
+            return false;
+        }
     }
-    if (!member[needed]) {
-        fail(r, "path: missing key '%s' (needed with '%s')", KEYS[needed], KEYS[form]);
+    if (!member(r, doc, required)) {
+        fail_at(r, "", "missing key '%s'", required);
         return false;
     }
     bool closed = false;
-    if (member[K_CLOSED]) {
-        JType type = member[K_CLOSED]->type;
-        if (type != J_TRUE && type != J_FALSE) {
-            fail(r, "path: closed: expected true or false");
+    const JNode *c = member(r, doc, "closed");
+    if (c) {
+        if (c->type != J_TRUE && c->type != J_FALSE) {
+            fail_at(r, "closed", "expected true or false");
             return false;
         }
-        closed = type == J_TRUE;
+        closed = c->type == J_TRUE;
     }
     double rad = 0.0;
     bool ok;
-    if (form == K_SEGMENTS)
-        ok = build_segments(r, member[K_START], member[K_SEGMENTS], path);
+    if (form == 0)
+        ok = build_segments(r, doc, path);
+    else if (form == 1)
+        ok = get_radius(r, member(r, doc, "radius"), R_low, &rad) &&
+             build_waypoints(r, member(r, doc, "waypoints"), rad, closed, path);
     else
-        ok = get_radius(r, member[K_RADIUS], R_low, &rad) &&
-             (form == K_WAYPOINTS ? build_waypoints(r, member[K_WAYPOINTS], rad, closed, path)
-                                  : build_poses(r, member[K_POSES], rad, path));
+        ok = get_radius(r, member(r, doc, "radius"), R_low, &rad) &&
+             build_poses(r, member(r, doc, "poses"), rad, closed, path);
     if (!ok) return false;
-    if (path->n_segments == 0) {
-        fail(r, "path: the path has no segment (every piece is shorter than 1e-9 m)");
+    if (!(path->length <= PATH_LENGTH_LIMIT)) {
+        fail_at(r, "", "length %g m, more than 1e7 m", path->length);
         return false;
     }
     if (closed) {
@@ -719,9 +837,9 @@ static bool build_document(Reader *r, int root, double R_low, Path *path) {
         path_end_pose(path, &x, &y, &theta);
         double miss = hypot(x - path->start_x, y - path->start_y);
         double turn = fabs(wrap_angle(theta - path->start_theta));
-        if (!(miss <= 1e-6) || !(turn <= 1e-6)) {
-            fail(r, "path: closed is true but the path ends %g m and %g deg from its start", miss,
-                 turn / DEG);
+        if (!(miss <= 1e-6 && turn <= 1e-6)) {
+            fail_at(r, "", "closed is true but the path ends %g m and %g deg from its start",
+                    miss, turn / DEG);
             return false;
         }
     }
@@ -756,6 +874,8 @@ static bool parse_document(const char *text, double R_low, Path *path, char *mes
         skip_ws(&r);
         if (text[r.pos] != '\0') syntax(&r, r.pos, "text after the document");
     }
+    if (!r.failed && r.max_depth > PATH_JSON_MAX_DEPTH)
+        fail(&r, "path: JSON nesting deeper than %d", PATH_JSON_MAX_DEPTH);
     bool ok = !r.failed && build_document(&r, root, R_low, path);
     free(r.nodes);
     free(r.arena);
@@ -774,12 +894,12 @@ bool path_parse(const char *text, double R_low, Path *path, char *message, size_
     for (size_t i = 0; i < N_BUILTIN; i++)
         if (strlen(BUILTIN[i].name) == n && strncmp(begin, BUILTIN[i].name, n) == 0)
             return parse_document(BUILTIN[i].document, R_low, path, message, size);
-    char name[64];
+    char name[256];
     printable(begin, n, name, sizeof name);
-    int used = snprintf(message, size, "Unknown path '%s'; known paths:", name);
+    int used = snprintf(message, size, "path: unknown path '%s'; known paths:", name);
     for (size_t i = 0; i < N_BUILTIN && used >= 0 && (size_t)used < size; i++)
-        used += snprintf(message + used, size - (size_t)used, "%s %s", i ? "," : "", BUILTIN[i].name);
+        used += snprintf(message + used, size - (size_t)used, " %s,", BUILTIN[i].name);
     if (used >= 0 && (size_t)used < size)
-        snprintf(message + used, size - (size_t)used, "; or a JSON document starting with '{'");
+        snprintf(message + used, size - (size_t)used, " or a JSON document starting with '{'");
     return false;
 }
