@@ -182,7 +182,7 @@ def test_unknown_path_is_refused(fmu_dir, version, model):
     with Fmu(fmu_path(fmu_dir, model, version)) as fmu:
         fmu.setup()
         fmu.set(path="nowhere")
-        with pytest.raises(FmuError, match="Unknown path 'nowhere'; known paths: paper"):
+        with pytest.raises(FmuError, match="unknown path 'nowhere'; known paths: paper"):
             fmu.exit_init()
 
 

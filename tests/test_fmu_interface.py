@@ -123,8 +123,11 @@ def test_non_finite_and_out_of_range_values_are_rejected_not_clamped(fmu_dir, mo
             _set_real(fmu, "R", -1.0)
         assert "R = -1 is below its minimum" in _messages(fmu)
         assert _get_real(fmu, "R") == 0.8
-        with pytest.raises(FmuError, match="longer than 255 characters"):
-            fmu.set(**{"disturbance" if model == "DubinsPlant" else "path": "x" * 300})
+        # strings of any length are held (a long path document), not refused or cut
+        string_name = "disturbance" if model == "DubinsPlant" else "path"
+        long_text = "x" * 3000
+        fmu.set(**{string_name: long_text})
+        assert fmu.get(string_name) == long_text
         with pytest.raises(FMICallException):
             fmu._slave.doStep(0.0, -1e-3)
 
@@ -137,7 +140,7 @@ def test_non_finite_and_out_of_range_values_are_rejected_not_clamped(fmu_dir, mo
     ({"q": 0.1}, "eq. (18) q range"),
     ({"d1_bar": 0.2, "d2_bar": 0.5}, "eq. (19) admissible disturbances violated"),
     ({"R": 2.0}, "eq. (10) minimum path radius violated"),
-    ({"path": "nowhere"}, "Unknown path 'nowhere'; known paths: paper"),
+    ({"path": "nowhere"}, "unknown path 'nowhere'; known paths: paper"),
 ])
 def test_inadmissible_controller_parameters_are_refused_with_the_condition(
         fmu_dir, version, params, condition):
