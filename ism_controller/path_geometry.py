@@ -140,6 +140,20 @@ class Segment:
         u = wrap_angle(beta - phim) / self.k + self.length / 2.0
         return _clamp(u, 0.0, self.length)
 
+    def nearest_u_within(self, px: float, py: float, lo: float, hi: float) -> float:
+        """Nearest local arc length restricted to [lo, hi] (0 <= lo <= hi <= length): the
+        unrestricted one if it lies inside, else the nearest point of the sub-segment
+        (docs/design.md, "Paths: projection": the window cuts long segments)."""
+        u = self.nearest_u(px, py)
+        if lo <= u <= hi:
+            return u
+        if self.kind == "line":
+            return _clamp(u, lo, hi)
+        beta = math.atan2(py - self.cy, px - self.cx)
+        mid = (lo + hi) / 2.0
+        phim = self.phi0 + self.k * mid
+        return _clamp(wrap_angle(beta - phim) / self.k + mid, lo, hi)
+
 
 class Projection(NamedTuple):
     """Nearest path point to a position (eq. 5: x_tilde = 0) on segment ``index``.
@@ -228,10 +242,12 @@ class Path:
         x, y, th = seg.point(u)
         return (x, y, th, seg.k)
 
-    def candidate(self, i: int, px: float, py: float) -> Projection:
-        """The nearest point of segment ``i`` alone (one candidate of the search)."""
+    def candidate(self, i: int, px: float, py: float, lo: Optional[float] = None,
+                  hi: Optional[float] = None) -> Projection:
+        """The nearest point of segment ``i`` alone (one candidate of the search), its local
+        arc length restricted to [lo, hi] when given."""
         seg = self.segments[i]
-        u = seg.nearest_u(px, py)
+        u = seg.nearest_u(px, py) if lo is None else seg.nearest_u_within(px, py, lo, hi)
         xh, yh, th = seg.point(u)
         dx = px - xh
         dy = py - yh
@@ -292,8 +308,8 @@ class PathTracker:
     """The controller FMUs' committed projection state (docs/design.md, "Paths: projection").
 
     Until the first :meth:`commit` the projection is the global search of :meth:`Path.project`;
-    afterwards it searches the window around the committed segment k: the segments whose arc
-    length from s_k is at most W = 2 d_k + Lambda, walking forward from k, then backward
+    afterwards it searches the window around the committed segment k: the parts of the
+    segments within arc length W = 2 d_k + Lambda of s_k, walking forward from k, then backward
     (wrapping around on closed paths, no segment twice), the strictly closest winning and ties
     going to the candidate earliest along the path from the window's start.
 
@@ -313,7 +329,8 @@ class PathTracker:
         return self.index is not None
 
     def _window(self, px: float, py: float) -> list:
-        """Candidate indices in order along the path from the window's start."""
+        """Candidates (index, lo, hi) in order along the path from the window's start; [lo, hi]
+        is the part of the segment within W of s_k along the path."""
         path = self.path
         segs = path.segments
         n = len(segs)
@@ -323,6 +340,7 @@ class PathTracker:
         s_k = segs[k].s0 + self.u
         c = path.candidate(k, px, py)
         W = 2.0 * math.sqrt(c.d2) + path.window
+        own = (k, max(0.0, self.u - W), min(segs[k].length, self.u + W))
         forward = []
         j, wrapped = k, False
         while len(forward) < n - 1:
@@ -336,7 +354,7 @@ class PathTracker:
                 gap = gap + path.length
             if not gap <= W:
                 break
-            forward.append(j)
+            forward.append((j, 0.0, min(segs[j].length, W - gap)))
         backward = []
         j, wrapped = k, False
         while len(forward) + len(backward) < n - 1:
@@ -350,8 +368,8 @@ class PathTracker:
                 gap = gap + path.length
             if not gap <= W:
                 break
-            backward.append(j)
-        return backward[::-1] + [k] + forward
+            backward.append((j, max(0.0, segs[j].length - (W - gap)), segs[j].length))
+        return backward[::-1] + [own] + forward
 
     def project(self, x: float, y: float) -> Projection:
         """Nearest point: global before the first commit, else the windowed local search."""
@@ -359,8 +377,8 @@ class PathTracker:
             return self.path.project(x, y)
         px, py = float(x), float(y)
         best = None
-        for i in self._window(px, py):
-            c = self.path.candidate(i, px, py)
+        for i, lo, hi in self._window(px, py):
+            c = self.path.candidate(i, px, py, lo, hi)
             if best is None or c.d2 < best.d2:
                 best = c
         if not best.d2 == best.d2:
