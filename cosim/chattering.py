@@ -162,16 +162,18 @@ def assess(result, window: tuple[float, float] | None = None,
     return metrics, verdict(metrics, result.meta["h"], phi, onset_h)
 
 
-def predicted_onset(phi: float, ordering: str, design=None, path_name: str = "paper") -> float | None:
+def predicted_onset(phi: float, ordering: str, design=None, path_name="paper") -> float | None:
     """Predicted onset step (:func:`ism_controller.sampling.predicted_onset_step`, worst constant
     disturbance, the path's tightest arc) for a boundary layer phi > 0; None for the sign law or
     a layer that cannot hold the path's arcs at all."""
-    from ism_controller.paths import named_path
     from ism_controller.sampling import predicted_onset_step
+
+    from .scenarios import resolve_path
 
     if not phi > 0:
         return None
     try:
-        return predicted_onset_step(phi, design, ordering, named_path(path_name).min_radius)
+        return predicted_onset_step(phi, design, ordering,
+                                    resolve_path(path_name, design).min_radius)
     except ValueError:
         return None

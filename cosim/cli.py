@@ -9,6 +9,12 @@ Subcommands::
         verdict (cosim.chattering).
     ism-cosim paper [--fmi-version 2 --h 1e-3 --disturbance random ...] [--out results/paper]
         The four initial errors of the paper's Fig. 1; writes fig1.png, summary.csv, summary.md.
+    ism-cosim path plan --poses "x,y,deg;..." --radius R|R_low --out FILE.json
+    ism-cosim path show FILE.json --out FILE.png
+        Plan a Dubins path through poses; draw a path with the tube of S and eq. (10).
+
+``run``, ``paper``, ``compare`` and ``study step-size`` take ``--path NAME|FILE.json``: a
+built-in path or a JSON path document (passed inline to the controller FMU).
     ism-cosim compare [--controllers ism,balluchi,fosm,sosm,lqdg ...] [--out results/compare]
         iSM and the baselines from the paper's four initial errors; writes comparison.png,
         comparison.csv, comparison_summary.csv, comparison.md.
@@ -38,12 +44,6 @@ def _disturbance_kinds() -> tuple[str, ...]:
     from plant_models.disturbances import KINDS
 
     return tuple(KINDS)
-
-
-def _path_names() -> tuple[str, ...]:
-    from ism_controller.paths import PATHS
-
-    return tuple(sorted(PATHS))
 
 
 def _path_radius(text: str) -> float | None:
@@ -81,20 +81,11 @@ def _add_cosim_options(p: argparse.ArgumentParser, default_out: str | None) -> N
         "directory (default: %(default)s)" if default_out else "CSV file of the recorded signals"))
 
 
-def build_parser() -> argparse.ArgumentParser:
+def add_design_options(p: argparse.ArgumentParser) -> None:
+    """The design of ``ism-cosim design`` (default: the paper's Sec. 4 values)."""
     from ism_controller.design import DesignParameters
 
     d = DesignParameters()
-    parser = argparse.ArgumentParser(
-        prog="ism-cosim",
-        description="Robust Dubins path tracking (iSM controller) as FMI co-simulation.",
-    )
-    sub = parser.add_subparsers(dest="command", required=True, metavar="{paper,design,run,compare,study}")
-
-    p = sub.add_parser("paper", help="the paper's Sec. 4 runs and Fig. 1")
-    _add_cosim_options(p, "results/paper")
-
-    p = sub.add_parser("design", help="check a design against Theorems 1-2")
     p.add_argument("--R", type=float, default=d.R, help="minimum turning radius R [m]")
     p.add_argument("--v", type=float, default=d.v, help="speed v [m/s]")
     p.add_argument("--d1-bar", type=float, default=d.d1_bar, help="bound of d1 (speed)")
@@ -103,6 +94,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--q", type=float, default=d.q, help="sliding-manifold slope, eq. (18)")
     p.add_argument("--y-R-d", dest="y_R_d", type=float, default=d.y_R_d,
                    help="(y/R)_d, intercept of S, eq. (10)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from .path_cli import add_path_argument, add_path_parser
+
+    parser = argparse.ArgumentParser(
+        prog="ism-cosim",
+        description="Robust Dubins path tracking (iSM controller) as FMI co-simulation.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True,
+                                metavar="{paper,design,run,compare,study,path}")
+
+    p = sub.add_parser("paper", help="the paper's Sec. 4 runs and Fig. 1")
+    _add_cosim_options(p, "results/paper")
+    add_path_argument(p)
+
+    p = sub.add_parser("design", help="check a design against Theorems 1-2")
+    add_design_options(p)
     p.add_argument("--path-radius", type=_path_radius, default=2.0,
                    help="minimum |R_hat| of the path for eq. (10) (default: %(default)s, the paper "
                         "path); 'none' skips the check")
@@ -113,13 +122,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--theta-tilde0-deg", type=float, default=30.0,
                    help="initial heading error [deg]")
     p.add_argument("--t-end", type=_positive_float, default=None,
-                   help="stop time [s] (default: 3x the path travel time; the run ends at the "
-                        "path end anyway)")
-    p.add_argument("--path", choices=_path_names(), default="paper", help="reference path")
+                   help="stop time [s] (default: 3x the path travel time at v: a safety stop on "
+                        "an open path, where the run ends at the path end; three laps on a closed "
+                        "path)")
+    add_path_argument(p)
 
     p = sub.add_parser("compare", help="iSM against the Balluchi, FOSM, SOSM and LQDG baselines "
                                        "(the paper's Fig. 1 comparison)")
     _add_cosim_options(p, "results/compare")
+    add_path_argument(p)
     from .compare import add_arguments
 
     add_arguments(p)
@@ -127,6 +138,7 @@ def build_parser() -> argparse.ArgumentParser:
     from .studies.cli import add_study_parser
 
     add_study_parser(sub)
+    add_path_parser(sub)
     return parser
 
 
@@ -199,16 +211,18 @@ def _cmd_paper(args) -> int:
     import numpy as np
 
     from ism_controller.design import DesignParameters
-    from ism_controller.paths import named_path
 
     from .plotting import plot_fig1
-    from .scenarios import fmu_paths, run_paper_scenario
+    from .scenarios import fmu_paths, resolve_path, run_paper_scenario
 
     fmu_paths(args.fmu_dir, args.fmi_version)  # fail fast (exit 2) before any work
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    print(f"paper scenario (Sec. 4): FMI {args.fmi_version}, h = {args.h:g} s, {args.ordering}, "
-          f"phi = {args.phi:g}, disturbance = {args.disturbance} (seed {args.seed})")
+    where = "" if args.path == "paper" else (
+        f" on the {args.path} path" if not args.path.startswith("{") else " on the given path")
+    print(f"paper scenario (Sec. 4){where}: FMI {args.fmi_version}, h = {args.h:g} s, "
+          f"{args.ordering}, phi = {args.phi:g}, disturbance = {args.disturbance} "
+          f"(seed {args.seed})")
 
     def progress(i, n, res):
         m = res.meta
@@ -219,15 +233,15 @@ def _cmd_paper(args) -> int:
     results, summary = run_paper_scenario(args.fmu_dir, args.fmi_version, h=args.h,
                                           disturbance=args.disturbance, seed=args.seed,
                                           ordering=args.ordering, phi=args.phi,
-                                          progress=progress)
+                                          progress=progress, path=args.path)
     d = DesignParameters()
-    fig = plot_fig1({"iSM": results}, named_path("paper"), out / "fig1.png", design=d,
+    fig = plot_fig1({"iSM": results}, resolve_path(args.path, d), out / "fig1.png", design=d,
                     title=f"iSM, FMI {args.fmi_version} co-simulation, h = {args.h:g} s, "
                           f"{args.disturbance} disturbance")
     summary.to_csv(out / "summary.csv", index=False)
     md = markdown_table(summary)
     (out / "summary.md").write_text(
-        f"Paper scenario: FMI {args.fmi_version}, h = {args.h:g} s, ordering {args.ordering}, "
+        f"Paper scenario{where}: FMI {args.fmi_version}, h = {args.h:g} s, ordering {args.ordering}, "
         f"phi = {args.phi:g}, disturbance {args.disturbance} (seed {args.seed}).\n"
         "Metrics as in DESIGN.md section 6 (bounds and rates over the last half of each run; "
         "theta_tilde_bound in rad).\n\n" + md)
@@ -248,8 +262,14 @@ def _cmd_study(args) -> int:
     return command(args)
 
 
+def _cmd_path(args) -> int:
+    from .path_cli import command
+
+    return command(args)
+
+
 _COMMANDS = {"design": _cmd_design, "run": _cmd_run, "paper": _cmd_paper, "compare": _cmd_compare,
-             "study": _cmd_study}
+             "study": _cmd_study, "path": _cmd_path}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -33,7 +33,7 @@ import pandas as pd
 
 from ism_controller.design import DesignParameters
 from ism_controller.lqdg import design_lqdg
-from ism_controller.paths import Path, named_path
+from ism_controller.paths import Path
 
 from .master import CosimResult, run_closed_loop
 from .metrics import frenet_trajectory, omega_tv_rate, settling_time, switching_rate, ultimate_bounds
@@ -43,7 +43,9 @@ from .scenarios import (
     controller_parameters,
     default_t_end,
     initial_pose,
+    path_parameter,
     plant_parameters,
+    resolve_path,
 )
 
 __all__ = [
@@ -105,7 +107,7 @@ def controller_fmu(fmu_dir: str | FsPath, fmi_version: int, model: str) -> FsPat
 
 
 def default_controller_parameters(key: str, design: DesignParameters | None = None,
-                                  path_name: str = "paper", phi: float = 0.0) -> dict:
+                                  path_name="paper", phi: float = 0.0) -> dict:
     """FMU parameters of controller ``key`` for a design (default: the paper's Sec. 4).
 
     Every controller gets the vehicle's R and speed limit v; the laws' own gains keep their
@@ -117,11 +119,11 @@ def default_controller_parameters(key: str, design: DesignParameters | None = No
     if key == "ism":
         return controller_parameters(d, phi, path_name)
     if key == "balluchi":
-        return {"R": d.R, "v": d.v, "phi": float(phi), "path": path_name}
+        return {"R": d.R, "v": d.v, "phi": float(phi), "path": path_parameter(path_name)}
     if key in ("fosm", "sosm"):
-        return {"R": d.R, "v_max": d.v, "path": path_name}
+        return {"R": d.R, "v_max": d.v, "path": path_parameter(path_name)}
     if key == "lqdg":
-        return {"R": d.R, "path": path_name, **design_lqdg(v=d.v)}
+        return {"R": d.R, "path": path_parameter(path_name), **design_lqdg(v=d.v)}
     raise ValueError(f"unknown controller {key!r}; known: {', '.join(CONTROLLERS)}")
 
 
@@ -229,7 +231,7 @@ def run_comparison(fmu_dir: str | FsPath = "build/fmu", fmi_version: int = 2,
                    initial_errors: Iterable[tuple[float, float]] = PAPER_INITIAL_ERRORS,
                    h: float = 1e-3, disturbance: str = "random", seed: int = 0,
                    ordering: str = "gauss-seidel", phi: float = 0.0,
-                   design: DesignParameters | None = None, path_name: str = "paper",
+                   design: DesignParameters | None = None, path_name="paper",
                    t_end: float | None = None,
                    controller_params: Mapping[str, Mapping[str, object]] | None = None,
                    plant_params: Mapping[str, object] | None = None,
@@ -250,7 +252,8 @@ def run_comparison(fmu_dir: str | FsPath = "build/fmu", fmi_version: int = 2,
         raise ValueError(f"unknown controller(s) {', '.join(unknown) or '(none given)'}; "
                          f"known: {', '.join(CONTROLLERS)}")
     d = design or DesignParameters()
-    path = named_path(path_name)
+    path = resolve_path(path_name, d)
+    path_name = path_parameter(path_name)
     errors = list(initial_errors)
     overrides = dict(controller_params or {})
     bad = set(overrides) - set(keys)
@@ -265,7 +268,7 @@ def run_comparison(fmu_dir: str | FsPath = "build/fmu", fmi_version: int = 2,
         params.update(overrides.get(key, {}))
         runs = []
         for i, (y0, th0) in enumerate(errors, start=1):
-            pose = initial_pose(y0, th0, path_name)
+            pose = initial_pose(y0, th0, path, design=d)
             plant = plant_parameters(pose, d, disturbance, seed)
             plant.update(plant_params or {})
             res = run_closed_loop(fmus[key], plant_fmu, h=h, t_end=stop, ordering=ordering,
@@ -296,7 +299,7 @@ def plot_comparison(comparison: Comparison, out_png, title: str | None = None, d
         raise ValueError("plot_comparison needs at least one controller")
     runs = {CONTROLLERS[key].label: results[key] for key in results}
     colors = {CONTROLLERS[key].label: CONTROLLERS[key].color for key in results}
-    path = named_path(comparison.meta.get("path_name", "paper"))
+    path = resolve_path(comparison.meta.get("path_name", "paper"), comparison.meta.get("design"))
     return plot_fig1(runs, path, out_png, design=comparison.meta.get("design"), colors=colors,
                      title=title, dpi=dpi, max_points=max_points)
 
@@ -316,6 +319,10 @@ def _markdown(df: pd.DataFrame) -> str:
     return markdown_table(df)
 
 
+def _path_words(path: str) -> str:
+    return f"the {path} path" if not path.lstrip().startswith("{") else "the given path"
+
+
 def command(args) -> int:
     """``ism-cosim compare``: run, print the table, write comparison.png/.csv/.md to --out."""
     keys = [k.strip() for k in args.controllers.split(",") if k.strip()]
@@ -330,7 +337,8 @@ def command(args) -> int:
     out.mkdir(parents=True, exist_ok=True)
     setting = (f"FMI {args.fmi_version}, h = {args.h:g} s, {args.ordering}, phi = {args.phi:g} "
                f"(iSM, Balluchi), {args.disturbance} disturbance (seed {args.seed})")
-    print(f"comparison on the paper path: {', '.join(keys)}; {setting}", flush=True)
+    where = _path_words(args.path)
+    print(f"comparison on {where}: {', '.join(keys)}; {setting}", flush=True)
 
     def progress(key, i, n, res):
         m = res.meta
@@ -340,13 +348,13 @@ def command(args) -> int:
 
     cmp = run_comparison(args.fmu_dir, args.fmi_version, keys, h=args.h,
                          disturbance=args.disturbance, seed=args.seed, ordering=args.ordering,
-                         phi=args.phi, progress=progress)
+                         phi=args.phi, progress=progress, path_name=args.path)
     fig = plot_comparison(cmp, out / "comparison.png", dpi=args.dpi,
                           title=f"iSM and baselines: {setting}")
     cmp.table.to_csv(out / "comparison.csv", index=False)
     cmp.summary.to_csv(out / "comparison_summary.csv", index=False)
     report = ordering_report(cmp.table)
-    text = (f"Comparison on the paper path: {setting}.\n"
+    text = (f"Comparison on {where}: {setting}.\n"
             "Errors from the plant pose (eq. 4); settling to 0.02 m / 2 deg; bounds "
             "(y_tilde_bound [m], theta_tilde_bound [rad]) and rates of plant.omega_applied over "
             "the last half of each run; mean_speed = time average of plant.v_applied [m/s]; "

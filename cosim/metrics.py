@@ -204,8 +204,17 @@ def summarize(result, window: tuple[float, float] | None = None,
 
 def frenet_trajectory(result, path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(y_tilde, theta_tilde, s_hat) of every recorded plant pose (eq. 4), with the same
-    projection rules as the FMUs (:meth:`ism_controller.paths.Path.frenet_errors`), so that
-    controllers that report other errors (or none) are measured by one rule."""
+    projection rules as the FMUs (:class:`ism_controller.paths.PathTracker`: global at the
+    first pose, then the window around the last nearest point, so a path that comes back near
+    itself is measured along the branch the vehicle is on), so that controllers that report
+    other errors (or none) are measured by one rule."""
+    from ism_controller.paths import PathTracker
+
+    tracker = PathTracker(path)
     x, y, th = result["plant.x"], result["plant.y"], result["plant.theta"]
-    errors = np.array([path.frenet_errors(a, b, c)[:3] for a, b, c in zip(x, y, th)])
+    errors = np.empty((len(x), 3))
+    for i, (a, b, c) in enumerate(zip(x, y, th)):
+        pr = tracker.project(a, b)
+        errors[i] = tracker.errors_at(pr, a, b, c)[:3]
+        tracker.commit(pr)
     return errors[:, 0], errors[:, 1], errors[:, 2]

@@ -1,4 +1,5 @@
-"""The paper's Fig. 1 from co-simulation results (paper Sec. 4; DESIGN.md section 3).
+"""Figures: the paper's Fig. 1 from co-simulation results (paper Sec. 4), and a path with its
+tube of S and the eq. (10) check (:func:`plot_path`, ``ism-cosim path show``).
 
 One figure function for every use: the paper scenario draws one controller, ``ism-cosim
 compare`` draws several on the same axes. Layout as in the paper: one column per initial
@@ -29,11 +30,11 @@ import numpy as np  # noqa: E402
 
 from ism_controller.design import DesignParameters  # noqa: E402
 from ism_controller.invariant_set import boundary, sliding_manifold  # noqa: E402
-from ism_controller.paths import named_path  # noqa: E402
+from ism_controller.paths import load_path  # noqa: E402
 
 from .metrics import frenet_trajectory  # noqa: E402
 
-__all__ = ["plot_fig1", "run_label"]
+__all__ = ["plot_fig1", "plot_path", "run_label"]
 
 
 def run_label(result) -> str:
@@ -58,7 +59,7 @@ def plot_fig1(runs: Mapping[str, Sequence], path, out_png, design: DesignParamet
 
     ``runs`` maps a legend label to that controller's CosimResults, one per column (every
     controller the same initial errors in the same order). ``path`` is an
-    ``ism_controller.paths.Path`` or a path name; ``design`` (default: the paper's) gives S and
+    ``ism_controller.paths.Path``, a path name or a document; ``design`` (default: the paper's) gives S and
     the sliding manifold. Curves are thinned to at most ``max_points`` points for drawing only.
     """
     labels = list(runs)
@@ -67,9 +68,11 @@ def plot_fig1(runs: Mapping[str, Sequence], path, out_png, design: DesignParamet
     n = len(runs[labels[0]])
     if any(len(runs[k]) != n for k in labels):
         raise ValueError("every controller needs one result per initial error")
-    if isinstance(path, str):
-        path = named_path(path)
     d = design or DesignParameters()
+    if isinstance(path, str):
+        from ism_controller.design import R_low
+
+        path = load_path(path, R_low=R_low(d.R, d.p, d.y_R_d))
     colors = dict(colors or {})
 
     fig, axes = plt.subplots(3, n, figsize=(3.5 * n, 9.2), squeeze=False)
@@ -114,6 +117,64 @@ def plot_fig1(runs: Mapping[str, Sequence], path, out_png, design: DesignParamet
     axes[1, 0].legend(fontsize=6.5, loc="best")
     if title:
         fig.suptitle(title, fontsize=11)
+    fig.tight_layout()
+    out = FsPath(out_png)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=dpi)
+    plt.close(fig)
+    return out
+
+
+def plot_path(path, out_png, design: DesignParameters | None = None, dpi: int = 120,
+              title: str | None = None):
+    """Draw a path (:class:`ism_controller.paths.Path`, name or document) and save it to
+    ``out_png``: its segments (lines and arcs in two colours, joints as dots), the tube
+    |y_tilde| <= (y/R)_d R of the invariant set S around it, and in red the arcs whose radius
+    is below R_low of eq. (10) for ``design`` (default: the paper's). Returns the output path."""
+    from ism_controller.design import R_low, radius_violations
+
+    d = design or DesignParameters()
+    r_low = R_low(d.R, d.p, d.y_R_d)
+    if isinstance(path, str):
+        path = load_path(path, R_low=r_low)
+    band = d.y_R_d * d.R
+    bad = set(radius_violations(path, r_low))
+    fig, ax = plt.subplots(figsize=(7.5, 6.5))
+    n = max(200, min(20000, int(60 * path.length / max(min(path.min_radius, band), 1e-3))))
+    left = _offset_curve(path, +band, n)
+    right = _offset_curve(path, -band, n)
+    ax.fill(np.concatenate((left[0], right[0][::-1])), np.concatenate((left[1], right[1][::-1])),
+            color="0.85", lw=0, label="tube of S: |ỹ| <= (y/R)_d R = %g m" % band)
+    labelled = set()
+    for i, seg in enumerate(path.segments):
+        u = np.linspace(0.0, seg.length, max(2, int(40 * seg.length / min(seg.radius, 1.0)) + 2))
+        pts = np.array([seg.point(v)[:2] for v in u])
+        if i in bad:
+            style = ("tab:red", 2.4, f"eq. (10) fails: |R_hat| < R_low = {r_low:.4g} m")
+        elif seg.kind == "arc":
+            style = ("tab:green", 1.4, "arc")
+        else:
+            style = ("tab:blue", 1.4, "line")
+        color, lw, label = style
+        ax.plot(pts[:, 0], pts[:, 1], color=color, lw=lw,
+                label=None if label in labelled else label)
+        labelled.add(label)
+    joints = np.array([(s.x0, s.y0) for s in path.segments])
+    ax.plot(joints[:, 0], joints[:, 1], "k.", ms=3, label="segment joints")
+    s0 = path.segments[0]
+    ax.annotate("", xy=(s0.x0 + 0.6 * band * math.cos(s0.th0) * 2, s0.y0 + 0.6 * band * math.sin(s0.th0) * 2),
+                xytext=(s0.x0, s0.y0), arrowprops=dict(arrowstyle="->", color="k", lw=1.2))
+    ax.plot([s0.x0], [s0.y0], "ko", ms=5, label="start (s = 0)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.grid(True, lw=0.3)
+    ax.legend(fontsize=7, loc="best")
+    verdict = (f"eq. (10) fails on {len(bad)} segment(s)" if bad else "eq. (10) holds")
+    ax.set_title(title or (f"{len(path.segments)} segments, length {path.length:.4g} m"
+                           f"{', closed' if path.closed else ''}; min |R_hat| = "
+                           f"{path.min_radius:.4g} m, R_low = {r_low:.4g} m: {verdict}"),
+                 fontsize=9)
     fig.tight_layout()
     out = FsPath(out_png)
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -25,9 +25,10 @@ import numpy as np
 from ism_controller.control_law import omega as omega_law
 from ism_controller.control_law import sigma as sigma_law
 from ism_controller.design import DesignParameters
-from ism_controller.paths import named_path
 from plant_models.disturbances import make_disturbance
 from plant_models.dubins import rhs, saturate
+
+from .scenarios import resolve_path
 
 __all__ = ["REFERENCE_OUTPUTS", "closed_loop_system", "ReferenceRun", "simulate_reference",
            "cosim_error"]
@@ -39,7 +40,7 @@ ATOL = 1e-12
 
 
 def closed_loop_system(phi: float, design: DesignParameters | None = None,
-                       path_name: str = "paper", disturbance=None,
+                       path_name="paper", disturbance=None,
                        v_max: float | None = None) -> control.NonlinearIOSystem:
     """The closed loop as one ``control.nlsys``: states (x, y, theta) of eq. (1), no inputs,
     outputs :data:`REFERENCE_OUTPUTS`.
@@ -55,7 +56,7 @@ def closed_loop_system(phi: float, design: DesignParameters | None = None,
             f"the continuous-time reference needs the boundary-layer law, phi > 0 (got {phi!r}); "
             "the sign law eq. (8) has no classical solution")
     d = design or DesignParameters()
-    path = named_path(path_name)
+    path = resolve_path(path_name, d)
     v_lim = d.v if v_max is None else float(v_max)
 
     def law(x):
@@ -98,7 +99,7 @@ class ReferenceRun:
 
 
 def simulate_reference(initial_pose: Sequence[float], times: Sequence[float], phi: float, *,
-                       design: DesignParameters | None = None, path_name: str = "paper",
+                       design: DesignParameters | None = None, path_name="paper",
                        disturbance: str = "none", d1_bar: float | None = None,
                        d2_bar: float | None = None, seed: int = 0, rtol: float = RTOL,
                        atol: float = ATOL, method: str = "DOP853") -> ReferenceRun:
@@ -138,7 +139,8 @@ def simulate_reference(initial_pose: Sequence[float], times: Sequence[float], ph
     return ReferenceRun(time=t, arrays=dict(zip(REFERENCE_OUTPUTS, out)))
 
 
-def cosim_error(result, reference: ReferenceRun, path_name: str = "paper") -> dict:
+def cosim_error(result, reference: ReferenceRun, path_name="paper",
+                design: DesignParameters | None = None) -> dict:
     """Largest difference between a co-simulation and the reference at the communication
     points: position [m], heading [rad], y_tilde [m] (``result`` a CosimResult on the same
     times as ``reference``).
@@ -149,7 +151,7 @@ def cosim_error(result, reference: ReferenceRun, path_name: str = "paper") -> di
     t = result.time
     if t.shape != reference.time.shape or not np.allclose(t, reference.time, rtol=0, atol=1e-12):
         raise ValueError("the reference must be evaluated at the co-simulation's times")
-    path = named_path(path_name)
+    path = resolve_path(path_name, design)
     x, y, th = result["plant.x"], result["plant.y"], result["plant.theta"]
     y_tilde = np.array([path.frenet_errors(*pose)[0] for pose in zip(x, y, th)])
     return {

@@ -1,10 +1,14 @@
-"""The paper's Sec. 4 experiment as a co-simulation (DESIGN.md sections 3 and 5).
+"""The paper's Sec. 4 experiment as a co-simulation, and the same closed loop on any path.
 
 Four initial Frenet errors (y_tilde0, theta_tilde0), placed at s = 0 of the paper path
 (left half-circle of radius 2, line, right half-circle; length 4*pi + 4), are tracked by the
 iSM controller FMU (eq. (8)-(9), boundary layer (15)-(16) when phi > 0) on the uncertain Dubins
 plant FMU (eq. (1)) with the paper's design R = v = 0.8, d1_bar = d2_bar = 0.1, p = 0.182,
 q = 0.59.  Each run ends when the projection reaches the path end (``path_done``).
+
+A path is given as a :class:`ism_controller.paths.Path`, a built-in name or a JSON document
+(docs/design.md, "Paths: the string parameter `path`"); the controller FMU receives it inline
+as its string parameter ``path``.
 """
 
 from __future__ import annotations
@@ -15,8 +19,9 @@ from typing import Callable, Iterable, NamedTuple, Sequence
 
 import pandas as pd
 
-from ism_controller.design import DesignParameters
-from ism_controller.paths import named_path
+from ism_controller.design import DesignParameters, R_low
+from ism_controller.paths import Path as RefPath
+from ism_controller.paths import load_path, path_document
 
 from .master import CosimResult, run_closed_loop
 from .metrics import summarize
@@ -27,6 +32,8 @@ __all__ = [
     "FmuNotFoundError",
     "fmu_paths",
     "initial_pose",
+    "resolve_path",
+    "path_parameter",
     "controller_parameters",
     "plant_parameters",
     "default_t_end",
@@ -68,20 +75,41 @@ def fmu_paths(fmu_dir: str | Path = "build/fmu", fmi_version: int = 2) -> tuple[
     return paths  # type: ignore[return-value]
 
 
-def initial_pose(y_tilde0: float, theta_tilde0: float, path_name: str = "paper",
-                 s: float = 0.0) -> tuple[float, float, float]:
-    """Plant pose (x0, y0, theta0) whose Frenet errors (eq. (4)) at arc length ``s`` are
-    (y_tilde0, theta_tilde0): position g(s) + sgn*y_tilde0*n(s), heading th_h(s) + sgn*theta_tilde0
-    (DESIGN.md section 3; the paper places its initial errors at s = 0)."""
-    return named_path(path_name).pose_from_error(s, y_tilde0, theta_tilde0)
+def resolve_path(path="paper", design: DesignParameters | None = None) -> RefPath:
+    """The :class:`~ism_controller.paths.Path` of a Path, built-in name or JSON document, as the
+    IsmController FMU builds it: ``"radius": "R_low"`` is the design's eq. (10) R_low."""
+    if isinstance(path, RefPath):
+        return path
+    d = design or DesignParameters()
+    return load_path(path, R_low=R_low(d.R, d.p, d.y_R_d))
+
+
+def path_parameter(path="paper") -> str:
+    """The FMUs' string parameter ``path``: a name or document as given, a Path as its
+    segments document (:func:`ism_controller.paths.path_document`)."""
+    if isinstance(path, RefPath):
+        return path_document(path)
+    if not isinstance(path, str):
+        raise TypeError(f"path must be a Path, a built-in name or a JSON document, got {path!r}")
+    return path
+
+
+def initial_pose(y_tilde0: float, theta_tilde0: float, path="paper", s: float = 0.0,
+                 design: DesignParameters | None = None) -> tuple[float, float, float]:
+    """Plant pose (x0, y0, theta0) whose Frenet errors (eq. (4)) at arc length ``s`` of ``path``
+    (a Path, built-in name or JSON document) are (y_tilde0, theta_tilde0): position
+    g(s) + sgn*y_tilde0*n(s), heading th_h(s) + sgn*theta_tilde0 (the paper places its initial
+    errors at s = 0)."""
+    return resolve_path(path, design).pose_from_error(s, y_tilde0, theta_tilde0)
 
 
 def controller_parameters(design: DesignParameters | None = None, phi: float = 0.0,
-                          path_name: str = "paper") -> dict:
-    """IsmController FMU parameters for a design (default: the paper's Sec. 4 values)."""
+                          path_name="paper") -> dict:
+    """IsmController FMU parameters for a design (default: the paper's Sec. 4 values) and a
+    path (name, document or Path; passed inline as the string parameter ``path``)."""
     d = design or DesignParameters()
     return {"R": d.R, "v": d.v, "q": d.q, "phi": float(phi), "p": d.p, "d1_bar": d.d1_bar,
-            "d2_bar": d.d2_bar, "y_R_d": d.y_R_d, "path": path_name}
+            "d2_bar": d.d2_bar, "y_R_d": d.y_R_d, "path": path_parameter(path_name)}
 
 
 def plant_parameters(pose: Sequence[float], design: DesignParameters | None = None,
@@ -94,20 +122,22 @@ def plant_parameters(pose: Sequence[float], design: DesignParameters | None = No
             "d2_bar": d.d2_bar, "disturbance": disturbance, "seed": int(seed)}
 
 
-def default_t_end(path_name: str = "paper", design: DesignParameters | None = None) -> float:
-    """A safety stop: three times the path's travel time at the nominal speed v (the run
-    normally ends earlier, at path_done)."""
+def default_t_end(path_name="paper", design: DesignParameters | None = None) -> float:
+    """3 L / v: on an open path a safety stop at three times the travel time at the nominal
+    speed v (the run normally ends earlier, at path_done); on a closed path, where path_done
+    never comes, the end of the run after three laps at v."""
     d = design or DesignParameters()
-    return 3.0 * named_path(path_name).length / d.v
+    return 3.0 * resolve_path(path_name, d).length / d.v
 
 
 def run_scenario(controller_fmu, plant_fmu, y_tilde0: float, theta_tilde0: float, *,
                  h: float = 1e-3, phi: float = 0.0, disturbance: str = "random", seed: int = 0,
                  ordering: str = "gauss-seidel", design: DesignParameters | None = None,
-                 path_name: str = "paper", t_end: float | None = None,
+                 path_name="paper", t_end: float | None = None,
                  record_every: int = 1, stop_on_path_done: bool = True) -> CosimResult:
-    """One closed loop from the initial error (y_tilde0, theta_tilde0) at s = 0."""
-    pose = initial_pose(y_tilde0, theta_tilde0, path_name)
+    """One closed loop from the initial error (y_tilde0, theta_tilde0) at s = 0 of
+    ``path_name`` (a built-in name, a JSON document or a Path)."""
+    pose = initial_pose(y_tilde0, theta_tilde0, path_name, design=design)
     result = run_closed_loop(
         controller_fmu, plant_fmu, h=h,
         t_end=default_t_end(path_name, design) if t_end is None else t_end,
@@ -117,7 +147,7 @@ def run_scenario(controller_fmu, plant_fmu, y_tilde0: float, theta_tilde0: float
         stop_on_path_done=stop_on_path_done, record_every=record_every,
     )
     result.meta.update(y_tilde0=float(y_tilde0), theta_tilde0=float(theta_tilde0),
-                       path_name=path_name, phi=float(phi), disturbance=disturbance,
+                       path_name=path_parameter(path_name), phi=float(phi), disturbance=disturbance,
                        seed=int(seed))
     return result
 
@@ -135,9 +165,10 @@ def run_paper_scenario(fmu_dir: str | Path = "build/fmu", fmi_version: int = 2, 
                        design: DesignParameters | None = None,
                        initial_errors: Iterable[tuple[float, float]] = PAPER_INITIAL_ERRORS,
                        t_end: float | None = None,
-                       progress: Callable[[int, int, CosimResult], None] | None = None
-                       ) -> ScenarioRun:
-    """Run the paper's Sec. 4 experiment: one closed loop per initial error.
+                       progress: Callable[[int, int, CosimResult], None] | None = None,
+                       path="paper") -> ScenarioRun:
+    """Run the paper's Sec. 4 experiment: one closed loop per initial error (on ``path``, a
+    built-in name, JSON document or Path; the paper's path by default).
 
     Returns ``(results, summary)``; ``summary`` has one row per initial error with the
     DESIGN.md section 6 metrics (:func:`cosim.metrics.summarize`).  ``progress(i, n, result)``
@@ -149,7 +180,7 @@ def run_paper_scenario(fmu_dir: str | Path = "build/fmu", fmi_version: int = 2, 
     for i, (y0, th0) in enumerate(errors, start=1):
         res = run_scenario(controller_fmu, plant_fmu, y0, th0, h=h, phi=phi,
                            disturbance=disturbance, seed=seed, ordering=ordering, design=design,
-                           t_end=t_end)
+                           t_end=t_end, path_name=path)
         results.append(res)
         rows.append({"y_tilde0": y0, "theta_tilde0_deg": round(math.degrees(th0), 9),  # 30, not 29.999...
                      **summarize(res),
@@ -158,5 +189,5 @@ def run_paper_scenario(fmu_dir: str | Path = "build/fmu", fmi_version: int = 2, 
             progress(i, len(errors), res)
     summary = pd.DataFrame(rows)
     summary.attrs.update(fmi_version=int(fmi_version), h=h, disturbance=disturbance, seed=seed,
-                         ordering=ordering, phi=phi)
+                         ordering=ordering, phi=phi, path=path_parameter(path))
     return ScenarioRun(results, summary)

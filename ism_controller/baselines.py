@@ -38,6 +38,7 @@ from .paths import Path, wrap_angle
 
 __all__ = [
     "balluchi_outputs",
+    "reference_arc_length",
     "tracking_reference",
     "tracking_f",
     "tracking_errors",
@@ -57,6 +58,11 @@ def _clamp(x: float, lo: float, hi: float) -> float:
     return lo if x < lo else (hi if x > hi else x)
 
 
+def _path_done(path: Path, s: float) -> bool:
+    """The projection reached the end of an open path (never on a closed one)."""
+    return bool(not path.closed and s >= path.length)
+
+
 # --- Balluchi 1996 ---------------------------------------------------------------------------
 def balluchi_outputs(x, y, theta, path: Path, R, v, phi=0.0) -> dict:
     """BalluchiController: eq. (9) with q = 0, eq. (8) (or (15)-(16) for phi > 0)."""
@@ -64,15 +70,27 @@ def balluchi_outputs(x, y, theta, path: Path, R, v, phi=0.0) -> dict:
     sig = _ism_sigma(y_t, th_t, R, 0.0)
     return {"omega": float(_ism_omega(sig, sgn, v, R, phi)), "v_cmd": float(v),
             "sigma": float(sig), "y_tilde": y_t, "theta_tilde": th_t, "s": s,
-            "path_done": bool(s >= path.length)}
+            "path_done": _path_done(path, s)}
 
 
 # --- trajectory tracking (FOSM, SOSM) --------------------------------------------------------
+def reference_arc_length(path: Path, t: float, vd: float) -> float:
+    """s_ref = vd t, on a closed path wrapped as s - L floor(s/L) (docs/design.md, "Paths:
+    closed paths"), as fmu_src/lib/tracking.c does."""
+    s_ref = vd * t
+    if path.closed:
+        s_ref = s_ref - path.length * math.floor(s_ref / path.length)
+    return s_ref
+
+
 def tracking_reference(path: Path, s_ref: float, vd: float) -> tuple[float, float, float, float, float]:
     """Reference point (x_d, y_d, theta_d, kappa, w_d) at arc length s_ref, moving at vd;
-    w_d = vd kappa = vd/Rhat(s_ref).  Beyond the path end it runs on along the end tangent
-    (kappa = 0), so that a vehicle lagging behind still reaches the end, where runs stop."""
-    if s_ref <= path.length:
+    w_d = vd kappa = vd/Rhat(s_ref).  Beyond the end of an open path it runs on along the end
+    tangent (kappa = 0), so that a vehicle lagging behind still reaches the end, where runs
+    stop; on a closed path s_ref wraps modulo the length."""
+    if path.closed:
+        s_ref = s_ref - path.length * math.floor(s_ref / path.length)
+    if path.closed or s_ref <= path.length:
         xd, yd, thd, k = path.evaluate(s_ref)
     else:
         xe, ye, the, _ = path.evaluate(path.length)
@@ -101,7 +119,7 @@ def tracking_errors(ref, x, y, theta, delta1, delta2) -> dict:
 def _tracking_outputs(path, x, y, theta, s_ref, ref, err, v_law, omega_law, R, v_max) -> dict:
     omega, v_cmd = saturate(omega_law, v_law, R, v_max)
     y_t, th_t, s, _ = path.frenet_errors(x, y, theta)
-    return {"omega": omega, "v_cmd": v_cmd, "path_done": bool(s >= path.length), **err,
+    return {"omega": omega, "v_cmd": v_cmd, "path_done": _path_done(path, s), **err,
             "s_ref": s_ref, "y_tilde": y_t, "theta_tilde": th_t, "s": s,
             "v_law": v_law, "omega_law": omega_law}
 
@@ -109,7 +127,7 @@ def _tracking_outputs(path, x, y, theta, s_ref, ref, err, v_law, omega_law, R, v
 def fosm_outputs(x, y, theta, t, path: Path, R=0.8, v_max=0.8, vd=0.75, rho1=1.4, rho2=1.6,
                  delta1=0.5, delta2=1.0) -> dict:
     """FosmController at time ``t`` after the start (the reference is at s_ref = vd t)."""
-    s_ref = vd * t
+    s_ref = reference_arc_length(path, t, vd)
     ref = tracking_reference(path, s_ref, vd)
     err = tracking_errors(ref, x, y, theta, delta1, delta2)
     v_law = vd * math.cos(err["e3"]) + rho1 * _sign(err["s1"])
@@ -161,7 +179,7 @@ class SosmReference:
         self._last = None
 
     def outputs(self, x, y, theta, t) -> dict:
-        s_ref = self.vd * t
+        s_ref = reference_arc_length(self.path, t, self.vd)
         ref = tracking_reference(self.path, s_ref, self.vd)
         err = tracking_errors(ref, x, y, theta, self.delta1, self.delta2)
         s1, s2 = err["s1"], err["s2"]
@@ -201,5 +219,5 @@ def lqdg_outputs(x, y, theta, path: Path, R=0.8, v=0.8, k_y=34.64101615137749,
     omega_ff = v * pr.kappa
     w_max = v / R
     return {"omega": min(max(omega_ff + u, -w_max), w_max), "v_cmd": float(v),
-            "path_done": bool(s >= path.length), "y_tilde": y_t, "theta_tilde": th_t, "s": s,
+            "path_done": _path_done(path, s), "y_tilde": y_t, "theta_tilde": th_t, "s": s,
             "u": u, "omega_ff": omega_ff}

@@ -79,5 +79,5 @@ def ism_outputs(x, y, theta, path: Path, R, v, q, phi, p, d1_bar, d2_bar, y_R_d=
         "theta_tilde": float(th_t),
         "s": float(s),
         "in_S": bool(_in_S(y_t, th_t, R, p, y_R_d, reading="appendix")),
-        "path_done": bool(s >= path.length),
+        "path_done": bool(not path.closed and s >= path.length),
     }

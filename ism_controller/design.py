@@ -136,6 +136,28 @@ def R_low(R: float, p: float, y_R_d: float = 1.0) -> float:
     return 2.0 * R / (1.0 - p) - y_R_d * R
 
 
+RADIUS_SLACK = 1e-12
+
+
+def radius_violations(path, r_low: float) -> list:
+    """Indices of the segments of ``path`` whose |R_hat| is below ``r_low`` (eq. 10), with the
+    slack 1e-12 in the user's favour (docs/design.md, "Paths: eq. (10) on the user's path")."""
+    return [i for i, seg in enumerate(path.segments) if seg.radius < r_low - RADIUS_SLACK]
+
+
+def path_radius_violation(path, params: "DesignParameters") -> Optional[str]:
+    """The IsmController's eq. (10) refusal message for ``path``, or None if R_hat_min >= R_low.
+
+    It names the first segment with the smallest radius."""
+    r_low = R_low(params.R, params.p, params.y_R_d)
+    i = path.min_radius_segment
+    if i is None or not path.min_radius < r_low - RADIUS_SLACK:
+        return None
+    return (f"eq. (10) minimum path radius violated: segment {i} has |R_hat| = "
+            f"{path.min_radius:g} m, below R_low = {r_low:g} m (R = {params.R:g}, "
+            f"p = {params.p:g}, (y/R)_d = {params.y_R_d:g})")
+
+
 def largest_invariant_set(d1_bar: float, d2_bar: float) -> Tuple[float, float]:
     """Remark 1: the maximal S is obtained with p = p_min (eq. 13) and (y/R)_d = 1.
 

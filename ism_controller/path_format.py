@@ -12,13 +12,13 @@ from __future__ import annotations
 
 import json
 import math
-from typing import Optional
+from typing import NamedTuple, Optional
 
-from .dubins import dubins_segments, plan_dubins
+from .dubins import DubinsWord, dubins_segments, plan_dubins
 from .path_geometry import Path, Segment, wrap_angle
 
 __all__ = ["PathError", "BUILTIN_DOCUMENTS", "DEG", "MAX_SEGMENTS", "MAX_LENGTH",
-           "parse_path", "path_document", "format_number"]
+           "parse_path", "path_document", "format_number", "plan_poses", "DubinsLeg"]
 
 DEG = math.pi / 180.0
 MAX_SEGMENTS = 100000
@@ -282,31 +282,51 @@ def _waypoints_form(doc, r: float, closed: bool) -> _Chain:
     return chain
 
 
+class DubinsLeg(NamedTuple):
+    """One leg of a poses path: from ``poses[start]`` to ``poses[goal]`` by ``word``."""
+
+    start: int
+    goal: int
+    word: DubinsWord
+
+
+def _same_pose(a, b) -> bool:
+    return math.hypot(a[0] - b[0], a[1] - b[1]) <= 1e-9 and abs(wrap_angle(a[2] - b[2])) <= 1e-9
+
+
+def plan_poses(poses, r: float, closed: bool = False):
+    """The poses form's construction: (chain, legs) for poses (x, y, heading in rad).
+
+    Each leg is planned from the end pose of the path so far (not the pose as written), so
+    rounding does not accumulate; a closed path plans back to the first pose (a last pose equal
+    to the first is dropped)."""
+    goals = list(range(1, len(poses)))
+    if closed:
+        if _same_pose(poses[-1], poses[0]):
+            goals = goals[:-1]
+        goals.append(0)
+    chain = _Chain(*poses[0])
+    legs = []
+    start = 0
+    for g in goals:
+        word = plan_dubins(chain.pose, poses[g], r)
+        legs.append(DubinsLeg(start, g, word))
+        for kappa, length in dubins_segments(word, r):
+            chain.add(kappa, length)
+        start = g
+    return chain, legs
+
+
 def _poses_form(doc, r: float, closed: bool) -> _Chain:
     poses_in = doc["poses"]
     if not isinstance(poses_in, list) or len(poses_in) < 2:
         _fail("poses", "expected an array of at least 2 poses [x, y, heading_deg]")
     poses = [_pose(p, f"poses[{i}]") for i, p in enumerate(poses_in)]
-
-    def same(a, b):
-        return (math.hypot(a[0] - b[0], a[1] - b[1]) <= 1e-9
-                and abs(wrap_angle(a[2] - b[2])) <= 1e-9)
-
     for i in range(1, len(poses)):
-        if same(poses[i], poses[i - 1]):
+        if _same_pose(poses[i], poses[i - 1]):
             _fail(f"poses[{i}]", f"equals poses[{i - 1}]")
-    goals = poses[1:]
-    if closed:
-        if same(poses[-1], poses[0]):
-            goals = poses[1:-1]
-        goals = goals + [poses[0]]
-    chain = _Chain(*poses[0])
-    for goal in goals:
-        # From the end of the path so far, so rounding does not accumulate.
-        word = plan_dubins(chain.pose, goal, r)
-        for kappa, length in dubins_segments(word, r):
-            chain.add(kappa, length)
-    if not chain.segments:
+    chain, _ = plan_poses(poses, r, closed)
+    if not chain.segments:  # only if every leg has zero length, which the checks above exclude
         _fail("poses", "the poses give an empty path")
     return chain
 

@@ -16,8 +16,8 @@ the same formulas in C and the two must agree to ~1e-12.
 from __future__ import annotations
 
 from .dubins import DubinsWord, dubins_segments, dubins_words, plan_dubins
-from .path_format import (BUILTIN_DOCUMENTS, DEG, PathError, format_number, parse_path,
-                          path_document)
+from .path_format import (BUILTIN_DOCUMENTS, DEG, DubinsLeg, PathError, format_number,
+                          parse_path, path_document, plan_poses)
 from .path_geometry import TWO_PI, Path, PathTracker, Projection, Segment, wrap_angle
 from .path_random import random_path_document
 
@@ -25,7 +25,8 @@ __all__ = [
     "TWO_PI", "DEG", "wrap_angle", "Segment", "Projection", "Path", "PathTracker",
     "PathError", "BUILTIN_DOCUMENTS", "PATHS", "parse_path", "path_document", "named_path",
     "paper_path", "load_path", "format_number",
-    "DubinsWord", "dubins_words", "plan_dubins", "dubins_segments", "random_path_document",
+    "DubinsWord", "DubinsLeg", "dubins_words", "plan_dubins", "dubins_segments", "plan_poses",
+    "random_path_document",
 ]
 
 
@@ -51,8 +52,9 @@ def named_path(name: str) -> Path:
     return parse_path(name)
 
 
-def load_path(path) -> Path:
-    """A :class:`Path` from a Path (returned as is), a built-in name or a JSON document."""
+def load_path(path, R_low=None) -> Path:
+    """A :class:`Path` from a Path (returned as is), a built-in name or a JSON document
+    (``R_low`` as in :func:`parse_path`)."""
     if isinstance(path, Path):
         return path
-    return parse_path(path)
+    return parse_path(path, R_low=R_low)

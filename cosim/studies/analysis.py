@@ -25,7 +25,6 @@ import numpy as np
 import pandas as pd
 
 from ism_controller.design import DesignParameters
-from ism_controller.paths import named_path
 from ism_controller.sampling import predicted_onset_step
 
 from ..metrics import fit_exponent
@@ -183,7 +182,9 @@ def predicted_onsets(phi: float, ordering: str, kind: str, design: DesignParamet
     """(nominal, worst-case) predicted onset step for a disturbance profile: the profile's own
     constant value for 'none' and 'constant'; for time-varying profiles the band between no
     disturbance and the worst constant case."""
-    r_hat = named_path(path).min_radius
+    from ..scenarios import resolve_path
+
+    r_hat = resolve_path(path, design).min_radius
     c = disturbance_cases(kind, design)
     return tuple(predicted_onset_step(phi, design, ordering, r_hat, *c[k])  # type: ignore[return-value]
                  for k in ("nominal", "worst"))

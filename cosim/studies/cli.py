@@ -55,7 +55,9 @@ def _fmu_options(p: argparse.ArgumentParser) -> None:
                         "(default: %(default)s)")
     p.add_argument("--plant-fmu", default="DubinsPlant",
                    help="plant: a model name in --fmu-dir or a path to an .fmu (default: %(default)s)")
-    p.add_argument("--path", default="paper", help="reference path (default: %(default)s)")
+    from ..path_cli import add_path_argument
+
+    add_path_argument(p)
 
 
 def add_study_parser(sub) -> None:

@@ -59,7 +59,8 @@ def run_cosim_error_study(controller_fmu: str | Path, plant_fmu: str | Path, *,
                                      disturbance=disturbance, d1_bar=pparams["d1_bar"],
                                      d2_bar=pparams["d2_bar"], seed=seed)
             row = {"ordering": ordering, "h": float(h), "phi": float(phi),
-                   "disturbance": disturbance, "t_end": t_end, **cosim_error(result, ref, path)}
+                   "disturbance": disturbance, "t_end": t_end,
+                   **cosim_error(result, ref, path, design=d)}
             rows.append(row)
             if progress is not None:
                 progress(f"  {ordering} h={h:g}: position error {row['position_error']:.3g} m, "

@@ -8,7 +8,6 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ism_controller.paths import named_path
 from ism_controller.sampling import predicted_onset_step
 
 from .analysis import CURVE_COLUMNS, EXPONENT_METRICS, Bounds, disturbance_cases
@@ -81,7 +80,9 @@ def plot_onset(onset: pd.DataFrame, design, path_name: str, out: str | Path,
     beside the measured brackets (h_inside, h_outside] of each disturbance profile."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(8, 6))
-    r_hat = named_path(path_name).min_radius
+    from ..scenarios import resolve_path
+
+    r_hat = resolve_path(path_name, design).min_radius
     phis = onset["phi"].to_numpy(float)
     lo, hi = phi_range or (phis.min() / 3, phis.max() * 3)
     grid = np.geomspace(lo, hi, 12)  # the prediction is a smooth power law in phi

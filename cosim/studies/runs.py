@@ -153,12 +153,10 @@ def step_size_grid(controller: FmuInfo, plant: FmuInfo, h_values: Sequence[float
     for a bad value (with the admissible ones) before any run starts.
     """
     from cosim.master import ORDERINGS
-    from cosim.scenarios import default_t_end
-
-    from ism_controller.paths import named_path
+    from cosim.scenarios import default_t_end, resolve_path
 
     d = design or DesignParameters()
-    named_path(path)  # ValueError listing the known paths
+    resolve_path(path, d)  # PathError (a ValueError) saying what is wrong with the path
     if controller.fmi_version != plant.fmi_version:
         raise ValueError(f"controller is FMI {controller.fmi_version}, plant FMI "
                          f"{plant.fmi_version}: use FMUs of one FMI version")
@@ -204,7 +202,8 @@ def step_size_grid(controller: FmuInfo, plant: FmuInfo, h_values: Sequence[float
 def _plant_parameters(spec: RunSpec) -> dict:
     from cosim.scenarios import initial_pose, plant_parameters
 
-    pose = initial_pose(spec.y_tilde0, math.radians(spec.theta_tilde0_deg), spec.path)
+    pose = initial_pose(spec.y_tilde0, math.radians(spec.theta_tilde0_deg), spec.path,
+                        design=spec.design)
     params = plant_parameters(pose, spec.design, spec.disturbance, spec.seed)
     if spec.disturbance == "constant":  # the worst constant case (PROFILES)
         params["d1_bar"], params["d2_bar"] = abs(spec.d1_bar), -abs(spec.d2_bar)
@@ -223,21 +222,21 @@ def _controller_parameters(spec: RunSpec, accepted: Sequence[str]) -> dict:
 def _add_frenet_signals(result, path_name: str, design: DesignParameters) -> None:
     """For a controller FMU without the iSM outputs: y_tilde, theta_tilde, in_S and path_done
     from the plant's pose through the Python reference geometry (eq. 4-5, 11-12)."""
+    from cosim.metrics import frenet_trajectory
+    from cosim.scenarios import resolve_path
     from ism_controller.invariant_set import in_S
-    from ism_controller.paths import named_path
 
-    path = named_path(path_name)
+    path = resolve_path(path_name, design)
     missing = [n for n in ("y_tilde", "theta_tilde", "in_S", "path_done")
                if f"controller.{n}" not in result]
     if not missing:
         return
-    err = np.array([path.frenet_errors(x, y, th)[:3] for x, y, th in
-                    zip(result["plant.x"], result["plant.y"], result["plant.theta"])])
+    err = np.column_stack(frenet_trajectory(result, path))
     computed = {
         "y_tilde": err[:, 0],
         "theta_tilde": err[:, 1],
         "in_S": np.asarray(in_S(err[:, 0], err[:, 1], design.R, design.p, design.y_R_d), dtype=bool),
-        "path_done": err[:, 2] >= path.length,
+        "path_done": (err[:, 2] >= path.length) & (not path.closed),
     }
     for n in missing:
         result.arrays[f"controller.{n}"] = computed[n]
