@@ -63,6 +63,12 @@ def _path_done(path: Path, s: float) -> bool:
     return bool(not path.closed and s >= path.length)
 
 
+def _path_outputs(path: Path, s: float) -> dict:
+    """path_done, path_length and laps of one evaluation; laps is 0 as in the FMU before its
+    first doStep (no committed projection to count from)."""
+    return {"path_done": _path_done(path, s), "path_length": path.length, "laps": 0}
+
+
 # --- Balluchi 1996 ---------------------------------------------------------------------------
 def balluchi_outputs(x, y, theta, path: Path, R, v, phi=0.0) -> dict:
     """BalluchiController: eq. (9) with q = 0, eq. (8) (or (15)-(16) for phi > 0)."""
@@ -70,7 +76,7 @@ def balluchi_outputs(x, y, theta, path: Path, R, v, phi=0.0) -> dict:
     sig = _ism_sigma(y_t, th_t, R, 0.0)
     return {"omega": float(_ism_omega(sig, sgn, v, R, phi)), "v_cmd": float(v),
             "sigma": float(sig), "y_tilde": y_t, "theta_tilde": th_t, "s": s,
-            "path_done": _path_done(path, s)}
+            **_path_outputs(path, s)}
 
 
 # --- trajectory tracking (FOSM, SOSM) --------------------------------------------------------
@@ -119,7 +125,7 @@ def tracking_errors(ref, x, y, theta, delta1, delta2) -> dict:
 def _tracking_outputs(path, x, y, theta, s_ref, ref, err, v_law, omega_law, R, v_max) -> dict:
     omega, v_cmd = saturate(omega_law, v_law, R, v_max)
     y_t, th_t, s, _ = path.frenet_errors(x, y, theta)
-    return {"omega": omega, "v_cmd": v_cmd, "path_done": _path_done(path, s), **err,
+    return {"omega": omega, "v_cmd": v_cmd, **_path_outputs(path, s), **err,
             "s_ref": s_ref, "y_tilde": y_t, "theta_tilde": th_t, "s": s,
             "v_law": v_law, "omega_law": omega_law}
 
@@ -219,5 +225,5 @@ def lqdg_outputs(x, y, theta, path: Path, R=0.8, v=0.8, k_y=34.64101615137749,
     omega_ff = v * pr.kappa
     w_max = v / R
     return {"omega": min(max(omega_ff + u, -w_max), w_max), "v_cmd": float(v),
-            "path_done": _path_done(path, s), "y_tilde": y_t, "theta_tilde": th_t, "s": s,
+            **_path_outputs(path, s), "y_tilde": y_t, "theta_tilde": th_t, "s": s,
             "u": u, "omega_ff": omega_ff}

@@ -61,7 +61,7 @@ def ism_outputs(x, y, theta, path: Path, R, v, q, phi, p, d1_bar, d2_bar, y_R_d=
 
     Returns a dict with exactly the FMU's output names: omega, v_cmd, sigma,
     y_tilde, theta_tilde, s, in_S (appendix reading of eq. 11-12, with the given
-    p and (y/R)_d), path_done (s_hat >= path length).
+    p and (y/R)_d), path_done (s_hat >= path length), path_length and laps.
 
     ``d1_bar``/``d2_bar`` do not enter the law itself (it needs no disturbance
     knowledge); they are accepted because they are FMU parameters used by the
@@ -80,4 +80,6 @@ def ism_outputs(x, y, theta, path: Path, R, v, q, phi, p, d1_bar, d2_bar, y_R_d=
         "s": float(s),
         "in_S": bool(_in_S(y_t, th_t, R, p, y_R_d, reading="appendix")),
         "path_done": bool(not path.closed and s >= path.length),
+        "path_length": float(path.length),
+        "laps": 0,  # one evaluation: no committed projection to count laps from
     }
