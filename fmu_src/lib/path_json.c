@@ -866,7 +866,19 @@ const char *path_builtin_document(const char *name) {
     return NULL;
 }
 
-static bool parse_document(const char *text, double R_low, Path *path, char *message, size_t size) {
+static bool parse_document(const char *original, double R_low, Path *path, char *message,
+                           size_t size) {
+    /* Read without the trailing white space, as Python reads the stripped string, so that an
+     * error at the end of the input has the same position in both. */
+    size_t n = strlen(original);
+    while (n > 0 && is_ws(original[n - 1])) n--;
+    char *text = malloc(n + 1);
+    if (!text) {
+        snprintf(message, size, "path: out of memory for a document of %zu characters", n);
+        return false;
+    }
+    memcpy(text, original, n);
+    text[n] = '\0';
     Reader r = {.text = text, .message = message, .size = size};
     skip_ws(&r);
     int root = read_value(&r, 0);
@@ -879,6 +891,7 @@ static bool parse_document(const char *text, double R_low, Path *path, char *mes
     bool ok = !r.failed && build_document(&r, root, R_low, path);
     free(r.nodes);
     free(r.arena);
+    free(text);
     if (!ok) path_free(path);
     return ok;
 }
