@@ -38,13 +38,14 @@
 #endif
 
 /* Layout version of the structs below; cosim/native/__init__.py checks it. */
-#define ISM_STEPPER_ABI 1
+#define ISM_STEPPER_ABI 2
 
 /* Bound so that every buffer can live on the stack. */
 #define ISM_MAX_VARS 64
 
 /* Which FMI call failed (ism_state.error_call). */
-enum { ISM_CALL_NONE = 0, ISM_CALL_GET_REAL, ISM_CALL_GET_BOOLEAN, ISM_CALL_SET_REAL, ISM_CALL_DO_STEP };
+enum { ISM_CALL_NONE = 0, ISM_CALL_GET_REAL, ISM_CALL_GET_BOOLEAN, ISM_CALL_SET_REAL, ISM_CALL_DO_STEP,
+       ISM_CALL_GET_INTEGER };
 
 /* Why the run stopped (ism_state.stopped). */
 enum { ISM_RUNNING = 0, ISM_STOPPED_PATH_DONE, ISM_STOPPED_T_END, ISM_STOPPED_FMU_TERMINATED,
@@ -54,6 +55,7 @@ enum { ISM_RUNNING = 0, ISM_STOPPED_PATH_DONE, ISM_STOPPED_T_END, ISM_STOPPED_FM
  * the addresses fmpy resolved (unions keep ISO C free of object-to-function pointer casts). */
 typedef union { fmi2GetRealTYPE *fmi2; fmi3GetFloat64TYPE *fmi3; } ism_get_real;
 typedef union { fmi2GetBooleanTYPE *fmi2; fmi3GetBooleanTYPE *fmi3; } ism_get_boolean;
+typedef union { fmi2GetIntegerTYPE *fmi2; fmi3GetInt32TYPE *fmi3; } ism_get_integer;
 typedef union { fmi2SetRealTYPE *fmi2; fmi3SetFloat64TYPE *fmi3; } ism_set_real;
 typedef union { fmi2DoStepTYPE *fmi2; fmi3DoStepTYPE *fmi3; } ism_do_step;
 
@@ -72,6 +74,10 @@ typedef struct {
     uint32_t n_boolean;                /* Boolean outputs, recorded as 0.0 / 1.0 */
     const uint32_t *boolean_vr;
     const uint32_t *boolean_col;
+    ism_get_integer get_integer;       /* fmi2GetInteger / fmi3GetInt32 */
+    uint32_t n_integer;                /* Integer outputs (laps), recorded as doubles */
+    const uint32_t *integer_vr;
+    const uint32_t *integer_col;
     uint32_t n_inputs;                 /* real inputs fed from the other FMU */
     const uint32_t *input_vr;
     const uint32_t *input_src_col;     /* column of the OTHER FMU's row that feeds each input */
@@ -128,7 +134,7 @@ static int fail(ism_state *st, int which, int call, int status, double t) {
     return -1;
 }
 
-/* Read all outputs of one FMU into row[] (reals first, then Booleans, as the Python reader). */
+/* Read all outputs of one FMU into row[] (reals, Booleans, then Integers, as the Python reader). */
 static int read_outputs(const ism_fmu *f, double *row, ism_state *st, int which, double t) {
     double real[ISM_MAX_VARS];
     uint32_t i;
@@ -156,6 +162,16 @@ static int read_outputs(const ism_fmu *f, double *row, ism_state *st, int which,
             if (failed(status)) return fail(st, which, ISM_CALL_GET_BOOLEAN, status, t);
             for (i = 0; i < f->n_boolean; i++) row[f->boolean_col[i]] = (double)b[i];
         }
+    }
+    if (f->n_integer > 0) {
+        int32_t n[ISM_MAX_VARS];
+        if (f->fmi_major == 2)
+            status = f->get_integer.fmi2(f->instance, f->integer_vr, f->n_integer, n);
+        else
+            status = f->get_integer.fmi3(f->instance, f->integer_vr, f->n_integer, n,
+                                         f->n_integer);
+        if (failed(status)) return fail(st, which, ISM_CALL_GET_INTEGER, status, t);
+        for (i = 0; i < f->n_integer; i++) row[f->integer_col[i]] = (double)n[i];
     }
     return 0;
 }
@@ -194,8 +210,8 @@ static int do_step(const ism_fmu *f, double t, double h, int *terminated, ism_st
 
 static int counts_ok(const ism_fmu *f) {
     return f->n_outputs <= ISM_MAX_VARS && f->n_real <= ISM_MAX_VARS
-        && f->n_boolean <= ISM_MAX_VARS && f->n_inputs <= ISM_MAX_VARS
-        && f->n_real + f->n_boolean == f->n_outputs && (f->fmi_major == 2 || f->fmi_major == 3);
+        && f->n_boolean <= ISM_MAX_VARS && f->n_integer <= ISM_MAX_VARS && f->n_inputs <= ISM_MAX_VARS
+        && f->n_real + f->n_boolean + f->n_integer == f->n_outputs && (f->fmi_major == 2 || f->fmi_major == 3);
 }
 
 /*
