@@ -115,12 +115,31 @@ typedef struct {
     double u, x, y, theta, d2;
 } Candidate;
 
-static void candidate(const Path *path, int j, double x, double y, Candidate *c) {
+/* Nearest point of segment j, its local arc length restricted to [lo, hi] (docs/design.md,
+ * Paths: projection: the window cuts long segments); the unrestricted nearest point where it
+ * lies inside. */
+static void candidate_within(const Path *path, int j, double x, double y, double lo, double hi,
+                             Candidate *c) {
     const PathSegment *seg = &path->segments[j];
+    double u = nearest_u(seg, x, y);
+    if (!(lo <= u && u <= hi)) {
+        if (seg->kappa == 0.0) {
+            u = clamp(u, lo, hi);
+        } else {
+            double beta = atan2(y - seg->cy, x - seg->cx);
+            double mid = (lo + hi) / 2.0;
+            double phi_m = seg->phi0 + seg->kappa * mid;
+            u = clamp(wrap_angle(beta - phi_m) / seg->kappa + mid, lo, hi);
+        }
+    }
     c->segment = j;
-    c->u = nearest_u(seg, x, y);
-    point_at(seg, c->u, &c->x, &c->y, &c->theta);
+    c->u = u;
+    point_at(seg, u, &c->x, &c->y, &c->theta);
     c->d2 = (x - c->x) * (x - c->x) + (y - c->y) * (y - c->y);
+}
+
+static void candidate(const Path *path, int j, double x, double y, Candidate *c) {
+    candidate_within(path, j, x, y, 0.0, path->segments[j].length, c);
 }
 
 /* Candidates come in path order: the first is taken as is, so the result is defined even where
@@ -138,41 +157,55 @@ static void search_global(const Path *path, double x, double y, Candidate *best)
     }
 }
 
-/* The window of docs/design.md, Paths: projection: segment k and its neighbours whose arc
- * length distance from s_k is <= W = 2 d_k + Lambda, never a segment twice. */
+/* Arc length from s_k to the start of the m-th forward neighbour (m >= 1), or from the end of
+ * the m-th backward neighbour (m <= -1) to s_k, with the operation order of the design. */
+static double window_gap(const Path *path, int k, double s_k, int m) {
+    const int n = path->n_segments;
+    if (m > 0) {
+        int i = k + m;
+        double gap = path->segments[i % n].s0 - s_k;
+        if (i >= n) gap = gap + path->length; /* wrapped past the end of a closed path */
+        return gap;
+    }
+    int i = k + m;
+    const PathSegment *seg = &path->segments[i < 0 ? i + n : i];
+    double gap = s_k - (seg->s0 + seg->length);
+    if (i < 0) gap = gap + path->length; /* wrapped past the start of a closed path */
+    return gap;
+}
+
+/* The window of docs/design.md, Paths: projection: segment k and its neighbours within arc
+ * length W = 2 d_k + Lambda of s_k, never a segment twice, each cut to its part within W. */
 static void search_local(const Path *path, const PathHint *hint, double x, double y,
                          Candidate *best) {
     const int n = path->n_segments, k = hint->segment;
-    const double L = path->length, s_k = hint->s;
+    const double s_k = hint->s;
     Candidate own;
     candidate(path, k, x, y, &own);
     const double W = 2.0 * sqrt(own.d2) + path->Lambda;
     int forward = 0, backward = 0;
-    while (1 + forward < n) {
-        int m = k + forward + 1;
-        if (m >= n && !path->closed) break;
-        int j = m % n;
-        double gap = path->segments[j].s0 - s_k;
-        if (m >= n) gap = gap + L; /* wrapped past the end of a closed path */
-        if (!(gap <= W)) break;
+    while (1 + forward < n && (path->closed || k + forward + 1 < n) &&
+           window_gap(path, k, s_k, forward + 1) <= W)
         forward++;
-    }
-    while (1 + forward + backward < n) {
-        int m = k - backward - 1;
-        if (m < 0 && !path->closed) break;
-        int j = m < 0 ? m + n : m;
-        const PathSegment *seg = &path->segments[j];
-        double gap = s_k - (seg->s0 + seg->length);
-        if (m < 0) gap = gap + L; /* wrapped past the start of a closed path */
-        if (!(gap <= W)) break;
+    while (1 + forward + backward < n && (path->closed || k - backward - 1 >= 0) &&
+           window_gap(path, k, s_k, -(backward + 1)) <= W)
         backward++;
-    }
     for (int m = -backward; m <= forward; m++) {
+        const int j = ((k + m) % n + n) % n;
+        const double length = path->segments[j].length;
+        double lo, hi;
+        if (m == 0) {
+            lo = fmax(0.0, hint->u - W);
+            hi = fmin(length, hint->u + W);
+        } else if (m > 0) {
+            lo = 0.0;
+            hi = fmin(length, W - window_gap(path, k, s_k, m));
+        } else {
+            lo = fmax(0.0, length - (W - window_gap(path, k, s_k, m)));
+            hi = length;
+        }
         Candidate c;
-        if (m == 0)
-            c = own;
-        else
-            candidate(path, ((k + m) % n + n) % n, x, y, &c);
+        candidate_within(path, j, x, y, lo, hi, &c);
         if (m == -backward)
             *best = c;
         else

@@ -55,7 +55,8 @@ typedef struct {
 typedef struct {
     bool valid; /* false: no doStep yet, the projection is global */
     int segment;
-    double s;         /* s0 + u of the committed projection on `segment` */
+    double u;         /* local arc length of the committed projection on `segment` */
+    double s;         /* s0 + u, not wrapped */
     double s_wrapped; /* its output s (wrapped on a closed path), which laps compare against */
     int laps;
 } PathHint;

@@ -36,6 +36,7 @@ void path_follower_commit(PathFollower *f) {
     if (!f->has_pending || f->path.n_segments == 0) return;
     f->hint.valid = true;
     f->hint.segment = f->pending.segment;
+    f->hint.u = f->pending.u;
     f->hint.s = f->path.segments[f->pending.segment].s0 + f->pending.u;
     f->hint.s_wrapped = f->pending.s;
     f->hint.laps = f->pending_laps;
