@@ -307,3 +307,27 @@ def test_closed_loop_converges_and_stays_in_S_on_random_admissible_paths(fmu_dir
             assert laps[-1] == laps_wanted + (s[0] > path.length / 2), error
         else:
             assert result.meta["stopped_by"] == "path_done" and not laps.any()
+
+
+@pytest.mark.parametrize("version", FMI_VERSIONS)
+@pytest.mark.parametrize("model", CONTROLLERS)
+def test_projection_is_defined_where_squared_distances_overflow(fmu_dir, model, version):
+    """A pose 1e200 m away makes every squared distance infinite: the first candidate is the
+    nearest point (global and windowed search), the outputs stay finite and equal the Python
+    tracker's, and the next ordinary pose is projected as usual."""
+    path = parse_path(FIGURE_EIGHT)
+    tracker = PathTracker(path)
+    with Fmu(fmu_path(fmu_dir, model, version)) as fmu:
+        fmu.setup()
+        fmu.set(path=FIGURE_EIGHT)
+        fmu.exit_init()
+        for k, (x, y) in enumerate([(1e200, -1e200), (-3e200, 2e200), (0.3, 0.1), (1e200, 1e200)]):
+            fmu.set(x=x, y=y, theta=0.5)
+            got = fmu.get(["s", "y_tilde", "theta_tilde", "laps", "path_length"])
+            pr = tracker.project(x, y)
+            y_tilde, theta_tilde, s, _ = tracker.errors_at(pr, x, y, 0.5)
+            assert all(math.isfinite(v) for v in got.values()), got
+            assert (got["s"], got["y_tilde"], got["theta_tilde"]) == (s, y_tilde, theta_tilde)
+            assert got["laps"] == tracker.laps_for(pr)
+            fmu.do_step(k * 0.01, 0.01)
+            tracker.commit(pr)
