@@ -1,5 +1,5 @@
 /*
- * The IsmController FMU alone in a C loop (benchmarks/bench_path_projection.py builds and runs
+ * The IsmController FMU alone in a C loop (benchmarks/bench_controller_path.py builds and runs
  * it): per step it sets the vehicle pose x, y, theta, reads the outputs omega and s, and calls
  * fmi2DoStep, which commits the nearest point. No plant and no Python in the loop, so the time
  * per step is the controller's, projection included.

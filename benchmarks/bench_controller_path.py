@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Cost per step of the IsmController FMU on a 1000-segment path against the paper path.
 
-    python build_fmu.py && python benchmarks/bench_path_projection.py [--reps 7] [--steps 200000]
+    python build_fmu.py && python benchmarks/bench_controller_path.py [--reps 7] [--steps 200000]
 
 The controller runs alone in a plain C loop (benchmarks/controller_loop.c, compiled here): per
 step the loop sets the vehicle pose, reads omega and s, and calls fmi2DoStep, which commits the
