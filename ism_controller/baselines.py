@@ -34,7 +34,7 @@ from plant_models.dubins import saturate
 
 from .control_law import omega as _ism_omega
 from .control_law import sigma as _ism_sigma
-from .paths import Path, wrap_angle
+from .paths import Path, PathTracker, frenet_state, wrap_angle
 
 __all__ = [
     "balluchi_outputs",
@@ -58,19 +58,24 @@ def _clamp(x: float, lo: float, hi: float) -> float:
     return lo if x < lo else (hi if x > hi else x)
 
 
-def _path_done(path: Path, s: float) -> bool:
-    """The projection reached the end of an open path (never on a closed one)."""
-    return bool(not path.closed and s >= path.length)
+def _geometry(path) -> Path:
+    """The Path of a Path or a PathTracker (every reference takes either: a Path projects
+    globally, as an FMU before its first step; a PathTracker as the FMU in Step Mode)."""
+    return path.path if isinstance(path, PathTracker) else path
+
+
+def _path_outputs(f) -> dict:
+    return {"path_done": f.path_done, "path_length": float(f.path.length), "laps": int(f.laps)}
 
 
 # --- Balluchi 1996 ---------------------------------------------------------------------------
 def balluchi_outputs(x, y, theta, path: Path, R, v, phi=0.0) -> dict:
     """BalluchiController: eq. (9) with q = 0, eq. (8) (or (15)-(16) for phi > 0)."""
-    y_t, th_t, s, sgn = path.frenet_errors(x, y, theta)
-    sig = _ism_sigma(y_t, th_t, R, 0.0)
-    return {"omega": float(_ism_omega(sig, sgn, v, R, phi)), "v_cmd": float(v),
-            "sigma": float(sig), "y_tilde": y_t, "theta_tilde": th_t, "s": s,
-            "path_done": _path_done(path, s)}
+    f = frenet_state(path, x, y, theta)
+    sig = _ism_sigma(f.y_tilde, f.theta_tilde, R, 0.0)
+    return {"omega": float(_ism_omega(sig, f.sgn, v, R, phi)), "v_cmd": float(v),
+            "sigma": float(sig), "y_tilde": f.y_tilde, "theta_tilde": f.theta_tilde, "s": f.s,
+            **_path_outputs(f)}
 
 
 # --- trajectory tracking (FOSM, SOSM) --------------------------------------------------------
@@ -118,17 +123,17 @@ def tracking_errors(ref, x, y, theta, delta1, delta2) -> dict:
 
 def _tracking_outputs(path, x, y, theta, s_ref, ref, err, v_law, omega_law, R, v_max) -> dict:
     omega, v_cmd = saturate(omega_law, v_law, R, v_max)
-    y_t, th_t, s, _ = path.frenet_errors(x, y, theta)
-    return {"omega": omega, "v_cmd": v_cmd, "path_done": _path_done(path, s), **err,
-            "s_ref": s_ref, "y_tilde": y_t, "theta_tilde": th_t, "s": s,
+    f = frenet_state(path, x, y, theta)
+    return {"omega": omega, "v_cmd": v_cmd, **_path_outputs(f), **err,
+            "s_ref": s_ref, "y_tilde": f.y_tilde, "theta_tilde": f.theta_tilde, "s": f.s,
             "v_law": v_law, "omega_law": omega_law}
 
 
 def fosm_outputs(x, y, theta, t, path: Path, R=0.8, v_max=0.8, vd=0.75, rho1=1.4, rho2=1.6,
                  delta1=0.5, delta2=1.0) -> dict:
     """FosmController at time ``t`` after the start (the reference is at s_ref = vd t)."""
-    s_ref = reference_arc_length(path, t, vd)
-    ref = tracking_reference(path, s_ref, vd)
+    s_ref = reference_arc_length(_geometry(path), t, vd)
+    ref = tracking_reference(_geometry(path), s_ref, vd)
     err = tracking_errors(ref, x, y, theta, delta1, delta2)
     v_law = vd * math.cos(err["e3"]) + rho1 * _sign(err["s1"])
     omega_law = ref[4] + rho2 * _sign(err["s2"])
@@ -179,8 +184,8 @@ class SosmReference:
         self._last = None
 
     def outputs(self, x, y, theta, t) -> dict:
-        s_ref = reference_arc_length(self.path, t, self.vd)
-        ref = tracking_reference(self.path, s_ref, self.vd)
+        s_ref = reference_arc_length(_geometry(self.path), t, self.vd)
+        ref = tracking_reference(_geometry(self.path), s_ref, self.vd)
         err = tracking_errors(ref, x, y, theta, self.delta1, self.delta2)
         s1, s2 = err["s1"], err["s2"]
         v_law = self.vd * math.cos(err["e3"]) + self.lambda_v * math.sqrt(abs(s1)) * _sign(s1) + self.z_v
@@ -213,11 +218,11 @@ def lqdg_outputs(x, y, theta, path: Path, R=0.8, v=0.8, k_y=34.64101615137749,
                  k_psi=21.629553773891907) -> dict:
     """LqdgController: u = -(k_y e_y + k_psi e_psi) on the unsigned errors e_y = sgn y_tilde,
     e_psi = sgn theta_tilde, omega = v kappa(s_hat) + u limited to |omega| <= v/R."""
-    pr = path.project(x, y)
-    y_t, th_t, s, sgn = path.frenet_errors(x, y, theta)
+    f = frenet_state(path, x, y, theta)
+    y_t, th_t, s, sgn = f.y_tilde, f.theta_tilde, f.s, f.sgn
     u = -(k_y * (sgn * y_t) + k_psi * (sgn * th_t))
-    omega_ff = v * pr.kappa
+    omega_ff = v * f.projection.kappa
     w_max = v / R
     return {"omega": min(max(omega_ff + u, -w_max), w_max), "v_cmd": float(v),
-            "path_done": _path_done(path, s), "y_tilde": y_t, "theta_tilde": th_t, "s": s,
+            **_path_outputs(f), "y_tilde": y_t, "theta_tilde": th_t, "s": s,
             "u": u, "omega_ff": omega_ff}

@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from .invariant_set import in_S as _in_S
-from .paths import Path
+from .paths import Path, frenet_state
 
 
 def _sign(x):
@@ -59,16 +59,23 @@ def ism_outputs(x, y, theta, path: Path, R, v, q, phi, p, d1_bar, d2_bar, y_R_d=
     """One evaluation of the IsmController FMU: the pose is projected on the path
     (eq. 5), the Frenet errors of eq. (4) feed eq. (9) and eq. (8)/(15-16).
 
+    ``path`` is a :class:`~ism_controller.paths.Path` (the global nearest point, as the FMU
+    before its first step) or a :class:`~ism_controller.paths.PathTracker` (the FMU's
+    windowed projection from its committed state; commit ``tracker.project(x, y)`` after
+    each step as the FMU does).
+
     Returns a dict with exactly the FMU's output names: omega, v_cmd, sigma,
     y_tilde, theta_tilde, s, in_S (appendix reading of eq. 11-12, with the given
-    p and (y/R)_d), path_done (s_hat >= path length).
+    p and (y/R)_d), path_done (s_hat >= path length, never on a closed path),
+    path_length and laps.
 
     ``d1_bar``/``d2_bar`` do not enter the law itself (it needs no disturbance
     knowledge); they are accepted because they are FMU parameters used by the
     design check (Theorems 1-2, see :mod:`ism_controller.design`).
     """
     del d1_bar, d2_bar  # the law is disturbance-agnostic; see docstring
-    y_t, th_t, s, sgn = path.frenet_errors(x, y, theta)
+    f = frenet_state(path, x, y, theta)
+    y_t, th_t, s, sgn = f.y_tilde, f.theta_tilde, f.s, f.sgn
     sig = sigma(y_t, th_t, R, q)
     w = omega(sig, sgn, v, R, phi)
     return {
@@ -79,5 +86,7 @@ def ism_outputs(x, y, theta, path: Path, R, v, q, phi, p, d1_bar, d2_bar, y_R_d=
         "theta_tilde": float(th_t),
         "s": float(s),
         "in_S": bool(_in_S(y_t, th_t, R, p, y_R_d, reading="appendix")),
-        "path_done": bool(not path.closed and s >= path.length),
+        "path_done": f.path_done,
+        "path_length": float(f.path.length),
+        "laps": int(f.laps),
     }

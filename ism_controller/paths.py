@@ -18,11 +18,13 @@ from __future__ import annotations
 from .dubins import DubinsWord, dubins_segments, dubins_words, plan_dubins
 from .path_format import (BUILTIN_DOCUMENTS, DEG, DubinsLeg, PathError, format_number,
                           parse_path, path_document, plan_poses)
-from .path_geometry import TWO_PI, Path, PathTracker, Projection, Segment, wrap_angle
+from .path_geometry import (TWO_PI, FrenetState, Path, PathTracker, Projection, Segment,
+                            frenet_state, wrap_angle)
 from .path_random import random_path_document
 
 __all__ = [
     "TWO_PI", "DEG", "wrap_angle", "Segment", "Projection", "Path", "PathTracker",
+    "FrenetState", "frenet_state",
     "PathError", "BUILTIN_DOCUMENTS", "PATHS", "parse_path", "path_document", "named_path",
     "paper_path", "load_path", "format_number",
     "DubinsWord", "DubinsLeg", "dubins_words", "plan_dubins", "dubins_segments", "plan_poses",
