@@ -132,3 +132,25 @@ def test_run_with_a_path_file(fmu_dir, tmp_path, capsys):
     assert not df["controller.path_done"].any()
     assert df["controller.in_S"].all()
     assert abs(df["controller.y_tilde"].iloc[-1]) < 0.05
+
+
+def test_readme_your_own_path_examples(fmu_dir):
+    import re
+
+    from conftest import ROOT
+
+    text = (ROOT / "README.md").read_text()
+    section = text.split("## Your own path", 1)[1].split("\n## ", 1)[0]
+    blocks = re.findall(r"```json\n(.*?)```", section, re.S)
+    assert len(blocks) == 3
+    files = {f.name: f.read_text() for f in (ROOT / "examples" / "paths").glob("*.json")}
+    for block in blocks:   # each README example is an example file, and a valid path
+        assert any(json.loads(block) == json.loads(t) for t in files.values()), block
+        parse_path(block, R_low=R_low(0.8, 0.182, 1.0))
+    snippet = re.search(r"\*\*In fmpy\*\*.*?```python\n(.*?)```", section, re.S).group(1)
+    ns = {}
+    exec(snippet.replace("build/fmu/", f"{fmu_dir.as_posix()}/")
+         .replace('open("examples/', f'open("{(ROOT / "examples").as_posix()}/'), ns)
+    assert ns["result"]["y_tilde"][-1] == pytest.approx(0.4, abs=1e-12)
+    p = parse_path(files["waypoints.json"], R_low=R_low(0.8, 0.182, 1.0))
+    assert ns["result"]["path_length"][-1] == pytest.approx(p.length, rel=1e-12)
