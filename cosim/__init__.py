@@ -8,9 +8,10 @@ One role per module:
 - :mod:`cosim.chattering` -- the chattering verdict on one result (what sets the switching)
 - :mod:`cosim.reference` -- monolithic continuous-time reference of the loop (python-control)
 - :mod:`cosim.studies`   -- step-size / boundary-layer studies, local pool or Dask
-- :mod:`cosim.scenarios` -- the paper's Sec. 4 experiment (four initial errors)
-- :mod:`cosim.plotting`  -- the paper's Fig. 1
+- :mod:`cosim.scenarios` -- the paper's Sec. 4 experiment (four initial errors), any path
+- :mod:`cosim.plotting`  -- the paper's Fig. 1, the path figure of ``ism-cosim path show``
 - :mod:`cosim.cli`       -- the ``ism-cosim`` command line
+- :mod:`cosim.path_cli`  -- ``ism-cosim path plan|show`` and the ``--path`` option
 
 Only the light modules are imported here; plotting (matplotlib) and the command line are
 imported on demand so that ``import cosim`` stays cheap.

@@ -121,3 +121,29 @@ def test_open_paths_have_no_laps():
         pr = t.project(*_offset(p, s, 0.2)[:2])
         assert t.laps_for(pr) == 0
         t.commit(pr)
+
+
+def test_references_follow_the_tracker_and_wrap_s_ref():
+    from ism_controller.baselines import fosm_outputs, reference_arc_length, tracking_reference
+    from ism_controller.control_law import ism_outputs
+
+    p = parse_path('{"waypoints": [[0, 0], [8, 0], [8, 6], [0, 6]], "radius": 1.5, "closed": true}')
+    # s_ref = vd t wraps modulo the length on a closed path (s - L floor(s/L))
+    t = 2.5 * p.length / 0.75
+    s_ref = reference_arc_length(p, t, 0.75)
+    assert s_ref == 0.75 * t - p.length * math.floor(0.75 * t / p.length)
+    assert 0.0 <= s_ref < p.length
+    assert tracking_reference(p, 0.75 * t, 0.75)[:4] == p.evaluate(s_ref)
+    out = fosm_outputs(*_offset(p, 1.0, 0.2), t, p)
+    assert out["s_ref"] == s_ref and out["path_done"] is False and out["laps"] == 0
+    # with a tracker, the iSM reference counts laps as the FMU does
+    tracker = PathTracker(p)
+    laps = []
+    for s in np.arange(1.0, 1.0 + 1.5 * p.length, 0.1):
+        x, y, th = _offset(p, s, 0.2)
+        o = ism_outputs(x, y, th, tracker, 0.8, 0.8, 0.59, 0.0, 0.182, 0.1, 0.1)
+        assert o["path_length"] == p.length and o["path_done"] is False
+        assert o["y_tilde"] == pytest.approx(0.2, abs=1e-12)
+        laps.append(o["laps"])
+        tracker.commit(tracker.project(x, y))
+    assert laps[0] == 0 and laps[-1] == 1
