@@ -41,15 +41,41 @@ def _arc_points(x, y, th, kappa, length, step):
             (cx + r * math.cos(end_phi), cy + r * math.sin(end_phi), th + kappa * length))
 
 
+class _Grid:
+    """Sampled points of the path so far in square cells of side ``gap``, so checking a new
+    segment against the older path looks at nine cells, not at every point."""
+
+    def __init__(self, gap: float):
+        self.gap = gap
+        self.cells: dict = {}
+
+    def _key(self, p):
+        return (int(math.floor(p[0] / self.gap)), int(math.floor(p[1] / self.gap)))
+
+    def add(self, points: np.ndarray, index: int) -> None:
+        for p in points:
+            self.cells.setdefault(self._key(p), []).append((p[0], p[1], index))
+
+    def clear_of(self, points: np.ndarray, before: int) -> bool:
+        """No point of segments with index < ``before`` within ``gap`` of ``points``."""
+        near = set()
+        for p in points:
+            i, j = self._key(p)
+            near.update((i + a, j + b) for a in (-1, 0, 1) for b in (-1, 0, 1))
+        old = [q[:2] for c in near for q in self.cells.get(c, ()) if q[2] < before]
+        return _far_from(points, np.array(old).reshape(-1, 2), self.gap)
+
+
 def _segments_open(rng, radius, n):
     x, y = (float(v) for v in rng.uniform(-5.0, 5.0, 2))
     th = float(rng.uniform(-180.0, 180.0))
     start = [x, y, th]
     th = th * DEG
     step = radius / 4.0
-    points = [np.array([[x, y]])]   # sampled segments, in order
+    grid = _Grid(2.0 * radius)
+    grid.add(np.array([[x, y]]), 0)
     segs = []
-    for _ in range(n):
+    for i in range(n):
         for attempt in range(_TRIES):
             if rng.random() < 0.4:
                 el = {"line": float(radius * rng.uniform(0.5, 3.0))}
@@ -61,11 +87,10 @@ def _segments_open(rng, radius, n):
                 kappa, length = (1.0 if ang > 0 else -1.0) / r, r * abs(ang * DEG)
             pts, end = _arc_points(x, y, th, kappa, length, step)
             # Only parts of the path farther back than two segments can come back near it.
-            older = np.concatenate(points[:-2]) if len(points) > 2 else np.empty((0, 2))
-            if _far_from(pts, older, 2.0 * radius) or attempt == _TRIES - 1:
+            if grid.clear_of(pts, i - 1) or attempt == _TRIES - 1:
                 break
         segs.append(el)
-        points.append(pts)
+        grid.add(pts, i + 1)
         x, y, th = end
     return json.dumps({"start": start, "segments": segs})
 
