@@ -128,7 +128,7 @@ def _cmd_plan(args) -> int:
     poses = [(x, y, h * DEG) for x, y, h in args.poses]
     _, legs = plan_poses(poses, r, args.closed)
     print(f"Dubins path through {len(args.poses)} poses, turning radius {r:g} m"
-          + (f" (R_low of the design)" if args.radius == "R_low" else "")
+          + (" (R_low of the design)" if args.radius == "R_low" else "")
           + (", closed" if args.closed else ""))
     n = len(args.poses)
     for k, leg in enumerate(legs, start=1):

@@ -162,7 +162,8 @@ def plot_path(path, out_png, design: DesignParameters | None = None, dpi: int = 
     joints = np.array([(s.x0, s.y0) for s in path.segments])
     ax.plot(joints[:, 0], joints[:, 1], "k.", ms=3, label="segment joints")
     s0 = path.segments[0]
-    ax.annotate("", xy=(s0.x0 + 0.6 * band * math.cos(s0.th0) * 2, s0.y0 + 0.6 * band * math.sin(s0.th0) * 2),
+    arrow = 1.2 * band  # the start heading
+    ax.annotate("", xy=(s0.x0 + arrow * s0.cos_th0, s0.y0 + arrow * s0.sin_th0),
                 xytext=(s0.x0, s0.y0), arrowprops=dict(arrowstyle="->", color="k", lw=1.2))
     ax.plot([s0.x0], [s0.y0], "ko", ms=5, label="start (s = 0)")
     ax.set_aspect("equal", adjustable="datalim")

@@ -271,7 +271,8 @@ class Path:
         return best
 
     @staticmethod
-    def errors_at(pr: Projection, x: float, y: float, theta: float) -> Tuple[float, float, float, float]:
+    def errors_at(pr: Projection, x: float, y: float,
+                  theta: float) -> Tuple[float, float, float, float]:
         """Frenet errors of eq. (4) at the projection: (y_tilde, theta_tilde, s_hat, sgn)."""
         c = math.cos(pr.heading)
         sn = math.sin(pr.heading)
@@ -283,7 +284,8 @@ class Path:
         """Frenet errors of eq. (4) at the global s_hat: (y_tilde, theta_tilde, s_hat, sgn)."""
         return self.errors_at(self.project(x, y), x, y, theta)
 
-    def pose_from_error(self, s: float, y_tilde0: float, theta_tilde0: float) -> Tuple[float, float, float]:
+    def pose_from_error(self, s: float, y_tilde0: float,
+                        theta_tilde0: float) -> Tuple[float, float, float]:
         """Pose (x, y, theta) whose Frenet errors at s are (y_tilde0, theta_tilde0):
         g(s) + sgn y_tilde0 n(s) with n the left normal, heading theta_hat(s) + sgn theta_tilde0
         (the paper's Sec. 4 initial conditions are placed at s = 0)."""

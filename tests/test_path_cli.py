@@ -1,7 +1,6 @@
 """``ism-cosim path plan|show`` and ``--path NAME|FILE.json`` (README, "Your own path")."""
 
 import json
-import math
 
 import numpy as np
 import pandas as pd

@@ -80,7 +80,6 @@ def test_figure_eight_goes_through_the_crossing_in_order():
     p = parse_path(doc)
     assert p.closed
     t = PathTracker(p)
-    prev = None
     crossing = 0
     for s in np.arange(1.0, 1.0 + 2.5 * p.length, 0.02):
         x, y, _ = _offset(p, s, 0.05)
@@ -90,7 +89,6 @@ def test_figure_eight_goes_through_the_crossing_in_order():
             crossing += 1
             assert p.project(x, y).d2 < pr.d2 or p.project(x, y).s == pytest.approx(pr.s)
         t.commit(pr)
-        prev = pr
     assert crossing > 10 and t.laps == 2
 
 
