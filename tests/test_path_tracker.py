@@ -26,23 +26,26 @@ def test_global_until_the_first_commit():
 @pytest.mark.parametrize("form", ["segments", "waypoints", "poses"])
 def test_windowed_equals_global_near_simple_paths(form):
     rng = np.random.default_rng(3)
-    checked = 0
+    same = other_branch = 0
     for _ in range(4):
         p = parse_path(random_path_document(rng, 1.0, form=form, n_segments=40))
         t = PathTracker(p)
-        # Drive along the path with a wobbling offset well inside the radius.
+        # Drive along the path with a wobbling offset well inside the radius: the nearest
+        # point of the vehicle's own branch is the point at s itself.
         for s in np.arange(0.0, p.length, 0.07):
             x, y, _ = _offset(p, s, 0.4 * math.sin(s))
             g = p.project(x, y)
             w = t.project(x, y)
-            if min(abs(g.s - w.s), p.length) > 1e-9:
-                # Only where the path comes back near itself may the two differ.
-                assert w.d2 <= 1.0 and g.d2 < w.d2
+            assert w.s == pytest.approx(s, abs=1e-9)          # always its own branch
+            if abs(g.s - w.s) > 1e-9:
+                # only where another part of the path comes closer than the own branch
+                assert g.d2 < w.d2 and abs(g.s - s) > p.window
+                other_branch += 1
             else:
-                assert (w.s, w.x, w.y, w.index) == (g.s, g.x, g.y, g.index)
-                checked += 1
+                assert (w.x, w.y, w.index) == (g.x, g.y, g.index)
+                same += 1
             t.commit(w)
-    assert checked > 2000
+    assert same > 2000 and other_branch < 0.05 * same
 
 
 def test_window_is_local_on_long_paths():
