@@ -82,6 +82,33 @@ _JSON_MESSAGES = (
 )
 
 
+def _scan(text: str, stop: int):
+    """Walk the JSON text up to index ``stop`` (only on the error path): the innermost open
+    bracket there, and the index of the first NaN/Infinity literal outside strings (or -1)."""
+    stack, in_string, escaped, literal = [], False, False, -1
+    i = 0
+    while i < stop:
+        c = text[i]
+        if in_string:
+            if escaped:
+                escaped = False
+            elif c == "\\":
+                escaped = True
+            elif c == '"':
+                in_string = False
+        elif c == '"':
+            in_string = True
+        elif c in "{[":
+            stack.append(c)
+        elif c in "}]" and stack:
+            stack.pop()
+        elif literal < 0 and (text.startswith("NaN", i) or text.startswith("Infinity", i)
+                              or text.startswith("-Infinity", i)):
+            literal = i
+        i += 1
+    return (stack[-1] if stack else ""), literal
+
+
 def _load(text: str, offset: int):
     try:
         doc = json.loads(text, object_pairs_hook=_Object, parse_int=float,
@@ -89,6 +116,8 @@ def _load(text: str, offset: int):
     except json.JSONDecodeError as e:
         what = next((ours for theirs, ours in _JSON_MESSAGES if e.msg.startswith(theirs)),
                     e.msg[:1].lower() + e.msg[1:])
+        if what == "expected ','":   # the C reader names the closing bracket it would accept
+            what = "expected ',' or '}'" if _scan(text, e.pos)[0] == "{" else "expected ',' or ']'"
         raise PathError(f"path: malformed JSON at character {e.pos + offset + 1}: {what}") from None
     except RecursionError:
         raise PathError(f"path: JSON nesting deeper than {MAX_DEPTH}") from None
@@ -97,7 +126,9 @@ def _load(text: str, offset: int):
     while stack:
         v, depth = stack.pop()
         if isinstance(v, _NotJson):
-            raise PathError(f"path: malformed JSON: {v.name} is not a JSON value")
+            at = _scan(text, len(text))[1]
+            raise PathError(f"path: malformed JSON at character {at + offset + 1}: "
+                            "expected a value")
         if isinstance(v, (dict, list)):
             if depth > MAX_DEPTH:
                 raise PathError(f"path: JSON nesting deeper than {MAX_DEPTH}")
