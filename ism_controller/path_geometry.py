@@ -24,6 +24,7 @@ __all__ = ["TWO_PI", "wrap_angle", "Segment", "Projection", "Path", "PathTracker
            "frenet_state"]
 
 TWO_PI = 2.0 * math.pi
+CLOSE_SNAP = 1e-9  # m: on a closed path, s >= length - CLOSE_SNAP is s = 0
 
 
 def wrap_angle(a):
@@ -253,8 +254,10 @@ class Path:
         dx = px - xh
         dy = py - yh
         s = seg.s0 + u
-        if self.closed and s >= self.length:
-            s = s - self.length
+        if self.closed and s >= self.length - CLOSE_SNAP:
+            # The end of a closed path is its start: a point within CLOSE_SNAP of the end is
+            # at s = 0, so a vehicle starting at s = 0 does not count a lap at its first step.
+            s = 0.0
         return Projection(s, xh, yh, th, seg.k, seg.sgn, i, u, dx * dx + dy * dy)
 
     def project(self, x: float, y: float) -> Projection:

@@ -148,3 +148,25 @@ def test_references_follow_the_tracker_and_wrap_s_ref():
         laps.append(o["laps"])
         tracker.commit(tracker.project(x, y))
     assert laps[0] == 0 and laps[-1] == 1
+
+
+def test_a_vehicle_placed_at_s_0_of_a_closed_path_counts_no_lap_at_its_first_step():
+    from cosim.scenarios import initial_pose
+
+    rng = np.random.default_rng(0)
+    at_end = 0
+    for form in ("segments", "waypoints", "poses"):
+        for _ in range(12):
+            p = parse_path(random_path_document(rng, 1.2, form=form, closed=True))
+            for y0, th0 in ((-0.5, 0.5), (0.5, -0.5), (0.5, 0.5), (-0.5, -0.5)):
+                x, y, _ = initial_pose(y0, th0, path=p)
+                t = PathTracker(p)
+                pr = t.project(x, y)
+                at_end += pr.index == len(p.segments) - 1   # the joint end -> start
+                assert pr.s == pytest.approx(0.0, abs=1e-9)
+                t.commit(pr)
+                for s in (0.05, 0.1, 0.2):
+                    pr = t.project(*_offset(p, s, y0)[:2])
+                    assert t.laps_for(pr) == 0
+                    t.commit(pr)
+    assert at_end > 10   # the case the snap at the end of a closed path is for
