@@ -20,9 +20,11 @@ from typing import Iterable, NamedTuple, Optional, Tuple
 
 import numpy as np
 
-__all__ = ["TWO_PI", "wrap_angle", "Segment", "Projection", "Path", "PathTracker"]
+__all__ = ["TWO_PI", "wrap_angle", "Segment", "Projection", "Path", "PathTracker", "FrenetState",
+           "frenet_state"]
 
 TWO_PI = 2.0 * math.pi
+CLOSE_SNAP = 1e-9  # m: on a closed path, s >= length - CLOSE_SNAP is s = 0
 
 
 def wrap_angle(a):
@@ -252,8 +254,10 @@ class Path:
         dx = px - xh
         dy = py - yh
         s = seg.s0 + u
-        if self.closed and s >= self.length:
-            s = s - self.length
+        if self.closed and s >= self.length - CLOSE_SNAP:
+            # The end of a closed path is its start: a point within CLOSE_SNAP of the end is
+            # at s = 0, so a vehicle starting at s = 0 does not count a lap at its first step.
+            s = 0.0
         return Projection(s, xh, yh, th, seg.k, seg.sgn, i, u, dx * dx + dy * dy)
 
     def project(self, x: float, y: float) -> Projection:
@@ -270,7 +274,8 @@ class Path:
         return best
 
     @staticmethod
-    def errors_at(pr: Projection, x: float, y: float, theta: float) -> Tuple[float, float, float, float]:
+    def errors_at(pr: Projection, x: float, y: float,
+                  theta: float) -> Tuple[float, float, float, float]:
         """Frenet errors of eq. (4) at the projection: (y_tilde, theta_tilde, s_hat, sgn)."""
         c = math.cos(pr.heading)
         sn = math.sin(pr.heading)
@@ -282,7 +287,8 @@ class Path:
         """Frenet errors of eq. (4) at the global s_hat: (y_tilde, theta_tilde, s_hat, sgn)."""
         return self.errors_at(self.project(x, y), x, y, theta)
 
-    def pose_from_error(self, s: float, y_tilde0: float, theta_tilde0: float) -> Tuple[float, float, float]:
+    def pose_from_error(self, s: float, y_tilde0: float,
+                        theta_tilde0: float) -> Tuple[float, float, float]:
         """Pose (x, y, theta) whose Frenet errors at s are (y_tilde0, theta_tilde0):
         g(s) + sgn y_tilde0 n(s) with n the left normal, heading theta_hat(s) + sgn theta_tilde0
         (the paper's Sec. 4 initial conditions are placed at s = 0)."""
@@ -409,3 +415,35 @@ class PathTracker:
         self.index = int(pr.index)
         self.u = float(pr.u)
         self.s = float(pr.s)
+
+
+class FrenetState(NamedTuple):
+    """What every path-following controller FMU derives from the pose: the path, the nearest
+    point, the Frenet errors of eq. (4) and the lap count (outputs ``laps``, ``path_length``,
+    ``path_done``)."""
+
+    path: Path
+    projection: Projection
+    y_tilde: float
+    theta_tilde: float
+    s: float
+    sgn: float
+    laps: int
+
+    @property
+    def path_done(self) -> bool:
+        """The projection reached the end of an open path (never on a closed one)."""
+        return bool(not self.path.closed and self.s >= self.path.length)
+
+
+def frenet_state(target, x: float, y: float, theta: float) -> FrenetState:
+    """The FMU's view of pose (x, y, theta) on ``target``: a :class:`Path` (the global search,
+    as in Initialization Mode, lap count 0) or a :class:`PathTracker` (its projection and lap
+    count from its committed state; the caller commits)."""
+    if isinstance(target, PathTracker):
+        path, pr = target.path, target.project(x, y)
+        laps = target.laps_for(pr)
+    else:
+        path, pr, laps = target, target.project(x, y), 0
+    y_t, th_t, s, sgn = Path.errors_at(pr, x, y, theta)
+    return FrenetState(path, pr, y_t, th_t, s, sgn, laps)
