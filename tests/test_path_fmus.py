@@ -41,25 +41,6 @@ def _documents():
 DOCUMENTS = _documents()
 
 
-class TrackedPath:
-    """The path as a controller FMU sees it at one step: the nearest point comes from the
-    committed hint (PathTracker), not the global search; everything else is the Path's."""
-
-    def __init__(self, tracker: PathTracker):
-        self.tracker = tracker
-        self.projection = None
-
-    def project(self, x, y):
-        self.projection = self.tracker.project(x, y)
-        return self.projection
-
-    def frenet_errors(self, x, y, theta):
-        return self.tracker.errors_at(self.project(x, y), x, y, theta)
-
-    def __getattr__(self, name):
-        return getattr(self.tracker.path, name)
-
-
 def _walk(path, rng, h):
     """Poses along the path in order: the arc length advances by 0.02-0.4 m a step (now and
     then back a little, or a jump), off the path by up to 0.8 m, heading within 1 rad of the
@@ -79,7 +60,8 @@ def _walk(path, rng, h):
 
 
 def _reference(model, tracked, params):
-    """The Python reference of `model` evaluated on the tracked path: f(x, y, theta, t, h)."""
+    """The Python reference of `model` on the tracker (the FMU's windowed projection from its
+    committed state): f(x, y, theta, t)."""
     if model == "IsmController":
         return lambda x, y, th, t: ism_outputs(x, y, th, tracked, **params)
     if model == "BalluchiController":
@@ -112,8 +94,7 @@ def test_every_output_matches_the_reference_on_random_paths_with_steps(fmu_dir, 
     for doc in DOCUMENTS:
         path = parse_path(doc, R_low=R_LOW if model == "IsmController" else 0.8)
         tracker = PathTracker(path)
-        tracked = TrackedPath(tracker)
-        reference = _reference(model, tracked, ISM_DESIGN)
+        reference = _reference(model, tracker, ISM_DESIGN)
         laps_seen = set()
         with Fmu(fmu_path(fmu_dir, model, version)) as fmu:
             fmu.setup()
@@ -125,8 +106,7 @@ def test_every_output_matches_the_reference_on_random_paths_with_steps(fmu_dir, 
                 fmu.set(x=x, y=y, theta=theta)
                 got = fmu.get(names)
                 want = reference(x, y, theta, t)
-                pr = tracked.projection
-                want["laps"] = tracker.laps_for(pr)
+                pr = tracker.project(x, y)
                 assert set(got) == set(want)
                 for name in names:
                     if isinstance(want[name], (bool, np.bool_)) or name == "laps":

@@ -227,7 +227,10 @@ void path_project(const Path *path, const PathHint *hint, double x, double y, do
     out->segment = best.segment;
     out->u = best.u;
     out->s = seg->s0 + best.u;
-    if (path->closed && out->s >= path->length) out->s -= path->length;
+    /* The end of a closed path is its start: a point within 1e-9 m of the end is at s = 0, so a
+     * vehicle placed at s = 0 does not count a lap at its first step (docs/design.md, Paths:
+     * projection). */
+    if (path->closed && out->s >= path->length - PATH_CLOSE_SNAP) out->s = 0.0;
     out->x_hat = best.x;
     out->y_hat = best.y;
     out->theta_hat = best.theta;

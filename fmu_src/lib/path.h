@@ -16,6 +16,8 @@
 /* Limits of docs/design.md, Paths: the string parameter `path` (validation). */
 #define PATH_SEGMENTS_LIMIT 100000
 #define PATH_LENGTH_LIMIT 1e7 /* checked on the finished path */
+/* On a closed path a projection at s >= length - PATH_CLOSE_SNAP is at s = 0. */
+#define PATH_CLOSE_SNAP 1e-9
 
 typedef struct {
     double x0, y0, theta0; /* start point and heading */
