@@ -20,7 +20,8 @@ from cosim.scenarios import (
     run_scenario,
 )
 
-CONTROLLER_OUTPUTS = ("omega", "v_cmd", "sigma", "y_tilde", "theta_tilde", "s", "in_S", "path_done")
+CONTROLLER_OUTPUTS = ("omega", "v_cmd", "sigma", "y_tilde", "theta_tilde", "s", "in_S", "path_done",
+                      "path_length", "laps")
 PLANT_OUTPUTS = ("x", "y", "theta", "d1", "d2", "omega_applied", "v_applied")
 
 
@@ -164,7 +165,7 @@ def test_dataframe_columns_and_types(fmu_dir):
                                 + [f"plant.{n}" for n in PLANT_OUTPUTS])
     assert len(df) == 11
     assert df["controller.in_S"].dtype == bool and df["controller.path_done"].dtype == bool
-    assert df["plant.x"].dtype == np.float64
+    assert df["plant.x"].dtype == np.float64 and df["controller.laps"].dtype == np.int64
     assert np.array_equal(df["time"].to_numpy(), res.time)
     with pytest.raises(KeyError, match="plant.x"):
         res["plant.z"]
