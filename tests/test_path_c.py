@@ -306,3 +306,26 @@ def test_fuzzed_documents_never_crash_and_every_refusal_has_a_message(harness):
         else:
             assert c[1] == want[1], (doc, c, want)
     assert sum(c[0] == "err" for c in got) > 1000 and sum(c[0] == "ok" for c in got) > 50
+
+
+def test_numbers_do_not_depend_on_the_importers_locale(harness, tmp_path):
+    """An importer may set LC_NUMERIC to a locale whose decimal point is ',' (strtod would then
+    read "1.5" as 1): the parser gives the same path as in the C locale."""
+    if shutil.which("localedef") is None:
+        pytest.skip("localedef is needed to build a locale with a decimal comma")
+    made = subprocess.run(["localedef", "-i", "de_DE", "-f", "UTF-8", str(tmp_path / "de_DE.UTF-8")],
+                          capture_output=True)
+    if not (tmp_path / "de_DE.UTF-8").is_dir():
+        pytest.skip(f"cannot build the de_DE locale: {made.stderr.decode()[-200:]}")
+    rng = np.random.default_rng(12)
+    docs = [random_path_document(rng, R_LOW, form=f, closed=c, n_segments=12) for f, c in FORMS]
+    stdin = _records(docs)
+    env = {**os.environ, **SANITIZER_ENV, "LOCPATH": str(tmp_path),
+           "PATH_HARNESS_LOCALE": "de_DE.UTF-8"}
+    proc = subprocess.run([str(harness), "parse", "nan", "full"], input=stdin,
+                          capture_output=True, timeout=60, env=env)
+    assert proc.returncode == 0 and "decimal point ','" in proc.stderr.decode()
+    plain = _run(harness, ["parse", "nan", "full"], stdin)
+    # the harness prints with the locale's decimal point too
+    assert proc.stdout.decode().replace(",", ".").splitlines() == plain
+    assert all(line.startswith("OK") for line in plain if line[:2] in ("OK", "ER"))

@@ -5,10 +5,13 @@
  *       per document "OK <n> <closed> <length> <R_hat_min> <min_radius_segment>" and, with
  *       full, one line "<x0> <y0> <theta0> <kappa> <length> <s0>" per segment; or
  *       "ERR <message>". R_LOW "nan" stands for no R_low.
+ *   With the environment variable PATH_HARNESS_LOCALE set, LC_NUMERIC is set to that locale
+ *   first (its decimal point is printed on stderr), as an importing process may do.
  *   path_harness dubins   lines "x0 y0 theta0 x1 y1 theta1 r" on stdin; per line, per word in
  *       the order LSL RSR LSR RSL RLR LRL, "<word> <feasible> <t> <p> <q> <x> <y> <theta>"
  *       with the end pose of the word's pieces chained by path_append, then "best <word>".
  */
+#include <locale.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -77,6 +80,11 @@ static int dubins_mode(void) {
 }
 
 int main(int argc, char **argv) {
+    const char *locale = getenv("PATH_HARNESS_LOCALE");
+    if (locale) {
+        if (!setlocale(LC_NUMERIC, locale)) return fprintf(stderr, "no locale %s\n", locale), 5;
+        fprintf(stderr, "decimal point '%s'\n", localeconv()->decimal_point);
+    }
     if (argc == 4 && strcmp(argv[1], "parse") == 0)
         return parse_mode(strtod(argv[2], NULL), strcmp(argv[3], "full") == 0);
     if (argc == 2 && strcmp(argv[1], "dubins") == 0) return dubins_mode();
