@@ -9,6 +9,12 @@ Subcommands::
         chattering verdict (cosim.chattering).
     ism-cosim paper [--fmi-version 2 --h 1e-3 --disturbance random ...] [--out results/paper]
         The four initial errors of the paper's Fig. 1; writes fig1.png, summary.csv, summary.md.
+    ism-cosim path plan --poses "x,y,deg;..." --radius R|R_low --out FILE.json
+    ism-cosim path show FILE.json --out FILE.png
+        Plan a Dubins path through poses; draw a path with the tube of S and eq. (10).
+
+``run``, ``paper``, ``compare`` and ``study step-size`` take ``--path NAME|FILE.json``: a
+built-in path or a JSON path document (passed inline to the controller FMU).
     ism-cosim compare [--controllers ism,balluchi,fosm,sosm,lqdg ...] [--out results/compare]
         iSM and the baselines from the paper's four initial errors; writes comparison.png,
         comparison.csv, comparison_summary.csv, comparison.md.
@@ -44,12 +50,6 @@ def _disturbance_kinds() -> tuple[str, ...]:
     return tuple(KINDS)
 
 
-def _path_names() -> tuple[str, ...]:
-    from ism_controller.paths import PATHS
-
-    return tuple(sorted(PATHS))
-
-
 def _path_radius(text: str) -> float | None:
     """A positive radius, or 'none' to leave out the eq. (10) check."""
     if text.strip().lower() == "none":
@@ -67,12 +67,16 @@ def _positive_float(text: str) -> float:
     return x
 
 
-def _add_cosim_options(p: argparse.ArgumentParser, default_out: str | None) -> None:
+def _add_fmu_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--fmu-dir", default=None,
                    help="root of the FMUs, <dir>/fmi<version>/<Model>.fmu (default: the FMUs "
                         "shipped in the package)")
     p.add_argument("--fmi-version", type=int, choices=(2, 3), default=2,
-                   help="FMI version of the FMUs to co-simulate (default: %(default)s)")
+                   help="FMI version of the FMUs (default: %(default)s)")
+
+
+def _add_cosim_options(p: argparse.ArgumentParser, default_out: str | None) -> None:
+    _add_fmu_options(p)
     p.add_argument("--h", type=_positive_float, default=1e-3,
                    help="communication step = controller sampling period [s] (default: %(default)s)")
     p.add_argument("--phi", type=float, default=0.0,
@@ -86,21 +90,11 @@ def _add_cosim_options(p: argparse.ArgumentParser, default_out: str | None) -> N
         "directory (default: %(default)s)" if default_out else "CSV file of the recorded signals"))
 
 
-def build_parser() -> argparse.ArgumentParser:
+def add_design_options(p: argparse.ArgumentParser) -> None:
+    """The design of ``ism-cosim design`` (default: the paper's Sec. 4 values)."""
     from ism_controller.design import DesignParameters
 
     d = DesignParameters()
-    parser = argparse.ArgumentParser(
-        prog="ism-cosim",
-        description="Robust Dubins path tracking (iSM controller) as FMI co-simulation.",
-    )
-    sub = parser.add_subparsers(dest="command", required=True,
-                                metavar="{paper,design,run,compare,study,fmus,export}")
-
-    p = sub.add_parser("paper", help="the paper's Sec. 4 runs and Fig. 1")
-    _add_cosim_options(p, "results/paper")
-
-    p = sub.add_parser("design", help="check a design against Theorems 1-2")
     p.add_argument("--R", type=float, default=d.R, help="minimum turning radius R [m]")
     p.add_argument("--v", type=float, default=d.v, help="speed v [m/s]")
     p.add_argument("--d1-bar", type=float, default=d.d1_bar, help="bound of d1 (speed)")
@@ -109,6 +103,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--q", type=float, default=d.q, help="sliding-manifold slope, eq. (18)")
     p.add_argument("--y-R-d", dest="y_R_d", type=float, default=d.y_R_d,
                    help="(y/R)_d, intercept of S, eq. (10)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from .path_cli import add_path_argument, add_path_parser
+
+    parser = argparse.ArgumentParser(
+        prog="ism-cosim",
+        description="Robust Dubins path tracking (iSM controller) as FMI co-simulation.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True,
+                                metavar="{paper,design,run,compare,study,path,fmus,export}")
+
+    p = sub.add_parser("paper", help="the paper's Sec. 4 runs and Fig. 1")
+    _add_cosim_options(p, "results/paper")
+    add_path_argument(p)
+
+    p = sub.add_parser("design", help="check a design against Theorems 1-2")
+    add_design_options(p)
     p.add_argument("--path-radius", type=_path_radius, default=2.0,
                    help="minimum |R_hat| of the path for eq. (10) (default: %(default)s, the paper "
                         "path); 'none' skips the check")
@@ -119,13 +131,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--theta-tilde0-deg", type=float, default=30.0,
                    help="initial heading error [deg]")
     p.add_argument("--t-end", type=_positive_float, default=None,
-                   help="stop time [s] (default: 3x the path travel time; the run ends at the "
-                        "path end anyway)")
-    p.add_argument("--path", choices=_path_names(), default="paper", help="reference path")
+                   help="stop time [s] (default: 3x the path travel time at v: a safety stop on "
+                        "an open path, where the run ends at the path end; three laps on a closed "
+                        "path)")
+    add_path_argument(p)
 
     p = sub.add_parser("compare", help="iSM against the Balluchi, FOSM, SOSM and LQDG baselines "
                                        "(the paper's Fig. 1 comparison)")
     _add_cosim_options(p, "results/compare")
+    add_path_argument(p)
     from .compare import add_arguments
 
     add_arguments(p)
@@ -133,16 +147,13 @@ def build_parser() -> argparse.ArgumentParser:
     from .studies.cli import add_study_parser
 
     add_study_parser(sub)
+    add_path_parser(sub)
 
     p = sub.add_parser("fmus", help="copy the FMUs shipped in the package to a folder, for other tools")
     p.add_argument("--out", required=True, help="writes OUT/fmi2/<Model>.fmu and OUT/fmi3/<Model>.fmu")
+
     p = sub.add_parser("export", help="the closed loop as an SSP archive and a container FMU")
-    p.add_argument("--out", default="results/export",
-                   help="output directory for ClosedLoop.ssp and ClosedLoop.fmu (default: %(default)s)")
-    p.add_argument("--fmu-dir", default="build/fmu",
-                   help="root of the built FMUs, <dir>/fmi<version>/<Model>.fmu (default: %(default)s)")
-    p.add_argument("--fmi-version", type=int, choices=(2, 3), default=2,
-                   help="FMI version of the exported FMUs (default: %(default)s)")
+    _add_fmu_options(p)
     p.add_argument("--h", type=_positive_float, default=1e-3,
                    help="communication step = controller sampling period [s] (default: %(default)s)")
     p.add_argument("--phi", type=float, default=0.0, help="boundary-layer width of eq. (15)-(16)")
@@ -153,12 +164,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--theta-tilde0-deg", type=float, default=30.0, help="initial heading error [deg]")
     p.add_argument("--t-end", type=_positive_float, default=None,
                    help="stop time of the default experiment [s] (default: 3x the path travel time)")
-    p.add_argument("--path", default="paper",
-                   help="reference path: a name (" + ", ".join(_path_names()) + ") or a JSON path "
-                        "document FILE.json, written into the controller's path parameter "
-                        "(default: %(default)s)")
+    add_path_argument(p)
     p.add_argument("--no-container", action="store_true",
                    help="write only ClosedLoop.ssp (no fmu-manipulation-toolbox needed)")
+    p.add_argument("--out", default="results/export",
+                   help="output directory for ClosedLoop.ssp and ClosedLoop.fmu (default: %(default)s)")
     return parser
 
 
@@ -232,17 +242,19 @@ def _cmd_paper(args) -> int:
     import numpy as np
 
     from ism_controller.design import DesignParameters
-    from ism_controller.paths import named_path
 
     from .plotting import plot_fig1
     from .locate import fmu_files
-    from .scenarios import MODELS, run_paper_scenario
+    from .scenarios import MODELS, resolve_path, run_paper_scenario
 
     fmu_files(MODELS, args.fmi_version, args.fmu_dir)  # fail fast (exit 2) before any work
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    print(f"paper scenario (Sec. 4): FMI {args.fmi_version}, h = {args.h:g} s, {args.ordering}, "
-          f"phi = {args.phi:g}, disturbance = {args.disturbance} (seed {args.seed})")
+    where = "" if args.path == "paper" else (
+        f" on the {args.path} path" if not args.path.startswith("{") else " on the given path")
+    print(f"paper scenario (Sec. 4){where}: FMI {args.fmi_version}, h = {args.h:g} s, "
+          f"{args.ordering}, phi = {args.phi:g}, disturbance = {args.disturbance} "
+          f"(seed {args.seed})")
 
     def progress(i, n, res):
         m = res.meta
@@ -253,15 +265,15 @@ def _cmd_paper(args) -> int:
     results, summary = run_paper_scenario(args.fmu_dir, args.fmi_version, h=args.h,
                                           disturbance=args.disturbance, seed=args.seed,
                                           ordering=args.ordering, phi=args.phi,
-                                          progress=progress)
+                                          progress=progress, path=args.path)
     d = DesignParameters()
-    fig = plot_fig1({"iSM": results}, named_path("paper"), out / "fig1.png", design=d,
+    fig = plot_fig1({"iSM": results}, resolve_path(args.path, d), out / "fig1.png", design=d,
                     title=f"iSM, FMI {args.fmi_version} co-simulation, h = {args.h:g} s, "
                           f"{args.disturbance} disturbance")
     summary.to_csv(out / "summary.csv", index=False)
     md = markdown_table(summary)
     (out / "summary.md").write_text(
-        f"Paper scenario: FMI {args.fmi_version}, h = {args.h:g} s, ordering {args.ordering}, "
+        f"Paper scenario{where}: FMI {args.fmi_version}, h = {args.h:g} s, ordering {args.ordering}, "
         f"phi = {args.phi:g}, disturbance {args.disturbance} (seed {args.seed}).\n"
         "Metrics as in docs/design.md, \"Metrics\" (bounds and rates over the last half of each "
         "run; theta_tilde_bound in rad).\n\n" + md)
@@ -282,6 +294,12 @@ def _cmd_study(args) -> int:
     return command(args)
 
 
+def _cmd_path(args) -> int:
+    from .path_cli import command
+
+    return command(args)
+
+
 def _cmd_fmus(args) -> int:
     from .locate import export_fmus
 
@@ -294,18 +312,11 @@ def _cmd_export(args) -> int:
     from .export import export
     from .export.container import ContainerBuildError
 
-    path = args.path
-    if path.endswith(".json"):  # the document itself goes into the String parameter
-        try:
-            path = Path(path).read_text()
-        except OSError as e:
-            print(f"ism-cosim: cannot read the path document {args.path}: {e}", file=sys.stderr)
-            return 2
     try:
         written = export(args.out, args.fmu_dir, args.fmi_version, container=not args.no_container,
                          h=args.h, y_tilde0=args.y_tilde0,
                          theta_tilde0=math.radians(args.theta_tilde0_deg), phi=args.phi,
-                         disturbance=args.disturbance, seed=args.seed, path_name=path,
+                         disturbance=args.disturbance, seed=args.seed, path_name=args.path,
                          t_end=args.t_end)
     except ContainerBuildError as e:
         print(f"ism-cosim: {e}", file=sys.stderr)
@@ -316,7 +327,7 @@ def _cmd_export(args) -> int:
 
 
 _COMMANDS = {"design": _cmd_design, "run": _cmd_run, "paper": _cmd_paper, "compare": _cmd_compare,
-             "study": _cmd_study, "fmus": _cmd_fmus, "export": _cmd_export}
+             "study": _cmd_study, "path": _cmd_path, "fmus": _cmd_fmus, "export": _cmd_export}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

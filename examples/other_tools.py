@@ -18,7 +18,8 @@ from fmpy import read_model_description, simulate_fmu
 from cosim.ecos_runner import run_ecos_ssp, ssp_step_size
 from cosim.export.ssp import parameter_set_path
 from cosim.master import run_closed_loop
-from cosim.scenarios import fmu_paths
+from cosim.locate import fmu_files
+from cosim.scenarios import MODELS
 
 N_STEPS = 3000
 
@@ -48,7 +49,7 @@ def main(out: Path, fmu_dir: Path) -> None:
     with zipfile.ZipFile(ssp) as zf, zipfile.ZipFile(zf.open("resources/DubinsPlant.fmu")) as fmu:
         version = 3 if b'fmiVersion="3.0"' in fmu.read("modelDescription.xml") else 2
     h = ssp_step_size(ssp)
-    controller, plant = fmu_paths(fmu_dir, version)
+    controller, plant = fmu_files(MODELS, version, fmu_dir)
     cparams, pparams = _parameters(ssp, "Controller"), _parameters(ssp, "Plant")
     ours = {o: run_closed_loop(controller, plant, h=h, t_end=(N_STEPS + 1) * h, ordering=o,
                                controller_params=cparams, plant_params=pparams,

@@ -148,7 +148,7 @@ def load_model(directory: Path, extra_digest: bytes = b"") -> Model:
         if vtype == "Real" and start is not None:
             _check(isinstance(start, (int, float)) and math.isfinite(start), where, "bad start")
         if vtype == "String" and start is not None:
-            _check(isinstance(start, str) and len(start) < 256, where, "bad string start")
+            _check(isinstance(start, str) and "\0" not in start, where, "bad string start")
         lo, hi = entry.get("min"), entry.get("max")
         if causality in ("parameter", "input") and vtype in ("Real", "Integer"):
             # Importers see the range in modelDescription.xml and the FMU refuses values outside

@@ -19,7 +19,8 @@ from fmu_build.package import MODELS as MODEL_SOURCES
 from fmu_build.variables import Model, Variable, load_model
 
 from ..master import CONTROLLER_TO_PLANT, PLANT_TO_CONTROLLER
-from ..scenarios import (PAPER_INITIAL_ERRORS, controller_parameters, default_t_end, fmu_paths,
+from ..locate import fmu_files
+from ..scenarios import (MODELS, PAPER_INITIAL_ERRORS, controller_parameters, default_t_end,
                          initial_pose, plant_parameters)
 
 __all__ = ["CONTROLLER", "PLANT", "SHARED_PARAMETERS", "Component", "Connection", "ParameterSet",
@@ -136,19 +137,20 @@ def scenario_parameter_set(name: str, description: str, y_tilde0: float, theta_t
     })
 
 
-def closed_loop_system(fmu_dir: str | Path, fmi_version: int = 2, *, h: float = 1e-3,
+def closed_loop_system(fmu_dir: str | Path | None, fmi_version: int = 2, *, h: float = 1e-3,
                        y_tilde0: float = -0.5, theta_tilde0: float = math.radians(30.0),
                        phi: float = 0.0, disturbance: str = "random", seed: int = 0,
                        path_name: str = "paper", t_end: float | None = None,
                        design=None) -> ClosedLoopSystem:
-    """The iSM closed loop of the built FMUs in ``fmu_dir`` (cosim.scenarios.fmu_paths layout).
+    """The iSM closed loop of the FMUs in ``fmu_dir`` (None: those shipped in the package;
+    cosim.locate).
 
     Parameter sets: ``default`` (the given scenario) first, then ``fig1a`` ... ``fig1d``, the
     paper's four initial errors (Fig. 1 columns) with the same phi, disturbance, seed and path.
     """
     if not (math.isfinite(h) and h > 0):
         raise ValueError(f"communication step h must be a finite number > 0, got {h!r}")
-    controller_fmu, plant_fmu = fmu_paths(fmu_dir, fmi_version)
+    controller_fmu, plant_fmu = fmu_files(MODELS, fmi_version, fmu_dir)
     connections = _connections()
     components = (Component(CONTROLLER, load_table("IsmController"), controller_fmu),
                   Component(PLANT, load_table("DubinsPlant"), plant_fmu))

@@ -42,7 +42,8 @@ typedef enum { VT_REAL, VT_INTEGER, VT_BOOLEAN, VT_STRING } VarType;
  * Exchange); readable, never settable. */
 typedef enum { CAUS_INDEPENDENT, CAUS_PARAMETER, CAUS_INPUT, CAUS_OUTPUT, CAUS_LOCAL } Causality;
 
-#define STRING_CAPACITY 256
+/* String variables are held in ModelData as `const char *`: the start value (a literal of
+ * MODEL_VARS) until set, then a heap copy of any length that the core owns and frees. */
 
 /* The time horizon: start time, communication points and t + h must lie in
  * [-TIME_HORIZON, TIME_HORIZON] seconds (about 32 years). Within it every law and profile is
@@ -159,6 +160,12 @@ Status core_me_completed_integrator_step(ModelInstance *inst, const char *functi
  * first time event after inst->time, INFINITY if there is none. */
 Status model_event_update(ModelInstance *inst);
 double model_next_time_event(ModelInstance *inst);
+#endif
+
+#ifdef MODEL_HAS_RELEASE
+/* Optional hook (a model defines MODEL_HAS_RELEASE in model.h): frees what model_setup
+ * allocated in ModelState. Called by core_free and core_reset; must accept a zeroed state. */
+void model_release(ModelInstance *inst);
 #endif
 
 #if defined(__GNUC__)
