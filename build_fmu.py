@@ -29,6 +29,7 @@ from pathlib import Path
 
 from cosim import locate
 from fmu_build import package
+from fmu_build.variables import TableError
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -49,6 +50,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--readme", action="store_true",
                         help="only rewrite the variable tables in README.md from the variable tables")
     args = parser.parse_args(argv)
+    try:
+        return _run(args)
+    except (package.UnknownModelError, TableError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+
+
+def _run(args: argparse.Namespace) -> int:
     if args.readme:
         from fmu_build import readme
 

@@ -114,12 +114,7 @@ def plot_fig1(runs: Mapping[str, Sequence], path, out_png, design: DesignParamet
     axes[1, 0].legend(fontsize=6.5, loc="best")
     if title:
         fig.suptitle(title, fontsize=11)
-    fig.tight_layout()
-    out = FsPath(out_png)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=dpi)
-    plt.close(fig)
-    return out
+    return _save(fig, out_png, dpi)
 
 
 def plot_path(path, out_png, design: DesignParameters | None = None, dpi: int = 120,
@@ -173,6 +168,11 @@ def plot_path(path, out_png, design: DesignParameters | None = None, dpi: int = 
                            f"{', closed' if path.closed else ''}; min |R_hat| = "
                            f"{path.min_radius:.4g} m, R_low = {r_low:.4g} m: {verdict}"),
                  fontsize=9)
+    return _save(fig, out_png, dpi)
+
+
+def _save(fig, out_png, dpi: int) -> FsPath:
+    """Lay out ``fig``, write it to ``out_png`` (creating its folder) and close it."""
     fig.tight_layout()
     out = FsPath(out_png)
     out.parent.mkdir(parents=True, exist_ok=True)

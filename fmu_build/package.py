@@ -1,7 +1,10 @@
 """Stage an FMU's files, compile its binary with ``fmpy.build`` and zip it."""
 from __future__ import annotations
 
+import contextlib
+import os
 import shutil
+import subprocess
 import sys
 import zipfile
 from pathlib import Path
@@ -36,9 +39,13 @@ def _source_digest(name: str) -> bytes:
     return b"".join(f.name.encode() + f.read_bytes() for f in files if f.is_file())
 
 
+class UnknownModelError(ValueError):
+    """A model name with no folder fmu_src/models/<name>/variables.toml."""
+
+
 def load(name: str) -> Model:
     if name not in model_names():
-        raise SystemExit(f"unknown model {name!r}; models: {', '.join(model_names())}")
+        raise UnknownModelError(f"unknown model {name!r}; models: {', '.join(model_names())}")
     return load_model(MODELS / name, extra_digest=_source_digest(name))
 
 
@@ -88,26 +95,44 @@ def compile_binary(stage_dir: Path, cmake_dir: Path, quiet: bool = True) -> None
         # fmpy's CMake project links no libm; without it the binary only loads into hosts that
         # happen to have libm loaded already (Python does, a bare C importer does not).
         options["CMAKE_C_STANDARD_LIBRARIES:STRING"] = "-lm"
-    if quiet:
-        # fmpy runs cmake through subprocess.check_call; silence it unless asked to be verbose.
-        import subprocess
-        real = subprocess.check_call
-
-        def check_call(cmd, **kw):
-            log = cmake_dir / "build.log"
-            with open(log, "ab") as out:
-                try:
-                    return real(cmd, stdout=out, stderr=subprocess.STDOUT, **kw)
-                except subprocess.CalledProcessError:
-                    sys.stderr.write(log.read_text(errors="replace"))
-                    raise
-        subprocess.check_call = check_call
-        try:
-            build_platform_binary(stage_dir, cmake_dir, all_warnings=True, cmake_options=options)
-        finally:
-            subprocess.check_call = real
-    else:
+    if not quiet:
         build_platform_binary(stage_dir, cmake_dir, all_warnings=True, cmake_options=options)
+        return
+    log = cmake_dir / "build.log"
+    try:
+        with _output_to(log):
+            build_platform_binary(stage_dir, cmake_dir, all_warnings=True, cmake_options=options)
+    except subprocess.CalledProcessError:
+        sys.stderr.write(log.read_text(errors="replace"))
+        raise
+
+
+@contextlib.contextmanager
+def _output_to(log: Path):
+    """Send file descriptors 1 and 2 to ``log`` for the duration, and with them the output of
+    the child processes started meanwhile.
+
+    fmpy's build_platform_binary runs cmake with ``subprocess.check_call`` and takes no output
+    stream; its children inherit this process's descriptors 1 and 2, so redirecting those (not
+    ``sys.stdout``, which children never see) silences cmake without patching fmpy or the global
+    ``subprocess`` module, and without calling cmake ourselves with fmpy's settings."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = os.dup(1), os.dup(2)
+    try:
+        with open(log, "ab") as out:
+            os.dup2(out.fileno(), 1)
+            os.dup2(out.fileno(), 2)
+            try:
+                yield
+            finally:
+                sys.stdout.flush()
+                sys.stderr.flush()
+                os.dup2(saved[0], 1)
+                os.dup2(saved[1], 2)
+    finally:
+        os.close(saved[0])
+        os.close(saved[1])
 
 
 def zip_fmu(stage_dir: Path, fmu_path: Path) -> None:

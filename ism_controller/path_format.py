@@ -262,16 +262,27 @@ def _leg_name(i: int, n: int) -> str:
     return f"leg {i} (waypoints[{i}] to waypoints[{(i + 1) % n}])"
 
 
+def _distinct_items(doc, key: str, what: str, parse, same) -> list:
+    """``doc[key]``: an array of at least 2 items, each read by ``parse``, no item the ``same``
+    as the one before it (the waypoints and poses forms check their lists alike)."""
+    items_in = doc[key]
+    if not isinstance(items_in, list) or len(items_in) < 2:
+        _fail(key, f"expected an array of at least 2 {key} {what}")
+    items = [parse(p, f"{key}[{i}]") for i, p in enumerate(items_in)]
+    for i in range(1, len(items)):
+        if same(items[i], items[i - 1]):
+            _fail(f"{key}[{i}]", f"equals {key}[{i - 1}]")
+    return items
+
+
+def _same_point(a, b) -> bool:
+    return math.hypot(a[0] - b[0], a[1] - b[1]) <= 1e-9
+
+
 def _waypoints_form(doc, r: float, closed: bool) -> _Chain:
-    pts_in = doc["waypoints"]
-    if not isinstance(pts_in, list) or len(pts_in) < 2:
-        _fail("waypoints", "expected an array of at least 2 waypoints [x, y]")
-    pts = [_point(p, f"waypoints[{i}]") for i, p in enumerate(pts_in)]
-    for i in range(1, len(pts)):
-        if math.hypot(pts[i][0] - pts[i - 1][0], pts[i][1] - pts[i - 1][1]) <= 1e-9:
-            _fail(f"waypoints[{i}]", f"equals waypoints[{i - 1}]")
+    pts = _distinct_items(doc, "waypoints", "[x, y]", _point, _same_point)
     if closed:
-        if math.hypot(pts[-1][0] - pts[0][0], pts[-1][1] - pts[0][1]) <= 1e-9:
+        if _same_point(pts[-1], pts[0]):
             pts = pts[:-1]
         if len(pts) < 3:
             _fail("waypoints", "a closed path needs at least 3 distinct waypoints")
@@ -349,13 +360,7 @@ def plan_poses(poses, r: float, closed: bool = False):
 
 
 def _poses_form(doc, r: float, closed: bool) -> _Chain:
-    poses_in = doc["poses"]
-    if not isinstance(poses_in, list) or len(poses_in) < 2:
-        _fail("poses", "expected an array of at least 2 poses [x, y, heading_deg]")
-    poses = [_pose(p, f"poses[{i}]") for i, p in enumerate(poses_in)]
-    for i in range(1, len(poses)):
-        if _same_pose(poses[i], poses[i - 1]):
-            _fail(f"poses[{i}]", f"equals poses[{i - 1}]")
+    poses = _distinct_items(doc, "poses", "[x, y, heading_deg]", _pose, _same_pose)
     chain, _ = plan_poses(poses, r, closed)
     if not chain.segments:  # only if every leg has zero length, which the checks above exclude
         _fail("poses", "the poses give an empty path")

@@ -124,16 +124,14 @@ def _compile_test_model(tmp_path: Path, version: int) -> Path:
         depends = ["u"]
         description = "u squared"
         """))
-    (model_dir / "model.h").write_text("typedef struct { int unused; } ModelState;\n")
+    # Memoryless: no ModelState, no model_do_step (the framework's defaults, fmu_core.h).
+    (model_dir / "model.h").write_text("/* no MODEL_* options */\n")
     (model_dir / "model.c").write_text(textwrap.dedent("""
         #include "fmu_core.h"
         Status model_setup(ModelInstance *inst) { (void)inst; return ST_OK; }
         Status model_calculate_values(ModelInstance *inst) {
             inst->data.y = inst->data.u * inst->data.u;
             return ST_OK;
-        }
-        Status model_do_step(ModelInstance *inst, double t, double h) {
-            (void)inst; (void)t; (void)h; return ST_OK;
         }
         """))
     model = load_model(model_dir)

@@ -75,12 +75,14 @@ class ParameterSet:
 
 @dataclass(frozen=True)
 class ClosedLoopSystem:
-    fmi_version: int
-    h: float
-    t_end: float
+    """The closed loop of a scenario as a system of FMUs: what the SSP and container exports write."""
+
     components: tuple[Component, ...]
     connections: tuple[Connection, ...]
     parameter_sets: tuple[ParameterSet, ...]   # the default one first
+    fmi_version: int
+    h: float
+    t_end: float
     scenario: dict = field(default_factory=dict)  # how the default set was made (for reports)
 
     def component(self, name: str) -> Component:

@@ -61,20 +61,25 @@ static void free_strings(ModelInstance *inst) {
     }
 }
 
-void core_free(ModelInstance *inst) {
-    if (!inst) return;
+/* Frees what set-up allocated: the model's own (model_release) and the framework's path. */
+static void release(ModelInstance *inst) {
 #ifdef MODEL_HAS_RELEASE
     model_release(inst);
 #endif
+#ifdef MODEL_FOLLOWS_PATH
+    path_follower_release(&inst->follower);
+#endif
     free_strings(inst);
+}
+
+void core_free(ModelInstance *inst) {
+    if (!inst) return;
+    release(inst);
     free(inst);
 }
 
 Status core_reset(ModelInstance *inst) {
-#ifdef MODEL_HAS_RELEASE
-    model_release(inst);
-#endif
-    free_strings(inst);
+    release(inst);
     model_vars_set_defaults(&inst->data);
     memset(&inst->state, 0, sizeof inst->state);
     inst->mode = MODE_INSTANTIATED;
@@ -179,7 +184,13 @@ Status core_do_step(ModelInstance *inst, double t, double h) {
         return ST_ERROR;
     }
     Status s = ensure_values(inst);
+#ifdef MODEL_HAS_DO_STEP
     if (s < ST_ERROR) s = model_do_step(inst, t, h);
+#endif
+#ifdef MODEL_FOLLOWS_PATH
+    /* The nearest point of this step's projection is the next step's search hint. */
+    if (s < ST_ERROR) path_follower_commit(&inst->follower);
+#endif
     if (s >= ST_ERROR) {
         inst->mode = MODE_ERROR;
         return s;
@@ -188,6 +199,25 @@ Status core_do_step(ModelInstance *inst, double t, double h) {
     inst->values_stale = true;
     return ST_OK;
 }
+
+#ifdef MODEL_FOLLOWS_PATH
+Status core_setup_path(ModelInstance *inst, double R_low) {
+    char message[PATH_MESSAGE_SIZE + 64];
+    if (!path_follower_setup(&inst->follower, inst->data.path, R_low, message, sizeof message)) {
+        log_error(inst, "%s", message);
+        return ST_ERROR;
+    }
+    return ST_OK;
+}
+
+const Projection *core_project_path(ModelInstance *inst) {
+    ModelData *d = &inst->data;
+    const Projection *pr = path_follower_project(&inst->follower, d->x, d->y, d->theta);
+    path_follower_outputs(&inst->follower, &d->s, &d->path_length, &d->laps, &d->path_done,
+                          &d->y_tilde, &d->theta_tilde);
+    return pr;
+}
+#endif
 
 Status core_terminate(ModelInstance *inst) {
     inst->mode = MODE_TERMINATED;

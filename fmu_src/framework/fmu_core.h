@@ -63,7 +63,26 @@ typedef struct {
 } VarInfo;
 
 #include "model_vars.h" /* generated: ModelData, VR_* enum, MODEL_VARS[], MODEL_NAME, INSTANTIATION_TOKEN */
-#include "model.h"      /* per model: ModelState (private, non-variable state) */
+#include "model.h"      /* per model: the MODEL_* options below and, with MODEL_HAS_STATE, ModelState */
+
+/* Options a model.h may define, so that a model writes only its physics or control law:
+ *   MODEL_HAS_STATE    it defines ModelState (private, non-variable state); without it the
+ *                      framework gives a placeholder, for models whose state is all in ModelData.
+ *   MODEL_HAS_DO_STEP  it advances a state in model_do_step; without it a step only advances
+ *                      the time (a memoryless law recomputes its outputs from the inputs).
+ *   MODEL_HAS_RELEASE  it frees in model_release what model_setup allocated in ModelState.
+ *   MODEL_FOLLOWS_PATH it is a path-following controller: the framework holds the path built from
+ *                      the `path` parameter (ModelInstance.follower; core_setup_path), commits the
+ *                      nearest point at every doStep as the next projection's search hint
+ *                      (docs/design.md, Paths: projection) and frees the path. */
+#ifndef MODEL_HAS_STATE
+typedef struct {
+    char unused; /* ISO C has no empty struct */
+} ModelState;
+#endif
+#ifdef MODEL_FOLLOWS_PATH
+#include "path_follower.h"
+#endif
 
 struct ModelInstance;
 typedef void (*LogFunction)(struct ModelInstance *inst, Status status, const char *category,
@@ -81,6 +100,9 @@ typedef struct ModelInstance {
     bool values_stale;    /* inputs changed since the last model_calculate_values */
     ModelData data;
     ModelState state;
+#ifdef MODEL_FOLLOWS_PATH
+    PathFollower follower; /* the path and the committed nearest point of the projection */
+#endif
     /* Model Exchange (fmu_me.c): the instance was created for it, and, after initialization,
      * whether it is in Event Mode (else Continuous-Time Mode). MODE_STEP stands for both. */
     bool model_exchange;
@@ -128,13 +150,25 @@ void fmu_log(ModelInstance *inst, Status status, const char *category, const cha
 #define log_error(inst, ...) fmu_log((inst), ST_ERROR, "logStatusError", __VA_ARGS__)
 
 /* Model hooks (model.c). model_setup validates the parameters and prepares the state from
- * them; model_calculate_values computes outputs from inputs and state; model_do_step
- * advances the state from t to t + h with inputs held. Each returns ST_ERROR after logging why.
- * After model_calculate_values the core refuses (with an error naming it) any Real output that
- * is not finite, so no importer ever reads a NaN or infinity with status OK. */
+ * them; model_calculate_values computes outputs from inputs and state; model_do_step (optional,
+ * MODEL_HAS_DO_STEP) advances the state from t to t + h with inputs held. Each returns ST_ERROR
+ * after logging why. After model_calculate_values the core refuses (with an error naming it) any
+ * Real output that is not finite, so no importer ever reads a NaN or infinity with status OK. */
 Status model_setup(ModelInstance *inst);
 Status model_calculate_values(ModelInstance *inst);
+#ifdef MODEL_HAS_DO_STEP
 Status model_do_step(ModelInstance *inst, double t, double h);
+#endif
+
+#ifdef MODEL_FOLLOWS_PATH
+/* For model_setup: (re)builds the path from the `path` parameter, R_low standing for
+ * "radius": "R_low"; logs why and returns ST_ERROR if the parameter is not a valid path. */
+Status core_setup_path(ModelInstance *inst, double R_low);
+/* For model_calculate_values: projects the pose inputs x, y, theta onto the path with the
+ * committed hint and writes the path outputs s, path_length, laps, path_done, y_tilde,
+ * theta_tilde, whose names every path-following controller's variables.toml shares. */
+const Projection *core_project_path(ModelInstance *inst);
+#endif
 
 #if MODEL_NX > 0
 /* ---- Model Exchange (fmu_me.c; models with continuous states, MODEL_NX > 0) --------------

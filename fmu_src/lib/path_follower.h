@@ -39,16 +39,10 @@ const Projection *path_follower_project(PathFollower *f, double x, double y, dou
 void path_follower_outputs(const PathFollower *f, double *s, double *path_length, int32_t *laps,
                            bool *path_done, double *y_tilde, double *theta_tilde);
 
-/* The same for a model's ModelData `d`, whose path outputs have these names in every
- * controller's variables.toml. */
-#define PATH_FOLLOWER_OUTPUTS(f, d)                                                              \
-    path_follower_outputs((f), &(d)->s, &(d)->path_length, &(d)->laps, &(d)->path_done,          \
-                          &(d)->y_tilde, &(d)->theta_tilde)
-
 /* At doStep: the pending projection becomes the hint of the next one. */
 void path_follower_commit(PathFollower *f);
 
-/* Frees the path (model_release, and before a rebuild). */
+/* Frees the path (when the FMU is freed or reset, and before a rebuild). */
 void path_follower_release(PathFollower *f);
 
 #if defined(__GNUC__)

@@ -33,3 +33,10 @@ void tracking_errors(const TrackingReference *ref, double x, double y, double th
     e->s1 = e->e1;
     e->s2 = e->e3 - asin(tracking_f(e->e2, delta1, delta2));
 }
+
+void tracking_update(const Path *path, double elapsed, double vd, double x, double y,
+                     double theta, double delta1, double delta2, Tracking *tr) {
+    tr->s_ref = path_wrap_s(path, vd * elapsed);
+    tracking_reference(path, tr->s_ref, vd, &tr->ref);
+    tracking_errors(&tr->ref, x, y, theta, delta1, delta2, &tr->e);
+}

@@ -38,6 +38,32 @@ double tracking_f(double e2, double delta1, double delta2);
 void tracking_errors(const TrackingReference *ref, double x, double y, double theta,
                      double delta1, double delta2, TrackingErrors *e);
 
+/* What FOSM and SOSM compute before their laws, at `elapsed` = t - t_start seconds: the
+ * reference point at s_ref = vd elapsed (wrapped on a closed path) and the errors of the pose
+ * (x, y, theta) from it. */
+typedef struct {
+    double s_ref;
+    TrackingReference ref;
+    TrackingErrors e;
+} Tracking;
+
+void tracking_update(const Path *path, double elapsed, double vd, double x, double y,
+                     double theta, double delta1, double delta2, Tracking *tr);
+
+/* tracking_update for a model's ModelData `d`, writing the outputs s_ref, e1, e2, e3, s1, s2:
+ * FosmController and SosmController give their inputs, parameters and outputs these names. */
+#define TRACKING_UPDATE(path, elapsed, d, tr)                                                    \
+    do {                                                                                         \
+        tracking_update((path), (elapsed), (d)->vd, (d)->x, (d)->y, (d)->theta, (d)->delta1,     \
+                        (d)->delta2, (tr));                                                      \
+        (d)->s_ref = (tr)->s_ref;                                                                \
+        (d)->e1 = (tr)->e.e1;                                                                    \
+        (d)->e2 = (tr)->e.e2;                                                                    \
+        (d)->e3 = (tr)->e.e3;                                                                    \
+        (d)->s1 = (tr)->e.s1;                                                                    \
+        (d)->s2 = (tr)->e.s2;                                                                    \
+    } while (0)
+
 #if defined(__GNUC__)
 #pragma GCC visibility pop
 #endif

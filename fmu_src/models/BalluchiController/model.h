@@ -3,14 +3,8 @@
 
 #include "ism_design.h"
 #include "ism_law.h"
-#include "path_follower.h"
 
-/* The path, built from the `path` parameter at set-up, and the committed nearest point the
- * projection searches around; the control law itself is memoryless. */
-typedef struct {
-    PathFollower follower;
-} ModelState;
-
-#define MODEL_HAS_RELEASE
+/* A path-following controller (the framework holds the path) with a memoryless law. */
+#define MODEL_FOLLOWS_PATH
 
 #endif

@@ -19,4 +19,7 @@ typedef struct {
     double d1_latched, d2_latched;
 } ModelState;
 
+#define MODEL_HAS_STATE
+#define MODEL_HAS_DO_STEP /* RK4 integration of eq. (1) over the step */
+
 #endif

@@ -8,7 +8,7 @@
 Status model_setup(ModelInstance *inst) {
     ModelData *d = &inst->data;
     ModelState *st = &inst->state;
-    char message[PATH_MESSAGE_SIZE + 64];
+    char message[PATH_MESSAGE_SIZE];
     st->design = (IsmDesign){.R = d->R, .p = d->p, .q = d->q, .d1_bar = d->d1_bar,
                              .d2_bar = d->d2_bar, .y_R_d = d->y_R_d, .phi = d->phi};
     /* The design first (eq. 19, 13, 18): "radius": "R_low" needs a valid R_low. */
@@ -16,12 +16,8 @@ Status model_setup(ModelInstance *inst) {
         log_error(inst, "Inadmissible parameters (Theorems 1-2): %s", message);
         return ST_ERROR;
     }
-    double R_low = ism_R_low(d->R, d->p, d->y_R_d);
-    if (!path_follower_setup(&st->follower, d->path, R_low, message, sizeof message)) {
-        log_error(inst, "%s", message);
-        return ST_ERROR;
-    }
-    const Path *path = &st->follower.path;
+    if (core_setup_path(inst, ism_R_low(d->R, d->p, d->y_R_d)) >= ST_ERROR) return ST_ERROR;
+    const Path *path = &inst->follower.path;
     if (!ism_check_design(&st->design, path->R_hat_min, path->min_radius_segment, message,
                           sizeof message)) {
         log_error(inst, "Inadmissible parameters (Theorems 1-2): %s", message);
@@ -31,25 +27,13 @@ Status model_setup(ModelInstance *inst) {
 }
 
 Status model_calculate_values(ModelInstance *inst) {
+    const Projection *pr = core_project_path(inst);
     ModelData *d = &inst->data;
-    ModelState *st = &inst->state;
-    const Projection *pr = path_follower_project(&st->follower, d->x, d->y, d->theta);
     IsmLaw law;
     ism_law(pr, d->R, d->v, d->q, d->phi, &law);
-    PATH_FOLLOWER_OUTPUTS(&st->follower, d);
     d->sigma = law.sigma;
     d->omega = law.omega;
     d->v_cmd = d->v;
-    d->in_S = ism_in_S(&st->design, pr->y_tilde, pr->theta_tilde);
+    d->in_S = ism_in_S(&inst->state.design, pr->y_tilde, pr->theta_tilde);
     return ST_OK;
 }
-
-Status model_do_step(ModelInstance *inst, double t, double h) {
-    /* The law is memoryless; the nearest point is committed as the next step's search hint. */
-    (void)t;
-    (void)h;
-    path_follower_commit(&inst->state.follower);
-    return ST_OK;
-}
-
-void model_release(ModelInstance *inst) { path_follower_release(&inst->state.follower); }

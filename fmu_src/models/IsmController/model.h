@@ -3,15 +3,14 @@
 
 #include "ism_design.h"
 #include "ism_law.h"
-#include "path_follower.h"
 
-/* State derived from the parameters at set-up, and the committed nearest point the projection
- * searches around; the control law itself is memoryless. */
+/* A path-following controller (the framework holds the path) with a memoryless law; what it
+ * derives from the parameters at set-up is the design the checks and in_S use. */
 typedef struct {
-    PathFollower follower;
     IsmDesign design;
 } ModelState;
 
-#define MODEL_HAS_RELEASE
+#define MODEL_HAS_STATE
+#define MODEL_FOLLOWS_PATH
 
 #endif

@@ -9,37 +9,22 @@
 
 Status model_setup(ModelInstance *inst) {
     ModelData *d = &inst->data;
-    char message[PATH_MESSAGE_SIZE + 64];
     /* "radius": "R_low" is the vehicle's minimum turning radius R. */
-    if (!path_follower_setup(&inst->state.follower, d->path, d->R, message, sizeof message)) {
-        log_error(inst, "%s", message);
-        return ST_ERROR;
-    }
+    if (core_setup_path(inst, d->R) >= ST_ERROR) return ST_ERROR;
     d->z_v = 0.0;
     d->z_w = 0.0;
     return ST_OK;
 }
 
-
 Status model_calculate_values(ModelInstance *inst) {
     ModelData *d = &inst->data;
-    const Path *path = &inst->state.follower.path;
-    d->s_ref = path_wrap_s(path, d->vd * (inst->time - inst->start_time));
-    TrackingReference ref;
-    TrackingErrors e;
-    tracking_reference(path, d->s_ref, d->vd, &ref);
-    tracking_errors(&ref, d->x, d->y, d->theta, d->delta1, d->delta2, &e);
-    d->e1 = e.e1;
-    d->e2 = e.e2;
-    d->e3 = e.e3;
-    d->s1 = e.s1;
-    d->s2 = e.s2;
-    d->v_law = d->vd * cos(e.e3) + d->lambda_v * sqrt(fabs(e.s1)) * sign(e.s1) + d->z_v;
-    d->omega_law = ref.omega + d->lambda_w * sqrt(fabs(e.s2)) * sign(e.s2) + d->z_w;
+    Tracking tr;
+    TRACKING_UPDATE(&inst->follower.path, inst->time - inst->start_time, d, &tr);
+    d->v_law = d->vd * cos(tr.e.e3) + d->lambda_v * sqrt(fabs(tr.e.s1)) * sign(tr.e.s1) + d->z_v;
+    d->omega_law = tr.ref.omega + d->lambda_w * sqrt(fabs(tr.e.s2)) * sign(tr.e.s2) + d->z_w;
     /* The vehicle's limits (eq. 2), exactly as DubinsPlant applies them. */
     actuator_limits(d->v_law, d->omega_law, d->R, d->v_max, &d->v_cmd, &d->omega);
-    path_follower_project(&inst->state.follower, d->x, d->y, d->theta);
-    PATH_FOLLOWER_OUTPUTS(&inst->state.follower, d);
+    core_project_path(inst);
     return ST_OK;
 }
 
@@ -51,7 +36,6 @@ Status model_do_step(ModelInstance *inst, double t, double h) {
      * the bounds |z_v| <= v_max, |z_w| <= v_max/R keep it within the actuator range. */
     ModelData *d = &inst->data;
     (void)t;
-    path_follower_commit(&inst->state.follower); /* the next step's search hint */
     double sv = sign(d->s1), sw = sign(d->s2);
     if (!((d->v_law > d->v_cmd && sv > 0.0) || (d->v_law < d->v_cmd && sv < 0.0)))
         d->z_v = clamp(d->z_v + h * d->alpha_v * sv, -d->v_max, d->v_max);
@@ -60,5 +44,3 @@ Status model_do_step(ModelInstance *inst, double t, double h) {
         d->z_w = clamp(d->z_w + h * d->alpha_w * sw, -z_w_max, z_w_max);
     return ST_OK;
 }
-
-void model_release(ModelInstance *inst) { path_follower_release(&inst->state.follower); }
