@@ -221,21 +221,21 @@ class Fmu:
             callbacks.componentEnvironment = self._env_key
             addLoggerProxy(ctypes.byref(callbacks))
             self._callbacks = callbacks  # the FMU keeps a pointer to it: keep it alive
-            slave = self._instantiate(FMU2Slave(**common), "fmi2Instantiate",
-                                      callbacks=callbacks, loggingOn=logging_on)
+            slave = self._instantiate_slave(FMU2Slave(**common), "fmi2Instantiate",
+                                            callbacks=callbacks, loggingOn=logging_on)
         else:
             def log_message(env, status, category, message):  # called from C
                 self._append_log(status, category, message)
 
             self._log_closure = log_message  # kept alive with the instance
-            slave = self._instantiate(FMU3Slave(**common), "fmi3InstantiateCoSimulation",
-                                      loggingOn=logging_on, logMessage=log_message)
+            slave = self._instantiate_slave(FMU3Slave(**common), "fmi3InstantiateCoSimulation",
+                                            loggingOn=logging_on, logMessage=log_message)
             # Preallocated out-arguments of fmi3DoStep (fmpy's doStep allocates four per call).
             self._ds_out = (fmi3Boolean(), fmi3Boolean(), fmi3Boolean(), fmi3Float64())
             self._ds_refs = tuple(ctypes.byref(o) for o in self._ds_out)
         self._slave = slave
 
-    def _instantiate(self, slave, function: str, **kwargs):
+    def _instantiate_slave(self, slave, function: str, **kwargs):
         """Instantiate ``slave``; on failure unload its library (no instance holds it) and raise
         an FmuError naming ``function``, with the log so far."""
         try:
