@@ -148,7 +148,7 @@ def machine_description() -> list[str]:
             versions.append(f"{mod} not installed")
     load = ""
     if hasattr(os, "getloadavg"):
-        load = "; load average at start %.2f %.2f %.2f" % os.getloadavg()
+        load = "; load average at start {:.2f} {:.2f} {:.2f}".format(*os.getloadavg())
     return [f"CPU: {cpu}; {os.cpu_count()} logical cores ({usable_cores()} usable){load}",
             f"OS: {platform.platform()}",
             f"Python {platform.python_version()} ({platform.python_implementation()}); "

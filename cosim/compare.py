@@ -24,9 +24,9 @@ initial error and one colour per controller.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
-from typing import Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 import pandas as pd

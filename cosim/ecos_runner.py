@@ -14,8 +14,8 @@ ecos needs the system library libtbb (Debian: ``apt-get install libtbb12``).
 from __future__ import annotations
 
 import zipfile
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Mapping
 
 import numpy as np
 from fmpy import read_model_description

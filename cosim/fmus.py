@@ -21,9 +21,9 @@ import math
 import shutil
 import tempfile
 import weakref
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterable, Mapping, Sequence
 
 import numpy as np
 from fmpy import calloc, extract, free, read_model_description
@@ -149,7 +149,7 @@ def status_label(status: int) -> str:
 # instance would therefore silently route every FMU's messages to the last one created, so we
 # register a single dispatcher and tell instances apart by the componentEnvironment pointer,
 # which the FMU passes back unchanged.
-_FMI2_LOG_TARGETS: "weakref.WeakValueDictionary[int, Fmu]" = weakref.WeakValueDictionary()
+_FMI2_LOG_TARGETS: weakref.WeakValueDictionary[int, Fmu] = weakref.WeakValueDictionary()
 _FMI2_ENV_COUNTER = itertools.count(1)
 
 
@@ -395,7 +395,7 @@ class Fmu:
             shutil.rmtree(self._unzip_dir, ignore_errors=True)
             self._unzip_dir = None
 
-    def __enter__(self) -> "Fmu":
+    def __enter__(self) -> Fmu:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -497,11 +497,11 @@ class Fmu:
         return out[names] if single else {n: out[n] for n in name_list}
 
     # --- hot loop -------------------------------------------------------------------------
-    def reader(self, names: Sequence[str]) -> "VariableReader":
+    def reader(self, names: Sequence[str]) -> VariableReader:
         """A reader of ``names`` into one reused float64 vector (see :class:`VariableReader`)."""
         return VariableReader(self, names)
 
-    def writer(self, names: Sequence[str]) -> "VariableWriter":
+    def writer(self, names: Sequence[str]) -> VariableWriter:
         """A writer of ``names`` from a float vector (see :class:`VariableWriter`)."""
         return VariableWriter(self, names)
 

@@ -10,8 +10,8 @@ them.
 """
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Mapping
 
 import numpy as np
 from fmpy import read_model_description

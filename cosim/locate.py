@@ -19,8 +19,8 @@ from __future__ import annotations
 import os
 import shutil
 import sys
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Iterable
 
 __all__ = ["PACKAGE_DATA", "SHIPPED_FMUS", "SHIPPED_NATIVE", "ENV_LIBRARY", "FMI_VERSIONS",
            "FmuNotFoundError", "fmu_root", "fmu_file", "fmu_files", "resolve_fmu", "export_fmus",

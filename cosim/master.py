@@ -24,9 +24,9 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Mapping
 
 import numpy as np
 
@@ -257,7 +257,7 @@ class _Wiring:
     i_done: int                # position of path_done in c_names, -1 if not watched
 
     @classmethod
-    def connect(cls, controller: Fmu, plant: Fmu, stop_on_path_done: bool) -> "_Wiring":
+    def connect(cls, controller: Fmu, plant: Fmu, stop_on_path_done: bool) -> _Wiring:
         c_names = _recordable(controller)
         p_names = _recordable(plant)
         return cls(
@@ -280,7 +280,7 @@ class _Records:
     row: int = 0
 
     @classmethod
-    def allocate(cls, settings: LoopSettings, wiring: _Wiring) -> "_Records":
+    def allocate(cls, settings: LoopSettings, wiring: _Wiring) -> _Records:
         n_rows = settings.n_rows
         n_bytes = n_rows * (len(wiring.c_names) + len(wiring.p_names) + 1) * 8
         if n_bytes > _MAX_RECORD_BYTES:

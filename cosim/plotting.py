@@ -19,8 +19,8 @@ so every controller is drawn by the same rule, whatever errors its own FMU repor
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from pathlib import Path as FsPath
-from typing import Mapping, Sequence
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -136,7 +136,7 @@ def plot_path(path, out_png, design: DesignParameters | None = None, dpi: int = 
     left = _offset_curve(path, +band, n)
     right = _offset_curve(path, -band, n)
     ax.fill(np.concatenate((left[0], right[0][::-1])), np.concatenate((left[1], right[1][::-1])),
-            color="0.85", lw=0, label="tube of S: |ỹ| <= (y/R)_d R = %g m" % band)
+            color="0.85", lw=0, label=f"tube of S: |ỹ| <= (y/R)_d R = {band:g} m")
     labelled = set()
     for i, seg in enumerate(path.segments):
         u = np.linspace(0.0, seg.length, max(2, int(40 * seg.length / min(seg.radius, 1.0)) + 2))

@@ -16,8 +16,8 @@ which the FMUs are tested against.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import control
 import numpy as np

@@ -100,7 +100,7 @@ class Model:
     @property
     def instantiation_token(self) -> str:
         d = self.digest
-        return "{%s-%s-%s-%s-%s}" % (d[:8], d[8:12], d[12:16], d[16:20], d[20:32])
+        return f"{{{d[:8]}-{d[8:12]}-{d[12:16]}-{d[16:20]}-{d[20:32]}}}"
 
 
 class TableError(ValueError):

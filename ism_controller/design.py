@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import List, Optional, Tuple
 
 TOL = 1e-12
 
@@ -72,12 +71,12 @@ class DesignReport:
     """
 
     ok: bool
-    violations: List[Violation]
+    violations: list[Violation]
     p_min: float
-    q_range: Tuple[float, float]
+    q_range: tuple[float, float]
     R_low: float
     admissible: bool
-    notes: List[str] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
 
     def raise_if_invalid(self) -> None:
         """Raise ValueError listing every violated condition."""
@@ -108,7 +107,7 @@ def p_min(d1_bar: float, d2_bar: float) -> float:
     return 1.0 - _ratio(d1_bar, d2_bar)
 
 
-def q_range(d1_bar: float, d2_bar: float) -> Tuple[float, float]:
+def q_range(d1_bar: float, d2_bar: float) -> tuple[float, float]:
     """Admissible interval of q from eq. (18): [p_min, (1 - d2_bar)/(1 + d1_bar)].
 
     The interval is empty (q_lo > q_hi) exactly when eq. (19) fails.
@@ -145,7 +144,7 @@ def radius_violations(path, r_low: float) -> list:
     return [i for i, seg in enumerate(path.segments) if seg.radius < r_low - RADIUS_SLACK]
 
 
-def path_radius_violation(path, params: "DesignParameters") -> Optional[str]:
+def path_radius_violation(path, params: DesignParameters) -> str | None:
     """The IsmController's eq. (10) refusal message for ``path``, or None if R_hat_min >= R_low.
 
     It names the first segment with the smallest radius."""
@@ -158,7 +157,7 @@ def path_radius_violation(path, params: "DesignParameters") -> Optional[str]:
             f"p = {params.p:g}, (y/R)_d = {params.y_R_d:g})")
 
 
-def largest_invariant_set(d1_bar: float, d2_bar: float) -> Tuple[float, float]:
+def largest_invariant_set(d1_bar: float, d2_bar: float) -> tuple[float, float]:
     """Remark 1: the maximal S is obtained with p = p_min (eq. 13) and (y/R)_d = 1.
 
     Returns ``(p, y_R_d)``.
@@ -168,7 +167,7 @@ def largest_invariant_set(d1_bar: float, d2_bar: float) -> Tuple[float, float]:
 
 def check_design(
     params: DesignParameters,
-    path_min_radius: Optional[float] = None,
+    path_min_radius: float | None = None,
     phi: float = 0.0,
 ) -> DesignReport:
     """Check ``params`` against Theorems 1-2 (eq. 10, 13, 18, 19).
@@ -179,8 +178,8 @@ def check_design(
     collected rather than stopping at the first, so a user sees every fix needed.
     """
     P = params
-    violations: List[Violation] = []
-    notes: List[str] = []
+    violations: list[Violation] = []
+    notes: list[str] = []
 
     if not (P.R > 0.0 and P.v > 0.0):
         violations.append(Violation(
@@ -246,7 +245,7 @@ def check_design(
     )
 
 
-def format_design(params: DesignParameters, path_min_radius: Optional[float] = None) -> str:
+def format_design(params: DesignParameters, path_min_radius: float | None = None) -> str:
     """Human-readable Theorems 1-2 report (used by ``ism-cosim design``)."""
     P = params
     rep = check_design(P, path_min_radius)

@@ -11,7 +11,8 @@ operation order and tie rule exactly, which no maintained Python package guarant
 from __future__ import annotations
 
 import math
-from typing import NamedTuple, Optional, Sequence, Tuple
+from collections.abc import Sequence
+from typing import NamedTuple
 
 __all__ = ["WORDS", "DubinsWord", "mod2pi", "dubins_words", "plan_dubins", "dubins_segments"]
 
@@ -32,7 +33,7 @@ class DubinsWord(NamedTuple):
 
     word: str
     feasible: bool
-    pieces: Optional[Tuple[float, float, float]]
+    pieces: tuple[float, float, float] | None
     length: float
 
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import json
 import math
-from typing import NamedTuple, Optional
+from typing import NamedTuple
 
 from .dubins import DubinsWord, dubins_segments, plan_dubins
 from .path_geometry import Path, Segment, wrap_angle
@@ -48,7 +48,7 @@ class PathError(ValueError):
 
 def format_number(v: float) -> str:
     """Numbers in messages: C's ``%g`` (6 significant digits), the same in both languages."""
-    return "%g" % v
+    return f"{v:g}"
 
 
 class _Object(dict):
@@ -188,7 +188,7 @@ def _point(v, place: str) -> tuple:
     return (_coordinate(x, place, "x"), _coordinate(y, place, "y"))
 
 
-def _radius(doc, R_low: Optional[float]) -> float:
+def _radius(doc, R_low: float | None) -> float:
     r = doc["radius"]
     if isinstance(r, str):
         if r != "R_low":
@@ -367,7 +367,7 @@ def _poses_form(doc, r: float, closed: bool) -> _Chain:
     return chain
 
 
-def parse_path(text: str, R_low: Optional[float] = None) -> Path:
+def parse_path(text: str, R_low: float | None = None) -> Path:
     """Parse the ``path`` parameter string: a built-in name or a JSON document.
 
     ``R_low`` is the value of ``"radius": "R_low"`` (eq. 10 for IsmController, R for the other

@@ -15,8 +15,9 @@ from __future__ import annotations
 
 import bisect
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, field, replace
-from typing import Iterable, NamedTuple, Optional, Tuple
+from typing import NamedTuple
 
 import numpy as np
 
@@ -96,16 +97,16 @@ class Segment:
             put(self, "phi0", math.nan)
 
     @classmethod
-    def line(cls, x0: float, y0: float, th0: float, length: float) -> "Segment":
+    def line(cls, x0: float, y0: float, th0: float, length: float) -> Segment:
         return cls("line", float(x0), float(y0), float(th0), 0.0, float(length))
 
     @classmethod
-    def arc(cls, x0: float, y0: float, th0: float, k: float, length: float) -> "Segment":
+    def arc(cls, x0: float, y0: float, th0: float, k: float, length: float) -> Segment:
         return cls("arc", float(x0), float(y0), float(th0), float(k), float(length))
 
     # --- arc geometry -------------------------------------------------------
     @property
-    def centre(self) -> Tuple[float, float]:
+    def centre(self) -> tuple[float, float]:
         return (self.cx, self.cy)
 
     @property
@@ -118,7 +119,7 @@ class Segment:
         """sign(R_hat) of eq. (4); +1 on lines so that eq. (8) stays active there."""
         return _sign(self.k) if self.kind == "arc" else 1.0
 
-    def point(self, u: float) -> Tuple[float, float, float]:
+    def point(self, u: float) -> tuple[float, float, float]:
         """(x, y, heading) at local arc length u (not clamped); the heading is not wrapped."""
         if self.kind == "line":
             return (self.x0 + u * self.cos_th0, self.y0 + u * self.sin_th0, self.th0)
@@ -126,7 +127,7 @@ class Segment:
         return (self.cx + self.r * math.cos(phi), self.cy + self.r * math.sin(phi),
                 self.th0 + self.k * u)
 
-    def end(self) -> Tuple[float, float, float]:
+    def end(self) -> tuple[float, float, float]:
         """End pose: where the next segment of a chain starts."""
         return self.point(self.length)
 
@@ -189,7 +190,7 @@ class Path:
             s0 = s0 + seg.length
         if not segs:
             raise ValueError("a path needs at least one segment")
-        self.segments: Tuple[Segment, ...] = tuple(segs)
+        self.segments: tuple[Segment, ...] = tuple(segs)
         self.length: float = segs[-1].s0 + segs[-1].length
         self.closed: bool = bool(closed)
         self._s0 = [seg.s0 for seg in segs]
@@ -206,7 +207,7 @@ class Path:
         return self._min_radius
 
     @property
-    def min_radius_segment(self) -> Optional[int]:
+    def min_radius_segment(self) -> int | None:
         """Index of the first segment with |R_hat| = min_radius (None for lines only)."""
         return self._min_radius_segment
 
@@ -232,7 +233,7 @@ class Path:
     def _segment_at(self, s: float) -> Segment:
         return self.segments[self._segment_index_at(s)]
 
-    def evaluate(self, s: float) -> Tuple[float, float, float, float]:
+    def evaluate(self, s: float) -> tuple[float, float, float, float]:
         """(x_hat, y_hat, theta_hat, kappa) at arc length s: wrapped on a closed path,
         then clamped to [0, length].
 
@@ -244,8 +245,8 @@ class Path:
         x, y, th = seg.point(u)
         return (x, y, th, seg.k)
 
-    def candidate(self, i: int, px: float, py: float, lo: Optional[float] = None,
-                  hi: Optional[float] = None) -> Projection:
+    def candidate(self, i: int, px: float, py: float, lo: float | None = None,
+                  hi: float | None = None) -> Projection:
         """The nearest point of segment ``i`` alone (one candidate of the search), its local
         arc length restricted to [lo, hi] when given."""
         seg = self.segments[i]
@@ -275,7 +276,7 @@ class Path:
 
     @staticmethod
     def errors_at(pr: Projection, x: float, y: float,
-                  theta: float) -> Tuple[float, float, float, float]:
+                  theta: float) -> tuple[float, float, float, float]:
         """Frenet errors of eq. (4) at the projection: (y_tilde, theta_tilde, s_hat, sgn)."""
         c = math.cos(pr.heading)
         sn = math.sin(pr.heading)
@@ -283,12 +284,12 @@ class Path:
         theta_tilde = pr.sgn * wrap_angle(float(theta) - pr.heading)
         return (y_tilde, theta_tilde, pr.s, pr.sgn)
 
-    def frenet_errors(self, x: float, y: float, theta: float) -> Tuple[float, float, float, float]:
+    def frenet_errors(self, x: float, y: float, theta: float) -> tuple[float, float, float, float]:
         """Frenet errors of eq. (4) at the global s_hat: (y_tilde, theta_tilde, s_hat, sgn)."""
         return self.errors_at(self.project(x, y), x, y, theta)
 
     def pose_from_error(self, s: float, y_tilde0: float,
-                        theta_tilde0: float) -> Tuple[float, float, float]:
+                        theta_tilde0: float) -> tuple[float, float, float]:
         """Pose (x, y, theta) whose Frenet errors at s are (y_tilde0, theta_tilde0):
         g(s) + sgn y_tilde0 n(s) with n the left normal, heading theta_hat(s) + sgn theta_tilde0
         (the paper's Sec. 4 initial conditions are placed at s = 0)."""
@@ -299,7 +300,7 @@ class Path:
         ny = math.cos(th)
         return (x + sgn * y_tilde0 * nx, y + sgn * y_tilde0 * ny, th + sgn * theta_tilde0)
 
-    def sample(self, n: int = 500) -> Tuple[np.ndarray, np.ndarray]:
+    def sample(self, n: int = 500) -> tuple[np.ndarray, np.ndarray]:
         """n points equally spaced in s (for plotting); a closed path ends at its start."""
         ss = np.linspace(0.0, self.length, int(n))
         pts = [self.evaluate(s) for s in ss[:-1]] + [self.segments[-1].end()]
@@ -325,7 +326,7 @@ class PathTracker:
 
     def __init__(self, path: Path):
         self.path = path
-        self.index: Optional[int] = None   # committed segment k (None: nothing committed)
+        self.index: int | None = None   # committed segment k (None: nothing committed)
         self.u: float = 0.0                # committed local arc length on segment k
         self.s: float = 0.0                # committed (wrapped) arc length
         self.laps: int = 0                 # committed lap count
@@ -405,7 +406,7 @@ class PathTracker:
 
     errors_at = staticmethod(Path.errors_at)
 
-    def errors(self, x: float, y: float, theta: float) -> Tuple[float, float, float, float]:
+    def errors(self, x: float, y: float, theta: float) -> tuple[float, float, float, float]:
         """(y_tilde, theta_tilde, s, sgn) of eq. (4) at this tracker's projection (not committed)."""
         return Path.errors_at(self.project(x, y), x, y, theta)
 

@@ -16,7 +16,6 @@ from __future__ import annotations
 import bisect
 import math
 import operator
-from typing import List, Tuple
 
 TWO_PI = 2.0 * math.pi
 MASK64 = (1 << 64) - 1
@@ -57,12 +56,12 @@ def _stream(seed: int, channel: int) -> SplitMix64:
 class _Channel:
     """One disturbance signal; subclasses define value(t)."""
 
-    switches: Tuple[float, ...] = ()
+    switches: tuple[float, ...] = ()
 
     def value(self, t: float) -> float:  # pragma: no cover - abstract
         raise NotImplementedError
 
-    def discontinuities(self, t0: float, t1: float) -> List[float]:
+    def discontinuities(self, t0: float, t1: float) -> list[float]:
         return []
 
 
@@ -146,7 +145,7 @@ class _Telegraph(_Channel):
             k += 1
         return k
 
-    def window(self, k: int) -> Tuple[float, float, float, List[float]]:
+    def window(self, k: int) -> tuple[float, float, float, list[float]]:
         """(start, end, start sign, sorted switch instants < end) of window k."""
         if self._k != k:
             g = SplitMix64(_mix64((self.key + k) & MASK64))
@@ -165,10 +164,10 @@ class _Telegraph(_Channel):
     def value(self, t: float) -> float:
         return self.amp * self.sign(t)
 
-    def discontinuities(self, t0: float, t1: float) -> List[float]:
+    def discontinuities(self, t0: float, t1: float) -> list[float]:
         """The instants in (t0, t1) where the sign actually jumps: switch instants, and window
         boundaries where the next start sign differs from the sign at the window's end."""
-        out: List[float] = []
+        out: list[float] = []
         if not t1 > t0:
             return out
         for k in range(self.window_of(t0), self.window_of(t1) + 1):
@@ -184,7 +183,7 @@ class Disturbance:
     """A pair (d1(t), d2(t)); build with :func:`make_disturbance`."""
 
     def __init__(self, kind: str, d1_bar: float, d2_bar: float, d1_freq: float,
-                 d2_freq: float, seed: int, channels: Tuple[_Channel, _Channel]):
+                 d2_freq: float, seed: int, channels: tuple[_Channel, _Channel]):
         self.kind = kind
         self.d1_bar = d1_bar
         self.d2_bar = d2_bar
@@ -199,12 +198,12 @@ class Disturbance:
         hold it over each piece)."""
         return self.kind in ("none", "constant", "telegraph")
 
-    def value(self, t: float) -> Tuple[float, float]:
+    def value(self, t: float) -> tuple[float, float]:
         """(d1(t), d2(t))."""
         t = float(t)
         return (self._channels[0].value(t), self._channels[1].value(t))
 
-    def discontinuities(self, t0: float, t1: float) -> List[float]:
+    def discontinuities(self, t0: float, t1: float) -> list[float]:
         """Sorted switch instants of either channel in the open interval (t0, t1)
         (telegraph only; [] for the continuous kinds)."""
         pts = self._channels[0].discontinuities(t0, t1) + self._channels[1].discontinuities(t0, t1)

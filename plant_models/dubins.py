@@ -11,13 +11,13 @@ across a jump.
 from __future__ import annotations
 
 import math
-from typing import Sequence, Tuple
+from collections.abc import Sequence
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
 
-def saturate(omega: float, v: float, R: float, v_max: float) -> Tuple[float, float]:
+def saturate(omega: float, v: float, R: float, v_max: float) -> tuple[float, float]:
     """Actuator limits: v_applied = clamp(v, 0, v_max), then
     omega_applied = clamp(omega, -v_applied/R, v_applied/R) (eq. 2).
 
@@ -41,10 +41,10 @@ def rhs(t: float, state: Sequence[float], omega_a: float, v_a: float, disturbanc
 class _Held:
     """A disturbance frozen at one value over an integration piece."""
 
-    def __init__(self, d: Tuple[float, float]):
+    def __init__(self, d: tuple[float, float]):
         self.d = d
 
-    def value(self, t: float) -> Tuple[float, float]:
+    def value(self, t: float) -> tuple[float, float]:
         return self.d
 
 

@@ -11,9 +11,9 @@ from the co-simulation it reproduces.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Mapping
 
 from fmu_build.package import MODELS as MODEL_SOURCES
 from fmu_build.variables import Model, Variable, load_model

@@ -18,8 +18,8 @@ from __future__ import annotations
 import ctypes
 import hashlib
 import warnings
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Callable, Sequence
 
 import numpy as np
 

@@ -11,8 +11,8 @@ error against h; a zero-order-held Lipschitz law gives order 1 for both ordering
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Callable, Sequence
 
 import pandas as pd
 

@@ -24,8 +24,8 @@ import io
 import math
 import os
 import warnings
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import pandas as pd
 
@@ -119,7 +119,7 @@ class ResultsStore:
         self._fd: int | None = None
         self.done_ids: set[str] = set()
 
-    def __enter__(self) -> "ResultsStore":
+    def __enter__(self) -> ResultsStore:
         self.open()
         return self
 

@@ -194,7 +194,7 @@ fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           const fmi2Boolean value[]) {
     ENTER(c, "fmi2SetBoolean", MASK_ALL);
-    ARRAY_SET(core_check_boolean(inst, "fmi2SetBoolean", vr[i]),
+    ARRAY_SET(core_check_boolean(inst, "fmi2SetBoolean", vr[i], value[i] != fmi2False),
               core_set_boolean(inst, "fmi2SetBoolean", vr[i], value[i] != fmi2False));
 }
 
@@ -219,26 +219,18 @@ fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *va
     (void)value;
     return unsupported(c, "fmi2GetStatus");
 }
-fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
-    (void)s;
-    (void)value;
-    return unsupported(c, "fmi2GetRealStatus");
-}
-fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
-    (void)s;
-    (void)value;
-    return unsupported(c, "fmi2GetIntegerStatus");
-}
-fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
-    (void)s;
-    (void)value;
-    return unsupported(c, "fmi2GetBooleanStatus");
-}
-fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
-    (void)s;
-    (void)value;
-    return unsupported(c, "fmi2GetStringStatus");
-}
+
+/* fmi2Get<T>Status: no asynchronous doStep, so there is no status to ask for. */
+#define UNSUPPORTED_STATUS(T)                                                                    \
+    fmi2Status fmi2Get##T##Status(fmi2Component c, const fmi2StatusKind s, fmi2##T *value) {    \
+        (void)s;                                                                                 \
+        (void)value;                                                                             \
+        return unsupported(c, "fmi2Get" #T "Status");                                            \
+    }
+UNSUPPORTED_STATUS(Real)
+UNSUPPORTED_STATUS(Integer)
+UNSUPPORTED_STATUS(Boolean)
+UNSUPPORTED_STATUS(String)
 
 fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                        const fmi2Integer order[], const fmi2Real value[]) {

@@ -170,8 +170,9 @@ fmi3Status fmi3Reset(fmi3Instance c) {
     return (fmi3Status)core_reset(inst);
 }
 
-/* All variables are scalars, so nValues must equal nValueReferences. */
-#define ARRAY_ACCESS(name, call)                                                                 \
+/* The checks of every array getter and setter. All variables are scalars, so nValues must
+ * equal nValueReferences. */
+#define CHECK_ARRAYS(name)                                                                       \
     if (nValues != nValueReferences) {                                                           \
         log_error(inst, "%s: nValues = %zu differs from nValueReferences = %zu (all variables "   \
                   "are scalars).", name, nValues, nValueReferences);                             \
@@ -180,84 +181,41 @@ fmi3Status fmi3Reset(fmi3Instance c) {
     if (nValueReferences > 0 && (!valueReferences || !values)) {                                 \
         log_error(inst, "%s: NULL array passed.", name);                                         \
         return fmi3Error;                                                                        \
+    }
+
+/* fmi3Get<T> and fmi3Set<T> on the core's accessors of `kind` (core_get_<kind>,
+ * core_check_<kind>, core_set_<kind>), whose C types are fmi3's. A getter stops at the first
+ * failing element (the core has logged it); a setter is all or nothing: every element is checked
+ * before any is applied, so a call that fails on one element leaves all variables as they were. */
+#define GET_SET(T, kind)                                                                         \
+    fmi3Status fmi3Get##T(fmi3Instance c, const fmi3ValueReference valueReferences[],           \
+                          size_t nValueReferences, fmi3##T values[], size_t nValues) {           \
+        ENTER(c, "fmi3Get" #T, MASK_ALL);                                                        \
+        CHECK_ARRAYS("fmi3Get" #T);                                                              \
+        for (size_t i = 0; i < nValueReferences; i++) {                                          \
+            Status s = core_get_##kind(inst, "fmi3Get" #T, valueReferences[i], &values[i]);      \
+            if (s >= ST_ERROR) return (fmi3Status)s;                                             \
+        }                                                                                        \
+        return fmi3OK;                                                                           \
     }                                                                                            \
-    for (size_t i = 0; i < nValueReferences; i++) {                                              \
-        Status s = (call);                                                                       \
-        if (s >= ST_ERROR) return (fmi3Status)s;                                                 \
-    }                                                                                            \
-    return fmi3OK
+    fmi3Status fmi3Set##T(fmi3Instance c, const fmi3ValueReference valueReferences[],           \
+                          size_t nValueReferences, const fmi3##T values[], size_t nValues) {     \
+        ENTER(c, "fmi3Set" #T, MASK_ALL);                                                        \
+        CHECK_ARRAYS("fmi3Set" #T);                                                              \
+        for (size_t i = 0; i < nValueReferences; i++)                                            \
+            if (core_check_##kind(inst, "fmi3Set" #T, valueReferences[i], values[i]) >= ST_ERROR) \
+                return fmi3Error;                                                                \
+        for (size_t i = 0; i < nValueReferences; i++) {                                          \
+            Status s = core_set_##kind(inst, "fmi3Set" #T, valueReferences[i], values[i]);       \
+            if (s >= ST_ERROR) return (fmi3Status)s;                                             \
+        }                                                                                        \
+        return fmi3OK;                                                                           \
+    }
 
-/* The array setters are all or nothing: every element is checked before any is applied, so a
- * call that fails on one element leaves all variables as they were. */
-#define ARRAY_SET(name, check, apply)                                                            \
-    if (nValues != nValueReferences) {                                                           \
-        log_error(inst, "%s: nValues = %zu differs from nValueReferences = %zu (all variables "   \
-                  "are scalars).", name, nValues, nValueReferences);                             \
-        return fmi3Error;                                                                        \
-    }                                                                                            \
-    if (nValueReferences > 0 && (!valueReferences || !values)) {                                 \
-        log_error(inst, "%s: NULL array passed.", name);                                         \
-        return fmi3Error;                                                                        \
-    }                                                                                            \
-    for (size_t i = 0; i < nValueReferences; i++)                                                \
-        if ((check) >= ST_ERROR) return fmi3Error;                                               \
-    for (size_t i = 0; i < nValueReferences; i++) {                                              \
-        Status s = (apply);                                                                      \
-        if (s >= ST_ERROR) return (fmi3Status)s;                                                 \
-    }                                                                                            \
-    return fmi3OK
-
-fmi3Status fmi3GetFloat64(fmi3Instance c, const fmi3ValueReference valueReferences[],
-                          size_t nValueReferences, fmi3Float64 values[], size_t nValues) {
-    ENTER(c, "fmi3GetFloat64", MASK_ALL);
-    ARRAY_ACCESS("fmi3GetFloat64", core_get_real(inst, "fmi3GetFloat64", valueReferences[i], &values[i]));
-}
-
-fmi3Status fmi3SetFloat64(fmi3Instance c, const fmi3ValueReference valueReferences[],
-                          size_t nValueReferences, const fmi3Float64 values[], size_t nValues) {
-    ENTER(c, "fmi3SetFloat64", MASK_ALL);
-    ARRAY_SET("fmi3SetFloat64", core_check_real(inst, "fmi3SetFloat64", valueReferences[i], values[i]),
-              core_set_real(inst, "fmi3SetFloat64", valueReferences[i], values[i]));
-}
-
-fmi3Status fmi3GetInt32(fmi3Instance c, const fmi3ValueReference valueReferences[],
-                        size_t nValueReferences, fmi3Int32 values[], size_t nValues) {
-    ENTER(c, "fmi3GetInt32", MASK_ALL);
-    ARRAY_ACCESS("fmi3GetInt32", core_get_integer(inst, "fmi3GetInt32", valueReferences[i], &values[i]));
-}
-
-fmi3Status fmi3SetInt32(fmi3Instance c, const fmi3ValueReference valueReferences[],
-                        size_t nValueReferences, const fmi3Int32 values[], size_t nValues) {
-    ENTER(c, "fmi3SetInt32", MASK_ALL);
-    ARRAY_SET("fmi3SetInt32", core_check_integer(inst, "fmi3SetInt32", valueReferences[i], values[i]),
-              core_set_integer(inst, "fmi3SetInt32", valueReferences[i], values[i]));
-}
-
-fmi3Status fmi3GetBoolean(fmi3Instance c, const fmi3ValueReference valueReferences[],
-                          size_t nValueReferences, fmi3Boolean values[], size_t nValues) {
-    ENTER(c, "fmi3GetBoolean", MASK_ALL);
-    ARRAY_ACCESS("fmi3GetBoolean", core_get_boolean(inst, "fmi3GetBoolean", valueReferences[i], &values[i]));
-}
-
-fmi3Status fmi3SetBoolean(fmi3Instance c, const fmi3ValueReference valueReferences[],
-                          size_t nValueReferences, const fmi3Boolean values[], size_t nValues) {
-    ENTER(c, "fmi3SetBoolean", MASK_ALL);
-    ARRAY_SET("fmi3SetBoolean", core_check_boolean(inst, "fmi3SetBoolean", valueReferences[i]),
-              core_set_boolean(inst, "fmi3SetBoolean", valueReferences[i], values[i]));
-}
-
-fmi3Status fmi3GetString(fmi3Instance c, const fmi3ValueReference valueReferences[],
-                         size_t nValueReferences, fmi3String values[], size_t nValues) {
-    ENTER(c, "fmi3GetString", MASK_ALL);
-    ARRAY_ACCESS("fmi3GetString", core_get_string(inst, "fmi3GetString", valueReferences[i], &values[i]));
-}
-
-fmi3Status fmi3SetString(fmi3Instance c, const fmi3ValueReference valueReferences[],
-                         size_t nValueReferences, const fmi3String values[], size_t nValues) {
-    ENTER(c, "fmi3SetString", MASK_ALL);
-    ARRAY_SET("fmi3SetString", core_check_string(inst, "fmi3SetString", valueReferences[i], values[i]),
-              core_set_string(inst, "fmi3SetString", valueReferences[i], values[i]));
-}
+GET_SET(Float64, real)
+GET_SET(Int32, integer)
+GET_SET(Boolean, boolean)
+GET_SET(String, string)
 
 /* No variable has these types: any value reference is an error, an empty request is fine. */
 #define NO_VARIABLES_OF_TYPE(T)                                                                  \

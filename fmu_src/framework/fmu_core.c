@@ -277,32 +277,20 @@ Status core_get_real(ModelInstance *inst, const char *function, uint32_t vr, dou
     return ST_OK;
 }
 
-Status core_get_integer(ModelInstance *inst, const char *function, uint32_t vr, int32_t *value) {
-    const VarInfo *v = lookup(inst, function, vr, VT_INTEGER);
-    if (!v) return ST_ERROR;
-    Status s = prepare_get(inst, function, v);
-    if (s >= ST_ERROR) return s;
-    *value = *(int32_t *)field(inst, v);
-    return ST_OK;
-}
-
-Status core_get_boolean(ModelInstance *inst, const char *function, uint32_t vr, bool *value) {
-    const VarInfo *v = lookup(inst, function, vr, VT_BOOLEAN);
-    if (!v) return ST_ERROR;
-    Status s = prepare_get(inst, function, v);
-    if (s >= ST_ERROR) return s;
-    *value = *(bool *)field(inst, v);
-    return ST_OK;
-}
-
-Status core_get_string(ModelInstance *inst, const char *function, uint32_t vr, const char **value) {
-    const VarInfo *v = lookup(inst, function, vr, VT_STRING);
-    if (!v) return ST_ERROR;
-    Status s = prepare_get(inst, function, v);
-    if (s >= ST_ERROR) return s;
-    *value = *(const char **)field(inst, v);
-    return ST_OK;
-}
+/* core_get_<kind> of the types whose every stored value is valid (a Real may not be: above). */
+#define GET_STORED(kind, VT, C_type)                                                             \
+    Status core_get_##kind(ModelInstance *inst, const char *function, uint32_t vr,               \
+                           C_type *value) {                                                      \
+        const VarInfo *v = lookup(inst, function, vr, VT);                                       \
+        if (!v) return ST_ERROR;                                                                 \
+        Status s = prepare_get(inst, function, v);                                               \
+        if (s >= ST_ERROR) return s;                                                             \
+        *value = *(C_type *)field(inst, v);                                                      \
+        return ST_OK;                                                                            \
+    }
+GET_STORED(integer, VT_INTEGER, int32_t)
+GET_STORED(boolean, VT_BOOLEAN, bool)
+GET_STORED(string, VT_STRING, const char *)
 
 /* Checks that v may be set now; changes nothing. */
 static Status settable(ModelInstance *inst, const char *function, const VarInfo *v) {
@@ -365,14 +353,6 @@ Status core_check_real(ModelInstance *inst, const char *function, uint32_t vr, d
     return settable(inst, function, v);
 }
 
-Status core_set_real(ModelInstance *inst, const char *function, uint32_t vr, double value) {
-    if (core_check_real(inst, function, vr, value) >= ST_ERROR) return ST_ERROR;
-    const VarInfo *v = &MODEL_VARS[vr];
-    mark_set(inst, v);
-    *(double *)field(inst, v) = value;
-    return ST_OK;
-}
-
 Status core_check_integer(ModelInstance *inst, const char *function, uint32_t vr, int32_t value) {
     const VarInfo *v = lookup(inst, function, vr, VT_INTEGER);
     if (!v) return ST_ERROR;
@@ -380,27 +360,27 @@ Status core_check_integer(ModelInstance *inst, const char *function, uint32_t vr
     return settable(inst, function, v);
 }
 
-Status core_set_integer(ModelInstance *inst, const char *function, uint32_t vr, int32_t value) {
-    if (core_check_integer(inst, function, vr, value) >= ST_ERROR) return ST_ERROR;
-    const VarInfo *v = &MODEL_VARS[vr];
-    mark_set(inst, v);
-    *(int32_t *)field(inst, v) = value;
-    return ST_OK;
-}
-
-Status core_check_boolean(ModelInstance *inst, const char *function, uint32_t vr) {
+Status core_check_boolean(ModelInstance *inst, const char *function, uint32_t vr, bool value) {
+    (void)value;
     const VarInfo *v = lookup(inst, function, vr, VT_BOOLEAN);
     if (!v) return ST_ERROR;
     return settable(inst, function, v);
 }
 
-Status core_set_boolean(ModelInstance *inst, const char *function, uint32_t vr, bool value) {
-    if (core_check_boolean(inst, function, vr) >= ST_ERROR) return ST_ERROR;
-    const VarInfo *v = &MODEL_VARS[vr];
-    mark_set(inst, v);
-    *(bool *)field(inst, v) = value;
-    return ST_OK;
-}
+/* core_set_<kind> of the types stored by value: checked as core_check_<kind> checks, then
+ * stored. (A String is copied: core_set_string below.) */
+#define SET_BY_VALUE(kind, C_type)                                                               \
+    Status core_set_##kind(ModelInstance *inst, const char *function, uint32_t vr,               \
+                           C_type value) {                                                       \
+        if (core_check_##kind(inst, function, vr, value) >= ST_ERROR) return ST_ERROR;           \
+        const VarInfo *v = &MODEL_VARS[vr];                                                      \
+        mark_set(inst, v);                                                                       \
+        *(C_type *)field(inst, v) = value;                                                       \
+        return ST_OK;                                                                            \
+    }
+SET_BY_VALUE(real, double)
+SET_BY_VALUE(integer, int32_t)
+SET_BY_VALUE(boolean, bool)
 
 Status core_check_string(ModelInstance *inst, const char *function, uint32_t vr, const char *value) {
     const VarInfo *v = lookup(inst, function, vr, VT_STRING);

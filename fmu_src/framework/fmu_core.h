@@ -134,7 +134,8 @@ Status core_get_string(ModelInstance *inst, const char *function, uint32_t vr, c
  * shims check every element of a multi-value set before applying any (all or nothing). */
 Status core_check_real(ModelInstance *inst, const char *function, uint32_t vr, double value);
 Status core_check_integer(ModelInstance *inst, const char *function, uint32_t vr, int32_t value);
-Status core_check_boolean(ModelInstance *inst, const char *function, uint32_t vr);
+/* (Every bool is in range: `value` is taken for a signature like the other types'.) */
+Status core_check_boolean(ModelInstance *inst, const char *function, uint32_t vr, bool value);
 Status core_check_string(ModelInstance *inst, const char *function, uint32_t vr, const char *value);
 Status core_set_real(ModelInstance *inst, const char *function, uint32_t vr, double value);
 Status core_set_integer(ModelInstance *inst, const char *function, uint32_t vr, int32_t value);

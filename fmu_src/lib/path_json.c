@@ -600,6 +600,33 @@ static bool build_segments(Reader *r, const JNode *doc, Path *path) {
     return true;
 }
 
+static bool same_point(const double *a, const double *b) {
+    return hypot(a[0] - b[0], a[1] - b[1]) <= 1e-9;
+}
+
+/* Reads the items of the array `list` of the form `key` ("waypoints" or "poses"), `width`
+ * numbers each, into out[], refusing an item the `same` as the one before it: what the two
+ * forms check alike (as ism_controller/path_format.py, _distinct_items). */
+static bool read_distinct(Reader *r, const JNode *list, const char *key, int width,
+                          bool (*read)(Reader *, const JNode *, const char *, double *),
+                          bool (*same)(const double *, const double *), double *out) {
+    bool ok = true;
+    int i = 0;
+    for (int c = list->first; ok && c >= 0; c = r->nodes[c].next, i++) {
+        char place[64];
+        snprintf(place, sizeof place, "%s[%d]", key, i);
+        ok = read(r, &r->nodes[c], place, &out[width * i]);
+    }
+    for (i = 1; ok && i < list->count; i++)
+        if (same(&out[width * i], &out[width * (i - 1)])) {
+            char place[64];
+            snprintf(place, sizeof place, "%s[%d]", key, i);
+            fail_at(r, place, "equals %s[%d]", key, i - 1);
+            ok = false;
+        }
+    return ok;
+}
+
 static bool build_waypoints(Reader *r, const JNode *list, double rad, bool closed, Path *path) {
     if (list->type != J_ARRAY || list->count < 2) {
         fail_at(r, "waypoints", "expected an array of at least 2 waypoints [x, y]");
@@ -613,21 +640,10 @@ static bool build_waypoints(Reader *r, const JNode *list, double rad, bool close
     double *t = malloc((size_t)n * sizeof *t);
     bool ok = P && h && l && delta && t;
     if (!ok) fail(r, "path: out of memory for %d waypoints", n);
-    int i = 0;
-    for (int c = list->first; ok && c >= 0; c = r->nodes[c].next, i++) {
-        char place[64];
-        snprintf(place, sizeof place, "waypoints[%d]", i);
-        ok = point(r, &r->nodes[c], place, &P[2 * i]);
-    }
-    for (i = 1; ok && i < n; i++)
-        if (hypot(P[2 * i] - P[2 * i - 2], P[2 * i + 1] - P[2 * i - 1]) <= 1e-9) {
-            char place[64];
-            snprintf(place, sizeof place, "waypoints[%d]", i);
-            fail_at(r, place, "equals waypoints[%d]", i - 1);
-            ok = false;
-        }
+    ok = ok && read_distinct(r, list, "waypoints", 2, point, same_point, P);
+    int i;
     if (ok && closed) {
-        if (hypot(P[2 * n - 2] - P[0], P[2 * n - 1] - P[1]) <= 1e-9) n--;
+        if (same_point(&P[2 * n - 2], P)) n--;
         if (n < 3) {
             fail_at(r, "waypoints", "a closed path needs at least 3 distinct waypoints");
             ok = false;
@@ -700,27 +716,14 @@ static bool build_poses(Reader *r, const JNode *list, double rad, bool closed, P
         fail(r, "path: out of memory for %d poses", n);
         return false;
     }
-    bool ok = true;
-    int i = 0;
-    for (int c = list->first; ok && c >= 0; c = r->nodes[c].next, i++) {
-        char place[64];
-        snprintf(place, sizeof place, "poses[%d]", i);
-        ok = pose(r, &r->nodes[c], place, &poses[3 * i]);
-    }
-    for (i = 1; ok && i < n; i++)
-        if (same_pose(&poses[3 * i], &poses[3 * i - 3])) {
-            char place[64];
-            snprintf(place, sizeof place, "poses[%d]", i);
-            fail_at(r, place, "equals poses[%d]", i - 1);
-            ok = false;
-        }
+    bool ok = read_distinct(r, list, "poses", 3, pose, same_pose, poses);
     if (ok) {
         /* goals: poses 1 .. n-1; a closed path drops a last pose equal to the first and
          * plans a final leg back to the first */
         int last = n - 1;
         if (closed && same_pose(&poses[3 * (n - 1)], poses)) last = n - 2;
         path_init(path, poses[0], poses[1], poses[2]);
-        for (i = 1; ok && i <= last + (closed ? 1 : 0); i++) {
+        for (int i = 1; ok && i <= last + (closed ? 1 : 0); i++) {
             const double *goal = i <= last ? &poses[3 * i] : poses;
             /* From the end pose of the path so far, so rounding does not add up. */
             double from[3];
