@@ -135,42 +135,34 @@ static int fail(ism_state *st, int which, int call, int status, double t) {
     return -1;
 }
 
+/* One array call of FMU f through fn (a get_* or set_* union): the FMI 2.0 and 3.0 functions
+ * differ only in FMI 3.0's trailing nValues, which equals n (all variables are scalars), and in
+ * the element type of Booleans, hence one buffer per version (v2, v3; the same for the others). */
+#define ARRAY_CALL(f, fn, vr, n, v2, v3)                                                         \
+    ((f)->fmi_major == 2 ? (int)(f)->fn.fmi2((f)->instance, (vr), (n), (v2))                     \
+                         : (int)(f)->fn.fmi3((f)->instance, (vr), (n), (v3), (n)))
+
 /* Read all outputs of one FMU into row[] (reals, Booleans, then Integers, as the Python reader). */
 static int read_outputs(const ism_fmu *f, double *row, ism_state *st, int which, double t) {
     double real[ISM_MAX_VARS];
     uint32_t i;
     int status;
     if (f->n_real > 0) {
-        if (f->fmi_major == 2)
-            status = f->get_real.fmi2(f->instance, f->real_vr, f->n_real, real);
-        else
-            status = f->get_real.fmi3(f->instance, f->real_vr, f->n_real, real,
-                                                        f->n_real);
+        status = ARRAY_CALL(f, get_real, f->real_vr, f->n_real, real, real);
         if (failed(status)) return fail(st, which, ISM_CALL_GET_REAL, status, t);
         for (i = 0; i < f->n_real; i++) row[f->real_col[i]] = real[i];
     }
     if (f->n_boolean > 0) {
-        if (f->fmi_major == 2) {
-            fmi2Boolean b[ISM_MAX_VARS];
-            status = f->get_boolean.fmi2(f->instance, f->boolean_vr,
-                                                           f->n_boolean, b);
-            if (failed(status)) return fail(st, which, ISM_CALL_GET_BOOLEAN, status, t);
-            for (i = 0; i < f->n_boolean; i++) row[f->boolean_col[i]] = (double)b[i];
-        } else {
-            fmi3Boolean b[ISM_MAX_VARS];
-            status = f->get_boolean.fmi3(f->instance, f->boolean_vr,
-                                                           f->n_boolean, b, f->n_boolean);
-            if (failed(status)) return fail(st, which, ISM_CALL_GET_BOOLEAN, status, t);
-            for (i = 0; i < f->n_boolean; i++) row[f->boolean_col[i]] = (double)b[i];
-        }
+        fmi2Boolean b2[ISM_MAX_VARS]; /* an int */
+        fmi3Boolean b3[ISM_MAX_VARS]; /* a bool */
+        status = ARRAY_CALL(f, get_boolean, f->boolean_vr, f->n_boolean, b2, b3);
+        if (failed(status)) return fail(st, which, ISM_CALL_GET_BOOLEAN, status, t);
+        for (i = 0; i < f->n_boolean; i++)
+            row[f->boolean_col[i]] = f->fmi_major == 2 ? (double)b2[i] : (double)b3[i];
     }
     if (f->n_integer > 0) {
         int32_t n[ISM_MAX_VARS];
-        if (f->fmi_major == 2)
-            status = f->get_integer.fmi2(f->instance, f->integer_vr, f->n_integer, n);
-        else
-            status = f->get_integer.fmi3(f->instance, f->integer_vr, f->n_integer, n,
-                                         f->n_integer);
+        status = ARRAY_CALL(f, get_integer, f->integer_vr, f->n_integer, n, n);
         if (failed(status)) return fail(st, which, ISM_CALL_GET_INTEGER, status, t);
         for (i = 0; i < f->n_integer; i++) row[f->integer_col[i]] = (double)n[i];
     }
@@ -184,11 +176,7 @@ static int write_inputs(const ism_fmu *f, const double *src, ism_state *st, int 
     int status;
     if (f->n_inputs == 0) return 0;
     for (i = 0; i < f->n_inputs; i++) value[i] = src[f->input_src_col[i]];
-    if (f->fmi_major == 2)
-        status = f->set_real.fmi2(f->instance, f->input_vr, f->n_inputs, value);
-    else
-        status = f->set_real.fmi3(f->instance, f->input_vr, f->n_inputs, value,
-                                                    f->n_inputs);
+    status = ARRAY_CALL(f, set_real, f->input_vr, f->n_inputs, value, value);
     if (failed(status)) return fail(st, which, ISM_CALL_SET_REAL, status, t);
     return 0;
 }
