@@ -291,17 +291,18 @@ def test_closed_loop_converges_and_stays_in_S_on_random_admissible_paths(fmu_dir
 
 @pytest.mark.parametrize("version", FMI_VERSIONS)
 @pytest.mark.parametrize("model", CONTROLLERS)
-def test_projection_is_defined_where_squared_distances_overflow(fmu_dir, model, version):
-    """A pose 1e200 m away makes every squared distance infinite: the first candidate is the
-    nearest point (global and windowed search), the outputs stay finite and equal the Python
-    tracker's, and the next ordinary pose is projected as usual."""
+def test_projection_is_finite_at_the_corners_of_the_input_range(fmu_dir, model, version):
+    """Poses at the corners of the declared input range (|x|, |y| <= 1e7 m; beyond it the
+    framework refuses the value, tests/test_hardening.py): the global and windowed searches give
+    finite outputs equal to the Python tracker's, and the next ordinary pose is projected as
+    usual."""
     path = parse_path(FIGURE_EIGHT)
     tracker = PathTracker(path)
     with Fmu(fmu_path(fmu_dir, model, version)) as fmu:
         fmu.setup()
         fmu.set(path=FIGURE_EIGHT)
         fmu.exit_init()
-        for k, (x, y) in enumerate([(1e200, -1e200), (-3e200, 2e200), (0.3, 0.1), (1e200, 1e200)]):
+        for k, (x, y) in enumerate([(1e7, -1e7), (-1e7, 1e7), (0.3, 0.1), (1e7, 1e7)]):
             fmu.set(x=x, y=y, theta=0.5)
             got = fmu.get(["s", "y_tilde", "theta_tilde", "laps", "path_length"])
             pr = tracker.project(x, y)
