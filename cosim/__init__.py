@@ -11,8 +11,10 @@ One role per module:
 - :mod:`cosim.studies`   -- step-size / boundary-layer studies, local pool or Dask
 - :mod:`cosim.scenarios` -- the paper's Sec. 4 experiment (four initial errors), any path
 - :mod:`cosim.plotting`  -- the paper's Fig. 1, the path figure of ``ism-cosim path show``
-- :mod:`cosim.cli`       -- the ``ism-cosim`` command line
-- :mod:`cosim.path_cli`  -- ``ism-cosim path plan|show`` and the ``--path`` option
+- :mod:`cosim.compare`   -- iSM against the baselines (the paper's comparison)
+- :mod:`cosim.export`    -- the closed loop as an SSP archive and a container FMU
+- :mod:`cosim.tables`    -- the one Markdown table writer of every report
+- :mod:`cosim.cli`       -- the ``ism-cosim`` command line: the only place that parses arguments
 
 Only the light modules are imported here; plotting (matplotlib) and the command line are
 imported on demand so that ``import cosim`` stays cheap.

@@ -147,7 +147,7 @@ def test_docs_page_shows_the_default_comparison(comparison):
     """docs/comparison.md quotes the table of `ism-cosim compare` in the default setting; the
     fresh run must reproduce it digit for digit (rerun the command and update the page if not)."""
     from conftest import ROOT
-    from cosim.cli import markdown_table
+    from cosim.tables import markdown_table
 
     text = (ROOT / "docs" / "comparison.md").read_text()
     assert markdown_table(comparison.table) in text

@@ -10,6 +10,7 @@ import pandas as pd
 
 from ism_controller.sampling import predicted_onset_step
 
+from ..tables import markdown_table
 from .analysis import CURVE_COLUMNS, EXPONENT_METRICS, Bounds, disturbance_cases
 
 __all__ = ["plot_metrics_vs_h", "plot_onset", "markdown_report", "ordering_label"]
@@ -123,22 +124,6 @@ def plot_onset(onset: pd.DataFrame, design, path_name: str, out: str | Path,
     return out
 
 
-def _md_table(df: pd.DataFrame, floatfmt: str = ".3g", formats: dict | None = None) -> str:
-    cols = list(df.columns)
-    lines = ["| " + " | ".join(cols) + " |", "|" + "|".join("---" for _ in cols) + "|"]
-    for _, r in df.iterrows():
-        cells = []
-        for c in cols:
-            v = r[c]
-            if isinstance(v, (float, np.floating)):
-                fmt = (formats or {}).get(c, floatfmt)
-                cells.append("nan" if math.isnan(v) else ("inf" if math.isinf(v) else format(v, fmt)))
-            else:
-                cells.append(str(v))
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
-
-
 def markdown_report(*, command: str, n_runs: int, n_rows: int, judged: pd.DataFrame,
                     admissible: pd.DataFrame, curve_exponents: pd.DataFrame,
                     onset: pd.DataFrame, bounds: Bounds, figures: list[str]) -> str:
@@ -159,12 +144,12 @@ def markdown_report(*, command: str, n_runs: int, n_rows: int, judged: pd.DataFr
                 "Sampled-relay theory for the sign law (phi = 0): switching rate a = -1, theta bound "
                 "a = 1, y bound a = 2. For phi > 0 the fit uses the h at which every run stayed "
                 "inside the layer (h_min..h_max); a layer that holds gives a ~ 0 for the bounds.", "",
-                _md_table(e, formats=dict.fromkeys(slopes, ".2f")), ""]
+                markdown_table(e, ".3g", formats=dict.fromkeys(slopes, ".2f")), ""]
     out += [f"## Which (h, phi) meet the bounds: {bounds.describe()}", ""]
     if not admissible.empty:
         a = admissible.rename(columns={"largest_h": "largest h meeting the bounds",
                                        "meets_at": "h meeting", "of": "h swept"})
-        out += [_md_table(a), ""]
+        out += [markdown_table(a, ".3g"), ""]
     for o, grp in judged.groupby("ordering", sort=True):
         hs = sorted(grp["h"].unique())
         out += [f"### {o}", "", "| phi \\ h | " + " | ".join(f"{h:g}" for h in hs) + " |",
@@ -185,7 +170,7 @@ def markdown_report(*, command: str, n_runs: int, n_rows: int, judged: pd.DataFr
                 "(`ism_controller.sampling`), whose limit cycle around the tightest arc's "
                 "equilibrium reaches phi; 'none' is predicted at d = 0, 'constant' at its "
                 "d1 = +d1_bar, d2 = -d2_bar, time-varying profiles between the two.", "",
-                _md_table(o), ""]
+                markdown_table(o, ".3g"), ""]
     if figures:
         out += ["## Figures", ""] + [f"- `{f}`" for f in figures] + [""]
     return "\n".join(out)

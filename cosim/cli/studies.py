@@ -1,8 +1,5 @@
-"""``ism-cosim study ...``: the command-line side of the studies (registered by cosim.cli).
-
-    ism-cosim study step-size [--h-min 5e-4 --h-max 0.2 --n-h 10 --phi 0,1e-4,1e-3,1e-2 ...]
-    ism-cosim study cosim-error [--h 1e-3,2e-3,4e-3,8e-3,1.6e-2 --phi 0.01 ...]
-"""
+"""``ism-cosim study ...``: the step-size / boundary-layer sweep and the co-simulation error
+study (cosim.studies)."""
 
 from __future__ import annotations
 
@@ -12,62 +9,25 @@ import shlex
 from pathlib import Path
 
 from ..locate import resolve_fmu
+from .options import (add_fmu_options, add_path_argument, floats, ints, positive_int, words)
 
-__all__ = ["add_study_parser", "command"]
-
-
-def _floats(text: str) -> list[float]:
-    try:
-        values = [float(x) for x in text.split(",") if x.strip()]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a comma-separated list of numbers: {text!r}") from None
-    if not values:
-        raise argparse.ArgumentTypeError("empty list")
-    return values
+__all__ = ["register"]
 
 
-def _words(text: str) -> list[str]:
-    return [w.strip() for w in text.split(",") if w.strip()]
-
-
-def _ints(text: str) -> list[int]:
-    try:
-        return [int(x) for x in _words(text)]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a comma-separated list of integers: {text!r}") from None
-
-
-def _positive_int(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {n}")
-    return n
-
-
-def _fmu_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--fmu-dir", default=None,
-                   help="root of the FMUs, <dir>/fmi<version>/<Model>.fmu (default: the FMUs "
-                        "shipped in the package)")
-    p.add_argument("--fmi-version", type=int, choices=(2, 3), default=2,
-                   help="FMI version of the FMUs (default: %(default)s)")
+def _study_fmu_options(p: argparse.ArgumentParser) -> None:
+    add_fmu_options(p)
     p.add_argument("--controller-fmu", default="IsmController",
                    help="controller: a model name (in --fmu-dir, else among the shipped FMUs) "
                         "or a path to an .fmu (default: %(default)s)")
     p.add_argument("--plant-fmu", default="DubinsPlant",
                    help="plant: a model name (as --controller-fmu) or a path to an .fmu "
                         "(default: %(default)s)")
-    from ..path_cli import add_path_argument
-
     add_path_argument(p)
 
 
-def add_study_parser(sub) -> None:
-    """Add ``study`` with its subcommands to the ``ism-cosim`` subparsers."""
+def register(sub) -> None:
     from ..master import ORDERINGS
-    from .runs import PROFILES
+    from ..studies.runs import PROFILES
 
     study = sub.add_parser("study", help="step-size / boundary-layer studies")
     ssub = study.add_subparsers(dest="study", required=True, metavar="{step-size,cosim-error}")
@@ -77,14 +37,14 @@ def add_study_parser(sub) -> None:
         description="Sweep log-spaced communication steps h and boundary layers phi over initial "
                     "errors, disturbance profiles and orderings. Writes results.csv (one row per "
                     "run; an interrupted study resumes), metrics_vs_h.png, onset.png and report.md.")
-    _fmu_options(p)
+    _study_fmu_options(p)
     p.add_argument("--h-min", type=float, default=5e-4, help="smallest h [s] (default: %(default)s)")
     p.add_argument("--h-max", type=float, default=0.2, help="largest h [s] (default: %(default)s)")
-    p.add_argument("--n-h", type=_positive_int, default=10,
+    p.add_argument("--n-h", type=positive_int, default=10,
                    help="number of log-spaced h values (default: %(default)s)")
-    p.add_argument("--h", dest="h_list", type=_floats, default=None,
+    p.add_argument("--h", dest="h_list", type=floats, default=None,
                    help="explicit comma-separated h values [s] (instead of --h-min/--h-max/--n-h)")
-    p.add_argument("--phi", type=_floats, default=[0.0, 1e-4, 1e-3, 1e-2],
+    p.add_argument("--phi", type=floats, default=[0.0, 1e-4, 1e-3, 1e-2],
                    help="comma-separated boundary layers; 0 = sign law (default: 0,1e-4,1e-3,1e-2)")
     p.add_argument("--initial-errors", default="paper",
                    help="'paper' (the paper's four) or 1-based indices of them, e.g. 1,3 "
@@ -93,12 +53,12 @@ def add_study_parser(sub) -> None:
                    metavar=("Y_TILDE0", "THETA_TILDE0_DEG"),
                    help="an initial error of your own (m, deg); repeatable; replaces the paper's "
                         "unless --initial-errors gives indices or 'all'")
-    p.add_argument("--disturbances", type=_words, default=["random"],
+    p.add_argument("--disturbances", type=words, default=["random"],
                    help=f"comma-separated profiles from {', '.join(PROFILES)}; 'constant' is the "
                         "worst constant case d1 = +d1_bar, d2 = -d2_bar (default: random)")
-    p.add_argument("--seeds", type=_ints, default=[0],
+    p.add_argument("--seeds", type=ints, default=[0],
                    help="comma-separated seeds of the random/telegraph profiles (default: 0)")
-    p.add_argument("--orderings", type=_words, default=list(ORDERINGS),
+    p.add_argument("--orderings", type=words, default=list(ORDERINGS),
                    help="comma-separated master orderings (default: gauss-seidel,jacobi)")
     p.add_argument("--t-end", type=float, default=None,
                    help="safety stop [s] (default: 3x the path travel time; runs end at the path end)")
@@ -107,25 +67,26 @@ def add_study_parser(sub) -> None:
                    help="bound on the theta_tilde bound [deg]")
     p.add_argument("--max-switching-rate", type=float, default=None,
                    help="bound on the switching rate [sign changes of omega per s]")
-    p.add_argument("--workers", type=_positive_int, default=None,
+    p.add_argument("--workers", type=positive_int, default=None,
                    help="local worker processes (default: the available cores)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="send the runs to an existing Dask cluster, e.g. tcp://10.0.0.5:8786")
-    p.add_argument("--max-runs", type=_positive_int, default=None,
+    p.add_argument("--max-runs", type=positive_int, default=None,
                    help="stop after this many new runs (rerun the command to continue)")
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.add_argument("--out", default="results/step-size", help="output directory (default: %(default)s)")
+    p.set_defaults(handler=_cmd_step_size)
 
     p = ssub.add_parser(
         "cosim-error", help="co-simulation error vs a monolithic continuous-time reference",
         description="Compare the FMU co-simulation of the boundary-layer loop with a python-control "
                     "nonlinear reference of the whole loop (DOP853, rtol 1e-10) and fit the order "
                     "of the error in h.")
-    _fmu_options(p)
-    p.add_argument("--h", dest="h_list", type=_floats, default=[1e-3, 2e-3, 4e-3, 8e-3, 1.6e-2],
+    _study_fmu_options(p)
+    p.add_argument("--h", dest="h_list", type=floats, default=[1e-3, 2e-3, 4e-3, 8e-3, 1.6e-2],
                    help="comma-separated h values [s] (default: 1e-3,2e-3,4e-3,8e-3,1.6e-2)")
     p.add_argument("--phi", type=float, default=0.01, help="boundary layer (> 0) (default: %(default)s)")
-    p.add_argument("--orderings", type=_words, default=list(ORDERINGS),
+    p.add_argument("--orderings", type=words, default=list(ORDERINGS),
                    help="comma-separated master orderings (default: gauss-seidel,jacobi)")
     p.add_argument("--y-tilde0", type=float, default=-0.5, help="initial lateral error [m]")
     p.add_argument("--theta-tilde0-deg", type=float, default=30.0, help="initial heading error [deg]")
@@ -134,6 +95,7 @@ def add_study_parser(sub) -> None:
     p.add_argument("--t-end", type=float, default=15.0,
                    help="compared interval [0, t_end] [s] (default: %(default)s)")
     p.add_argument("--out", default="results/cosim-error", help="output directory (default: %(default)s)")
+    p.set_defaults(handler=_cmd_cosim_error)
 
 
 def _initial_errors(args) -> list[tuple[float, float]]:
@@ -146,7 +108,7 @@ def _initial_errors(args) -> list[tuple[float, float]]:
             chosen = list(paper)
         else:
             try:
-                idx = [int(i) for i in _words(args.initial_errors)]
+                idx = [int(i) for i in words(args.initial_errors)]
             except ValueError:
                 raise ValueError(f"--initial-errors must be 'paper' or indices 1..4, "
                                  f"got {args.initial_errors!r}") from None
@@ -159,9 +121,9 @@ def _initial_errors(args) -> list[tuple[float, float]]:
 
 
 def _cmd_step_size(args) -> int:
-    from .analysis import Bounds
-    from .runs import log_spaced
-    from .step_size import run_step_size_study
+    from ..studies.analysis import Bounds
+    from ..studies.runs import log_spaced
+    from ..studies.step_size import run_step_size_study
 
     controller = resolve_fmu(args.controller_fmu, args.fmi_version, args.fmu_dir)
     plant = resolve_fmu(args.plant_fmu, args.fmi_version, args.fmu_dir)
@@ -199,7 +161,7 @@ def _cmd_step_size(args) -> int:
 
 
 def _cmd_cosim_error(args) -> int:
-    from .cosim_error import orders, plot_cosim_error, run_cosim_error_study
+    from ..studies.cosim_error import orders, plot_cosim_error, run_cosim_error_study
 
     controller = resolve_fmu(args.controller_fmu, args.fmi_version, args.fmu_dir)
     plant = resolve_fmu(args.plant_fmu, args.fmi_version, args.fmu_dir)
@@ -221,7 +183,3 @@ def _cmd_cosim_error(args) -> int:
               f"{r['heading_error_order']:.2f} (heading), {r['y_tilde_error_order']:.2f} (y_tilde)")
     print(f"wrote {out / 'cosim_error.csv'}, {out / 'cosim_error_orders.csv'}, {fig}")
     return 0
-
-
-def command(args) -> int:
-    return {"step-size": _cmd_step_size, "cosim-error": _cmd_cosim_error}[args.study](args)

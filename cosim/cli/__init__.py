@@ -1,0 +1,84 @@
+"""``ism-cosim``: the command line, the one place that parses arguments.
+
+Subcommands::
+
+    ism-cosim design [--R 0.8 --v 0.8 --d1-bar 0.1 --d2-bar 0.1 --p 0.182 --q 0.59 ...]
+        Theorems 1-2 check (eqs. (10), (13), (18), (19)); exit status 1 if inadmissible.
+    ism-cosim run [--y-tilde0 -0.5 --theta-tilde0-deg 30 --h 1e-3 --phi 0 ...] [--out run.csv]
+        One co-simulated closed loop; prints the metrics of docs/design.md, "Metrics" and a
+        chattering verdict (cosim.chattering).
+    ism-cosim paper [--fmi-version 2 --h 1e-3 --disturbance random ...] [--out results/paper]
+        The four initial errors of the paper's Fig. 1; writes fig1.png, summary.csv, summary.md.
+    ism-cosim path plan --poses "x,y,deg;..." --radius R|R_low --out FILE.json
+    ism-cosim path show FILE.json --out FILE.png
+        Plan a Dubins path through poses; draw a path with the tube of S and eq. (10).
+
+    ism-cosim compare [--controllers ism,balluchi,fosm,sosm,lqdg ...] [--out results/compare]
+        iSM and the baselines from the paper's four initial errors; writes comparison.png,
+        comparison.csv, comparison_summary.csv, comparison.md.
+    ism-cosim study step-size [--h-min 5e-4 --h-max 0.2 --phi 0,1e-4,1e-3,1e-2 ...] [--scheduler ADDR]
+        Step-size / boundary-layer sweep (resumable; local pool or Dask); results.csv, plots, report.md.
+    ism-cosim study cosim-error [--h ... --phi 0.01]
+        Co-simulation error against a monolithic continuous-time reference and its order in h.
+    ism-cosim fmus --out DIR
+        Copy the FMUs shipped in the package to DIR/fmi2/<Model>.fmu and DIR/fmi3/<Model>.fmu.
+    ism-cosim export [--out results/export --fmi-version 2 --h 1e-3 --disturbance random ...]
+        The closed loop for other tools: ClosedLoop.ssp (SSP 1.0) and ClosedLoop.fmu (container).
+
+``run``, ``paper``, ``compare`` and ``study step-size`` take ``--path NAME|FILE.json``: a
+built-in path or a JSON path document (passed inline to the controller FMU).
+
+One module per group of subcommands (closed_loop, studies, paths, tools), the shared options in
+options.py; library modules never import this package.
+The FMUs are those shipped in the package unless ``--fmu-dir DIR`` is given (cosim.locate).
+Exit status: 0 ok, 1 inadmissible design or an FMU error, 2 FMUs not found or bad usage.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Sequence
+
+from . import closed_loop, paths, studies, tools
+
+__all__ = ["main", "build_parser"]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="ism-cosim",
+        description="Robust Dubins path tracking (iSM controller) as FMI co-simulation.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True,
+                                metavar="{paper,design,run,compare,study,path,fmus,export}")
+    for module in (closed_loop, studies, paths, tools):
+        module.register(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``ism-cosim`` (returns the exit status)."""
+    from ..fmus import FmuError
+    from ..locate import FmuNotFoundError
+
+    import matplotlib
+
+    matplotlib.use("Agg")  # the command line only writes figure files; it never needs a display
+    args = build_parser().parse_args(argv)
+    args.argv = list(sys.argv[1:] if argv is None else argv)  # for reports: how to rerun
+    try:
+        return args.handler(args)
+    except FmuNotFoundError as e:
+        print(f"ism-cosim: {e}", file=sys.stderr)
+        return 2
+    except FmuError as e:
+        print(f"ism-cosim: FMU error: {e}", file=sys.stderr)
+        return 1
+    except ValueError as e:  # bad option values that only the master or the FMUs can judge
+        print(f"ism-cosim: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,190 @@
+"""``ism-cosim design``, ``run``, ``paper`` and ``compare``: one design check, one closed loop,
+the paper's Sec. 4 runs (Fig. 1) and the comparison with the baselines."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from ..tables import format_value, markdown_table
+from .options import (add_cosim_options, add_design_options, add_path_argument, design_from,
+                      path_radius, positive_float)
+
+__all__ = ["register"]
+
+
+def register(sub) -> None:
+    p = sub.add_parser("paper", help="the paper's Sec. 4 runs and Fig. 1")
+    add_cosim_options(p, "results/paper")
+    add_path_argument(p)
+    p.set_defaults(handler=_cmd_paper)
+
+    p = sub.add_parser("design", help="check a design against Theorems 1-2")
+    add_design_options(p)
+    p.add_argument("--path-radius", type=path_radius, default=2.0,
+                   help="minimum |R_hat| of the path for eq. (10) (default: %(default)s, the paper "
+                        "path); 'none' skips the check")
+    p.set_defaults(handler=_cmd_design)
+
+    p = sub.add_parser("run", help="one co-simulated closed loop")
+    add_cosim_options(p, None)
+    p.add_argument("--y-tilde0", type=float, default=-0.5, help="initial lateral error [m]")
+    p.add_argument("--theta-tilde0-deg", type=float, default=30.0,
+                   help="initial heading error [deg]")
+    p.add_argument("--t-end", type=positive_float, default=None,
+                   help="stop time [s] (default: 3x the path travel time at v: a safety stop on "
+                        "an open path, where the run ends at the path end; three laps on a closed "
+                        "path)")
+    add_path_argument(p)
+    p.set_defaults(handler=_cmd_run)
+
+    from ..compare import CONTROLLERS, DEFAULT_CONTROLLERS
+
+    p = sub.add_parser("compare", help="iSM against the Balluchi, FOSM, SOSM and LQDG baselines "
+                                       "(the paper's Fig. 1 comparison)")
+    add_cosim_options(p, "results/compare")
+    add_path_argument(p)
+    p.add_argument("--controllers", default=",".join(DEFAULT_CONTROLLERS),
+                   help="comma-separated controllers to compare, from "
+                        f"{', '.join(CONTROLLERS)} (default: all)")
+    p.add_argument("--dpi", type=int, default=110, help="resolution of the figure (default: %(default)s)")
+    p.set_defaults(handler=_cmd_compare)
+
+
+def _print_metrics(metrics: dict) -> None:
+    width = max(map(len, metrics))
+    for k, v in metrics.items():
+        print(f"  {k:<{width}}  {format_value(v)}")
+
+
+def _cmd_design(args) -> int:
+    from ism_controller.design import check_design, format_design
+
+    params = design_from(args)
+    radius = args.path_radius
+    print(format_design(params, radius))
+    # format_design already lists every violated condition; the exit status tells scripts.
+    return 0 if check_design(params, radius).ok else 1
+
+
+def _cmd_run(args) -> int:
+    import textwrap
+
+    from ..chattering import assess, predicted_onset
+    from ..locate import fmu_files
+    from ..scenarios import MODELS, run_scenario
+
+    controller, plant = fmu_files(MODELS, args.fmi_version, args.fmu_dir)
+    res = run_scenario(controller, plant, args.y_tilde0, math.radians(args.theta_tilde0_deg),
+                       h=args.h, phi=args.phi, disturbance=args.disturbance, seed=args.seed,
+                       ordering=args.ordering, path_name=args.path, t_end=args.t_end)
+    print(f"closed loop: FMI {args.fmi_version}, h = {args.h:g} s, {args.ordering}, "
+          f"phi = {args.phi:g}, disturbance = {args.disturbance} (seed {args.seed}), "
+          f"y_tilde0 = {args.y_tilde0:g} m, theta_tilde0 = {args.theta_tilde0_deg:g} deg")
+    print(f"  {res.meta['steps']} steps, stopped by {res.meta['stopped_by']}")
+    metrics, verdict = assess(res, onset_h=predicted_onset(args.phi, args.ordering,
+                                                          path_name=args.path))
+    _print_metrics(metrics)
+    print(textwrap.fill(f"chattering ({verdict.code}): {verdict.text}", width=100,
+                        subsequent_indent="  "))
+    if args.out:
+        out = Path(args.out)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        res.to_dataframe().to_csv(out, index=False)
+        print(f"wrote {out}")
+    return 0
+
+
+def _cmd_paper(args) -> int:
+    import numpy as np
+
+    from ism_controller.design import DesignParameters
+
+    from ..plotting import plot_fig1
+    from ..locate import fmu_files
+    from ..scenarios import MODELS, resolve_path, run_paper_scenario
+
+    fmu_files(MODELS, args.fmi_version, args.fmu_dir)  # fail fast (exit 2) before any work
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    where = "" if args.path == "paper" else (
+        f" on the {args.path} path" if not args.path.startswith("{") else " on the given path")
+    print(f"paper scenario (Sec. 4){where}: FMI {args.fmi_version}, h = {args.h:g} s, "
+          f"{args.ordering}, phi = {args.phi:g}, disturbance = {args.disturbance} "
+          f"(seed {args.seed})")
+
+    def progress(i, n, res):
+        m = res.meta
+        print(f"  run {i}/{n}: y_tilde0 = {m['y_tilde0']:g} m, theta_tilde0 = "
+              f"{np.degrees(m['theta_tilde0']):g} deg: {m['steps']} steps, "
+              f"stopped by {m['stopped_by']} at t = {m['t_final']:.3f} s", flush=True)
+
+    results, summary = run_paper_scenario(args.fmu_dir, args.fmi_version, h=args.h,
+                                          disturbance=args.disturbance, seed=args.seed,
+                                          ordering=args.ordering, phi=args.phi,
+                                          progress=progress, path=args.path)
+    d = DesignParameters()
+    fig = plot_fig1({"iSM": results}, resolve_path(args.path, d), out / "fig1.png", design=d,
+                    title=f"iSM, FMI {args.fmi_version} co-simulation, h = {args.h:g} s, "
+                          f"{args.disturbance} disturbance")
+    summary.to_csv(out / "summary.csv", index=False)
+    md = markdown_table(summary)
+    (out / "summary.md").write_text(
+        f"Paper scenario{where}: FMI {args.fmi_version}, h = {args.h:g} s, ordering {args.ordering}, "
+        f"phi = {args.phi:g}, disturbance {args.disturbance} (seed {args.seed}).\n"
+        "Metrics as in docs/design.md, \"Metrics\" (bounds and rates over the last half of each "
+        "run; theta_tilde_bound in rad).\n\n" + md)
+    print(md, end="")
+    print(f"wrote {fig}, {out / 'summary.csv'}, {out / 'summary.md'}")
+    return 0
+
+
+def _path_words(path: str) -> str:
+    return f"the {path} path" if not path.lstrip().startswith("{") else "the given path"
+
+
+def _cmd_compare(args) -> int:
+    """``ism-cosim compare``: run, print the table, write comparison.png/.csv/.md to --out."""
+    from ..compare import CONTROLLERS, ordering_report, plot_comparison, run_comparison
+    from ..locate import fmu_files
+
+    keys = [k.strip() for k in args.controllers.split(",") if k.strip()]
+    unknown = [k for k in keys if k not in CONTROLLERS]
+    if unknown or not keys:
+        raise ValueError(f"--controllers: unknown {', '.join(unknown) or '(empty)'}; "
+                         f"choose from {', '.join(CONTROLLERS)}")
+    # fail fast (exit 2) before any work
+    fmu_files([CONTROLLERS[k].model for k in keys] + ["DubinsPlant"], args.fmi_version, args.fmu_dir)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    setting = (f"FMI {args.fmi_version}, h = {args.h:g} s, {args.ordering}, phi = {args.phi:g} "
+               f"(iSM, Balluchi), {args.disturbance} disturbance (seed {args.seed})")
+    where = _path_words(args.path)
+    print(f"comparison on {where}: {', '.join(keys)}; {setting}", flush=True)
+
+    def progress(key, i, n, res):
+        m = res.meta
+        print(f"  {key} run {i}/{n}: y_tilde0 = {m['y_tilde0']:g} m, theta_tilde0 = "
+              f"{math.degrees(m['theta_tilde0']):g} deg: {m['steps']} steps, stopped by "
+              f"{m['stopped_by']} at t = {m['t_final']:.3f} s", flush=True)
+
+    cmp = run_comparison(args.fmu_dir, args.fmi_version, keys, h=args.h,
+                         disturbance=args.disturbance, seed=args.seed, ordering=args.ordering,
+                         phi=args.phi, progress=progress, path_name=args.path)
+    fig = plot_comparison(cmp, out / "comparison.png", dpi=args.dpi,
+                          title=f"iSM and baselines: {setting}")
+    cmp.table.to_csv(out / "comparison.csv", index=False)
+    cmp.summary.to_csv(out / "comparison_summary.csv", index=False)
+    report = ordering_report(cmp.table)
+    text = (f"Comparison on {where}: {setting}.\n"
+            "Errors from the plant pose (eq. 4); settling to 0.02 m / 2 deg; bounds "
+            "(y_tilde_bound [m], theta_tilde_bound [rad]) and rates of plant.omega_applied over "
+            "the last half of each run; mean_speed = time average of plant.v_applied [m/s]; "
+            "t_path_end = first time s_hat >= path length [s]; y_tilde_max over the whole run.\n\n"
+            + markdown_table(cmp.table) + "\nPer controller:\n\n" + markdown_table(cmp.summary)
+            + f"\nPaper's ordering (iSM < SOSM < FOSM in settling time): {report['text']}.\n")
+    (out / "comparison.md").write_text(text)
+    print(text, end="")
+    print(f"wrote {fig}, {out / 'comparison.csv'}, {out / 'comparison_summary.csv'}, "
+          f"{out / 'comparison.md'}")
+    return 0
