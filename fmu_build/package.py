@@ -66,6 +66,8 @@ def stage(model: Model, version: int, stage_dir: Path) -> None:
     fmpy_c = Path(fmpy.__file__).parent / "c-code"
     for h in FMI_HEADERS[version]:
         shutil.copy2(fmpy_c / h, sources / h)
+    # The table travels with the FMU: ism-cosim export reads it from there (also from a wheel).
+    shutil.copy2(model.directory / "variables.toml", sources / "variables.toml")
     (sources / "model_vars.h").write_text(codegen.model_vars_h(model))
     (sources / "model_vars.c").write_text(codegen.model_vars_c(model))
     files = compiled_sources(model, version)

@@ -88,7 +88,8 @@ def test_sdist_carries_the_sources_and_the_wheel_the_built_files(dist, wheel):
     assert {n for n in names if n.startswith("cosim/data/native/")} == {
         "cosim/data/native/libism_stepper.so"}
     assert "cosim/native/stepper.c" in names  # its digest detects a stale library
-    assert not any(n.startswith(("fmu_build/", "build_fmu", "tests/")) for n in names)
+    assert not any(n.startswith(("fmu_src/", "build_fmu", "tests/")) for n in names)
+    assert "fmu_build/variables.py" in names  # the table reader of ism-cosim export
     # binaries loaded through ctypes, none linked against the Python C API
     platform = sysconfig.get_platform().replace("-", "_").replace(".", "_")
     assert wheel.name.endswith(f"-py3-none-{platform}.whl")
@@ -132,6 +133,18 @@ def test_installed_fmus_command_writes_twelve_valid_fmus(venv, tmp_path):
     assert proc.stdout.count("wrote ") == 12
     for name in sorted(written):
         assert validate_fmu(str(out / name)) == [], name
+
+
+def test_installed_export_writes_the_ssp_archive_from_an_empty_folder(venv, tmp_path):
+    """ism-cosim export reads the variable tables from the shipped FMUs, not from a checkout."""
+    import zipfile
+
+    _run([venv / "ism-cosim", "export", "--out", "export", "--no-container"], cwd=tmp_path,
+         env=_clean_env())
+    with zipfile.ZipFile(tmp_path / "export" / "ClosedLoop.ssp") as z:
+        names = set(z.namelist())
+    assert {"SystemStructure.ssd", "resources/IsmController.fmu",
+            "resources/DubinsPlant.fmu"} <= names
 
 
 def test_the_wheel_build_fails_rather_than_ship_without_the_native_stepper(tmp_path, monkeypatch,

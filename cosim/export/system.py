@@ -15,7 +15,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Mapping
 
-from fmu_build.package import MODELS as MODEL_SOURCES
 from fmu_build.variables import Model, Variable, load_model
 
 from ..master import CONTROLLER_TO_PLANT, PLANT_TO_CONTROLLER
@@ -36,9 +35,27 @@ PLANT = "Plant"
 SHARED_PARAMETERS = {"R": "R", "v": "v_max", "d1_bar": "d1_bar", "d2_bar": "d2_bar"}
 
 
-def load_table(model_name: str) -> Model:
-    """The variable table of ``model_name`` (the source of its modelDescription.xml)."""
-    return load_model(MODEL_SOURCES / model_name)
+def load_table(model: str | Path) -> Model:
+    """The variable table (the source of the modelDescription.xml) of an FMU built by this
+    project, read from the copy it carries in ``sources/variables.toml``, or of a model name,
+    read from the checkout's fmu_src/models/."""
+    if Path(model).suffix != ".fmu":
+        from fmu_build.package import MODELS
+
+        return load_model(MODELS / str(model))
+    import tempfile
+    import zipfile
+
+    with zipfile.ZipFile(model) as z, tempfile.TemporaryDirectory() as tmp:
+        try:
+            text = z.read("sources/variables.toml")
+        except KeyError:
+            raise ValueError(f"{model} carries no sources/variables.toml: it was not built by this "
+                             "project's build_fmu.py, or by an older one; rebuild it") from None
+        folder = Path(tmp) / Path(model).stem  # load_model checks the folder names the model
+        folder.mkdir()
+        (folder / "variables.toml").write_bytes(text)
+        return load_model(folder)
 
 
 @dataclass(frozen=True)
@@ -105,8 +122,8 @@ def _check_component(component: Component, connections) -> None:
     for v in component.connectors:
         b = built.get(v.name)
         if b is None or b.causality != v.causality:
-            raise ValueError(f"{component.fmu} does not match {component.model.directory}/"
-                             f"variables.toml ({v.name!r}); rebuild it with `python build_fmu.py`")
+            raise ValueError(f"{component.fmu} does not match its variable table ({v.name!r}); "
+                             "rebuild it with `python build_fmu.py`")
     for c in connections:
         for element, connector, causality in ((c.start_element, c.start_connector, "output"),
                                               (c.end_element, c.end_connector, "input")):
@@ -152,8 +169,8 @@ def closed_loop_system(fmu_dir: str | Path | None, fmi_version: int = 2, *, h: f
         raise ValueError(f"communication step h must be a finite number > 0, got {h!r}")
     controller_fmu, plant_fmu = fmu_files(MODELS, fmi_version, fmu_dir)
     connections = _connections()
-    components = (Component(CONTROLLER, load_table("IsmController"), controller_fmu),
-                  Component(PLANT, load_table("DubinsPlant"), plant_fmu))
+    components = (Component(CONTROLLER, load_table(controller_fmu), controller_fmu),
+                  Component(PLANT, load_table(plant_fmu), plant_fmu))
     for c in components:
         _check_component(c, connections)
     common = dict(phi=float(phi), disturbance=disturbance, seed=int(seed), path_name=path_name,
