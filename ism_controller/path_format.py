@@ -288,13 +288,13 @@ def _waypoints_form(doc, r: float, closed: bool) -> _Chain:
             _fail("waypoints", "a closed path needs at least 3 distinct waypoints")
     n = len(pts)
     n_legs = n if closed else n - 1
-    h, l = [], []
+    h, leg = [], []
     for i in range(n_legs):
         j = (i + 1) % n
         dx = pts[j][0] - pts[i][0]
         dy = pts[j][1] - pts[i][1]
         h.append(math.atan2(dy, dx))
-        l.append(math.hypot(dx, dy))
+        leg.append(math.hypot(dx, dy))
     # Turn and tangent length at every corner (t = 0 at the ends of an open path).
     delta = [0.0] * n
     t = [0.0] * n
@@ -307,8 +307,8 @@ def _waypoints_form(doc, r: float, closed: bool) -> _Chain:
         t[i] = r * math.tan(abs(d) / 2.0) if d != 0.0 else 0.0
     for i in range(n_legs):
         j = (i + 1) % n
-        if l[i] - t[i] - t[j] < -1e-9:
-            _fail("", f"{_leg_name(i, n)} is {format_number(l[i])} m long but its fillets need "
+        if leg[i] - t[i] - t[j] < -1e-9:
+            _fail("", f"{_leg_name(i, n)} is {format_number(leg[i])} m long but its fillets need "
                       f"{format_number(t[i] + t[j])} m")
     if closed:
         chain = _Chain(pts[0][0] + t[0] * math.cos(h[0]), pts[0][1] + t[0] * math.sin(h[0]), h[0])
@@ -316,7 +316,7 @@ def _waypoints_form(doc, r: float, closed: bool) -> _Chain:
         chain = _Chain(pts[0][0], pts[0][1], h[0])
     for i in range(n_legs):
         j = (i + 1) % n
-        line = l[i] - t[i] - t[j]
+        line = leg[i] - t[i] - t[j]
         if line >= 1e-9:
             chain.add(0.0, line)
         if delta[j] != 0.0:

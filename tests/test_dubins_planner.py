@@ -76,7 +76,7 @@ def test_poses_path_is_continuous_at_every_joint():
             assert math.hypot(a[0] - b.x0, a[1] - b.y0) <= 1e-12
             assert abs(wrap_angle(a[2] - b.th0)) <= 1e-12
         # every pose is on the path, with its heading
-        for x, y, h in poses[1:]:
+        for x, y, _heading in poses[1:]:
             pr = p.project(x, y)
             assert math.hypot(pr.x - x, pr.y - y) <= 1e-9
         end = p.segments[-1].end()

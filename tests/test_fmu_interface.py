@@ -184,7 +184,7 @@ def test_fmi3_refuses_model_exchange_with_a_message(fmu_dir):
     messages = []
     model = FMU3Model(guid=md.guid, unzipDirectory=extract(str(path)),
                       modelIdentifier=md.coSimulation.modelIdentifier, instanceName="me")
-    with pytest.raises(Exception):
+    with pytest.raises(Exception, match="Failed to instantiate"):
         model.instantiate(logMessage=lambda env, status, cat, msg: messages.append(msg.decode()))
     model.freeLibrary()
     assert messages == ["IsmController implements co-simulation only, not model exchange."]
@@ -201,7 +201,7 @@ def test_wrong_instantiation_token_is_refused(fmu_dir, version):
     cls = FMU2Slave if version == 2 else FMU3Slave
     slave = cls(guid="{00000000-0000-0000-0000-000000000000}", unzipDirectory=extract(str(path)),
                 modelIdentifier=md.coSimulation.modelIdentifier, instanceName="stale")
-    with pytest.raises(Exception):
+    with pytest.raises(Exception, match="Failed to instantiate"):
         if version == 2:
             slave.instantiate()
         else:

@@ -78,7 +78,8 @@ def test_progress_is_reported_at_the_same_points_by_both_engines(fmu_dir):
     calls = {}
     for engine in ("python", "native"):
         seen = []
-        run(fmu_dir, 2, engine, h=0.01, t_end=3.0, progress=lambda t, t_end: seen.append((t, t_end)))
+        run(fmu_dir, 2, engine, h=0.01, t_end=3.0,
+            progress=lambda t, t_end, seen=seen: seen.append((t, t_end)))
         calls[engine] = seen
     assert calls["native"] == calls["python"]
     assert len(calls["native"]) == 101  # every 3 steps of 300, plus the final call

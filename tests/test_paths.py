@@ -48,7 +48,6 @@ def test_known_points(path, s, expected):
 
 def test_matches_paper_parametrisation(path):
     # The paper gives g(s) on s in [0, 1]; our arc length is L * s_paper.
-    L = path.length
     for sp in np.linspace(0, 1, 41):
         if sp < 0.25:
             ref = (-2 * math.sin(4 * PI * sp), 2 + 2 * math.cos(4 * PI * sp))

@@ -154,7 +154,7 @@ def markdown_report(*, command: str, n_runs: int, n_rows: int, judged: pd.DataFr
         hs = sorted(grp["h"].unique())
         out += [f"### {o}", "", "| phi \\ h | " + " | ".join(f"{h:g}" for h in hs) + " |",
                 "|---|" + "---|" * len(hs)]
-        for (controller, phi), g in grp.groupby(["controller", "phi"], sort=True):
+        for (_controller, phi), g in grp.groupby(["controller", "phi"], sort=True):
             cell = {r["h"]: ("yes" if r["meets"] else f"no ({r['why_not']})") for _, r in g.iterrows()}
             out.append(f"| {phi:g} | " + " | ".join(cell.get(h, "") for h in hs) + " |")
         out.append("")
