@@ -7,6 +7,8 @@ Subcommands::
     ism-cosim run [--y-tilde0 -0.5 --theta-tilde0-deg 30 --h 1e-3 --phi 0 ...] [--out run.csv]
         One co-simulated closed loop; prints the DESIGN.md section 6 metrics and a chattering
         verdict (cosim.chattering).
+    ism-cosim run --from-results DIR/results.csv --run-id ID
+        Replays one row of a Monte-Carlo study and compares its outcomes with the table.
     ism-cosim paper [--fmi-version 2 --h 1e-3 --disturbance random ...] [--out results/paper]
         The four initial errors of the paper's Fig. 1; writes fig1.png, summary.csv, summary.md.
     ism-cosim compare [--controllers ism,balluchi,fosm,sosm,lqdg ...] [--out results/compare]
@@ -16,6 +18,8 @@ Subcommands::
         Step-size / boundary-layer sweep (resumable; local pool or Dask); results.csv, plots, report.md.
     ism-cosim study cosim-error [--h ... --phi 0.01]
         Co-simulation error against a monolithic continuous-time reference and its order in h.
+    ism-cosim study monte-carlo [--n 1000 --seed 0 ...] [--workers K | --scheduler ADDR]
+        Monte-Carlo verification of Theorems 1-2 and the boundary-layer bound (resumable).
 
 Exit status: 0 ok, 1 inadmissible design or an FMU error, 2 FMUs not built (run
 ``python build_fmu.py``) or bad usage.
@@ -116,6 +120,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="stop time [s] (default: 3x the path travel time; the run ends at the "
                         "path end anyway)")
     p.add_argument("--path", choices=_path_names(), default="paper", help="reference path")
+    p.add_argument("--from-results", default=None, metavar="FILE",
+                   help="replay one row of a Monte-Carlo results.csv (with --run-id): every other "
+                        "parameter comes from the row; exit status 1 if the outcomes differ")
+    p.add_argument("--run-id", default=None, help="the run id of the row to replay")
 
     p = sub.add_parser("compare", help="iSM against the Balluchi, FOSM, SOSM and LQDG baselines "
                                        "(the paper's Fig. 1 comparison)")
@@ -168,8 +176,37 @@ def _cmd_design(args) -> int:
     return 0 if check_design(params, radius).ok else 1
 
 
+def _cmd_replay(args) -> int:
+    from .studies.mc_study import REPLAY_COLUMNS, replay_run
+
+    if not args.run_id:
+        raise ValueError("--from-results needs --run-id ID (a run_id of the table)")
+    rep = replay_run(args.from_results, args.run_id, args.fmu_dir)
+    s = rep.spec
+    print(f"replay of run {args.run_id} ({s.population}): path {s.path[:60]}, h = {s.h:.6g} s, "
+          f"{s.ordering}, phi = {s.phi:g}, {s.disturbance} x {s.disturbance_scale:g} "
+          f"(seed {s.seed}), y_tilde0 = {s.y_tilde0:.6g} m, theta_tilde0 = "
+          f"{s.theta_tilde0_deg:.6g} deg, p = {s.p:.6g}, q = {s.q:.6g}")
+    width = max(map(len, REPLAY_COLUMNS))
+    for c in REPLAY_COLUMNS:
+        print(f"  {c:<{width}}  stored {rep.stored[c]:<24} replayed {rep.replayed[c]}")
+    if rep.replayed.get("error"):
+        print(f"  error: {rep.replayed['error']}")
+    if args.out and rep.result is not None:
+        out = Path(args.out)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        rep.result.to_dataframe().to_csv(out, index=False)
+        print(f"wrote {out}")
+    print("replayed outcomes identical to the table" if rep.identical else
+          "REPLAY DIFFERS from the table")
+    return 0 if rep.identical else 1
+
+
 def _cmd_run(args) -> int:
     import textwrap
+
+    if args.from_results:
+        return _cmd_replay(args)
 
     from .chattering import assess, predicted_onset
     from .scenarios import fmu_paths, run_scenario

@@ -81,6 +81,34 @@ def in_S(y_tilde, theta_tilde, R, p, y_R_d=1.0, reading="appendix"):
             & (g1 >= 0) & (g2 >= 0))
 
 
+def exit_depth(y_tilde, theta_tilde, R, p, y_R_d=1.0):
+    """How far (y_tilde, theta_tilde) lies outside S (appendix reading), in units of R.
+
+    The S boundary function of the Monte-Carlo study (``max_exit``):
+
+        e = max(-L1, -L2, -Gamma1/(1-p) [theta_tilde >= 0], -Gamma2/(1-p) [theta_tilde <= 0])
+
+    with L1, L2 of eq. (11) and Gamma1, Gamma2 of eq. (12).  Every term is a lateral
+    distance divided by R at the same heading error: -L1 and -L2 measure |y_tilde|/R beyond
+    (y/R)_d, and since d Gamma1 / d(y_tilde/R) = -(1-p) (Gamma2: +(1-p)), -Gamma/(1-p) is
+    the lateral distance (/R) beyond the curve Gamma = 0.  So ``e * R`` is the lateral
+    distance from the point to the boundary of S along y_tilde: e <= 0 exactly inside S
+    (the constraint |theta_tilde| <= pi/2 is implied by Gamma >= 0 and L >= 0 for
+    0 <= p < 1, (y/R)_d <= 1), e > 0 outside.  Defined for every theta_tilde in
+    [-pi, pi), so errors that leave the box of S are measured too.
+    """
+    y = np.asarray(y_tilde, dtype=float)
+    th = np.asarray(theta_tilde, dtype=float)
+    if not p < 1.0:
+        raise ValueError(f"p = {p!r} must be < 1 (eq. 13): S is empty")
+    u = y / R
+    side = np.maximum(u - y_R_d, -u - y_R_d)          # -L2, -L1
+    g1 = -gamma1(y, th, R, p, y_R_d) / (1.0 - p)
+    g2 = -gamma2(y, th, R, p, y_R_d) / (1.0 - p)
+    curved = np.where(th > 0, g1, np.where(th < 0, g2, np.maximum(g1, g2)))
+    return np.maximum(side, curved)
+
+
 def _theta_edge(y_over_R, p, y_R_d, side):
     # Solve Gamma1 = 0 (side=+1) or Gamma2 = 0 (side=-1) for |theta_tilde|;
     # where no theta in [0, pi/2] reaches Gamma = 0 the box edge pi/2 bounds S.

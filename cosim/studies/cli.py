@@ -2,6 +2,7 @@
 
     ism-cosim study step-size [--h-min 5e-4 --h-max 0.2 --n-h 10 --phi 0,1e-4,1e-3,1e-2 ...]
     ism-cosim study cosim-error [--h 1e-3,2e-3,4e-3,8e-3,1.6e-2 --phi 0.01 ...]
+    ism-cosim study monte-carlo [--n 1000 --seed 0 --paths paper ...]
 """
 
 from __future__ import annotations
@@ -64,7 +65,8 @@ def add_study_parser(sub) -> None:
     from .runs import PROFILES
 
     study = sub.add_parser("study", help="step-size / boundary-layer studies")
-    ssub = study.add_subparsers(dest="study", required=True, metavar="{step-size,cosim-error}")
+    ssub = study.add_subparsers(dest="study", required=True,
+                                metavar="{step-size,cosim-error,monte-carlo}")
 
     p = ssub.add_parser(
         "step-size", help="sweep h and phi; exponents, user bounds, chattering onset",
@@ -128,6 +130,8 @@ def add_study_parser(sub) -> None:
     p.add_argument("--t-end", type=float, default=15.0,
                    help="compared interval [0, t_end] [s] (default: %(default)s)")
     p.add_argument("--out", default="results/cosim-error", help="output directory (default: %(default)s)")
+
+    add_monte_carlo_parser(ssub)
 
 
 def _resolve_fmu(spec: str, fmu_dir: str, fmi_version: int) -> Path:
@@ -233,4 +237,108 @@ def _cmd_cosim_error(args) -> int:
 
 
 def command(args) -> int:
-    return {"step-size": _cmd_step_size, "cosim-error": _cmd_cosim_error}[args.study](args)
+    return {"step-size": _cmd_step_size, "cosim-error": _cmd_cosim_error,
+            "monte-carlo": _cmd_monte_carlo}[args.study](args)
+
+
+# --- study monte-carlo ---------------------------------------------------------------------
+def _range(text: str) -> tuple[float, float]:
+    values = _floats(text)
+    if len(values) != 2:
+        raise argparse.ArgumentTypeError(f"need LOW,HIGH, got {text!r}")
+    return (values[0], values[1])
+
+
+def _populations(text: str) -> tuple[tuple[str, float], ...]:
+    out = []
+    for item in _words(text):
+        name, _, w = item.partition("=")
+        try:
+            out.append((name.strip(), float(w)))
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"need NAME=WEIGHT items, got {item!r}") from None
+    return tuple(out)
+
+
+def add_monte_carlo_parser(ssub) -> None:
+    """``study monte-carlo`` (cosim.studies.mc_study)."""
+    from .monte_carlo import POPULATIONS, Ranges
+
+    r = Ranges()
+    p = ssub.add_parser(
+        "monte-carlo", help="Monte-Carlo verification of Theorems 1-2 and the boundary-layer bound",
+        description="Sample designs, paths, initial errors (inside S and in a shell outside it), "
+                    "disturbances (at and beyond the bounds), h and orderings from --seed; run them "
+                    "resumably on a local pool or Dask; write results.csv, counts.csv, "
+                    "phase_portrait.png, max_exit_vs_h.png and report.md. Ranges: "
+                    "cosim/studies/monte_carlo.py.")
+    p.add_argument("--n", type=_positive_int, default=1000, help="number of runs (default: %(default)s)")
+    p.add_argument("--seed", type=int, default=0, help="study seed (default: %(default)s)")
+    p.add_argument("--fmu-dir", default="build/fmu",
+                   help="root of the built FMUs, <dir>/fmi<version>/<Model>.fmu (default: %(default)s)")
+    p.add_argument("--fmi-version", type=int, choices=(2, 3), default=2,
+                   help="FMI version of the FMUs (default: %(default)s)")
+    p.add_argument("--paths", type=_words, default=list(r.paths),
+                   help="comma-separated built-in paths and/or 'random' (the general path "
+                        "generator), drawn with equal probability (default: %(default)s)")
+    p.add_argument("--profiles", type=_words, default=list(r.profiles),
+                   help="disturbance profiles drawn with equal probability (default: all)")
+    p.add_argument("--orderings", type=_words, default=list(r.orderings),
+                   help="master orderings drawn with equal probability (default: both)")
+    p.add_argument("--populations", type=_populations,
+                   default=r.populations, metavar="NAME=W,...",
+                   help=f"population weights, names {', '.join(POPULATIONS)} (default: "
+                        + ",".join(f"{n}={w:g}" for n, w in r.populations) + ")")
+    for name, attr, unit in (("R", "R", "m"), ("v", "v", "m/s"), ("d1-bar", "d1_bar", ""),
+                             ("eta", "eta", "h v/R, log-uniform"),
+                             ("phi", "phi", "log-uniform"), ("freq", "freq", "Hz, log-uniform")):
+        lo, hi = getattr(r, attr)
+        p.add_argument(f"--{name}-range", dest=f"{attr}_range", type=_range, default=(lo, hi),
+                       metavar="LOW,HIGH", help=f"range of {attr} ({unit}) (default: {lo:g},{hi:g})"
+                       .replace(" ()", ""))
+    p.add_argument("--d2-bar-max", type=float, default=r.d2_bar_max,
+                   help="largest d2_bar (below the eq. (19) limit) (default: %(default)s)")
+    p.add_argument("--p-max", type=float, default=r.p_max, help="largest p (default: %(default)s)")
+    p.add_argument("--layer-probability", type=float, default=r.layer_probability,
+                   help="probability of a boundary layer phi > 0 (default: %(default)s)")
+    p.add_argument("--shell", type=float, default=r.shell,
+                   help="width of the shell outside S, in exit depth (units of R) (default: %(default)s)")
+    p.add_argument("--workers", type=_positive_int, default=None,
+                   help="local worker processes (default: the available cores)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="send the runs to an existing Dask cluster, e.g. tcp://10.0.0.5:8786")
+    p.add_argument("--max-runs", type=_positive_int, default=None,
+                   help="stop after this many new runs (rerun the command to continue)")
+    p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.add_argument("--out", default="results/monte-carlo", help="output directory (default: %(default)s)")
+
+
+def _cmd_monte_carlo(args) -> int:
+    from .mc_study import run_monte_carlo_study
+    from .monte_carlo import Ranges
+
+    controller = _resolve_fmu("IsmController", args.fmu_dir, args.fmi_version)
+    plant = _resolve_fmu("DubinsPlant", args.fmu_dir, args.fmi_version)
+    ranges = Ranges(R=args.R_range, v=args.v_range, d1_bar=args.d1_bar_range,
+                    d2_bar_max=args.d2_bar_max, p_max=args.p_max, eta=args.eta_range,
+                    layer_probability=args.layer_probability, phi=args.phi_range,
+                    freq=args.freq_range, shell=args.shell, populations=tuple(args.populations),
+                    paths=tuple(args.paths), profiles=tuple(args.profiles),
+                    orderings=tuple(args.orderings))
+    print(f"Monte-Carlo study: {args.n} runs from seed {args.seed}, {controller.name} + "
+          f"{plant.name} (FMI {args.fmi_version}), paths {', '.join(args.paths)}", flush=True)
+    study = run_monte_carlo_study(
+        controller, plant, n=args.n, seed=args.seed, ranges=ranges, out=args.out,
+        workers=args.workers, scheduler=args.scheduler, max_runs=args.max_runs,
+        plots=not args.no_plots, progress=lambda s: print(s, flush=True), fmu_dir=args.fmu_dir,
+        command="ism-cosim " + shlex.join(getattr(args, "argv", None) or ["study", "monte-carlo"]))
+    run = study.run
+    rate = f", {run.ran / run.elapsed:.1f} runs/s" if run.ran and run.elapsed > 0 else ""
+    print(f"{run.ran} run(s) in {run.elapsed:.1f} s{rate} ({run.skipped} already done, "
+          f"{run.failed} failed); {len(study.rows)} of {run.total} rows in {args.out}/results.csv")
+    for _, r in study.counts.iterrows():
+        print(f"  {r['group']}: {r['runs']} runs, left S {r['left_S']} (upper95 "
+              f"{r['left_S_upper95']:.3g}), not converged {r['not_converged']} (upper95 "
+              f"{r['not_converged_upper95']:.3g})")
+    print("wrote " + ", ".join(str(f) for f in study.files))
+    return 0

@@ -134,19 +134,24 @@ def _materialise(name: str, data: bytes) -> Path:
 
 
 def execute_run_from_bytes(spec: RunSpec, controller: tuple[str, bytes],
-                           plant: tuple[str, bytes]) -> dict:
-    """:func:`execute_run` on FMUs shipped as (file name, bytes)."""
-    return execute_run(spec, _materialise(*controller), _materialise(*plant))
+                           plant: tuple[str, bytes], worker: Callable = execute_run) -> dict:
+    """``worker`` (default :func:`execute_run`) on FMUs shipped as (file name, bytes)."""
+    return worker(spec, _materialise(*controller), _materialise(*plant))
 
 
 # --- client side -------------------------------------------------------------------------
 def run_study(specs: Sequence[RunSpec], store: ResultsStore, controller_fmu: str | Path,
               plant_fmu: str | Path, *, workers: int | None = None, scheduler: str | None = None,
               max_runs: int | None = None, progress: Callable[[str], None] | None = print,
-              progress_interval: float = 1.0) -> StudyRun:
+              progress_interval: float = 1.0, worker: Callable = execute_run) -> StudyRun:
     """Run every spec whose id is not yet in ``store`` (which must be open) and append its
     row as it finishes.  ``max_runs`` stops after that many new runs (the rest is left for a
-    later call).  On an interruption the rows finished so far are already on disk."""
+    later call).  On an interruption the rows finished so far are already on disk.
+
+    ``worker(spec, controller_fmu, plant_fmu) -> row`` runs one spec (a module-level function,
+    so that the pool and Dask can pickle it): :func:`execute_run` for a :class:`RunSpec`,
+    another study's own for its specs (which need ``run_id``, ``cost``, ``h``, ``phi``,
+    ``ordering``, ``disturbance``, ``y_tilde0``, ``theta_tilde0_deg``; rows a ``verdict``)."""
     t0 = time.monotonic()
     unique = {s.run_id: s for s in specs}
     pending = [s for rid, s in unique.items() if rid not in store.done_ids]
@@ -170,21 +175,22 @@ def run_study(specs: Sequence[RunSpec], store: ResultsStore, controller_fmu: str
 
     if pending:
         if scheduler:
-            _run_dask(pending, controller_fmu, plant_fmu, scheduler, finish)
+            _run_dask(pending, controller_fmu, plant_fmu, scheduler, finish, worker)
         elif (workers or default_workers()) == 1:
             for spec in pending:
-                finish(spec, execute_run(spec, controller_fmu, plant_fmu))
+                finish(spec, worker(spec, controller_fmu, plant_fmu))
         else:
-            _run_pool(pending, controller_fmu, plant_fmu, workers or default_workers(), finish)
+            _run_pool(pending, controller_fmu, plant_fmu, workers or default_workers(), finish,
+                      worker)
     return StudyRun(total=len(unique), skipped=skipped, ran=len(pending), failed=failed,
                     elapsed=time.monotonic() - t0)
 
 
-def _run_pool(pending, controller_fmu, plant_fmu, workers, finish) -> None:
+def _run_pool(pending, controller_fmu, plant_fmu, workers, finish, worker) -> None:
     pool = ProcessPoolExecutor(max_workers=min(workers, len(pending)),
                                mp_context=multiprocessing.get_context("spawn"))
     try:
-        futures = {pool.submit(execute_run, s, str(controller_fmu), str(plant_fmu)): s
+        futures = {pool.submit(worker, s, str(controller_fmu), str(plant_fmu)): s
                    for s in pending}
         for fut in as_completed(futures):
             finish(futures[fut], fut.result())
@@ -195,7 +201,7 @@ def _run_pool(pending, controller_fmu, plant_fmu, workers, finish) -> None:
     pool.shutdown(wait=True)
 
 
-def _run_dask(pending, controller_fmu, plant_fmu, scheduler, finish) -> None:
+def _run_dask(pending, controller_fmu, plant_fmu, scheduler, finish, worker) -> None:
     try:
         from distributed import Client
         from distributed import as_completed as dask_as_completed
@@ -208,7 +214,7 @@ def _run_dask(pending, controller_fmu, plant_fmu, scheduler, finish) -> None:
         futures = {}
         try:
             for s in pending:
-                fut = client.submit(execute_run_from_bytes, s, *shipped,
+                fut = client.submit(execute_run_from_bytes, s, *shipped, worker,
                                     key=f"ism-cosim-run-{s.run_id}", pure=False)
                 futures[fut.key] = (fut, s)
             for fut in dask_as_completed([f for f, _ in futures.values()]):

@@ -36,6 +36,7 @@ __all__ = [
     "step_size_grid",
     "log_spaced",
     "execute_run",
+    "worst_constant",
 ]
 
 #: disturbance profiles of a study.  'constant' is the worst constant case of Theorem 1,
@@ -205,10 +206,17 @@ def _plant_parameters(spec: RunSpec) -> dict:
     from cosim.scenarios import initial_pose, plant_parameters
 
     pose = initial_pose(spec.y_tilde0, math.radians(spec.theta_tilde0_deg), spec.path)
-    params = plant_parameters(pose, spec.design, spec.disturbance, spec.seed)
-    if spec.disturbance == "constant":  # the worst constant case (PROFILES)
-        params["d1_bar"], params["d2_bar"] = abs(spec.d1_bar), -abs(spec.d2_bar)
-    return params
+    return worst_constant(plant_parameters(pose, spec.design, spec.disturbance, spec.seed))
+
+
+def worst_constant(plant_params: dict) -> dict:
+    """For the 'constant' profile, the worst constant case of Theorem 1 (PROFILES):
+    d1 = +|d1_bar|, d2 = -|d2_bar| (the plant takes the signed values); other profiles are
+    returned unchanged."""
+    if plant_params.get("disturbance") == "constant":
+        plant_params["d1_bar"] = abs(plant_params["d1_bar"])
+        plant_params["d2_bar"] = -abs(plant_params["d2_bar"])
+    return plant_params
 
 
 def _controller_parameters(spec: RunSpec, accepted: Sequence[str]) -> dict:

@@ -1,0 +1,341 @@
+"""What a Monte-Carlo table says (counts, Clopper-Pearson bounds, the boundary-layer bound
+test), its figures and report.md.  Tables in, DataFrames / text / files out."""
+
+from __future__ import annotations
+
+import math
+import shlex
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from scipy.stats import binomtest
+
+from ism_controller.invariant_set import boundary
+
+from ..metrics import fit_exponent
+
+__all__ = ["clopper_pearson_upper", "clopper_pearson_interval", "groups", "exit_vs_h",
+           "layer_bound_test", "replay_command", "plot_phase_portrait", "plot_exit_vs_h",
+           "markdown_report"]
+
+
+def clopper_pearson_upper(k: int, n: int, confidence: float = 0.95) -> float:
+    """One-sided exact (Clopper-Pearson) upper confidence bound on a probability from k
+    events in n trials (scipy's binomtest; 1 - 0.05**(1/n) for k = 0)."""
+    if n <= 0:
+        return math.nan
+    return float(binomtest(int(k), int(n), alternative="less").proportion_ci(confidence, "exact").high)
+
+
+def clopper_pearson_interval(k: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
+    """Two-sided exact (Clopper-Pearson) confidence interval of a rate."""
+    if n <= 0:
+        return (math.nan, math.nan)
+    ci = binomtest(int(k), int(n)).proportion_ci(confidence, "exact")
+    return (float(ci.low), float(ci.high))
+
+
+def _ok(rows: pd.DataFrame) -> pd.DataFrame:
+    return rows[rows["error"].fillna("") == ""]
+
+
+def _left(rows: pd.DataFrame) -> pd.Series:
+    """Left S: for an initial error in S, some sample outside it; for one outside S, never
+    entered S or left it again after entering (column ``in_S_after_entry``)."""
+    return ~rows["in_S_after_entry"].astype(bool)
+
+
+def _not_converged(rows: pd.DataFrame) -> pd.Series:
+    return ~rows["converged"].astype(bool)
+
+
+def sign_law_inside(rows: pd.DataFrame) -> pd.DataFrame:
+    return _ok(rows)[_ok(rows)["inside_guarantees"].astype(bool)]
+
+
+def groups(rows: pd.DataFrame) -> dict[str, pd.DataFrame]:
+    """The populations the report counts separately (runs without an error)."""
+    ok = _ok(rows)
+    inside = ok["inside_guarantees"].astype(bool)
+    sign = ok["phi"] == 0
+    layer = ok["phi"] > 0
+    return {
+        "inside the guarantees (sign law, in S, at the bounds)": ok[inside],
+        "  of which q >= p": ok[inside & (ok["q"] >= ok["p"])],
+        "  of which q < p": ok[inside & (ok["q"] < ok["p"])],
+        "initial error in the shell outside S (sign law)": ok[(ok["population"] == "outside-S") & sign],
+        "disturbance 1.2 x the bounds (sign law)": ok[(ok["population"] == "beyond-1.2x") & sign],
+        "disturbance 2 x the bounds (sign law)": ok[(ok["population"] == "beyond-2x") & sign],
+        "boundary layer phi > 0, in S, at the bounds": ok[(ok["population"] == "inside") & layer],
+        "boundary layer phi > 0, outside S or beyond the bounds":
+            ok[(ok["population"] != "inside") & layer],
+    }
+
+
+def count_table(rows: pd.DataFrame) -> pd.DataFrame:
+    """Per group: runs, runs that left S / did not converge, rates, 95% Clopper-Pearson
+    upper bound and two-sided interval of each."""
+    out = []
+    for name, g in groups(rows).items():
+        n = len(g)
+        rec = {"group": name, "runs": n}
+        for key, mask in (("left_S", _left(g)), ("not_converged", _not_converged(g))):
+            k = int(mask.sum())
+            lo, hi = clopper_pearson_interval(k, n)
+            rec.update({key: k, f"{key}_rate": k / n if n else math.nan,
+                        f"{key}_upper95": clopper_pearson_upper(k, n),
+                        f"{key}_ci95": f"[{lo:.3g}, {hi:.3g}]" if n else ""})
+        out.append(rec)
+    return pd.DataFrame(out)
+
+
+def exit_vs_h(rows: pd.DataFrame, n_bins: int = 6) -> tuple[pd.DataFrame, dict]:
+    """max_exit of the inside-the-guarantees runs against h in log-spaced bins, for q >= p and
+    q < p; and the fitted exponent a (max_exit ~ h^a) of the exits with q >= p (NaN if fewer
+    than two distinct h)."""
+    g = sign_law_inside(rows)
+    if g.empty:
+        return pd.DataFrame(), {}
+    edges = np.geomspace(g["h"].min(), g["h"].max() * (1 + 1e-12), n_bins + 1)
+    out = []
+    for label, sub in (("q >= p", g[g["q"] >= g["p"]]), ("q < p", g[g["q"] < g["p"]])):
+        for lo, hi in zip(edges[:-1], edges[1:]):
+            b = sub[(sub["h"] >= lo) & (sub["h"] < hi)]
+            if b.empty:
+                continue
+            left = _left(b)
+            out.append({"condition": label, "h_from": lo, "h_to": hi, "runs": len(b),
+                        "left_S": int(left.sum()), "left_S_rate": float(left.mean()),
+                        "max_exit_max": float(b["max_exit"].max()),
+                        "max_exit_median_of_exits": float(b.loc[left, "max_exit"].median())
+                        if left.any() else 0.0})
+    fits = {}
+    for label, sub in (("q >= p", g[g["q"] >= g["p"]]), ("q < p", g[g["q"] < g["p"]])):
+        e = sub[sub["max_exit"] > 0]
+        fits[label] = fit_exponent(e["h"], e["max_exit"]) if e["h"].nunique() >= 2 else math.nan
+    return pd.DataFrame(out), fits
+
+
+def layer_bound_test(rows: pd.DataFrame) -> pd.DataFrame:
+    """Every boundary-layer run: measured ultimate bounds against the candidate of
+    :func:`ism_controller.boundary_layer.ultimate_bound` (ratios > 1 exceed it)."""
+    g = _ok(rows)
+    g = g[g["phi"] > 0].copy()
+    g["y_ratio"] = g["y_tilde_bound"] / g["y_tilde_pred"]
+    g["theta_ratio"] = g["theta_tilde_bound"] / g["theta_tilde_pred"]
+    g["exceeds"] = (g["y_ratio"] > 1) | (g["theta_ratio"] > 1)
+    return g
+
+
+def replay_command(results_csv: str | Path, run_id: str, fmu_dir: str | None = None) -> str:
+    cmd = ["ism-cosim", "run", "--from-results", str(results_csv), "--run-id", str(run_id)]
+    if fmu_dir and fmu_dir != "build/fmu":
+        cmd += ["--fmu-dir", str(fmu_dir)]
+    return shlex.join(cmd)
+
+
+# --- figures ------------------------------------------------------------------------------
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+_OUTCOME_STYLE = (("stayed in S, converged", "tab:green"), ("left S, converged", "tab:orange"),
+                  ("did not converge", "tab:red"))
+
+
+def _outcome(rows: pd.DataFrame) -> pd.Series:
+    out = pd.Series(_OUTCOME_STYLE[0][0], index=rows.index)
+    out[_left(rows)] = _OUTCOME_STYLE[1][0]
+    out[_not_converged(rows)] = _OUTCOME_STYLE[2][0]
+    return out
+
+
+def plot_phase_portrait(rows: pd.DataFrame, out: str | Path) -> Path:
+    """S (its boundary for the smallest and largest sampled p, in y_tilde/R) and the sampled
+    initial errors coloured by outcome; at the bounds (left) and beyond them (right)."""
+    plt = _pyplot()
+    ok = _ok(rows)
+    fig, axes = plt.subplots(1, 2, figsize=(13, 5.5), sharey=True)
+    panels = (("disturbance at the design bounds", ok[ok["disturbance_scale"] <= 1]),
+              ("disturbance 1.2 x and 2 x the bounds", ok[ok["disturbance_scale"] > 1]))
+    y_R_d = float(ok["y_R_d"].iloc[0]) if not ok.empty else 1.0
+    for ax, (title, g) in zip(axes, panels):
+        if not ok.empty:
+            for p, style in ((ok["p"].min(), "-"), (ok["p"].max(), "--")):
+                yy, tt = boundary(1.0, p, y_R_d)
+                ax.plot(yy, np.degrees(tt), "k" + style, lw=1.2, label=f"boundary of S, p = {p:.3g}")
+        kinds = _outcome(g)
+        for label, colour in _OUTCOME_STYLE:
+            m = kinds == label
+            if m.any():
+                ax.scatter(g.loc[m, "y_tilde0"] / g.loc[m, "R"], g.loc[m, "theta_tilde0_deg"], s=6,
+                           c=colour, label=f"{label} ({int(m.sum())})", alpha=0.7, lw=0)
+        ax.set_title(f"{title} ({len(g)} runs)")
+        ax.set_xlabel("y_tilde0 / R")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc="lower left")
+    axes[0].set_ylabel("theta_tilde0 [deg]")
+    fig.suptitle("Monte-Carlo initial errors by outcome (S of Theorem 1, eq. 11-12)")
+    fig.tight_layout()
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+    return Path(out)
+
+
+def plot_exit_vs_h(rows: pd.DataFrame, out: str | Path) -> Path:
+    """max_exit against h for the runs inside the guarantees that left S."""
+    plt = _pyplot()
+    g = sign_law_inside(rows)
+    fig, ax = plt.subplots(figsize=(7, 5))
+    for label, sub, colour in (("q >= p", g[g["q"] >= g["p"]], "tab:blue"),
+                               ("q < p", g[g["q"] < g["p"]], "tab:red")):
+        e = sub[sub["max_exit"] > 0]
+        ax.scatter(e["h"], e["max_exit"], s=10, c=colour, label=f"{label}: {len(e)} of {len(sub)} left S")
+    ax.set_xscale("log")
+    if (g["max_exit"] > 0).any():
+        ax.set_yscale("log")
+    ax.set_xlabel("h [s]")
+    ax.set_ylabel("max_exit [units of R]")
+    ax.set_title("Depth of the exits from S inside the guarantees")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+    return Path(out)
+
+
+# --- report -------------------------------------------------------------------------------
+def _fmt(x, fmt=".3g") -> str:
+    if isinstance(x, (bool, np.bool_)):
+        return "yes" if x else "no"
+    if isinstance(x, (int, np.integer)):
+        return str(int(x))
+    if isinstance(x, (float, np.floating)):
+        return "nan" if math.isnan(x) else format(float(x), fmt)
+    return str(x)
+
+
+def _table(df: pd.DataFrame, columns: list[str]) -> str:
+    lines = ["| " + " | ".join(columns) + " |", "|" + "|".join("---" for _ in columns) + "|"]
+    for _, r in df.iterrows():
+        lines.append("| " + " | ".join(_fmt(r[c]) for c in columns) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _run_list(df: pd.DataFrame, results_csv, fmu_dir, extra: list[str]) -> str:
+    if df.empty:
+        return "None.\n"
+    lines = []
+    for _, r in df.iterrows():
+        facts = ", ".join(f"{c} {_fmt(r[c])}" for c in extra)
+        lines.append(f"- `{r['run_id']}` ({facts}): `{replay_command(results_csv, r['run_id'], fmu_dir)}`")
+    return "\n".join(lines) + "\n"
+
+
+def markdown_report(rows: pd.DataFrame, *, command: str, n_runs: int, results_csv: str | Path,
+                    fmu_dir: str | None, speed: dict, figures: list[str]) -> str:
+    """report.md of a Monte-Carlo study (module docstring of cosim.studies.monte_carlo)."""
+    ok = _ok(rows)
+    errors = rows[rows["error"].fillna("") != ""]
+    counts = count_table(rows)
+    inside = sign_law_inside(rows)
+    bins, fits = exit_vs_h(rows)
+    layer = layer_bound_test(rows)
+    facts = ["population", "q", "p", "h", "ordering", "disturbance", "max_exit", "converged"]
+    text = [f"# Monte-Carlo verification of Theorems 1-2\n\n",
+            f"Command: `{command}`\n\n" if command else "",
+            f"{len(rows)} of {n_runs} runs in the table ({len(errors)} with an error)."
+            + (" **The study is incomplete**: rerun the command to finish it.\n\n" if len(rows) < n_runs else "\n\n"),
+            "Definitions: a run is *inside the guarantees* when its design satisfies eq. (10), "
+            "(13), (18), (19), the controller is the sign law (phi = 0), the disturbance stays "
+            "within the design bounds and the initial error lies in S. *Left S*: some "
+            "communication point with the controller's `in_S` false. *max_exit*: the largest "
+            "lateral distance (in units of R) of the error outside S at the same heading error "
+            "(`ism_controller.invariant_set.exit_depth`). *Converged*: the settling time exists "
+            "(|y_tilde| <= 0.02 m and |theta_tilde| <= 2 deg from some time to the end). For an "
+            "initial error outside S, *left S* means it never entered S or left it again after "
+            "entering. Upper bounds are one-sided 95% Clopper-Pearson, intervals two-sided 95% "
+            "exact.\n\n",
+            "## Counts\n\n",
+            _table(counts, ["group", "runs", "left_S", "left_S_rate", "left_S_upper95",
+                            "not_converged", "not_converged_rate", "not_converged_upper95"]),
+            "\n## Inside the guarantees\n\n"]
+    k_left, k_nc, n_in = int(_left(inside).sum()), int(_not_converged(inside).sum()), len(inside)
+    text.append(f"{n_in} runs: {k_left} left S (95% upper bound on the probability "
+                f"{_fmt(clopper_pearson_upper(k_left, n_in))}), {k_nc} did not converge (95% upper "
+                f"bound {_fmt(clopper_pearson_upper(k_nc, n_in))}).\n")
+    qlt = inside[inside["q"] < inside["p"]]
+    qge = inside[inside["q"] >= inside["p"]]
+    text.append(
+        f"\nWhere the exits come from: {int(_left(qlt).sum())} of the {len(qlt)} runs with q < p "
+        f"left S, {int(_left(qge).sum())} of the {len(qge)} with q >= p. The proof of Theorem 1 "
+        "(appendix, Boundaries 3 and 4) assumes sigma <= 0 on Gamma1 = 0 and sigma >= 0 on "
+        "Gamma2 = 0. At the corner of Gamma2 = 0 with L2 = 0, (y_tilde/R, 1 - cos theta_tilde) = "
+        "((y/R)_d, (1-p)(y/R)_d), eq. (9) gives sigma = (q - p)(y/R)_d: for q < p the sign law "
+        "turns the error out of S there (Gamma2' < 0), also in continuous time, so the theorem "
+        "as stated (p and q independently in eq. 13 and 18) needs q >= p as well. Exits with "
+        "q < p are that counterexample, not a sampling effect.\n")
+    text.append("\nEvery run inside the guarantees that left S or did not converge:\n\n")
+    text.append(_run_list(inside[_left(inside) | _not_converged(inside)], results_csv, fmu_dir, facts))
+    text.append("\n### max_exit against h (does the depth vanish as h -> 0?)\n\n")
+    if not bins.empty:
+        text.append(_table(bins, ["condition", "h_from", "h_to", "runs", "left_S", "left_S_rate",
+                                  "max_exit_max", "max_exit_median_of_exits"]))
+        text.append("\nFitted exponent a of max_exit ~ h^a over the runs that left S: "
+                    + ", ".join(f"{k}: {_fmt(v, '.2f')}" for k, v in fits.items()) + ".\n")
+        a = fits.get("q >= p", math.nan)
+        exits_ge = int((qge["max_exit"] > 0).sum())
+        if exits_ge == 0:
+            text.append("With q >= p no run left S at any sampled h: nothing to vanish.\n")
+        elif math.isfinite(a) and a > 0.5:
+            text.append(f"With q >= p the exits are a sampling effect: their depth falls like "
+                        f"h^{a:.2f} and vanishes as h -> 0.\n")
+        else:
+            text.append("With q >= p the depth of the exits does not clearly fall with h "
+                        f"(exponent {_fmt(a, '.2f')}).\n")
+    text.append("\n## Outside the guarantees\n\nRates of leaving S and of not converging "
+                "(two-sided 95% Clopper-Pearson intervals):\n\n")
+    text.append(_table(counts.iloc[3:], ["group", "runs", "left_S", "left_S_rate", "left_S_ci95",
+                                         "not_converged", "not_converged_rate", "not_converged_ci95"]))
+    outside_fail = ok[~ok["inside_guarantees"].astype(bool) & (ok["phi"] == 0)
+                      & (_left(ok) | _not_converged(ok))]
+    text.append(f"\nRuns outside the guarantees (sign law) that did not converge: "
+                f"{int(_not_converged(outside_fail).sum())}; with the replay command:\n\n")
+    text.append(_run_list(outside_fail[_not_converged(outside_fail)], results_csv, fmu_dir,
+                          ["population", "disturbance", "disturbance_scale", "exit0"]))
+    text.append("\n## The boundary layer's ultimate bound (a conjecture, docs/boundary-layer-bound.md)\n\n")
+    if layer.empty:
+        text.append("No boundary-layer run in this study.\n")
+    else:
+        holds = layer[layer["layer_holds_predicted"].astype(bool)]
+        for name, g in (("predicted to stay in the layer (h below the predicted onset)", holds),
+                        ("all boundary-layer runs", layer)):
+            if g.empty:
+                continue
+            wy, wt = g["y_ratio"].max(), g["theta_ratio"].max()
+            text.append(f"- {name}: {len(g)} runs, worst measured/predicted ratio {_fmt(wy)} "
+                        f"(y_tilde), {_fmt(wt)} (theta_tilde); {int(g['exceeds'].sum())} exceed "
+                        f"the bound (95% upper bound on the probability "
+                        f"{_fmt(clopper_pearson_upper(int(g['exceeds'].sum()), len(g)))}); median "
+                        f"ratios {_fmt(g['y_ratio'].median())}, {_fmt(g['theta_ratio'].median())}.\n")
+        text.append("\nEvery run that exceeds the candidate bound:\n\n")
+        text.append(_run_list(layer[layer["exceeds"]], results_csv, fmu_dir,
+                              ["population", "phi", "h", "ordering", "disturbance", "y_ratio",
+                               "theta_ratio", "verdict"]))
+    text.append("\n## Speed\n\n")
+    if speed.get("ran"):
+        text.append(f"This invocation ran {speed['ran']} runs in {speed['elapsed']:.1f} s on "
+                    f"{speed['where']}: {speed['ran'] / speed['elapsed']:.1f} runs/s "
+                    f"(engine: {', '.join(sorted(set(ok['engine'].dropna().astype(str))))}).\n")
+    else:
+        text.append("Every run was already in the table (no new runs timed).\n")
+    if figures:
+        text.append("\n## Figures\n\n" + "".join(f"![{f}]({f})\n" for f in figures))
+    return "".join(text)

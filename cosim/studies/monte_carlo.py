@@ -1,0 +1,414 @@
+"""Monte-Carlo verification of Theorems 1-2 (``ism-cosim study monte-carlo``).
+
+Every run is drawn from its own generator ``numpy.random.default_rng([seed, index])``, so run
+``index`` of a study is the same whatever ``--n`` is (a larger study extends a smaller one and
+resumes it) and the same on every machine.  The draws, in this order (:class:`Ranges` holds
+the documented defaults):
+
+1. disturbance bounds: d1_bar ~ U[0, 0.3], d2_bar ~ U[0, min(0.45, (1 - d1_bar)/2)], which is
+   eq. (19) (1 - d2_bar) >= 0.5 (1 + d1_bar); 2 x d2_bar stays below the plant's limit 1;
+2. the path: one of ``paths`` (a built-in name, or ``random`` for the general path generator);
+3. R ~ U[0.3, min(1.0, R_fit)] m, where R_fit makes eq. (10) satisfiable at p = p_min on the
+   path (R_low(p_min) <= min |R_hat|); (y/R)_d = 1 (Remark 1, the largest S);
+4. p ~ U[p_min, min(0.95, p_path)] (eq. 13 with eq. 10: p_path is the largest p with
+   R_low(p) <= min |R_hat|); q ~ U[q_lo, q_hi] of eq. (18);
+5. v ~ U[0.5, 1.5] m/s; h = eta R / v with eta ~ log-U[2e-4, 4e-3] (eta = h v/R is the heading
+   change of one step at full turn rate, the number that sets the sampled sign law's
+   chattering: about 2.3 eta in theta_tilde for Gauss-Seidel, 5 eta for Jacobi, so the
+   largest eta keeps it under the 2 deg settling tolerance); ordering: either, equally likely;
+6. phi = 0 (the sign law, eq. 8) or, with probability 0.3, phi ~ log-U[2e-3, 5e-2] (eq. 15-16);
+7. a disturbance profile (every one of :data:`cosim.studies.runs.PROFILES`, equally likely),
+   frequencies d1_freq, d2_freq ~ log-U[0.1, 2] Hz and a seed;
+8. the population: ``inside`` (60 %: initial error uniform in S, disturbance at the bounds),
+   ``outside-S`` (20 %: initial error uniform in the shell 0 < exit depth <= 0.25 outside S),
+   ``beyond-1.2x`` and ``beyond-2x`` (10 % each: initial error in S, the plant's disturbance
+   amplitude 1.2 x / 2 x the design bounds the controller was designed for);
+9. the initial error (y_tilde0, theta_tilde0) at s = 0, by rejection sampling over a box:
+   [-(y/R)_d R, (y/R)_d R] x [-pi/2, pi/2] for S, widened by the shell for the shell.
+
+A run is **inside the guarantees** when the design satisfies eq. (10), (13), (18), (19), the
+controller is the sign law of Theorems 1-2 (phi = 0; the boundary layer is not covered by
+them), the disturbance stays within the design bounds and the initial error lies in S.
+
+``max_exit`` is the largest :func:`ism_controller.invariant_set.exit_depth` over the run's
+samples, 0 if the error never left S: the lateral distance, in units of R, from the error to
+the boundary of S at the same heading error.  ``in_S_always``: every sample in S (the
+controller FMU's ``in_S``); ``in_S_after_entry``: the error entered S and never left it again
+(equal to ``in_S_always`` when it starts in S; the meaningful one for the shell outside S).
+``converged``: the settling time of :func:`cosim.metrics.settling_time` exists.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from dataclasses import asdict, dataclass, fields, replace
+from pathlib import Path
+import numpy as np
+
+from ism_controller.design import DesignParameters, check_design, p_min, q_range
+from ism_controller.invariant_set import exit_depth, in_S
+
+from .runs import PROFILES, FmuInfo, worst_constant
+
+__all__ = ["Ranges", "MonteCarloSpec", "POPULATIONS", "COLUMNS", "SPEC_COLUMNS", "sample_runs",
+           "execute_monte_carlo_run", "resolve_path", "spec_from_row", "RANDOM_PATH"]
+
+#: population name -> (disturbance scale, initial error inside S)
+POPULATIONS = {"inside": (1.0, True), "outside-S": (1.0, False), "beyond-1.2x": (1.2, True),
+               "beyond-2x": (2.0, True)}
+RANDOM_PATH = "random"
+
+# Same rule as cosim.scenarios.default_t_end: a safety stop at 3x the path's travel time.
+_T_END_FACTOR = 3.0
+
+
+@dataclass(frozen=True)
+class Ranges:
+    """The documented sampling ranges (module docstring); every field is a CLI option."""
+
+    R: tuple[float, float] = (0.3, 1.0)
+    v: tuple[float, float] = (0.5, 1.5)
+    d1_bar: tuple[float, float] = (0.0, 0.3)
+    d2_bar_max: float = 0.45
+    p_max: float = 0.95
+    eta: tuple[float, float] = (2e-4, 4e-3)
+    layer_probability: float = 0.3
+    phi: tuple[float, float] = (2e-3, 5e-2)
+    freq: tuple[float, float] = (0.1, 2.0)
+    shell: float = 0.25
+    populations: tuple[tuple[str, float], ...] = (
+        ("inside", 0.6), ("outside-S", 0.2), ("beyond-1.2x", 0.1), ("beyond-2x", 0.1))
+    paths: tuple[str, ...] = ("paper",)
+    profiles: tuple[str, ...] = PROFILES
+    orderings: tuple[str, ...] = ("gauss-seidel", "jacobi")
+    y_R_d: float = 1.0
+
+    def check(self) -> None:
+        from ..master import ORDERINGS
+
+        for name in ("R", "v", "eta", "phi", "freq"):
+            lo, hi = getattr(self, name)
+            if not (0 < lo <= hi and math.isfinite(hi)):
+                raise ValueError(f"range {name} = {lo!r}..{hi!r} must satisfy 0 < low <= high")
+        lo, hi = self.d1_bar
+        if not (0 <= lo <= hi < 1):
+            raise ValueError(f"d1_bar range {lo!r}..{hi!r} must lie in [0, 1)")
+        if not (0 <= self.d2_bar_max < 1 and 0 <= self.layer_probability <= 1 and self.shell > 0):
+            raise ValueError("need 0 <= d2_bar_max < 1, 0 <= layer probability <= 1, shell > 0")
+        if not (0 < self.p_max < 1):
+            raise ValueError(f"p_max = {self.p_max!r} must lie in (0, 1)")
+        for name, w in self.populations:
+            if name not in POPULATIONS or not w >= 0:
+                raise ValueError(f"unknown population {name!r} or negative weight; choose from "
+                                 f"{', '.join(POPULATIONS)}")
+        if not sum(w for _, w in self.populations) > 0:
+            raise ValueError("the population weights sum to 0")
+        for k in self.profiles:
+            if k not in PROFILES:
+                raise ValueError(f"unknown disturbance profile {k!r}; choose from {', '.join(PROFILES)}")
+        for o in self.orderings:
+            if o not in ORDERINGS:
+                raise ValueError(f"unknown ordering {o!r}; choose from {', '.join(ORDERINGS)}")
+        if not (self.paths and self.profiles and self.orderings):
+            raise ValueError("need at least one path, disturbance profile and ordering")
+        for name in self.paths:
+            if name != RANDOM_PATH:
+                resolve_path(name)
+
+
+@dataclass(frozen=True)
+class MonteCarloSpec:
+    """Every parameter of one Monte-Carlo run; the run id hashes them all."""
+
+    controller: str
+    controller_token: str
+    plant: str
+    plant_token: str
+    fmi_version: int
+    study_seed: int
+    index: int
+    population: str
+    R: float
+    v: float
+    d1_bar: float
+    d2_bar: float
+    p: float
+    q: float
+    y_R_d: float
+    phi: float
+    h: float
+    ordering: str
+    path: str
+    path_min_radius: float
+    disturbance: str
+    disturbance_scale: float
+    d1_freq: float
+    d2_freq: float
+    seed: int
+    y_tilde0: float
+    theta_tilde0_deg: float
+    t_end: float
+
+    @property
+    def run_id(self) -> str:
+        """16 hex digits of the SHA-256 of the parameters (floats by their exact repr)."""
+        text = json.dumps(asdict(self), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    @property
+    def design(self) -> DesignParameters:
+        return DesignParameters(R=self.R, v=self.v, d1_bar=self.d1_bar, d2_bar=self.d2_bar,
+                                p=self.p, q=self.q, y_R_d=self.y_R_d)
+
+    @property
+    def cost(self) -> float:
+        """Expected communication steps (runs end at the path end, a third of t_end)."""
+        return self.t_end / (_T_END_FACTOR * self.h)
+
+    @property
+    def exit0(self) -> float:
+        """exit depth of the initial error (<= 0: inside S)."""
+        return float(exit_depth(self.y_tilde0, math.radians(self.theta_tilde0_deg), self.R,
+                                self.p, self.y_R_d))
+
+    def outside_reasons(self) -> list[str]:
+        """Which conditions of Theorems 1-2 this run violates (empty: inside the guarantees)."""
+        reasons = [str(v) for v in check_design(self.design, self.path_min_radius, self.phi).violations]
+        if self.phi > 0:
+            reasons.append("boundary layer phi > 0 (eq. 15-16), not covered by Theorems 1-2")
+        if self.disturbance_scale > 1 and self.disturbance != "none":
+            reasons.append(f"disturbance {self.disturbance_scale:g} x the design bounds")
+        if not bool(in_S(self.y_tilde0, math.radians(self.theta_tilde0_deg), self.R, self.p,
+                         self.y_R_d)):
+            reasons.append("initial error outside S")
+        return reasons
+
+    def row(self) -> dict:
+        return {"run_id": self.run_id, **asdict(self)}
+
+
+SPEC_COLUMNS = tuple(f.name for f in fields(MonteCarloSpec))
+_LEAD = ("run_id", "inside_guarantees", "in_S_always", "max_exit", "converged", "settling_time",
+         "y_tilde_bound", "theta_tilde_bound", "y_tilde0", "theta_tilde0_deg", "p", "q", "phi",
+         "h", "ordering", "path", "disturbance", "d1_bar", "d2_bar", "d1_freq", "d2_freq", "seed")
+_OUTCOMES = ("in_S_after_entry", "outside_reasons", "exit0", "eta", "y_tilde_pred", "theta_tilde_pred",
+             "layer_onset_h", "layer_holds_predicted", "sigma_bound", "layer_exit_fraction",
+             "switches_per_step", "switching_rate", "verdict", "t_final", "path_done",
+             "stopped_by", "steps", "engine", "error")
+#: columns of results.csv: the issue's list first, then the rest of the parameters, outcomes
+COLUMNS = _LEAD + tuple(c for c in SPEC_COLUMNS if c not in _LEAD) + _OUTCOMES
+
+
+# --- paths -------------------------------------------------------------------------------
+def resolve_path(text: str):
+    """A built-in path by name, or a path document (JSON) through the general path parser."""
+    from ism_controller import paths
+
+    if text in paths.PATHS:
+        return paths.named_path(text)
+    parse = getattr(paths, "parse_path", None)
+    if parse is None or not text.lstrip().startswith("{"):
+        raise ValueError(f"unknown path {text!r}; valid paths: {', '.join(sorted(paths.PATHS))}"
+                         + ("" if parse else " (path documents need ism_controller.paths.parse_path)"))
+    return parse(text)
+
+
+def _random_path(rng: np.random.Generator, radius: float) -> str:
+    """A random admissible path document (|R_hat| >= radius) from the general path generator."""
+    from ism_controller import paths
+
+    gen = getattr(paths, "random_path_document", None)
+    if gen is None:
+        raise ValueError("random paths need ism_controller.paths.random_path_document "
+                         "(the general paths); use built-in paths")
+    return gen(rng, radius, closed=bool(rng.integers(2)))
+
+
+# --- sampling ----------------------------------------------------------------------------
+def _log_uniform(rng: np.random.Generator, lo: float, hi: float) -> float:
+    return float(math.exp(rng.uniform(math.log(lo), math.log(hi)))) if hi > lo else float(lo)
+
+
+def _uniform(rng: np.random.Generator, lo: float, hi: float) -> float:
+    return float(rng.uniform(lo, hi)) if hi > lo else float(lo)
+
+
+def _p_path(R: float, r_min: float, y_R_d: float) -> float:
+    """Largest p with R_low(p) = 2R/(1-p) - (y/R)_d R <= r_min (eq. 10); 1 for a line."""
+    return 1.0 if math.isinf(r_min) else 1.0 - 2.0 * R / (r_min + y_R_d * R)
+
+
+def _initial_error(rng: np.random.Generator, R: float, p: float, y_R_d: float, inside: bool,
+                   shell: float) -> tuple[float, float]:
+    """(y_tilde0 [m], theta_tilde0 [rad]) uniform in S, or in the shell 0 < exit <= shell,
+    by rejection sampling over a bounding box."""
+    if inside:
+        y_max, th_max = y_R_d * R, math.pi / 2
+    else:
+        # the shell reaches |y_tilde| <= ((y/R)_d + shell) R; in theta, Gamma >= -(1-p) shell
+        # on L1 = 0 bounds 1 - cos theta <= (1 - p)((y/R)_d + shell)
+        y_max = (y_R_d + shell) * R
+        c = 1.0 - (1.0 - p) * (y_R_d + shell)
+        th_max = math.pi if c <= -1 else math.acos(c)
+    for _ in range(100_000):
+        y = float(rng.uniform(-y_max, y_max))
+        th = float(rng.uniform(-th_max, th_max))
+        e = float(exit_depth(y, th, R, p, y_R_d))
+        if (inside and bool(in_S(y, th, R, p, y_R_d))) or (not inside and 0 < e <= shell):
+            return y, th
+    raise RuntimeError("rejection sampling of the initial error did not converge")  # pragma: no cover
+
+
+def _population(rng: np.random.Generator, ranges: Ranges) -> str:
+    names = [n for n, _ in ranges.populations]
+    w = np.array([w for _, w in ranges.populations], dtype=float)
+    return names[int(rng.choice(len(names), p=w / w.sum()))]
+
+
+def sample_run(seed: int, index: int, controller: FmuInfo, plant: FmuInfo,
+               ranges: Ranges = Ranges()) -> MonteCarloSpec:
+    """Run ``index`` of the study with ``seed`` (module docstring, draws 1-9 in order)."""
+    rng = np.random.default_rng([int(seed), int(index)])
+    r = ranges
+    d1 = _uniform(rng, *r.d1_bar)
+    d2 = _uniform(rng, 0.0, min(r.d2_bar_max, 0.5 * (1.0 - d1)))
+    pmin = p_min(d1, d2)
+    path_choice = r.paths[int(rng.integers(len(r.paths)))]
+    y_R_d = r.y_R_d
+    k_low = 2.0 / (1.0 - pmin) - y_R_d       # R_low(p_min) = k_low R
+    if path_choice == RANDOM_PATH:
+        R = _uniform(rng, *r.R)
+        path_text = _random_path(rng, k_low * R * _uniform(rng, 1.0, 1.5))
+    else:
+        path_text = path_choice
+    path = resolve_path(path_text)
+    r_min = path.min_radius
+    if path_choice != RANDOM_PATH:
+        R = _uniform(rng, r.R[0], min(r.R[1], r_min / k_low))
+    p = _uniform(rng, pmin, min(r.p_max, _p_path(R, r_min, y_R_d)))
+    q_lo, q_hi = q_range(d1, d2)
+    q = _uniform(rng, q_lo, q_hi)
+    v = _uniform(rng, *r.v)
+    h = _log_uniform(rng, *r.eta) * R / v
+    ordering = r.orderings[int(rng.integers(len(r.orderings)))]
+    phi = _log_uniform(rng, *r.phi) if rng.uniform() < r.layer_probability else 0.0
+    disturbance = r.profiles[int(rng.integers(len(r.profiles)))]
+    f1, f2 = _log_uniform(rng, *r.freq), _log_uniform(rng, *r.freq)
+    dseed = int(rng.integers(0, 2**31 - 1))
+    population = _population(rng, r)
+    scale, inside = POPULATIONS[population]
+    y0, th0 = _initial_error(rng, R, p, y_R_d, inside, r.shell)
+    return MonteCarloSpec(
+        controller=controller.model_name, controller_token=controller.token,
+        plant=plant.model_name, plant_token=plant.token, fmi_version=controller.fmi_version,
+        study_seed=int(seed), index=int(index), population=population, R=R, v=v, d1_bar=d1,
+        d2_bar=d2, p=p, q=q, y_R_d=y_R_d, phi=phi, h=h, ordering=ordering, path=path_text,
+        path_min_radius=float(r_min), disturbance=disturbance, disturbance_scale=scale,
+        d1_freq=f1, d2_freq=f2, seed=dseed, y_tilde0=y0, theta_tilde0_deg=math.degrees(th0),
+        t_end=_T_END_FACTOR * path.length / v)
+
+
+def sample_runs(n: int, seed: int, controller: FmuInfo, plant: FmuInfo,
+                ranges: Ranges = Ranges()) -> list[MonteCarloSpec]:
+    """Runs 0 .. n-1 of the study with ``seed``; ValueError for bad ranges or FMUs."""
+    if int(n) < 1:
+        raise ValueError(f"need at least one run, got n={n!r}")
+    if int(seed) != seed or seed < 0:
+        raise ValueError(f"the seed must be an integer >= 0, got {seed!r}")
+    if controller.fmi_version != plant.fmi_version:
+        raise ValueError(f"controller is FMI {controller.fmi_version}, plant FMI "
+                         f"{plant.fmi_version}: use FMUs of one FMI version")
+    ranges.check()
+    if ranges.layer_probability > 0 and "phi" not in controller.parameters:
+        raise ValueError(f"controller {controller.model_name} has no parameter 'phi'; "
+                         "use --layer-probability 0")
+    return [sample_run(seed, i, controller, plant, ranges) for i in range(int(n))]
+
+
+def spec_from_row(row: dict) -> MonteCarloSpec:
+    """The spec of a results.csv row (a dict of strings, as csv.DictReader gives it); the
+    floats were written by their repr, so they read back bit-identical."""
+    kinds = {f.name: f.type for f in fields(MonteCarloSpec)}
+    missing = [c for c in kinds if c not in row]
+    if missing:
+        raise ValueError(f"the row lacks the columns {', '.join(missing)}: not a Monte-Carlo "
+                         "results table")
+    conv = {"int": int, "float": float, "str": str}
+    return MonteCarloSpec(**{k: conv[t](row[k]) for k, t in kinds.items()})
+
+
+# --- worker side -------------------------------------------------------------------------
+def _failed_row(spec: MonteCarloSpec, reasons: list[str], message: str) -> dict:
+    row = {**spec.row(), **{c: math.nan for c in _OUTCOMES}}
+    row.update(inside_guarantees=not reasons, outside_reasons="; ".join(reasons),
+               exit0=spec.exit0, eta=spec.h * spec.v / spec.R, in_S_always=False,
+               in_S_after_entry=False, max_exit=math.nan, converged=False, settling_time=math.nan,
+               y_tilde_bound=math.nan, theta_tilde_bound=math.nan, verdict="error",
+               layer_holds_predicted=False, path_done=False, stopped_by="error", steps=0,
+               engine="", error=message.replace("\n", " ").strip() or "error")
+    return {c: row[c] for c in COLUMNS}
+
+
+def run_spec(spec: MonteCarloSpec, controller_fmu, plant_fmu, engine: str = "auto"):
+    """The co-simulation of one spec; returns the :class:`cosim.master.CosimResult`."""
+    from ..master import run_closed_loop
+    from ..scenarios import controller_parameters, plant_parameters
+
+    path = resolve_path(spec.path)
+    pose = path.pose_from_error(0.0, spec.y_tilde0, math.radians(spec.theta_tilde0_deg))
+    applied = replace(spec.design, d1_bar=spec.disturbance_scale * spec.d1_bar,
+                      d2_bar=spec.disturbance_scale * spec.d2_bar)
+    plant_params = plant_parameters(pose, applied, spec.disturbance, spec.seed)
+    plant_params.update(d1_freq=spec.d1_freq, d2_freq=spec.d2_freq)
+    return run_closed_loop(
+        controller_fmu, plant_fmu, h=spec.h, t_end=spec.t_end, ordering=spec.ordering,
+        controller_params=controller_parameters(spec.design, spec.phi, spec.path),
+        plant_params=worst_constant(plant_params), stop_on_path_done=True, engine=engine)
+
+
+def execute_monte_carlo_run(spec: MonteCarloSpec, controller_fmu: str | Path,
+                            plant_fmu: str | Path) -> dict:
+    """Run one spec and return its results.csv row (:data:`COLUMNS`); an FMU or parameter
+    error becomes a row with the message in ``error`` (never raises for those)."""
+    return run_and_row(spec, controller_fmu, plant_fmu)[1]
+
+
+def run_and_row(spec: MonteCarloSpec, controller_fmu, plant_fmu):
+    """(the :class:`cosim.master.CosimResult` or None on error, the results.csv row)."""
+    from ism_controller.boundary_layer import ultimate_bound
+
+    from ..chattering import chattering_metrics, verdict
+    from ..fmus import FmuError
+    from ..metrics import summarize
+
+    reasons = spec.outside_reasons()
+    try:
+        result = run_spec(spec, controller_fmu, plant_fmu)
+        metrics = summarize(result)
+        metrics.update(chattering_metrics(result, phi=spec.phi))
+        depth = exit_depth(result["controller.y_tilde"], result["controller.theta_tilde"],
+                           spec.R, spec.p, spec.y_R_d)
+        if spec.phi > 0:
+            bound = ultimate_bound(spec.design, spec.phi, resolve_path(spec.path), spec.h,
+                                   spec.ordering, spec.disturbance_scale * spec.d1_bar,
+                                   spec.disturbance_scale * spec.d2_bar)
+            pred = (bound.y_tilde, bound.theta_tilde, bound.onset_h, bound.layer_holds)
+        else:
+            pred = (math.nan, math.nan, math.nan, False)
+    except (FmuError, ValueError, FileNotFoundError) as e:
+        return None, _failed_row(spec, reasons, f"{type(e).__name__}: {e}")
+    inside = np.asarray(result["controller.in_S"], dtype=bool)
+    entry = int(np.argmax(inside)) if inside.any() else len(inside)
+    row = {**spec.row(), **metrics}
+    row.update(
+        in_S_after_entry=bool(inside.any() and inside[entry:].all()),
+        inside_guarantees=not reasons, outside_reasons="; ".join(reasons),
+        max_exit=max(0.0, float(np.max(depth))),
+        converged=bool(math.isfinite(metrics["settling_time"])),
+        exit0=spec.exit0, eta=spec.h * spec.v / spec.R, y_tilde_pred=pred[0],
+        theta_tilde_pred=pred[1], layer_onset_h=pred[2], layer_holds_predicted=pred[3],
+        verdict=verdict(metrics, spec.h, spec.phi).code, stopped_by=result.meta["stopped_by"],
+        steps=int(result.meta["steps"]), engine=result.meta["engine"], error="")
+    return result, {c: row[c] for c in COLUMNS}
