@@ -1,0 +1,296 @@
+"""Monte-Carlo study of Theorems 1-2 (cosim.studies.monte_carlo, mc_study, mc_report): sampling,
+a complete table, convergence inside the guarantees, replay, detection outside them, the
+Clopper-Pearson bounds, the exit depth of S and resumption after a kill."""
+from __future__ import annotations
+
+import csv
+import math
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+from dataclasses import replace
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from conftest import ROOT, fmu_path
+from cosim.cli import main
+from cosim.studies import mc_report
+from cosim.studies.executor import run_study
+from cosim.studies.mc_study import replay_run, run_monte_carlo_study
+from cosim.studies.monte_carlo import (COLUMNS, Ranges, execute_monte_carlo_run, sample_run,
+                                       sample_runs)
+from cosim.studies.runs import fmu_info
+from cosim.studies.store import ResultsStore, read_results
+from ism_controller.design import check_design, p_min
+from ism_controller.invariant_set import exit_depth, gamma1, in_S
+
+N = 240
+# larger steps than the default (fewer steps per run) keep the suite short; still inside the
+# documented range, where the sampled sign law settles
+FAST = Ranges(eta=(1e-3, 4e-3))
+ISSUE_COLUMNS = ("run_id", "inside_guarantees", "in_S_always", "max_exit", "converged",
+                 "settling_time", "y_tilde_bound", "theta_tilde_bound", "y_tilde0",
+                 "theta_tilde0_deg", "p", "q", "phi", "h", "ordering", "path", "disturbance",
+                 "d1_bar", "d2_bar", "d1_freq", "d2_freq", "seed")
+
+
+def _fmus(fmu_dir):
+    return fmu_path(fmu_dir, "IsmController", 2), fmu_path(fmu_dir, "DubinsPlant", 2)
+
+
+def _infos(fmu_dir):
+    return tuple(fmu_info(f) for f in _fmus(fmu_dir))
+
+
+@pytest.fixture(scope="module")
+def study(fmu_dir, tmp_path_factory):
+    out = tmp_path_factory.mktemp("mc")
+    c, p = _fmus(fmu_dir)
+    return run_monte_carlo_study(c, p, n=N, seed=7, ranges=FAST, out=out, workers=2,
+                                 progress=None, fmu_dir=str(fmu_dir), command="test")
+
+
+# --- sampling -----------------------------------------------------------------------------
+def test_sampling_is_reproducible_extensible_and_inside_the_documented_ranges(fmu_dir):
+    c, p = _infos(fmu_dir)
+    a = sample_runs(400, 11, c, p)
+    assert [s.run_id for s in a[:50]] == [s.run_id for s in sample_runs(50, 11, c, p)]
+    assert len({s.run_id for s in a}) == 400
+    assert {s.run_id for s in sample_runs(50, 12, c, p)}.isdisjoint(s.run_id for s in a)
+    r = Ranges()
+    for s in a:
+        assert 1 - s.d2_bar >= 0.5 * (1 + s.d1_bar)                       # eq. (19)
+        assert check_design(s.design, s.path_min_radius).ok               # eq. (10), (13), (18)
+        assert p_min(s.d1_bar, s.d2_bar) <= s.p <= r.p_max
+        assert r.R[0] <= s.R <= r.R[1] and r.v[0] <= s.v <= r.v[1]
+        assert r.eta[0] <= s.h * s.v / s.R <= r.eta[1]
+        assert s.phi == 0 or r.phi[0] <= s.phi <= r.phi[1]
+        inside = bool(in_S(s.y_tilde0, math.radians(s.theta_tilde0_deg), s.R, s.p))
+        assert inside == (s.population != "outside-S")
+        if s.population == "outside-S":
+            assert 0 < s.exit0 <= r.shell
+        assert s.disturbance_scale == {"beyond-1.2x": 1.2, "beyond-2x": 2.0}.get(s.population, 1.0)
+    pops = pd.Series([s.population for s in a]).value_counts(normalize=True)
+    assert abs(pops["inside"] - 0.6) < 0.08 and abs(pops["outside-S"] - 0.2) < 0.06
+    assert {s.disturbance for s in a} == {"none", "constant", "sine", "random", "telegraph"}
+    assert {s.ordering for s in a} == {"gauss-seidel", "jacobi"}
+    assert 0.2 < np.mean([s.phi > 0 for s in a]) < 0.4
+
+
+def test_exit_depth_is_zero_on_S_and_the_lateral_distance_outside(fmu_dir):
+    rng = np.random.default_rng(0)
+    y, th = rng.uniform(-2.0, 2.0, 50_000), rng.uniform(-math.pi, math.pi, 50_000)
+    for p in (0.0, 0.182, 0.6):
+        assert np.array_equal(exit_depth(y, th, 1.0, p) <= 0, in_S(y, th, 1.0, p))
+    # on Gamma1 = 0 at theta = 40 deg, a step of 0.1 R to the right is a depth of 0.1
+    R, p, th0 = 0.8, 0.3, math.radians(40.0)
+    y_edge = R * (1.0 - 2.0 * (1.0 - math.cos(th0)) / (1.0 - p))
+    assert gamma1(y_edge, th0, R, p) == pytest.approx(0.0, abs=1e-12)
+    assert exit_depth(y_edge + 0.1 * R, th0, R, p) == pytest.approx(0.1, rel=1e-9)
+    assert exit_depth(1.3 * R, -0.01, R, p) == pytest.approx(0.3 + 0.0, abs=2e-4)
+
+
+# --- the small study ----------------------------------------------------------------------
+def test_table_is_complete_one_row_per_run_every_column(study, fmu_dir):
+    rows = study.rows
+    c, p = _infos(fmu_dir)
+    ids = {s.run_id for s in sample_runs(N, 7, c, p, FAST)}
+    assert len(rows) == N and rows["run_id"].is_unique and set(rows["run_id"]) == ids
+    assert list(read_results(study.files[0]).columns) == list(COLUMNS)
+    assert set(ISSUE_COLUMNS) <= set(COLUMNS)
+    assert (rows["error"] == "").all() and (rows["engine"] == "native").all()
+    must = [c for c in ISSUE_COLUMNS if c != "settling_time"]
+    assert rows[must].notna().all().all()
+    assert rows.loc[rows["converged"], "settling_time"].notna().all()
+    assert rows.loc[~rows["converged"], "settling_time"].isna().all()
+    assert ((rows["max_exit"] > 0) == ~rows["in_S_always"]).all()
+    layer = rows[rows["phi"] > 0]
+    assert len(layer) > 30 and layer[["y_tilde_pred", "theta_tilde_pred"]].notna().all().all()
+
+
+def test_no_run_inside_the_guarantees_fails_to_converge(study):
+    rows = study.rows
+    inside = rows[rows["inside_guarantees"]]
+    assert len(inside) > 80
+    assert inside["converged"].all()
+    assert (inside["phi"] == 0).all() and (inside["disturbance_scale"] == 1).all()
+    assert (inside["outside_reasons"] == "").all()
+    outside = rows[~rows["inside_guarantees"]]
+    assert (outside["outside_reasons"] != "").all()
+
+
+def test_every_exit_from_S_inside_the_guarantees_has_q_below_p(study):
+    """The finding the report explains: on Gamma2 = 0 at y_tilde = (y/R)_d R, sigma = (q-p)(y/R)_d,
+    so the sign law turns the error out of S only when q < p."""
+    inside = study.rows[study.rows["inside_guarantees"]]
+    left = inside[~inside["in_S_always"]]
+    assert (left["q"] < left["p"]).all()
+
+
+def test_report_counts_bounds_figures(study):
+    counts = study.counts.set_index("group")
+    g = counts.loc["inside the guarantees (sign law, in S, at the bounds)"]
+    assert g["not_converged"] == 0
+    assert g["not_converged_upper95"] == pytest.approx(1 - 0.05 ** (1 / g["runs"]), rel=1e-9)
+    text = (study.files[-1]).read_text()
+    for heading in ("## Counts", "## Inside the guarantees", "### max_exit against h",
+                    "## Outside the guarantees", "## The boundary layer's ultimate bound",
+                    "## Speed", "runs/s"):
+        assert heading in text
+    n_layer = int((study.rows["phi"] > 0).sum())
+    assert f"all boundary-layer runs: {n_layer} runs, worst measured/predicted ratio" in text
+    for name in ("phase_portrait.png", "max_exit_vs_h.png"):
+        f = next(f for f in study.files if f.name == name)
+        assert f.stat().st_size > 20_000 and f"![{name}]" in text
+
+
+def test_replayed_rows_give_the_same_settling_time_and_bounds(study, fmu_dir, capsys):
+    rows = study.rows
+    results = study.files[0]
+    picks = [rows[rows["inside_guarantees"]].iloc[0], rows[rows["phi"] > 0].iloc[0],
+             rows[rows["population"] == "beyond-2x"].iloc[0]]
+    for r in picks:
+        rep = replay_run(results, r["run_id"], fmu_dir)
+        assert rep.identical
+        for c in ("settling_time", "y_tilde_bound", "theta_tilde_bound", "max_exit"):
+            a, b = rep.replayed[c], r[c]
+            assert (math.isnan(a) and math.isnan(b)) or a == b, c
+    rid = picks[0]["run_id"]
+    assert main(["run", "--from-results", str(results), "--run-id", rid,
+                 "--fmu-dir", str(fmu_dir)]) == 0
+    out = capsys.readouterr().out
+    assert "identical to the table" in out and "settling_time" in out
+    assert main(["run", "--from-results", str(results), "--run-id", "0000000000000000",
+                 "--fmu-dir", str(fmu_dir)]) == 2
+    assert "is not in" in capsys.readouterr().err
+
+
+def test_replay_detects_a_changed_row(study, fmu_dir, tmp_path, capsys):
+    rows = list(csv.DictReader(open(study.files[0], newline="")))
+    r = next(r for r in rows if r["inside_guarantees"] == "True")
+    r["settling_time"] = repr(float(r["settling_time"]) + 1.0)
+    f = tmp_path / "results.csv"
+    with open(f, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(COLUMNS), lineterminator="\n")
+        w.writeheader()
+        w.writerow(r)
+    assert main(["run", "--from-results", str(f), "--run-id", r["run_id"],
+                 "--fmu-dir", str(fmu_dir)]) == 1
+    assert "REPLAY DIFFERS" in capsys.readouterr().out
+
+
+# --- detection ----------------------------------------------------------------------------
+def test_runs_outside_the_guarantees_are_classified_and_their_failures_reported(fmu_dir, tmp_path):
+    c, p = _fmus(fmu_dir)
+    base = next(s for s in sample_runs(100, 5, *_infos(fmu_dir))
+                if s.population == "inside" and s.phi == 0 and s.q >= s.p
+                and 0.2 < s.d2_bar and s.d1_bar < s.d2_bar)
+    # a disturbance far beyond its bound: the plant turns at 5% of the commanded rate
+    strong = replace(base, disturbance="constant", disturbance_scale=0.95 / base.d2_bar)
+    # an initial error far outside S: 1.6 R to the side, heading 120 deg off
+    far = replace(base, y_tilde0=1.6 * base.R, theta_tilde0_deg=120.0, population="outside-S")
+    specs = [base, strong, far]
+    with ResultsStore(tmp_path / "results.csv", COLUMNS) as store:
+        run_study(specs, store, c, p, workers=1, progress=None, worker=execute_monte_carlo_run)
+        rows = store.load().set_index("run_id")
+    assert rows.loc[base.run_id, "inside_guarantees"] and rows.loc[base.run_id, "converged"]
+    s, f = rows.loc[strong.run_id], rows.loc[far.run_id]
+    assert not s["inside_guarantees"] and "x the design bounds" in s["outside_reasons"]
+    assert not f["inside_guarantees"] and "initial error outside S" in f["outside_reasons"]
+    assert not s["converged"] and not s["in_S_always"]
+    assert f["exit0"] > 0.5 and not f["in_S_always"] and f["max_exit"] >= f["exit0"] - 1e-9
+    text = mc_report.markdown_report(rows.reset_index(), command="", n_runs=3,
+                                     results_csv=tmp_path / "results.csv", fmu_dir=str(fmu_dir),
+                                     speed={}, figures=[])
+    outside = text.split("## Outside the guarantees")[1].split("## The boundary layer")[0]
+    assert strong.run_id in outside and "--from-results" in outside
+    inside = text.split("## Inside the guarantees")[1].split("## Outside")[0]
+    assert strong.run_id not in inside and far.run_id not in inside
+    counts = mc_report.count_table(rows.reset_index()).set_index("group")
+    assert counts.loc["disturbance 2 x the bounds (sign law)", "runs"] == 0
+    assert counts.loc["inside the guarantees (sign law, in S, at the bounds)", "runs"] == 1
+
+
+# --- statistics ---------------------------------------------------------------------------
+def test_clopper_pearson_against_known_values():
+    assert mc_report.clopper_pearson_upper(0, 100) == pytest.approx(1 - 0.05 ** 0.01, rel=1e-9)
+    assert mc_report.clopper_pearson_upper(0, 3000) == pytest.approx(0.000998, abs=2e-6)  # ~3/n
+    assert mc_report.clopper_pearson_upper(1, 10) == pytest.approx(0.3942, abs=1e-4)
+    assert mc_report.clopper_pearson_upper(10, 10) == 1.0
+    lo, hi = mc_report.clopper_pearson_interval(3, 20)
+    assert (lo, hi) == (pytest.approx(0.0321, abs=1e-4), pytest.approx(0.3789, abs=1e-4))
+    lo, hi = mc_report.clopper_pearson_interval(0, 10)
+    assert lo == 0.0 and hi == pytest.approx(1 - 0.025 ** 0.1, rel=1e-9)
+
+
+# --- resumption ---------------------------------------------------------------------------
+_KILLABLE = textwrap.dedent("""
+    import sys
+    from cosim.studies.mc_study import run_monte_carlo_study
+    from cosim.studies.monte_carlo import Ranges
+
+    finished = 0
+
+    def progress(line):
+        global finished
+        if line.startswith("  ["):
+            finished += 1
+            if finished == k:            # k rows are on disk: hand over to the test and wait
+                print("READY", flush=True)
+                sys.stdin.readline()
+
+    if __name__ == "__main__":           # the spawned pool workers import this file too
+        controller, plant, out, k = sys.argv[1], sys.argv[2], sys.argv[3], int(sys.argv[4])
+        run_monte_carlo_study(controller, plant, n=12, seed=3, ranges=Ranges(eta=(1e-3, 4e-3)),
+                              out=out, workers=2, plots=False, progress=progress,
+                              progress_interval=0)
+""")
+
+
+def test_killed_study_resumes_with_exactly_one_row_per_run(fmu_dir, tmp_path):
+    c, p = _fmus(fmu_dir)
+    script = tmp_path / "mc.py"
+    script.write_text(_KILLABLE)
+    out = tmp_path / "mc"
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
+    proc = subprocess.Popen([sys.executable, str(script), str(c), str(p), str(out), "4"],
+                            stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env,
+                            cwd=ROOT, start_new_session=True)
+    try:
+        for line in proc.stdout:           # blocks until the child has written 4 rows
+            if line.strip() == "READY":
+                break
+        else:
+            pytest.fail(f"the study ended before 4 rows (status {proc.wait()})")
+        os.killpg(proc.pid, signal.SIGKILL)  # the study and its pool workers
+    finally:
+        proc.wait()
+    results = out / "results.csv"
+    before = results.read_text().splitlines()[1:]
+    assert len(before) == 4
+    with open(results, "ab") as f:       # as if killed in the middle of writing a fifth row
+        f.write(before[0][:40].encode())
+    assert main(["study", "monte-carlo", "--n", "12", "--seed", "3", "--eta-range", "1e-3,4e-3",
+                 "--fmu-dir", str(fmu_dir), "--out", str(out), "--workers", "2",
+                 "--no-plots"]) == 0
+    after = results.read_text().splitlines()[1:]
+    assert len(after) == 12 and after[:4] == before
+    table = pd.read_csv(results)
+    ids = {s.run_id for s in sample_runs(12, 3, *_infos(fmu_dir), Ranges(eta=(1e-3, 4e-3)))}
+    assert table["run_id"].is_unique and set(table["run_id"]) == ids
+    assert "12 of 12 runs in the table" in (out / "report.md").read_text()
+
+
+def test_cli_rejects_bad_ranges_before_running(fmu_dir, tmp_path, capsys):
+    base = ["study", "monte-carlo", "--n", "5", "--fmu-dir", str(fmu_dir), "--out", str(tmp_path / "x")]
+    assert main(base + ["--profiles", "gusty"]) == 2
+    assert "unknown disturbance profile 'gusty'" in capsys.readouterr().err
+    assert main(base + ["--populations", "inside=1,elsewhere=1"]) == 2
+    assert "unknown population 'elsewhere'" in capsys.readouterr().err
+    assert main(base + ["--eta-range", "4e-3,1e-3"]) == 2
+    assert main(base + ["--paths", "nowhere"]) == 2
+    assert not (tmp_path / "x" / "results.csv").exists()
