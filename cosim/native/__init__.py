@@ -31,16 +31,18 @@ __all__ = ["SOURCE", "ENV_LIBRARY", "library_filename", "default_library", "libr
 SOURCE = Path(__file__).resolve().parent / "stepper.c"
 ROOT = Path(__file__).resolve().parent.parent.parent
 ENV_LIBRARY = "ISM_COSIM_NATIVE_LIB"
-ABI = 1                      # ISM_STEPPER_ABI in stepper.c
+ABI = 2                      # ISM_STEPPER_ABI in stepper.c
 MAX_VARS = 64                # ISM_MAX_VARS in stepper.c
 
 # ism_state.stopped / error_call codes of stepper.c
 _STOPPED = {1: "path_done", 2: "t_end", 3: "fmu_terminated"}
 _STOPPED_ERROR = 4
-_CALLS = {1: "get_real", 2: "get_boolean", 3: "set_real", 4: "do_step"}
+_CALLS = {1: "get_real", 2: "get_boolean", 3: "set_real", 4: "do_step", 5: "get_integer"}
 
-# Declared types the native loop handles: outputs read as reals or Booleans, inputs set as reals.
+# Declared types the native loop handles: outputs read as reals, Booleans or Integers (recorded
+# as doubles, as the Python reader does), inputs set as reals.
 _REAL_TYPES = {2: "Real", 3: "Float64"}
+_INTEGER_TYPES = {2: "Integer", 3: "Int32"}
 _STATUS_LABELS = ("OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING")
 
 
@@ -82,7 +84,9 @@ class _Fmu(ctypes.Structure):
                 ("n_outputs", ctypes.c_uint32),
                 ("n_real", ctypes.c_uint32), ("real_vr", _u32p), ("real_col", _u32p),
                 ("n_boolean", ctypes.c_uint32), ("boolean_vr", _u32p), ("boolean_col", _u32p),
-                ("n_inputs", ctypes.c_uint32), ("input_vr", _u32p), ("input_src_col", _u32p)]
+                ("n_inputs", ctypes.c_uint32), ("input_vr", _u32p), ("input_src_col", _u32p),
+                ("get_integer", ctypes.c_void_p),
+                ("n_integer", ctypes.c_uint32), ("integer_vr", _u32p), ("integer_col", _u32p)]
 
 
 class _Loop(ctypes.Structure):
@@ -165,10 +169,11 @@ def why_not(controller, plant, c_names: Sequence[str], p_names: Sequence[str],
         return reason
     for fmu, outputs, inputs in ((controller, c_names, c_inputs), (plant, p_names, p_inputs)):
         real = _REAL_TYPES[fmu.fmi_major]
+        integer = _INTEGER_TYPES[fmu.fmi_major]
         for n in outputs:
-            if fmu.variable(n).type not in (real, "Boolean"):
+            if fmu.variable(n).type not in (real, "Boolean", integer):
                 return (f"{fmu.instance_name}.{n} is of type {fmu.variable(n).type}; the native "
-                        f"loop records only {real} and Boolean outputs")
+                        f"loop records only {real}, Boolean and {integer} outputs")
         for n in inputs:
             if fmu.variable(n).type != real:
                 return (f"{fmu.instance_name}.{n} is of type {fmu.variable(n).type}; the native "
@@ -205,22 +210,26 @@ def _fmu_struct(fmu, outputs: Sequence[str], inputs: Sequence[str], input_src_co
         raise NativeUnavailable(f"{fmu.instance_name}: the FMU has been freed")
     v = fmu.fmi_major
     real = _REAL_TYPES[v]
-    names = ("fmi2GetReal", "fmi2GetBoolean", "fmi2SetReal", "fmi2DoStep") if v == 2 else \
-        ("fmi3GetFloat64", "fmi3GetBoolean", "fmi3SetFloat64", "fmi3DoStep")
+    names = ("fmi2GetReal", "fmi2GetBoolean", "fmi2SetReal", "fmi2DoStep", "fmi2GetInteger") \
+        if v == 2 else \
+        ("fmi3GetFloat64", "fmi3GetBoolean", "fmi3SetFloat64", "fmi3DoStep", "fmi3GetInt32")
     # The raw addresses of the FMU's functions, as fmpy resolved them from its shared library.
     fns = [ctypes.cast(getattr(slave.dll, n), ctypes.c_void_p).value for n in names]
     real_col = [i for i, n in enumerate(outputs) if fmu.variable(n).type == real]
     bool_col = [i for i, n in enumerate(outputs) if fmu.variable(n).type == "Boolean"]
+    int_col = [i for i, n in enumerate(outputs) if fmu.variable(n).type == _INTEGER_TYPES[v]]
     arrays = [_u32([fmu.variable(outputs[i]).valueReference for i in real_col]), _u32(real_col),
               _u32([fmu.variable(outputs[i]).valueReference for i in bool_col]), _u32(bool_col),
-              _u32([fmu.variable(n).valueReference for n in inputs]), _u32(input_src_col)]
+              _u32([fmu.variable(n).valueReference for n in inputs]), _u32(input_src_col),
+              _u32([fmu.variable(outputs[i]).valueReference for i in int_col]), _u32(int_col)]
     keep.extend(arrays)
     p = [_ptr(a, ctypes.c_uint32) for a in arrays]
     return _Fmu(fmi_major=v, instance=slave.component, get_real=fns[0], get_boolean=fns[1],
                 set_real=fns[2], do_step=fns[3], n_outputs=len(outputs),
                 n_real=len(real_col), real_vr=p[0], real_col=p[1],
                 n_boolean=len(bool_col), boolean_vr=p[2], boolean_col=p[3],
-                n_inputs=len(inputs), input_vr=p[4], input_src_col=p[5])
+                n_inputs=len(inputs), input_vr=p[4], input_src_col=p[5],
+                get_integer=fns[4], n_integer=len(int_col), integer_vr=p[6], integer_col=p[7])
 
 
 def run_steps(controller, plant, *, c_names: Sequence[str], p_names: Sequence[str],
@@ -285,6 +294,7 @@ def _fmi_error(fmu, state: _State, outputs, inputs, h):
         what = f"setting {', '.join(inputs)} (at t={t!r})"
     else:
         fn = {("get_real", 2): "fmi2GetReal", ("get_real", 3): "fmi3GetFloat64",
-              ("get_boolean", 2): "fmi2GetBoolean", ("get_boolean", 3): "fmi3GetBoolean"}[(call, v)]
+              ("get_boolean", 2): "fmi2GetBoolean", ("get_boolean", 3): "fmi3GetBoolean",
+              ("get_integer", 2): "fmi2GetInteger", ("get_integer", 3): "fmi3GetInt32"}[(call, v)]
         what = f"reading {', '.join(outputs)} (at t={t!r})"
     return fmu._error(f"{what} failed with status {label}", FMICallException(fn, status))

@@ -38,13 +38,14 @@
 #endif
 
 /* Layout version of the structs below; cosim/native/__init__.py checks it. */
-#define ISM_STEPPER_ABI 1
+#define ISM_STEPPER_ABI 2
 
 /* Bound so that every buffer can live on the stack. */
 #define ISM_MAX_VARS 64
 
 /* Which FMI call failed (ism_state.error_call). */
-enum { ISM_CALL_NONE = 0, ISM_CALL_GET_REAL, ISM_CALL_GET_BOOLEAN, ISM_CALL_SET_REAL, ISM_CALL_DO_STEP };
+enum { ISM_CALL_NONE = 0, ISM_CALL_GET_REAL, ISM_CALL_GET_BOOLEAN, ISM_CALL_SET_REAL, ISM_CALL_DO_STEP,
+       ISM_CALL_GET_INTEGER };
 
 /* Why the run stopped (ism_state.stopped). */
 enum { ISM_RUNNING = 0, ISM_STOPPED_PATH_DONE, ISM_STOPPED_T_END, ISM_STOPPED_FMU_TERMINATED,
@@ -56,6 +57,7 @@ typedef union { fmi2GetRealTYPE *fmi2; fmi3GetFloat64TYPE *fmi3; } ism_get_real;
 typedef union { fmi2GetBooleanTYPE *fmi2; fmi3GetBooleanTYPE *fmi3; } ism_get_boolean;
 typedef union { fmi2SetRealTYPE *fmi2; fmi3SetFloat64TYPE *fmi3; } ism_set_real;
 typedef union { fmi2DoStepTYPE *fmi2; fmi3DoStepTYPE *fmi3; } ism_do_step;
+typedef union { fmi2GetIntegerTYPE *fmi2; fmi3GetInt32TYPE *fmi3; } ism_get_integer;
 
 /* One FMU: its FMI functions (as resolved by fmpy), instance and value references. */
 typedef struct {
@@ -75,6 +77,10 @@ typedef struct {
     uint32_t n_inputs;                 /* real inputs fed from the other FMU */
     const uint32_t *input_vr;
     const uint32_t *input_src_col;     /* column of the OTHER FMU's row that feeds each input */
+    ism_get_integer get_integer;       /* fmi2GetInteger / fmi3GetInt32 */
+    uint32_t n_integer;                /* Integer outputs (e.g. laps), recorded as doubles */
+    const uint32_t *integer_vr;
+    const uint32_t *integer_col;
 } ism_fmu;
 
 /* The loop's fixed settings and the master's preallocated records (C-contiguous numpy). */
@@ -128,7 +134,7 @@ static int fail(ism_state *st, int which, int call, int status, double t) {
     return -1;
 }
 
-/* Read all outputs of one FMU into row[] (reals first, then Booleans, as the Python reader). */
+/* Read all outputs of one FMU into row[] (reals, Booleans, Integers; each to its column). */
 static int read_outputs(const ism_fmu *f, double *row, ism_state *st, int which, double t) {
     double real[ISM_MAX_VARS];
     uint32_t i;
@@ -155,6 +161,20 @@ static int read_outputs(const ism_fmu *f, double *row, ism_state *st, int which,
                                                            f->n_boolean, b, f->n_boolean);
             if (failed(status)) return fail(st, which, ISM_CALL_GET_BOOLEAN, status, t);
             for (i = 0; i < f->n_boolean; i++) row[f->boolean_col[i]] = (double)b[i];
+        }
+    }
+    if (f->n_integer > 0) {
+        if (f->fmi_major == 2) {
+            fmi2Integer n[ISM_MAX_VARS];
+            status = f->get_integer.fmi2(f->instance, f->integer_vr, f->n_integer, n);
+            if (failed(status)) return fail(st, which, ISM_CALL_GET_INTEGER, status, t);
+            for (i = 0; i < f->n_integer; i++) row[f->integer_col[i]] = (double)n[i];
+        } else {
+            fmi3Int32 n[ISM_MAX_VARS];
+            status = f->get_integer.fmi3(f->instance, f->integer_vr, f->n_integer, n,
+                                         f->n_integer);
+            if (failed(status)) return fail(st, which, ISM_CALL_GET_INTEGER, status, t);
+            for (i = 0; i < f->n_integer; i++) row[f->integer_col[i]] = (double)n[i];
         }
     }
     return 0;
@@ -194,8 +214,9 @@ static int do_step(const ism_fmu *f, double t, double h, int *terminated, ism_st
 
 static int counts_ok(const ism_fmu *f) {
     return f->n_outputs <= ISM_MAX_VARS && f->n_real <= ISM_MAX_VARS
-        && f->n_boolean <= ISM_MAX_VARS && f->n_inputs <= ISM_MAX_VARS
-        && f->n_real + f->n_boolean == f->n_outputs && (f->fmi_major == 2 || f->fmi_major == 3);
+        && f->n_boolean <= ISM_MAX_VARS && f->n_integer <= ISM_MAX_VARS && f->n_inputs <= ISM_MAX_VARS
+        && f->n_real + f->n_boolean + f->n_integer == f->n_outputs
+        && (f->fmi_major == 2 || f->fmi_major == 3);
 }
 
 /*
