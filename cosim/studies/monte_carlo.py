@@ -7,9 +7,15 @@ the documented defaults):
 
 1. disturbance bounds: d1_bar ~ U[0, 0.3], d2_bar ~ U[0, min(0.45, (1 - d1_bar)/2)], which is
    eq. (19) (1 - d2_bar) >= 0.5 (1 + d1_bar); 2 x d2_bar stays below the plant's limit 1;
-2. the path: one of ``paths`` (a built-in name, or ``random`` for the general path generator);
-3. R ~ U[0.3, min(1.0, R_fit)] m, where R_fit makes eq. (10) satisfiable at p = p_min on the
-   path (R_low(p_min) <= min |R_hat|); (y/R)_d = 1 (Remark 1, the largest S);
+2. the path: one of ``paths``, equally likely: a built-in name, or ``random``: a document
+   of :func:`ism_controller.paths.random_path_document` (form segments, waypoints or poses,
+   open or closed, 3 to 8 segments, every arc radius >= R_low(p_min) x U[1, 1.5], so that
+   eq. (10) can hold), drawn again until it satisfies Assumption 1-C on the tube of
+   half-width (y/R)_d R (:func:`path_admissible`) and is at least 20 R long; an open path's
+   run ends at its end, a closed path's after 1.5 laps;
+3. R ~ U[0.3, min(1.0, R_fit)] m, where R_fit makes eq. (10) satisfiable at p = p_min on a
+   built-in path (R_low(p_min) <= min |R_hat|); R ~ U[0.3, 1.0] m for a random path (drawn
+   before it); (y/R)_d = 1 (Remark 1, the largest S);
 4. p ~ U[p_min, min(0.95, p_path)] (eq. 13 with eq. 10: p_path is the largest p with
    R_low(p) <= min |R_hat|); q ~ U[q_lo, q_hi] of eq. (18);
 5. v ~ U[0.5, 1.5] m/s; h = eta R / v with eta ~ log-U[2e-4, 4e-3] (eta = h v/R is the heading
@@ -60,8 +66,10 @@ POPULATIONS = {"inside": (1.0, True), "outside-S": (1.0, False), "beyond-1.2x": 
                "beyond-2x": (2.0, True)}
 RANDOM_PATH = "random"
 
-# Same rule as cosim.scenarios.default_t_end: a safety stop at 3x the path's travel time.
+# Same rule as cosim.scenarios.default_t_end: a safety stop at 3x the path's travel time (an
+# open path's run ends at path_done).  A closed path has no end: its run lasts 1.5 laps.
 _T_END_FACTOR = 3.0
+_T_END_LAPS = 1.5
 
 
 @dataclass(frozen=True)
@@ -80,7 +88,7 @@ class Ranges:
     shell: float = 0.25
     populations: tuple[tuple[str, float], ...] = (
         ("inside", 0.6), ("outside-S", 0.2), ("beyond-1.2x", 0.1), ("beyond-2x", 0.1))
-    paths: tuple[str, ...] = ("paper",)
+    paths: tuple[str, ...] = ("paper", RANDOM_PATH)
     profiles: tuple[str, ...] = PROFILES
     orderings: tuple[str, ...] = ("gauss-seidel", "jacobi")
     y_R_d: float = 1.0
@@ -164,8 +172,8 @@ class MonteCarloSpec:
 
     @property
     def cost(self) -> float:
-        """Expected communication steps (runs end at the path end, a third of t_end)."""
-        return self.t_end / (_T_END_FACTOR * self.h)
+        """Communication steps at most (t_end/h; an open path's run ends earlier)."""
+        return self.t_end / self.h
 
     @property
     def exit0(self) -> float:
@@ -203,27 +211,60 @@ COLUMNS = _LEAD + tuple(c for c in SPEC_COLUMNS if c not in _LEAD) + _OUTCOMES
 
 # --- paths -------------------------------------------------------------------------------
 def resolve_path(text: str):
-    """A built-in path by name, or a path document (JSON) through the general path parser."""
-    from ism_controller import paths
+    """The :class:`ism_controller.paths.Path` of a ``path`` parameter string: a built-in name
+    or a path document (JSON), by the general path parser the FMUs mirror."""
+    from ism_controller.paths import parse_path
 
-    if text in paths.PATHS:
-        return paths.named_path(text)
-    parse = getattr(paths, "parse_path", None)
-    if parse is None or not text.lstrip().startswith("{"):
-        raise ValueError(f"unknown path {text!r}; valid paths: {', '.join(sorted(paths.PATHS))}"
-                         + ("" if parse else " (path documents need ism_controller.paths.parse_path)"))
-    return parse(text)
+    return parse_path(text)
+
+
+#: forms of the random path documents, drawn with equal probability
+RANDOM_FORMS = ("segments", "waypoints", "poses")
 
 
 def _random_path(rng: np.random.Generator, radius: float) -> str:
-    """A random admissible path document (|R_hat| >= radius) from the general path generator."""
-    from ism_controller import paths
+    """A random admissible path document (every |R_hat| >= radius), open or closed, of a
+    random form and 3 to 8 segments, from the general path generator."""
+    from ism_controller.paths import random_path_document
 
-    gen = getattr(paths, "random_path_document", None)
-    if gen is None:
-        raise ValueError("random paths need ism_controller.paths.random_path_document "
-                         "(the general paths); use built-in paths")
-    return gen(rng, radius, closed=bool(rng.integers(2)))
+    for _ in range(_PATH_TRIES):
+        form = RANDOM_FORMS[int(rng.integers(len(RANDOM_FORMS)))]
+        closed = bool(rng.integers(2))
+        n_segments = int(rng.integers(3, 9))
+        try:
+            return random_path_document(rng, radius, form=form, closed=closed,
+                                        n_segments=n_segments)
+        except RuntimeError:
+            # the generator gives up on some closed polygons (few corners, wide fillets):
+            # draw the form again from the same stream, so the study stays reproducible
+            continue
+    raise RuntimeError(f"the path generator failed {_PATH_TRIES} times for radius {radius!r}")
+
+
+_PATH_TRIES = 20
+# a random path is long enough for the error to settle: open length (closed: 1.5 laps) >= 20 R,
+# the paper path gives >= 25 R for the R it admits
+_MIN_LENGTH = 20.0
+
+
+def path_admissible(path, width: float, min_travel: float) -> bool:
+    """Assumption 1-C on a sample of the tube of half-width ``width`` around the path: points
+    at lateral offsets +-width (and +-width/2) from g(s), every width/2 of arc length, project
+    back to s (the nearest path point is unique and is the one they were built from).  Plus a
+    travel of at least ``min_travel`` (the run's length of path)."""
+    travel = path.length * (_T_END_LAPS if path.closed else 1.0)
+    if travel < min_travel:
+        return False
+    n = max(8, int(math.ceil(path.length / (0.5 * width))))
+    for s in np.linspace(0.0, path.length, n, endpoint=not path.closed):
+        for off in (-width, -0.5 * width, 0.5 * width, width):
+            x, y, _ = path.pose_from_error(float(s), off, 0.0)
+            ds = abs(path.project(x, y).s - s)
+            if path.closed:
+                ds = min(ds, path.length - ds)
+            if ds > 1e-6 * max(1.0, path.length):
+                return False
+    return True
 
 
 # --- sampling ----------------------------------------------------------------------------
@@ -280,10 +321,16 @@ def sample_run(seed: int, index: int, controller: FmuInfo, plant: FmuInfo,
     k_low = 2.0 / (1.0 - pmin) - y_R_d       # R_low(p_min) = k_low R
     if path_choice == RANDOM_PATH:
         R = _uniform(rng, *r.R)
-        path_text = _random_path(rng, k_low * R * _uniform(rng, 1.0, 1.5))
+        for _ in range(_PATH_TRIES):
+            path_text = _random_path(rng, k_low * R * _uniform(rng, 1.0, 1.5))
+            path = resolve_path(path_text)
+            if path_admissible(path, y_R_d * R, _MIN_LENGTH * R):
+                break
+        else:
+            raise RuntimeError(f"no admissible random path in {_PATH_TRIES} draws (R = {R!r})")
     else:
         path_text = path_choice
-    path = resolve_path(path_text)
+        path = resolve_path(path_text)
     r_min = path.min_radius
     if path_choice != RANDOM_PATH:
         R = _uniform(rng, r.R[0], min(r.R[1], r_min / k_low))
@@ -307,7 +354,7 @@ def sample_run(seed: int, index: int, controller: FmuInfo, plant: FmuInfo,
         d2_bar=d2, p=p, q=q, y_R_d=y_R_d, phi=phi, h=h, ordering=ordering, path=path_text,
         path_min_radius=float(r_min), disturbance=disturbance, disturbance_scale=scale,
         d1_freq=f1, d2_freq=f2, seed=dseed, y_tilde0=y0, theta_tilde0_deg=math.degrees(th0),
-        t_end=_T_END_FACTOR * path.length / v)
+        t_end=(_T_END_LAPS if path.closed else _T_END_FACTOR) * path.length / v)
 
 
 def sample_runs(n: int, seed: int, controller: FmuInfo, plant: FmuInfo,
