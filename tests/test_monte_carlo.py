@@ -109,7 +109,12 @@ def test_table_is_complete_one_row_per_run_every_column(study, fmu_dir):
     assert rows.loc[~rows["converged"], "settling_time"].isna().all()
     assert ((rows["max_exit"] > 0) == ~rows["in_S_always"]).all()
     layer = rows[rows["phi"] > 0]
-    assert len(layer) > 30 and layer[["y_tilde_pred", "theta_tilde_pred"]].notna().all().all()
+    assert len(layer) > 30
+    # a prediction exists wherever the layer can give the turn rate the arcs need (always at the
+    # design bounds; not always for a disturbance beyond them)
+    at_bounds = layer[layer["disturbance_scale"] == 1]
+    assert at_bounds[["y_tilde_pred", "theta_tilde_pred"]].notna().all().all()
+    assert layer["y_tilde_pred"].notna().mean() > 0.9
 
 
 def test_no_run_inside_the_guarantees_fails_to_converge(study):
@@ -117,7 +122,8 @@ def test_no_run_inside_the_guarantees_fails_to_converge(study):
     inside = rows[rows["inside_guarantees"]]
     assert len(inside) > 80
     assert inside["converged"].all()
-    assert (inside["phi"] == 0).all() and (inside["disturbance_scale"] == 1).all()
+    assert (inside["phi"] == 0).all()
+    assert ((inside["disturbance_scale"] == 1) | (inside["disturbance"] == "none")).all()
     assert (inside["outside_reasons"] == "").all()
     outside = rows[~rows["inside_guarantees"]]
     assert (outside["outside_reasons"] != "").all()

@@ -315,7 +315,13 @@ def markdown_report(rows: pd.DataFrame, *, command: str, n_runs: int, results_cs
         text.append("No boundary-layer run in this study.\n")
     else:
         holds = layer[layer["layer_holds_predicted"].astype(bool)]
-        for name, g in (("predicted to stay in the layer (h below the predicted onset)", holds),
+        held = layer[layer["layer_exit_fraction"] == 0]
+        at_bounds = layer[(layer["population"] == "inside") & (layer["layer_exit_fraction"] == 0)]
+        for name, g in (("in S and at the bounds, loop inside the layer over the evaluation "
+                         "window", at_bounds),
+                        ("loop inside the layer over the evaluation window (layer_exit_fraction "
+                         "= 0, the bound's hypothesis)", held),
+                        ("predicted to stay in the layer (h below the predicted onset)", holds),
                         ("all boundary-layer runs", layer)):
             if g.empty:
                 continue
@@ -325,10 +331,17 @@ def markdown_report(rows: pd.DataFrame, *, command: str, n_runs: int, results_cs
                         f"the bound (95% upper bound on the probability "
                         f"{_fmt(clopper_pearson_upper(int(g['exceeds'].sum()), len(g)))}); median "
                         f"ratios {_fmt(g['y_ratio'].median())}, {_fmt(g['theta_ratio'].median())}.\n")
+        undefined = int(layer["y_tilde_pred"].isna().sum())
+        if undefined:
+            text.append(f"- {undefined} runs have no prediction: an arc needs a larger turn rate "
+                        "than the layer gives at the applied disturbance (no equilibrium inside "
+                        "the layer), all of them with a disturbance beyond the bounds: "
+                        f"{int(layer.loc[layer['y_tilde_pred'].isna(), 'disturbance_scale'].gt(1).sum())}"
+                        f" of {undefined}.\n")
         text.append("\nEvery run that exceeds the candidate bound:\n\n")
         text.append(_run_list(layer[layer["exceeds"]], results_csv, fmu_dir,
                               ["population", "phi", "h", "ordering", "disturbance", "y_ratio",
-                               "theta_ratio", "verdict"]))
+                               "theta_ratio", "verdict", "layer_exit_fraction"]))
     text.append("\n## Speed\n\n")
     if speed.get("ran"):
         text.append(f"This invocation ran {speed['ran']} runs in {speed['elapsed']:.1f} s on "
