@@ -14,8 +14,9 @@ damper, so, for frozen disturbances, its energy never grows; the ultimate error 
   needs, ``sampling.layer_loop``), worst over the disturbance box (d1 = +d1_bar, d2 = -d2_bar)
   and the path's arcs (0 on lines);
 - Delta: the largest jump of that equilibrium the loop can be handed at once: a curvature jump
-  between consecutive segments (y_tilde changes sign with sign(R_hat), eq. 4) plus the move of
-  the equilibrium across the disturbance box (a telegraph switch);
+  between consecutive segments (the last and the first of a closed path too; y_tilde changes
+  sign with sign(R_hat), eq. 4) plus the move of the equilibrium across the disturbance box
+  (a telegraph switch);
 - omega_n: the layer's natural frequency (largest over the path and the box); a jump Delta
   leaves an oscillation of amplitude Delta in y_tilde and Delta omega_n / (v(1+d1)) in
   theta_tilde;
@@ -93,7 +94,8 @@ def ultimate_bound(design: DesignParameters, phi: float, path, h: float,
     y_off = max(hi for _, hi in off)
     move = max(hi - lo for lo, hi in off)
     curv = 0.0
-    for (a, (sa_r, sa)), (b, (sb_r, sb)) in zip(zip(off, segs), zip(off[1:], segs[1:])):
+    nxt = list(zip(off, segs))[1:] + (list(zip(off, segs))[:1] if getattr(path, "closed", False) else [])
+    for (a, (_, sa)), (b, (_, sb)) in zip(zip(off, segs), nxt):
         # y_eq = -|y_eq| in the frame of its segment; y_tilde is multiplied by sign(R_hat_b)
         # sign(R_hat_a) at the joint (eq. 4), so opposite turns add the offsets.
         if sa == sb:

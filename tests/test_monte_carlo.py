@@ -300,3 +300,19 @@ def test_cli_rejects_bad_ranges_before_running(fmu_dir, tmp_path, capsys):
     assert main(base + ["--eta-range", "4e-3,1e-3"]) == 2
     assert main(base + ["--paths", "nowhere"]) == 2
     assert not (tmp_path / "x" / "results.csv").exists()
+
+
+def test_local_pool_and_dask_cluster_give_identical_rows(fmu_dir, tmp_path, monkeypatch):
+    distributed = pytest.importorskip("distributed")
+    monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
+    c, p = _fmus(fmu_dir)
+    kw = dict(n=8, seed=21, ranges=FAST, plots=False, progress=None)
+    local = run_monte_carlo_study(c, p, **kw, out=tmp_path / "local", workers=2)
+    with distributed.LocalCluster(host="127.0.0.1", n_workers=2, threads_per_worker=1,
+                                  processes=True, dashboard_address=None) as cluster:
+        remote = run_monte_carlo_study(c, p, **kw, out=tmp_path / "dask",
+                                       scheduler=cluster.scheduler_address)
+    assert local.run.ran == remote.run.ran == 8
+    a = (tmp_path / "local" / "results.csv").read_text().splitlines()
+    b = (tmp_path / "dask" / "results.csv").read_text().splitlines()
+    assert len(a) == 9 and a[0] == b[0] and sorted(a[1:]) == sorted(b[1:])  # byte-identical rows

@@ -9,6 +9,9 @@ One role per module:
 - :mod:`cosim.studies.report`      -- figures and the Markdown report
 - :mod:`cosim.studies.step_size`   -- ``ism-cosim study step-size``
 - :mod:`cosim.studies.cosim_error` -- ``ism-cosim study cosim-error`` (error vs the reference)
+- :mod:`cosim.studies.monte_carlo` -- Monte-Carlo runs: sampling from a seed, the worker
+- :mod:`cosim.studies.mc_report`   -- Monte-Carlo counts, Clopper-Pearson bounds, figures, report
+- :mod:`cosim.studies.mc_study`    -- ``ism-cosim study monte-carlo`` and the replay of a row
 """
 
 from .runs import COLUMNS, RunSpec, execute_run, fmu_info, log_spaced, step_size_grid

@@ -145,7 +145,8 @@ def _pyplot():
     return plt
 
 
-_OUTCOME_STYLE = (("stayed in S, converged", "tab:green"), ("left S, converged", "tab:orange"),
+_OUTCOME_STYLE = (("stayed in S (from outside: entered, stayed), converged", "tab:green"),
+                  ("left S, converged", "tab:orange"),
                   ("did not converge", "tab:red"))
 
 
