@@ -159,9 +159,11 @@ def _outcome(rows: pd.DataFrame) -> pd.Series:
 
 def plot_phase_portrait(rows: pd.DataFrame, out: str | Path) -> Path:
     """S (its boundary for the smallest and largest sampled p, in y_tilde/R) and the sampled
-    initial errors coloured by outcome; at the bounds (left) and beyond them (right)."""
+    initial errors of the sign-law runs (phi = 0, the law of Theorems 1-2) coloured by outcome;
+    at the bounds (left) and beyond them (right)."""
     plt = _pyplot()
     ok = _ok(rows)
+    ok = ok[ok["phi"] == 0]
     fig, axes = plt.subplots(1, 2, figsize=(13, 5.5), sharey=True)
     panels = (("disturbance at the design bounds", ok[ok["disturbance_scale"] <= 1]),
               ("disturbance 1.2 x and 2 x the bounds", ok[ok["disturbance_scale"] > 1]))
@@ -182,7 +184,8 @@ def plot_phase_portrait(rows: pd.DataFrame, out: str | Path) -> Path:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, loc="lower left")
     axes[0].set_ylabel("theta_tilde0 [deg]")
-    fig.suptitle("Monte-Carlo initial errors by outcome (S of Theorem 1, eq. 11-12)")
+    fig.suptitle("Monte-Carlo initial errors of the sign law (phi = 0) by outcome "
+                 "(S of Theorem 1, eq. 11-12)")
     fig.tight_layout()
     fig.savefig(out, dpi=120)
     plt.close(fig)
