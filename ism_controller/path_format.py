@@ -12,13 +12,13 @@ from __future__ import annotations
 
 import json
 import math
-from typing import Optional
+from typing import NamedTuple, Optional
 
-from .dubins import dubins_segments, plan_dubins
+from .dubins import DubinsWord, dubins_segments, plan_dubins
 from .path_geometry import Path, Segment, wrap_angle
 
 __all__ = ["PathError", "BUILTIN_DOCUMENTS", "DEG", "MAX_SEGMENTS", "MAX_LENGTH",
-           "parse_path", "path_document", "format_number"]
+           "parse_path", "path_document", "format_number", "plan_poses", "DubinsLeg"]
 
 DEG = math.pi / 180.0
 MAX_SEGMENTS = 100000
@@ -82,6 +82,33 @@ _JSON_MESSAGES = (
 )
 
 
+def _scan(text: str, stop: int):
+    """Walk the JSON text up to index ``stop`` (only on the error path): the innermost open
+    bracket there, and the index of the first NaN/Infinity literal outside strings (or -1)."""
+    stack, in_string, escaped, literal = [], False, False, -1
+    i = 0
+    while i < stop:
+        c = text[i]
+        if in_string:
+            if escaped:
+                escaped = False
+            elif c == "\\":
+                escaped = True
+            elif c == '"':
+                in_string = False
+        elif c == '"':
+            in_string = True
+        elif c in "{[":
+            stack.append(c)
+        elif c in "}]" and stack:
+            stack.pop()
+        elif literal < 0 and (text.startswith("NaN", i) or text.startswith("Infinity", i)
+                              or text.startswith("-Infinity", i)):
+            literal = i
+        i += 1
+    return (stack[-1] if stack else ""), literal
+
+
 def _load(text: str, offset: int):
     try:
         doc = json.loads(text, object_pairs_hook=_Object, parse_int=float,
@@ -89,6 +116,8 @@ def _load(text: str, offset: int):
     except json.JSONDecodeError as e:
         what = next((ours for theirs, ours in _JSON_MESSAGES if e.msg.startswith(theirs)),
                     e.msg[:1].lower() + e.msg[1:])
+        if what == "expected ','":   # the C reader names the closing bracket it would accept
+            what = "expected ',' or '}'" if _scan(text, e.pos)[0] == "{" else "expected ',' or ']'"
         raise PathError(f"path: malformed JSON at character {e.pos + offset + 1}: {what}") from None
     except RecursionError:
         raise PathError(f"path: JSON nesting deeper than {MAX_DEPTH}") from None
@@ -97,7 +126,9 @@ def _load(text: str, offset: int):
     while stack:
         v, depth = stack.pop()
         if isinstance(v, _NotJson):
-            raise PathError(f"path: malformed JSON: {v.name} is not a JSON value")
+            at = _scan(text, len(text))[1]
+            raise PathError(f"path: malformed JSON at character {at + offset + 1}: "
+                            "expected a value")
         if isinstance(v, (dict, list)):
             if depth > MAX_DEPTH:
                 raise PathError(f"path: JSON nesting deeper than {MAX_DEPTH}")
@@ -282,31 +313,51 @@ def _waypoints_form(doc, r: float, closed: bool) -> _Chain:
     return chain
 
 
+class DubinsLeg(NamedTuple):
+    """One leg of a poses path: from ``poses[start]`` to ``poses[goal]`` by ``word``."""
+
+    start: int
+    goal: int
+    word: DubinsWord
+
+
+def _same_pose(a, b) -> bool:
+    return math.hypot(a[0] - b[0], a[1] - b[1]) <= 1e-9 and abs(wrap_angle(a[2] - b[2])) <= 1e-9
+
+
+def plan_poses(poses, r: float, closed: bool = False):
+    """The poses form's construction: (chain, legs) for poses (x, y, heading in rad).
+
+    Each leg is planned from the end pose of the path so far (not the pose as written), so
+    rounding does not accumulate; a closed path plans back to the first pose (a last pose equal
+    to the first is dropped)."""
+    goals = list(range(1, len(poses)))
+    if closed:
+        if _same_pose(poses[-1], poses[0]):
+            goals = goals[:-1]
+        goals.append(0)
+    chain = _Chain(*poses[0])
+    legs = []
+    start = 0
+    for g in goals:
+        word = plan_dubins(chain.pose, poses[g], r)
+        legs.append(DubinsLeg(start, g, word))
+        for kappa, length in dubins_segments(word, r):
+            chain.add(kappa, length)
+        start = g
+    return chain, legs
+
+
 def _poses_form(doc, r: float, closed: bool) -> _Chain:
     poses_in = doc["poses"]
     if not isinstance(poses_in, list) or len(poses_in) < 2:
         _fail("poses", "expected an array of at least 2 poses [x, y, heading_deg]")
     poses = [_pose(p, f"poses[{i}]") for i, p in enumerate(poses_in)]
-
-    def same(a, b):
-        return (math.hypot(a[0] - b[0], a[1] - b[1]) <= 1e-9
-                and abs(wrap_angle(a[2] - b[2])) <= 1e-9)
-
     for i in range(1, len(poses)):
-        if same(poses[i], poses[i - 1]):
+        if _same_pose(poses[i], poses[i - 1]):
             _fail(f"poses[{i}]", f"equals poses[{i - 1}]")
-    goals = poses[1:]
-    if closed:
-        if same(poses[-1], poses[0]):
-            goals = poses[1:-1]
-        goals = goals + [poses[0]]
-    chain = _Chain(*poses[0])
-    for goal in goals:
-        # From the end of the path so far, so rounding does not accumulate.
-        word = plan_dubins(chain.pose, goal, r)
-        for kappa, length in dubins_segments(word, r):
-            chain.add(kappa, length)
-    if not chain.segments:
+    chain, _ = plan_poses(poses, r, closed)
+    if not chain.segments:  # only if every leg has zero length, which the checks above exclude
         _fail("poses", "the poses give an empty path")
     return chain
 

@@ -20,9 +20,11 @@ from typing import Iterable, NamedTuple, Optional, Tuple
 
 import numpy as np
 
-__all__ = ["TWO_PI", "wrap_angle", "Segment", "Projection", "Path", "PathTracker"]
+__all__ = ["TWO_PI", "wrap_angle", "Segment", "Projection", "Path", "PathTracker", "FrenetState",
+           "frenet_state"]
 
 TWO_PI = 2.0 * math.pi
+CLOSE_SNAP = 1e-9  # m: on a closed path, s >= length - CLOSE_SNAP is s = 0
 
 
 def wrap_angle(a):
@@ -140,6 +142,20 @@ class Segment:
         u = wrap_angle(beta - phim) / self.k + self.length / 2.0
         return _clamp(u, 0.0, self.length)
 
+    def nearest_u_within(self, px: float, py: float, lo: float, hi: float) -> float:
+        """Nearest local arc length restricted to [lo, hi] (0 <= lo <= hi <= length): the
+        unrestricted one if it lies inside, else the nearest point of the sub-segment
+        (docs/design.md, "Paths: projection": the window cuts long segments)."""
+        u = self.nearest_u(px, py)
+        if lo <= u <= hi:
+            return u
+        if self.kind == "line":
+            return _clamp(u, lo, hi)
+        beta = math.atan2(py - self.cy, px - self.cx)
+        mid = (lo + hi) / 2.0
+        phim = self.phi0 + self.k * mid
+        return _clamp(wrap_angle(beta - phim) / self.k + mid, lo, hi)
+
 
 class Projection(NamedTuple):
     """Nearest path point to a position (eq. 5: x_tilde = 0) on segment ``index``.
@@ -228,16 +244,20 @@ class Path:
         x, y, th = seg.point(u)
         return (x, y, th, seg.k)
 
-    def candidate(self, i: int, px: float, py: float) -> Projection:
-        """The nearest point of segment ``i`` alone (one candidate of the search)."""
+    def candidate(self, i: int, px: float, py: float, lo: Optional[float] = None,
+                  hi: Optional[float] = None) -> Projection:
+        """The nearest point of segment ``i`` alone (one candidate of the search), its local
+        arc length restricted to [lo, hi] when given."""
         seg = self.segments[i]
-        u = seg.nearest_u(px, py)
+        u = seg.nearest_u(px, py) if lo is None else seg.nearest_u_within(px, py, lo, hi)
         xh, yh, th = seg.point(u)
         dx = px - xh
         dy = py - yh
         s = seg.s0 + u
-        if self.closed and s >= self.length:
-            s = s - self.length
+        if self.closed and s >= self.length - CLOSE_SNAP:
+            # The end of a closed path is its start: a point within CLOSE_SNAP of the end is
+            # at s = 0, so a vehicle starting at s = 0 does not count a lap at its first step.
+            s = 0.0
         return Projection(s, xh, yh, th, seg.k, seg.sgn, i, u, dx * dx + dy * dy)
 
     def project(self, x: float, y: float) -> Projection:
@@ -254,7 +274,8 @@ class Path:
         return best
 
     @staticmethod
-    def errors_at(pr: Projection, x: float, y: float, theta: float) -> Tuple[float, float, float, float]:
+    def errors_at(pr: Projection, x: float, y: float,
+                  theta: float) -> Tuple[float, float, float, float]:
         """Frenet errors of eq. (4) at the projection: (y_tilde, theta_tilde, s_hat, sgn)."""
         c = math.cos(pr.heading)
         sn = math.sin(pr.heading)
@@ -266,7 +287,8 @@ class Path:
         """Frenet errors of eq. (4) at the global s_hat: (y_tilde, theta_tilde, s_hat, sgn)."""
         return self.errors_at(self.project(x, y), x, y, theta)
 
-    def pose_from_error(self, s: float, y_tilde0: float, theta_tilde0: float) -> Tuple[float, float, float]:
+    def pose_from_error(self, s: float, y_tilde0: float,
+                        theta_tilde0: float) -> Tuple[float, float, float]:
         """Pose (x, y, theta) whose Frenet errors at s are (y_tilde0, theta_tilde0):
         g(s) + sgn y_tilde0 n(s) with n the left normal, heading theta_hat(s) + sgn theta_tilde0
         (the paper's Sec. 4 initial conditions are placed at s = 0)."""
@@ -292,8 +314,8 @@ class PathTracker:
     """The controller FMUs' committed projection state (docs/design.md, "Paths: projection").
 
     Until the first :meth:`commit` the projection is the global search of :meth:`Path.project`;
-    afterwards it searches the window around the committed segment k: the segments whose arc
-    length from s_k is at most W = 2 d_k + Lambda, walking forward from k, then backward
+    afterwards it searches the window around the committed segment k: the parts of the
+    segments within arc length W = 2 d_k + Lambda of s_k, walking forward from k, then backward
     (wrapping around on closed paths, no segment twice), the strictly closest winning and ties
     going to the candidate earliest along the path from the window's start.
 
@@ -313,7 +335,8 @@ class PathTracker:
         return self.index is not None
 
     def _window(self, px: float, py: float) -> list:
-        """Candidate indices in order along the path from the window's start."""
+        """Candidates (index, lo, hi) in order along the path from the window's start; [lo, hi]
+        is the part of the segment within W of s_k along the path."""
         path = self.path
         segs = path.segments
         n = len(segs)
@@ -323,6 +346,7 @@ class PathTracker:
         s_k = segs[k].s0 + self.u
         c = path.candidate(k, px, py)
         W = 2.0 * math.sqrt(c.d2) + path.window
+        own = (k, max(0.0, self.u - W), min(segs[k].length, self.u + W))
         forward = []
         j, wrapped = k, False
         while len(forward) < n - 1:
@@ -336,7 +360,7 @@ class PathTracker:
                 gap = gap + path.length
             if not gap <= W:
                 break
-            forward.append(j)
+            forward.append((j, 0.0, min(segs[j].length, W - gap)))
         backward = []
         j, wrapped = k, False
         while len(forward) + len(backward) < n - 1:
@@ -350,8 +374,8 @@ class PathTracker:
                 gap = gap + path.length
             if not gap <= W:
                 break
-            backward.append(j)
-        return backward[::-1] + [k] + forward
+            backward.append((j, max(0.0, segs[j].length - (W - gap)), segs[j].length))
+        return backward[::-1] + [own] + forward
 
     def project(self, x: float, y: float) -> Projection:
         """Nearest point: global before the first commit, else the windowed local search."""
@@ -359,8 +383,8 @@ class PathTracker:
             return self.path.project(x, y)
         px, py = float(x), float(y)
         best = None
-        for i in self._window(px, py):
-            c = self.path.candidate(i, px, py)
+        for i, lo, hi in self._window(px, py):
+            c = self.path.candidate(i, px, py, lo, hi)
             if best is None or c.d2 < best.d2:
                 best = c
         if not best.d2 == best.d2:
@@ -391,3 +415,35 @@ class PathTracker:
         self.index = int(pr.index)
         self.u = float(pr.u)
         self.s = float(pr.s)
+
+
+class FrenetState(NamedTuple):
+    """What every path-following controller FMU derives from the pose: the path, the nearest
+    point, the Frenet errors of eq. (4) and the lap count (outputs ``laps``, ``path_length``,
+    ``path_done``)."""
+
+    path: Path
+    projection: Projection
+    y_tilde: float
+    theta_tilde: float
+    s: float
+    sgn: float
+    laps: int
+
+    @property
+    def path_done(self) -> bool:
+        """The projection reached the end of an open path (never on a closed one)."""
+        return bool(not self.path.closed and self.s >= self.path.length)
+
+
+def frenet_state(target, x: float, y: float, theta: float) -> FrenetState:
+    """The FMU's view of pose (x, y, theta) on ``target``: a :class:`Path` (the global search,
+    as in Initialization Mode, lap count 0) or a :class:`PathTracker` (its projection and lap
+    count from its committed state; the caller commits)."""
+    if isinstance(target, PathTracker):
+        path, pr = target.path, target.project(x, y)
+        laps = target.laps_for(pr)
+    else:
+        path, pr, laps = target, target.project(x, y), 0
+    y_t, th_t, s, sgn = Path.errors_at(pr, x, y, theta)
+    return FrenetState(path, pr, y_t, th_t, s, sgn, laps)

@@ -39,8 +39,8 @@ _STOPPED = {1: "path_done", 2: "t_end", 3: "fmu_terminated"}
 _STOPPED_ERROR = 4
 _CALLS = {1: "get_real", 2: "get_boolean", 3: "set_real", 4: "do_step", 5: "get_integer"}
 
-# Declared types the native loop handles: outputs read as reals, Booleans or Integers (recorded
-# as doubles, as the Python reader does), inputs set as reals.
+# Declared types the native loop handles: outputs read as reals, Booleans or integers, inputs
+# set as reals.
 _REAL_TYPES = {2: "Real", 3: "Float64"}
 _INTEGER_TYPES = {2: "Integer", 3: "Int32"}
 _STATUS_LABELS = ("OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING")
@@ -84,9 +84,9 @@ class _Fmu(ctypes.Structure):
                 ("n_outputs", ctypes.c_uint32),
                 ("n_real", ctypes.c_uint32), ("real_vr", _u32p), ("real_col", _u32p),
                 ("n_boolean", ctypes.c_uint32), ("boolean_vr", _u32p), ("boolean_col", _u32p),
-                ("n_inputs", ctypes.c_uint32), ("input_vr", _u32p), ("input_src_col", _u32p),
                 ("get_integer", ctypes.c_void_p),
-                ("n_integer", ctypes.c_uint32), ("integer_vr", _u32p), ("integer_col", _u32p)]
+                ("n_integer", ctypes.c_uint32), ("integer_vr", _u32p), ("integer_col", _u32p),
+                ("n_inputs", ctypes.c_uint32), ("input_vr", _u32p), ("input_src_col", _u32p)]
 
 
 class _Loop(ctypes.Structure):
@@ -169,11 +169,11 @@ def why_not(controller, plant, c_names: Sequence[str], p_names: Sequence[str],
         return reason
     for fmu, outputs, inputs in ((controller, c_names, c_inputs), (plant, p_names, p_inputs)):
         real = _REAL_TYPES[fmu.fmi_major]
-        integer = _INTEGER_TYPES[fmu.fmi_major]
         for n in outputs:
-            if fmu.variable(n).type not in (real, "Boolean", integer):
+            if fmu.variable(n).type not in (real, "Boolean", _INTEGER_TYPES[fmu.fmi_major]):
                 return (f"{fmu.instance_name}.{n} is of type {fmu.variable(n).type}; the native "
-                        f"loop records only {real}, Boolean and {integer} outputs")
+                        f"loop records only {real}, Boolean and {_INTEGER_TYPES[fmu.fmi_major]} "
+                        f"outputs")
         for n in inputs:
             if fmu.variable(n).type != real:
                 return (f"{fmu.instance_name}.{n} is of type {fmu.variable(n).type}; the native "
@@ -211,8 +211,8 @@ def _fmu_struct(fmu, outputs: Sequence[str], inputs: Sequence[str], input_src_co
     v = fmu.fmi_major
     real = _REAL_TYPES[v]
     names = ("fmi2GetReal", "fmi2GetBoolean", "fmi2SetReal", "fmi2DoStep", "fmi2GetInteger") \
-        if v == 2 else \
-        ("fmi3GetFloat64", "fmi3GetBoolean", "fmi3SetFloat64", "fmi3DoStep", "fmi3GetInt32")
+        if v == 2 else ("fmi3GetFloat64", "fmi3GetBoolean", "fmi3SetFloat64", "fmi3DoStep",
+                        "fmi3GetInt32")
     # The raw addresses of the FMU's functions, as fmpy resolved them from its shared library.
     fns = [ctypes.cast(getattr(slave.dll, n), ctypes.c_void_p).value for n in names]
     real_col = [i for i, n in enumerate(outputs) if fmu.variable(n).type == real]
@@ -228,8 +228,8 @@ def _fmu_struct(fmu, outputs: Sequence[str], inputs: Sequence[str], input_src_co
                 set_real=fns[2], do_step=fns[3], n_outputs=len(outputs),
                 n_real=len(real_col), real_vr=p[0], real_col=p[1],
                 n_boolean=len(bool_col), boolean_vr=p[2], boolean_col=p[3],
-                n_inputs=len(inputs), input_vr=p[4], input_src_col=p[5],
-                get_integer=fns[4], n_integer=len(int_col), integer_vr=p[6], integer_col=p[7])
+                get_integer=fns[4], n_integer=len(int_col), integer_vr=p[6], integer_col=p[7],
+                n_inputs=len(inputs), input_vr=p[4], input_src_col=p[5])
 
 
 def run_steps(controller, plant, *, c_names: Sequence[str], p_names: Sequence[str],

@@ -55,9 +55,9 @@ enum { ISM_RUNNING = 0, ISM_STOPPED_PATH_DONE, ISM_STOPPED_T_END, ISM_STOPPED_FM
  * the addresses fmpy resolved (unions keep ISO C free of object-to-function pointer casts). */
 typedef union { fmi2GetRealTYPE *fmi2; fmi3GetFloat64TYPE *fmi3; } ism_get_real;
 typedef union { fmi2GetBooleanTYPE *fmi2; fmi3GetBooleanTYPE *fmi3; } ism_get_boolean;
+typedef union { fmi2GetIntegerTYPE *fmi2; fmi3GetInt32TYPE *fmi3; } ism_get_integer;
 typedef union { fmi2SetRealTYPE *fmi2; fmi3SetFloat64TYPE *fmi3; } ism_set_real;
 typedef union { fmi2DoStepTYPE *fmi2; fmi3DoStepTYPE *fmi3; } ism_do_step;
-typedef union { fmi2GetIntegerTYPE *fmi2; fmi3GetInt32TYPE *fmi3; } ism_get_integer;
 
 /* One FMU: its FMI functions (as resolved by fmpy), instance and value references. */
 typedef struct {
@@ -74,13 +74,13 @@ typedef struct {
     uint32_t n_boolean;                /* Boolean outputs, recorded as 0.0 / 1.0 */
     const uint32_t *boolean_vr;
     const uint32_t *boolean_col;
+    ism_get_integer get_integer;       /* fmi2GetInteger / fmi3GetInt32 */
+    uint32_t n_integer;                /* Integer outputs (laps), recorded as doubles */
+    const uint32_t *integer_vr;
+    const uint32_t *integer_col;
     uint32_t n_inputs;                 /* real inputs fed from the other FMU */
     const uint32_t *input_vr;
     const uint32_t *input_src_col;     /* column of the OTHER FMU's row that feeds each input */
-    ism_get_integer get_integer;       /* fmi2GetInteger / fmi3GetInt32 */
-    uint32_t n_integer;                /* Integer outputs (e.g. laps), recorded as doubles */
-    const uint32_t *integer_vr;
-    const uint32_t *integer_col;
 } ism_fmu;
 
 /* The loop's fixed settings and the master's preallocated records (C-contiguous numpy). */
@@ -134,7 +134,7 @@ static int fail(ism_state *st, int which, int call, int status, double t) {
     return -1;
 }
 
-/* Read all outputs of one FMU into row[] (reals, Booleans, Integers; each to its column). */
+/* Read all outputs of one FMU into row[] (reals, Booleans, then Integers, as the Python reader). */
 static int read_outputs(const ism_fmu *f, double *row, ism_state *st, int which, double t) {
     double real[ISM_MAX_VARS];
     uint32_t i;
@@ -164,18 +164,14 @@ static int read_outputs(const ism_fmu *f, double *row, ism_state *st, int which,
         }
     }
     if (f->n_integer > 0) {
-        if (f->fmi_major == 2) {
-            fmi2Integer n[ISM_MAX_VARS];
+        int32_t n[ISM_MAX_VARS];
+        if (f->fmi_major == 2)
             status = f->get_integer.fmi2(f->instance, f->integer_vr, f->n_integer, n);
-            if (failed(status)) return fail(st, which, ISM_CALL_GET_INTEGER, status, t);
-            for (i = 0; i < f->n_integer; i++) row[f->integer_col[i]] = (double)n[i];
-        } else {
-            fmi3Int32 n[ISM_MAX_VARS];
+        else
             status = f->get_integer.fmi3(f->instance, f->integer_vr, f->n_integer, n,
                                          f->n_integer);
-            if (failed(status)) return fail(st, which, ISM_CALL_GET_INTEGER, status, t);
-            for (i = 0; i < f->n_integer; i++) row[f->integer_col[i]] = (double)n[i];
-        }
+        if (failed(status)) return fail(st, which, ISM_CALL_GET_INTEGER, status, t);
+        for (i = 0; i < f->n_integer; i++) row[f->integer_col[i]] = (double)n[i];
     }
     return 0;
 }
@@ -215,8 +211,7 @@ static int do_step(const ism_fmu *f, double t, double h, int *terminated, ism_st
 static int counts_ok(const ism_fmu *f) {
     return f->n_outputs <= ISM_MAX_VARS && f->n_real <= ISM_MAX_VARS
         && f->n_boolean <= ISM_MAX_VARS && f->n_integer <= ISM_MAX_VARS && f->n_inputs <= ISM_MAX_VARS
-        && f->n_real + f->n_boolean + f->n_integer == f->n_outputs
-        && (f->fmi_major == 2 || f->fmi_major == 3);
+        && f->n_real + f->n_boolean + f->n_integer == f->n_outputs && (f->fmi_major == 2 || f->fmi_major == 3);
 }
 
 /*

@@ -210,12 +210,12 @@ COLUMNS = _LEAD + tuple(c for c in SPEC_COLUMNS if c not in _LEAD) + _OUTCOMES
 
 
 # --- paths -------------------------------------------------------------------------------
-def resolve_path(text: str):
-    """The :class:`ism_controller.paths.Path` of a ``path`` parameter string: a built-in name
-    or a path document (JSON), by the general path parser the FMUs mirror."""
-    from ism_controller.paths import parse_path
+def resolve_path(text: str, design: DesignParameters | None = None):
+    """The :class:`ism_controller.paths.Path` of a ``path`` parameter string (a built-in name or
+    a JSON document) as the controller FMU builds it (:func:`cosim.scenarios.resolve_path`)."""
+    from ..scenarios import resolve_path as scenario_path
 
-    return parse_path(text)
+    return scenario_path(text, design)
 
 
 #: forms of the random path documents, drawn with equal probability
@@ -401,10 +401,10 @@ def _failed_row(spec: MonteCarloSpec, reasons: list[str], message: str) -> dict:
 def run_spec(spec: MonteCarloSpec, controller_fmu, plant_fmu, engine: str = "auto"):
     """The co-simulation of one spec; returns the :class:`cosim.master.CosimResult`."""
     from ..master import run_closed_loop
-    from ..scenarios import controller_parameters, plant_parameters
+    from ..scenarios import controller_parameters, initial_pose, plant_parameters
 
-    path = resolve_path(spec.path)
-    pose = path.pose_from_error(0.0, spec.y_tilde0, math.radians(spec.theta_tilde0_deg))
+    pose = initial_pose(spec.y_tilde0, math.radians(spec.theta_tilde0_deg), spec.path,
+                        design=spec.design)
     applied = replace(spec.design, d1_bar=spec.disturbance_scale * spec.d1_bar,
                       d2_bar=spec.disturbance_scale * spec.d2_bar)
     plant_params = plant_parameters(pose, applied, spec.disturbance, spec.seed)
@@ -438,8 +438,8 @@ def run_and_row(spec: MonteCarloSpec, controller_fmu, plant_fmu):
         depth = exit_depth(result["controller.y_tilde"], result["controller.theta_tilde"],
                            spec.R, spec.p, spec.y_R_d)
         if spec.phi > 0:
-            bound = ultimate_bound(spec.design, spec.phi, resolve_path(spec.path), spec.h,
-                                   spec.ordering, spec.disturbance_scale * spec.d1_bar,
+            bound = ultimate_bound(spec.design, spec.phi, resolve_path(spec.path, spec.design),
+                                   spec.h, spec.ordering, spec.disturbance_scale * spec.d1_bar,
                                    spec.disturbance_scale * spec.d2_bar)
             pred = (bound.y_tilde, bound.theta_tilde, bound.onset_h, bound.layer_holds)
         else:
