@@ -72,8 +72,8 @@ def main(argv=None) -> int:
     base = rows[0][1]
     for how, rate, us in rows:
         print(f"{how:<52} {rate:8.2f} {us:8.2f} {rate / base:10.2f}")
-    print(f"pool engine(s): {', '.join(sorted(engines))}; 10,000 runs at the pool's rate: "
-          f"{10000 / (done.ran / pool) / 60:.1f} min")
+    print(f"pool engine(s): {', '.join(sorted(engines))}; the pool's time includes starting its "
+          "worker processes, which weighs on a few runs (a whole study prints its own rate)")
     return 0
 
 
