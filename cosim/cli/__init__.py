@@ -7,6 +7,8 @@ Subcommands::
     ism-cosim run [--y-tilde0 -0.5 --theta-tilde0-deg 30 --h 1e-3 --phi 0 ...] [--out run.csv]
         One co-simulated closed loop; prints the metrics of docs/design.md, "Metrics" and a
         chattering verdict (cosim.chattering).
+    ism-cosim run --from-results DIR/results.csv --run-id ID
+        Replays one row of a Monte-Carlo study and compares its outcomes with the table.
     ism-cosim paper [--fmi-version 2 --h 1e-3 --disturbance random ...] [--out results/paper]
         The four initial errors of the paper's Fig. 1; writes fig1.png, summary.csv, summary.md.
     ism-cosim path plan --poses "x,y,deg;..." --radius R|R_low --out FILE.json
@@ -20,6 +22,8 @@ Subcommands::
         Step-size / boundary-layer sweep (resumable; local pool or Dask); results.csv, plots, report.md.
     ism-cosim study cosim-error [--h ... --phi 0.01]
         Co-simulation error against a monolithic continuous-time reference and its order in h.
+    ism-cosim study monte-carlo [--n 1000 --seed 0 ...] [--workers K | --scheduler ADDR]
+        Monte-Carlo verification of Theorems 1-2 and the boundary-layer bound (resumable).
     ism-cosim fmus --out DIR
         Copy the FMUs shipped in the package to DIR/fmi2/<Model>.fmu and DIR/fmi3/<Model>.fmu.
     ism-cosim export [--out results/export --fmi-version 2 --h 1e-3 --disturbance random ...]

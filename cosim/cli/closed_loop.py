@@ -36,6 +36,10 @@ def register(sub) -> None:
                         "an open path, where the run ends at the path end; three laps on a closed "
                         "path)")
     add_path_argument(p)
+    p.add_argument("--from-results", default=None, metavar="FILE",
+                   help="replay one row of a Monte-Carlo results.csv (with --run-id): every other "
+                        "parameter comes from the row; exit status 1 if the outcomes differ")
+    p.add_argument("--run-id", default=None, help="the run id of the row to replay")
     p.set_defaults(handler=_cmd_run)
 
     from ..compare import CONTROLLERS, DEFAULT_CONTROLLERS
@@ -67,8 +71,37 @@ def _cmd_design(args) -> int:
     return 0 if check_design(params, radius).ok else 1
 
 
+def _cmd_replay(args) -> int:
+    from ..studies.mc_study import REPLAY_COLUMNS, replay_run
+
+    if not args.run_id:
+        raise ValueError("--from-results needs --run-id ID (a run_id of the table)")
+    rep = replay_run(args.from_results, args.run_id, args.fmu_dir)
+    s = rep.spec
+    print(f"replay of run {args.run_id} ({s.population}): path {s.path[:60]}, h = {s.h:.6g} s, "
+          f"{s.ordering}, phi = {s.phi:g}, {s.disturbance} x {s.disturbance_scale:g} "
+          f"(seed {s.seed}), y_tilde0 = {s.y_tilde0:.6g} m, theta_tilde0 = "
+          f"{s.theta_tilde0_deg:.6g} deg, p = {s.p:.6g}, q = {s.q:.6g}")
+    width = max(map(len, REPLAY_COLUMNS))
+    for c in REPLAY_COLUMNS:
+        print(f"  {c:<{width}}  stored {rep.stored[c]:<24} replayed {rep.replayed[c]}")
+    if rep.replayed.get("error"):
+        print(f"  error: {rep.replayed['error']}")
+    if args.out and rep.result is not None:
+        out = Path(args.out)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        rep.result.to_dataframe().to_csv(out, index=False)
+        print(f"wrote {out}")
+    print("replayed outcomes identical to the table" if rep.identical else
+          "REPLAY DIFFERS from the table")
+    return 0 if rep.identical else 1
+
+
 def _cmd_run(args) -> int:
     import textwrap
+
+    if args.from_results:
+        return _cmd_replay(args)
 
     from ..chattering import assess, predicted_onset
     from ..locate import fmu_files
