@@ -35,3 +35,45 @@ def fmu_dir(tmp_path_factory) -> Path:
 
 def fmu_path(root: Path, model: str, version: int) -> Path:
     return root / f"fmi{version}" / f"{model}.fmu"
+
+
+#: Head of a killable study script: ``progress`` prints READY once ``k`` rows are on disk and
+#: waits; the script's own ``if __name__ == "__main__":`` block starts the study with it.
+KILLABLE_STUDY_HEAD = """
+import sys
+
+finished = 0
+
+
+def progress(line):
+    global finished
+    if line.startswith("  ["):
+        finished += 1
+        if finished == k:            # k rows are on disk: hand over to the test and wait
+            print("READY", flush=True)
+            sys.stdin.readline()
+
+"""
+
+
+def kill_study_after_rows(script: Path, args: list[str], rows: int) -> None:
+    """Run ``script args rows`` (a study that prints READY once ``rows`` rows are written) in a
+    session of its own and kill the whole process group, pool workers included, at READY: the
+    interruption the resumption tests recover from."""
+    import signal
+    import subprocess
+
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
+    proc = subprocess.Popen([sys.executable, str(script), *map(str, args), str(rows)],
+                            stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env,
+                            cwd=ROOT, start_new_session=True)
+    try:
+        for line in proc.stdout:           # blocks until the child has written the rows
+            if line.strip() == "READY":
+                break
+        else:
+            pytest.fail(f"the study ended before {rows} rows (status {proc.wait()})")
+        os.killpg(proc.pid, signal.SIGKILL)
+    finally:
+        proc.wait()
+

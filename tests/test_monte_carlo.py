@@ -6,9 +6,6 @@ from __future__ import annotations
 import csv
 import math
 import os
-import signal
-import subprocess
-import sys
 import textwrap
 from dataclasses import replace
 
@@ -16,7 +13,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from conftest import ROOT, fmu_path
+from conftest import KILLABLE_STUDY_HEAD, ROOT, fmu_path, kill_study_after_rows
 from cosim.cli import main
 from cosim.studies import mc_report
 from cosim.studies.executor import run_study
@@ -233,20 +230,9 @@ def test_clopper_pearson_against_known_values():
 
 
 # --- resumption ---------------------------------------------------------------------------
-_KILLABLE = textwrap.dedent("""
-    import sys
+_KILLABLE = KILLABLE_STUDY_HEAD + textwrap.dedent("""
     from cosim.studies.mc_study import run_monte_carlo_study
     from cosim.studies.monte_carlo import Ranges
-
-    finished = 0
-
-    def progress(line):
-        global finished
-        if line.startswith("  ["):
-            finished += 1
-            if finished == k:            # k rows are on disk: hand over to the test and wait
-                print("READY", flush=True)
-                sys.stdin.readline()
 
     if __name__ == "__main__":           # the spawned pool workers import this file too
         controller, plant, out, k = sys.argv[1], sys.argv[2], sys.argv[3], int(sys.argv[4])
@@ -261,19 +247,7 @@ def test_killed_study_resumes_with_exactly_one_row_per_run(fmu_dir, tmp_path):
     script = tmp_path / "mc.py"
     script.write_text(_KILLABLE)
     out = tmp_path / "mc"
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
-    proc = subprocess.Popen([sys.executable, str(script), str(c), str(p), str(out), "4"],
-                            stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env,
-                            cwd=ROOT, start_new_session=True)
-    try:
-        for line in proc.stdout:           # blocks until the child has written 4 rows
-            if line.strip() == "READY":
-                break
-        else:
-            pytest.fail(f"the study ended before 4 rows (status {proc.wait()})")
-        os.killpg(proc.pid, signal.SIGKILL)  # the study and its pool workers
-    finally:
-        proc.wait()
+    kill_study_after_rows(script, [c, p, out], 4)
     results = out / "results.csv"
     before = results.read_text().splitlines()[1:]
     assert len(before) == 4

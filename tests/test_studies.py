@@ -4,16 +4,13 @@ from __future__ import annotations
 
 import math
 import os
-import signal
-import subprocess
-import sys
 import textwrap
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from conftest import ROOT, fmu_path
+from conftest import KILLABLE_STUDY_HEAD, ROOT, fmu_path, kill_study_after_rows
 from cosim.cli import main
 from cosim.studies.analysis import Bounds
 from cosim.studies.executor import run_study
@@ -152,19 +149,8 @@ def test_local_pool_and_dask_cluster_give_identical_rows(fmu_dir, tmp_path, monk
     pd.testing.assert_frame_equal(local.curve_exponents, remote.curve_exponents)
 
 
-_KILLABLE = textwrap.dedent("""
-    import sys
+_KILLABLE = KILLABLE_STUDY_HEAD + textwrap.dedent("""
     from cosim.studies.step_size import run_step_size_study
-
-    finished = 0
-
-    def progress(line):
-        global finished
-        if line.startswith("  ["):
-            finished += 1
-            if finished == k:            # k rows are on disk: hand over to the test and wait
-                print("READY", flush=True)
-                sys.stdin.readline()
 
     if __name__ == "__main__":           # the spawned pool workers import this file too
         controller, plant, out, k = sys.argv[1], sys.argv[2], sys.argv[3], int(sys.argv[4])
@@ -180,19 +166,7 @@ def test_killed_study_resumes_with_exactly_one_row_per_run(fmu_dir, tmp_path):
     script = tmp_path / "study.py"
     script.write_text(_KILLABLE)
     out = tmp_path / "study"
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
-    proc = subprocess.Popen([sys.executable, str(script), str(c), str(p), str(out), "2"],
-                            stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env,
-                            cwd=ROOT, start_new_session=True)
-    try:
-        for line in proc.stdout:           # blocks until the child has written 2 rows
-            if line.strip() == "READY":
-                break
-        else:
-            pytest.fail(f"the study ended before 2 rows (status {proc.wait()})")
-        os.killpg(proc.pid, signal.SIGKILL)  # the study and its pool workers
-    finally:
-        proc.wait()
+    kill_study_after_rows(script, [c, p, out], 2)
     results = out / "results.csv"
     before = _data_lines(results)
     assert len(before) == 2

@@ -13,10 +13,9 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 from pathlib import Path
 
-from .options import add_design_options, design_from, read_path_argument
+from .options import add_design_options, design_from, positive_float, read_path_argument
 
 __all__ = ["register"]
 
@@ -60,16 +59,9 @@ def _poses(text: str) -> list:
     return poses
 
 
-def _radius(text: str):
-    if text.strip() == "R_low":
-        return "R_low"
-    try:
-        r = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a number or R_low, got {text!r}") from None
-    if not (math.isfinite(r) and r > 0):
-        raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}")
-    return r
+def _radius(text: str) -> float | str:
+    """A turning radius > 0, or R_low: the smallest the design admits (eq. 10)."""
+    return "R_low" if text.strip() == "R_low" else positive_float(text)
 
 
 def _cmd_plan(args) -> int:

@@ -25,6 +25,18 @@ def _study_fmu_options(p: argparse.ArgumentParser) -> None:
     add_path_argument(p)
 
 
+def _add_execution_options(p: argparse.ArgumentParser, default_out: str) -> None:
+    """Where a resumable study runs (local pool or Dask, cosim.studies.executor) and writes."""
+    p.add_argument("--workers", type=positive_int, default=None,
+                   help="local worker processes (default: the available cores)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="send the runs to an existing Dask cluster, e.g. tcp://10.0.0.5:8786")
+    p.add_argument("--max-runs", type=positive_int, default=None,
+                   help="stop after this many new runs (rerun the command to continue)")
+    p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.add_argument("--out", default=default_out, help="output directory (default: %(default)s)")
+
+
 def register(sub) -> None:
     from ..master import ORDERINGS
     from ..studies.runs import PROFILES
@@ -67,14 +79,7 @@ def register(sub) -> None:
                    help="bound on the theta_tilde bound [deg]")
     p.add_argument("--max-switching-rate", type=float, default=None,
                    help="bound on the switching rate [sign changes of omega per s]")
-    p.add_argument("--workers", type=positive_int, default=None,
-                   help="local worker processes (default: the available cores)")
-    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                   help="send the runs to an existing Dask cluster, e.g. tcp://10.0.0.5:8786")
-    p.add_argument("--max-runs", type=positive_int, default=None,
-                   help="stop after this many new runs (rerun the command to continue)")
-    p.add_argument("--no-plots", action="store_true", help="skip the figures")
-    p.add_argument("--out", default="results/step-size", help="output directory (default: %(default)s)")
+    _add_execution_options(p, "results/step-size")
     p.set_defaults(handler=_cmd_step_size)
 
     p = ssub.add_parser(
@@ -245,14 +250,7 @@ def _register_monte_carlo(ssub) -> None:
                    help="probability of a boundary layer phi > 0 (default: %(default)s)")
     p.add_argument("--shell", type=float, default=r.shell,
                    help="width of the shell outside S, in exit depth (units of R) (default: %(default)s)")
-    p.add_argument("--workers", type=positive_int, default=None,
-                   help="local worker processes (default: the available cores)")
-    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                   help="send the runs to an existing Dask cluster, e.g. tcp://10.0.0.5:8786")
-    p.add_argument("--max-runs", type=positive_int, default=None,
-                   help="stop after this many new runs (rerun the command to continue)")
-    p.add_argument("--no-plots", action="store_true", help="skip the figures")
-    p.add_argument("--out", default="results/monte-carlo", help="output directory (default: %(default)s)")
+    _add_execution_options(p, "results/monte-carlo")
     p.set_defaults(handler=_cmd_monte_carlo)
 
 

@@ -46,8 +46,6 @@ controller FMU's ``in_S``); ``in_S_after_entry``: the error entered S and never 
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
 from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
@@ -56,7 +54,7 @@ import numpy as np
 from ism_controller.design import DesignParameters, check_design, p_min, q_range
 from ism_controller.invariant_set import exit_depth, in_S
 
-from .runs import PROFILES, FmuInfo, worst_constant
+from .runs import PROFILES, FmuInfo, SpecIdentity, worst_constant
 
 __all__ = ["Ranges", "MonteCarloSpec", "POPULATIONS", "COLUMNS", "SPEC_COLUMNS", "sample_runs",
            "execute_monte_carlo_run", "resolve_path", "spec_from_row", "RANDOM_PATH"]
@@ -127,7 +125,7 @@ class Ranges:
 
 
 @dataclass(frozen=True)
-class MonteCarloSpec:
+class MonteCarloSpec(SpecIdentity):
     """Every parameter of one Monte-Carlo run; the run id hashes them all."""
 
     controller: str
@@ -158,22 +156,6 @@ class MonteCarloSpec:
     y_tilde0: float
     theta_tilde0_deg: float
     t_end: float
-
-    @property
-    def run_id(self) -> str:
-        """16 hex digits of the SHA-256 of the parameters (floats by their exact repr)."""
-        text = json.dumps(asdict(self), sort_keys=True, separators=(",", ":"))
-        return hashlib.sha256(text.encode()).hexdigest()[:16]
-
-    @property
-    def design(self) -> DesignParameters:
-        return DesignParameters(R=self.R, v=self.v, d1_bar=self.d1_bar, d2_bar=self.d2_bar,
-                                p=self.p, q=self.q, y_R_d=self.y_R_d)
-
-    @property
-    def cost(self) -> float:
-        """Communication steps at most (t_end/h; an open path's run ends earlier)."""
-        return self.t_end / self.h
 
     @property
     def exit0(self) -> float:

@@ -29,6 +29,7 @@ from plant_models.disturbances import KINDS
 from ..metrics import frenet_trajectory
 
 __all__ = [
+    "SpecIdentity",
     "RunSpec",
     "PROFILES",
     "PARAMETER_COLUMNS",
@@ -55,8 +56,30 @@ METRIC_COLUMNS = (
 )
 
 
+class SpecIdentity:
+    """What every study's run specification (a frozen dataclass with the design fields R, v, q,
+    p, d1_bar, d2_bar, y_R_d and h, t_end) derives from its fields: the run id that keys the
+    results store, the design, and the work for load balancing."""
+
+    @property
+    def run_id(self) -> str:
+        """16 hex digits of the SHA-256 of the parameters (floats by their exact repr)."""
+        text = json.dumps(asdict(self), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    @property
+    def design(self) -> DesignParameters:
+        return DesignParameters(R=self.R, v=self.v, d1_bar=self.d1_bar, d2_bar=self.d2_bar,
+                                p=self.p, q=self.q, y_R_d=self.y_R_d)
+
+    @property
+    def cost(self) -> float:
+        """Expected work in communication steps (for load balancing and the ETA)."""
+        return self.t_end / self.h
+
+
 @dataclass(frozen=True)
-class RunSpec:
+class RunSpec(SpecIdentity):
     """Every parameter of one closed-loop run of a study (see the module docstring)."""
 
     controller: str
@@ -80,22 +103,6 @@ class RunSpec:
     d1_bar: float
     d2_bar: float
     y_R_d: float
-
-    @property
-    def run_id(self) -> str:
-        """16 hex digits of the SHA-256 of the parameters (floats by their exact repr)."""
-        text = json.dumps(asdict(self), sort_keys=True, separators=(",", ":"))
-        return hashlib.sha256(text.encode()).hexdigest()[:16]
-
-    @property
-    def design(self) -> DesignParameters:
-        return DesignParameters(R=self.R, v=self.v, d1_bar=self.d1_bar, d2_bar=self.d2_bar,
-                                p=self.p, q=self.q, y_R_d=self.y_R_d)
-
-    @property
-    def cost(self) -> float:
-        """Expected work in communication steps (for load balancing and the ETA)."""
-        return self.t_end / self.h
 
     def row(self) -> dict:
         return {"run_id": self.run_id, **asdict(self)}
