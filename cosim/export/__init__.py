@@ -20,10 +20,11 @@ CONTAINER_FILE = "ClosedLoop.fmu"
 PLANT_FILE = "DubinsPlant.fmu"
 
 
-def export(out_dir: str | Path, fmu_dir: str | Path = "build/fmu", fmi_version: int = 2, *,
+def export(out_dir: str | Path, fmu_dir: str | Path | None = None, fmi_version: int = 2, *,
            container: bool = True, **scenario) -> dict[str, Path]:
     """Write ``out_dir/ClosedLoop.ssp``, (if ``container``) ``out_dir/ClosedLoop.fmu`` and
-    ``out_dir/DubinsPlant.fmu`` from the FMUs in ``fmu_dir``.  ``scenario`` takes the keyword
+    ``out_dir/DubinsPlant.fmu`` from the FMUs in ``fmu_dir`` (default: those shipped in the
+    package, cosim.locate).  ``scenario`` takes the keyword
     arguments of :func:`cosim.export.system.closed_loop_system` (h, y_tilde0, theta_tilde0, phi,
     disturbance, seed, path_name, t_end).  Returns the written paths by kind ("ssp",
     "container", "plant")."""
