@@ -66,7 +66,10 @@ def build_loop(work: Path) -> Path:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--fmu-dir", type=Path, default=ROOT / "build" / "fmu")
+    from cosim.locate import fmu_root
+
+    parser.add_argument("--fmu-dir", type=Path, default=fmu_root(),
+                        help="FMU root (default: the package's, where build_fmu.py writes)")
     parser.add_argument("--reps", type=int, default=7)
     parser.add_argument("--steps", type=int, default=200_000)
     args = parser.parse_args(argv)

@@ -2,7 +2,7 @@
 this project's master (in the ordering that importer uses).
 
     python build_fmu.py && python -m cosim export --out results/export
-    python examples/other_tools.py results/export [build/fmu]
+    python examples/other_tools.py results/export [FMU_DIR]   (default: the shipped FMUs)
 
 FMI 2.0 exports (the default) run in libcosim, ecos and fmpy; FMI 3.0 exports in ecos and fmpy.
 """
@@ -44,7 +44,7 @@ def _feedthrough(fmu: Path) -> set[str]:
     return {u.variable.name for u in md.outputs if u.dependencies}
 
 
-def main(out: Path, fmu_dir: Path) -> None:
+def main(out: Path, fmu_dir: Path | None) -> None:
     ssp, container = out / "ClosedLoop.ssp", out / "ClosedLoop.fmu"
     with zipfile.ZipFile(ssp) as zf, zipfile.ZipFile(zf.open("resources/DubinsPlant.fmu")) as fmu:
         version = 3 if b'fmiVersion="3.0"' in fmu.read("modelDescription.xml") else 2
@@ -105,4 +105,4 @@ def main(out: Path, fmu_dir: Path) -> None:
 if __name__ == "__main__":
     if len(sys.argv) < 2:
         sys.exit(__doc__)
-    main(Path(sys.argv[1]), Path(sys.argv[2] if len(sys.argv) > 2 else "build/fmu"))
+    main(Path(sys.argv[1]), Path(sys.argv[2]) if len(sys.argv) > 2 else None)
