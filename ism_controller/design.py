@@ -227,6 +227,15 @@ def check_design(
     else:
         notes.append("eq. (10) not checked: no path radius given")
 
+    if P.q < P.p:
+        # Not one of the paper's conditions, so not a violation: the Monte-Carlo study
+        # (README, "Monte-Carlo verification of Theorems 1-2") finds that with q < p the error
+        # can leave S at the corner of Gamma2 = 0 and L2 = 0, where sigma = (q - p)(y/R)_d < 0.
+        notes.append(
+            f"q = {P.q:g} < p = {P.p:g}: S may not be invariant (the Monte-Carlo study finds exits "
+            "from S at the corner Gamma2 = L2 = 0, where sigma = (q - p)(y/R)_d < 0); "
+            "choose q >= p")
+
     if not (phi >= 0.0):
         violations.append(Violation(COND_PHI, f"phi = {phi!r} must be >= 0"))
     elif phi > 0.0:
@@ -278,4 +287,6 @@ def format_design(params: DesignParameters, path_min_radius: float | None = None
     lines.append("  result: " + ("OK" if rep.ok else "INVALID"))
     for v in rep.violations:
         lines.append(f"    - {v}")
+    for n in rep.notes:
+        lines.append(f"  note: {n}")
     return "\n".join(lines)

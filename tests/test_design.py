@@ -166,3 +166,14 @@ def test_format_design_reports_numbers_and_failures():
         assert token in text
     bad = format_design(DesignParameters(q=0.95), path_min_radius=2.0)
     assert "INVALID" in bad and "VIOLATED" in bad
+
+
+def test_q_below_p_is_admissible_by_the_paper_but_noted():
+    """q < p satisfies eq. (13) and (18) but the Monte-Carlo study finds exits from S there:
+    the report keeps the design admissible (the paper's conditions) and says so in a note."""
+    from ism_controller.design import DesignParameters, check_design
+
+    below = check_design(DesignParameters(p=0.5, q=0.3), path_min_radius=4.0)
+    assert below.ok and any("q = 0.3 < p = 0.5" in n for n in below.notes)
+    above = check_design(DesignParameters(p=0.3, q=0.5), path_min_radius=4.0)
+    assert above.ok and not any("< p" in n for n in above.notes)
