@@ -1,10 +1,11 @@
 #!/usr/bin/env python3
 """Random FMI call sequences against the FMUs' binaries, straight through ctypes.
 
-    python tests/fuzz_fmi.py --fmu-dir build/fmu                   # every FMU, both versions
-    python tests/fuzz_fmi.py --fmu-dir build/fmu --batches 1000    # a longer run
-    python tests/fuzz_fmi.py --fmu-dir build/fmu --sanitize        # also ASan/UBSan rebuilds
-    python tests/fuzz_fmi.py --fmu build/fmu/fmi2/DubinsPlant.fmu --seed 1234 --batches 1
+    python tests/fuzz_fmi.py --fmu-dir cosim/data/fmu                   # every FMU, both versions
+    python tests/fuzz_fmi.py --fmu-dir cosim/data/fmu --batches 1000    # a longer run
+    python tests/fuzz_fmi.py --fmu-dir cosim/data/fmu --sanitize        # also ASan/UBSan rebuilds
+    python tests/fuzz_fmi.py --fmu cosim/data/fmu/fmi2/DubinsPlant.fmu --seed 1234 --batches 1
+    (cosim/data/fmu is where `python build_fmu.py` writes; any `--out` folder of it works too)
 
 Each batch is one child process (this script with ``--child``) that runs ``--calls`` random
 FMI calls on one binary: calls in every state and in the wrong state, invalid value references,

@@ -148,7 +148,8 @@ def test_readme_your_own_path_examples(fmu_dir):
         parse_path(block, R_low=R_low(0.8, 0.182, 1.0))
     snippet = re.search(r"\*\*In fmpy\*\*.*?```python\n(.*?)```", section, re.S).group(1)
     ns = {}
-    exec(snippet.replace("build/fmu/", f"{fmu_dir.as_posix()}/")
+    # the snippet's FMU folder is the one `ism-cosim fmus --out fmus` writes
+    exec(snippet.replace('"fmus/', f'"{fmu_dir.as_posix()}/')
          .replace('open("examples/', f'open("{(ROOT / "examples").as_posix()}/'), ns)
     assert ns["result"]["y_tilde"][-1] == pytest.approx(0.4, abs=1e-12)
     p = parse_path(files["waypoints.json"], R_low=R_low(0.8, 0.182, 1.0))
