@@ -34,11 +34,13 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=40)
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--fmu-dir", default=str(ROOT / "build" / "fmu"))
+    ap.add_argument("--fmu-dir", default=None,
+                    help="FMU root (default: the package's, where build_fmu.py writes)")
     ap.add_argument("--workers", type=int, default=default_workers())
     args = ap.parse_args(argv)
-    c = Path(args.fmu_dir) / "fmi2" / "IsmController.fmu"
-    p = Path(args.fmu_dir) / "fmi2" / "DubinsPlant.fmu"
+    from cosim.locate import fmu_files
+
+    c, p = fmu_files(("IsmController", "DubinsPlant"), 2, args.fmu_dir)
     specs = mc.sample_runs(args.n, args.seed, fmu_info(c), fmu_info(p))
 
     times = {"native": 0.0, "python": 0.0}

@@ -252,7 +252,7 @@ def run_comparison(fmu_dir: str | FsPath | None = None, fmi_version: int = 2,
     plant_fmu, *controller_fmus = fmu_files(["DubinsPlant", *(CONTROLLERS[k].model for k in keys)],
                                             fmi_version, fmu_dir)
     fmus = dict(zip(keys, controller_fmus, strict=True))
-    stop = default_t_end(path_name, d) if t_end is None else float(t_end)
+    stop = default_t_end(path, d) if t_end is None else float(t_end)
     results: dict[str, list[CosimResult]] = {}
     for key in keys:
         params = default_controller_parameters(key, d, path_name, phi)

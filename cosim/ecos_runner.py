@@ -21,6 +21,7 @@ import numpy as np
 from fmpy import read_model_description
 from lxml import etree
 
+from .export.ssp import NS, SSD_NAME
 from .libcosim_runner import CONNECTIONS
 
 __all__ = ["run_ecos", "run_ecos_ssp", "ssp_step_size"]
@@ -87,21 +88,18 @@ def run_ecos(controller_fmu: str | Path, plant_fmu: str | Path, h: float, n_step
         sim.free()
 
 
-_NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
-       "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
-       "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations"}
 
 
 def _ssd(ssp_path: Path):
     with zipfile.ZipFile(ssp_path) as zf:
-        return etree.fromstring(zf.read("SystemStructure.ssd"))
+        return etree.fromstring(zf.read(SSD_NAME))
 
 
 def ssp_step_size(ssp_path: str | Path) -> float:
     """The communication step an SSP archive declares (libcosim's ``osp:FixedStepAlgorithm``)."""
     found = _ssd(Path(ssp_path)).find(
         "ssd:DefaultExperiment/ssd:Annotations/ssc:Annotation/osp:Algorithm/osp:FixedStepAlgorithm",
-        _NS)
+        NS)
     if found is None:
         raise ValueError(f"{ssp_path} declares no osp:FixedStepAlgorithm step")
     return float(found.get("baseStepSize"))
@@ -118,9 +116,9 @@ def run_ecos_ssp(ssp_path: str | Path, n_steps: int, parameter_set: str | None =
     ssp_path = Path(ssp_path)
     if not ssp_path.is_file():
         raise FileNotFoundError(f"SSP archive not found: {ssp_path}")
-    outputs = {c.get("name"): [k.get("name") for k in c.findall("ssd:Connectors/ssd:Connector", _NS)
-                               if k.get("kind") == "output" and k.find("ssc:Real", _NS) is not None]
-               for c in _ssd(ssp_path).findall("ssd:System/ssd:Elements/ssd:Component", _NS)}
+    outputs = {c.get("name"): [k.get("name") for k in c.findall("ssd:Connectors/ssd:Connector", NS)
+                               if k.get("kind") == "output" and k.find("ssc:Real", NS) is not None]
+               for c in _ssd(ssp_path).findall("ssd:System/ssd:Elements/ssd:Component", NS)}
     sim = EcosSimulation(step_size=ssp_step_size(ssp_path) if h is None else float(h),
                          ssp_path=str(ssp_path))
     try:

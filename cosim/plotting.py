@@ -27,9 +27,9 @@ import numpy as np
 
 from ism_controller.design import DesignParameters
 from ism_controller.invariant_set import boundary, sliding_manifold
-from ism_controller.paths import load_path
 
 from .metrics import frenet_trajectory
+from .scenarios import resolve_path
 
 __all__ = ["plot_fig1", "plot_path", "run_label"]
 
@@ -66,10 +66,7 @@ def plot_fig1(runs: Mapping[str, Sequence], path, out_png, design: DesignParamet
     if any(len(runs[k]) != n for k in labels):
         raise ValueError("every controller needs one result per initial error")
     d = design or DesignParameters()
-    if isinstance(path, str):
-        from ism_controller.design import R_low
-
-        path = load_path(path, R_low=R_low(d.R, d.p, d.y_R_d))
+    path = resolve_path(path, d)
     colors = dict(colors or {})
 
     fig, axes = plt.subplots(3, n, figsize=(3.5 * n, 9.2), squeeze=False)
@@ -127,8 +124,7 @@ def plot_path(path, out_png, design: DesignParameters | None = None, dpi: int = 
 
     d = design or DesignParameters()
     r_low = R_low(d.R, d.p, d.y_R_d)
-    if isinstance(path, str):
-        path = load_path(path, R_low=r_low)
+    path = resolve_path(path, d)
     band = d.y_R_d * d.R
     bad = set(radius_violations(path, r_low))
     fig, ax = plt.subplots(figsize=(7.5, 6.5))

@@ -57,7 +57,7 @@ MODELS = ("IsmController", "DubinsPlant")
 def resolve_path(path="paper", design: DesignParameters | None = None) -> RefPath:
     """The :class:`~ism_controller.paths.Path` of a Path, built-in name or JSON document, as the
     IsmController FMU builds it: ``"radius": "R_low"`` is the design's eq. (10) R_low."""
-    if isinstance(path, RefPath):
+    if isinstance(path, RefPath):  # no R_low needed (and none computed for a bad design)
         return path
     d = design or DesignParameters()
     return load_path(path, R_low=R_low(d.R, d.p, d.y_R_d))
@@ -116,10 +116,11 @@ def run_scenario(controller_fmu, plant_fmu, y_tilde0: float, theta_tilde0: float
                  record_every: int = 1, stop_on_path_done: bool = True) -> CosimResult:
     """One closed loop from the initial error (y_tilde0, theta_tilde0) at s = 0 of
     ``path_name`` (a built-in name, a JSON document or a Path)."""
-    pose = initial_pose(y_tilde0, theta_tilde0, path_name, design=design)
+    path = resolve_path(path_name, design)  # parsed once; the FMU gets the string as given
+    pose = initial_pose(y_tilde0, theta_tilde0, path, design=design)
     result = run_closed_loop(
         controller_fmu, plant_fmu, h=h,
-        t_end=default_t_end(path_name, design) if t_end is None else t_end,
+        t_end=default_t_end(path, design) if t_end is None else t_end,
         ordering=ordering,
         controller_params=controller_parameters(design, phi, path_name),
         plant_params=plant_parameters(pose, design, disturbance, seed),

@@ -3,7 +3,6 @@ study reports, so every table in the project is formatted by the same rule."""
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 import pandas as pd
@@ -16,11 +15,7 @@ def format_value(value, fmt: str = ".4g") -> str:
     if isinstance(value, (bool, np.bool_)):
         return "yes" if value else "no"
     if isinstance(value, (float, np.floating)):
-        if math.isnan(value):
-            return "nan"
-        if math.isinf(value):
-            return "inf" if value > 0 else "-inf"
-        return format(value, fmt)
+        return format(value, fmt)  # nan, inf and -inf as themselves
     return str(value)
 
 

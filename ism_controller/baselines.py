@@ -82,19 +82,14 @@ def balluchi_outputs(x, y, theta, path: Path, R, v, phi=0.0) -> dict:
 def reference_arc_length(path: Path, t: float, vd: float) -> float:
     """s_ref = vd t, on a closed path wrapped as s - L floor(s/L) (docs/design.md, "Paths:
     closed paths"), as fmu_src/lib/tracking.c does."""
-    s_ref = vd * t
-    if path.closed:
-        s_ref = s_ref - path.length * math.floor(s_ref / path.length)
-    return s_ref
+    return path.wrap_s(vd * t)
 
 
 def tracking_reference(path: Path, s_ref: float, vd: float) -> tuple[float, float, float, float, float]:
     """Reference point (x_d, y_d, theta_d, kappa, w_d) at arc length s_ref, moving at vd;
     w_d = vd kappa = vd/Rhat(s_ref).  Beyond the end of an open path it runs on along the end
     tangent (kappa = 0), so that a vehicle lagging behind still reaches the end, where runs
-    stop; on a closed path s_ref wraps modulo the length."""
-    if path.closed:
-        s_ref = s_ref - path.length * math.floor(s_ref / path.length)
+    stop; on a closed path s_ref wraps modulo the length (in Path.evaluate)."""
     if path.closed or s_ref <= path.length:
         xd, yd, thd, k = path.evaluate(s_ref)
     else:

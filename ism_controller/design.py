@@ -135,13 +135,12 @@ def R_low(R: float, p: float, y_R_d: float = 1.0) -> float:
     return 2.0 * R / (1.0 - p) - y_R_d * R
 
 
-RADIUS_SLACK = 1e-12
 
 
 def radius_violations(path, r_low: float) -> list:
     """Indices of the segments of ``path`` whose |R_hat| is below ``r_low`` (eq. 10), with the
     slack 1e-12 in the user's favour (docs/design.md, "Paths: eq. (10) on the user's path")."""
-    return [i for i, seg in enumerate(path.segments) if seg.radius < r_low - RADIUS_SLACK]
+    return [i for i, seg in enumerate(path.segments) if seg.radius < r_low - TOL]
 
 
 def path_radius_violation(path, params: DesignParameters) -> str | None:
@@ -150,7 +149,7 @@ def path_radius_violation(path, params: DesignParameters) -> str | None:
     It names the first segment with the smallest radius."""
     r_low = R_low(params.R, params.p, params.y_R_d)
     i = path.min_radius_segment
-    if i is None or not path.min_radius < r_low - RADIUS_SLACK:
+    if i is None or not path.min_radius < r_low - TOL:
         return None
     return (f"eq. (10) minimum path radius violated: segment {i} has |R_hat| = "
             f"{path.min_radius:g} m, below R_low = {r_low:g} m (R = {params.R:g}, "

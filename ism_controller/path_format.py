@@ -200,7 +200,7 @@ def _radius(doc, R_low: float | None) -> float:
         if not R_low <= _LIMIT:
             _fail("", f"radius \"R_low\" = {format_number(R_low)} must be <= 1e6")
         return float(R_low)
-    return _positive(r if isinstance(r, float) else _number(r, "", "radius"), "", "radius")
+    return _positive(r, "", "radius")
 
 
 class _Chain:

@@ -106,10 +106,6 @@ class Segment:
 
     # --- arc geometry -------------------------------------------------------
     @property
-    def centre(self) -> tuple[float, float]:
-        return (self.cx, self.cy)
-
-    @property
     def radius(self) -> float:
         """|R_hat| (Assumption 1-B); inf on lines."""
         return self.r

@@ -29,6 +29,14 @@ RANDOM_TERMS = 8
 TELEGRAPH_SWITCHES = 8
 
 
+def _mix64(z: int) -> int:
+    """The splitmix64 finaliser (a bijective 64-bit mix): the output of SplitMix64 and the key of
+    a telegraph window."""
+    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & MASK64
+    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & MASK64
+    return z ^ (z >> 31)
+
+
 class SplitMix64:
     """splitmix64 (Steele, Lea & Flood 2014) in uint64 arithmetic."""
 
@@ -39,10 +47,7 @@ class SplitMix64:
 
     def next(self) -> int:
         self.state = (self.state + self.GOLDEN) & MASK64
-        z = self.state
-        z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & MASK64
-        z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & MASK64
-        return z ^ (z >> 31)
+        return _mix64(self.state)
 
     def uniform(self) -> float:
         """Uniform double in [0, 1) from the top 53 bits (exact in binary64)."""
@@ -105,13 +110,6 @@ class _Random(_Channel):
         for a, fk, ph in self.terms:
             num = num + a * math.sin(TWO_PI * fk * t + ph)
         return self.amp * num / self.a_sum
-
-
-def _mix64(z: int) -> int:
-    """The splitmix64 finaliser (a bijective 64-bit mix): the key of a telegraph window."""
-    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & MASK64
-    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & MASK64
-    return z ^ (z >> 31)
 
 
 class _Telegraph(_Channel):

@@ -44,8 +44,9 @@ from ctypes import (CFUNCTYPE, POINTER, Structure, byref, c_bool, c_char_p, c_do
                     c_int32, c_size_t, c_uint32, c_void_p)
 from pathlib import Path
 
-MODELS = ("IsmController", "DubinsPlant", "BalluchiController", "FosmController", "SosmController",
-          "LqdgController")
+#: The compiler flags of every sanitized build here (also tests/test_path_c.py's harness).
+SANITIZE_FLAGS = ("-fsanitize=address,undefined", "-fno-sanitize-recover=undefined",
+                  "-fno-omit-frame-pointer")
 KNOWN_STRINGS = (b"paper", b"straight", b"circle", b"none", b"constant", b"sine", b"random",
                  b"telegraph")
 DBL_MAX = sys.float_info.max
@@ -85,8 +86,7 @@ def sanitized_binary(unzipped: Path, out: Path) -> Path:
     files = md.buildConfigurations[0].sourceFileSets[0].sourceFiles
     src = unzipped / "sources"
     cmd = [os.environ.get("CC", "cc"), "-std=c99", "-g", "-O1", "-shared", "-fPIC",
-           "-fsanitize=address,undefined", "-fno-sanitize-recover=undefined",
-           "-fno-omit-frame-pointer", f"-I{src}", "-o", str(out),
+           *SANITIZE_FLAGS, f"-I{src}", "-o", str(out),
            *(str(src / f) for f in files), "-lm"]
     subprocess.run(cmd, check=True, capture_output=True)
     return out

@@ -104,7 +104,7 @@ def test_telegraph_mean_rate_and_balance():
     assert abs(mean) < 0.05
 
 
-def test_telegraph_cost_is_independent_of_time_and_rate():
+def test_telegraph_cost_is_independent_of_time_and_rate(monkeypatch):
     """Point 2 of issue 9: the state at any t is computed from its own window, TELEGRAPH_SWITCHES
     + 1 draws, not by walking every switch since t = 0 (which hung at t = 1e8 or f = 1e300)."""
     calls = []
@@ -114,15 +114,12 @@ def test_telegraph_cost_is_independent_of_time_and_rate():
         calls.append(1)
         return real_next(self)
 
-    SplitMix64.next = counting_next
-    try:
-        for f, t in ((0.5, 1e9), (1e3, 1e9), (1e3, 1e9 - 1e-3), (1e-9, 12.0)):
-            d = make_disturbance("telegraph", 0.1, 0.1, d1_freq=f, d2_freq=f, seed=5)
-            calls.clear()
-            d.value(t)
-            assert len(calls) <= 2 * (TELEGRAPH_SWITCHES + 1)
-    finally:
-        SplitMix64.next = real_next
+    monkeypatch.setattr(SplitMix64, "next", counting_next)
+    for f, t in ((0.5, 1e9), (1e3, 1e9), (1e3, 1e9 - 1e-3), (1e-9, 12.0)):
+        d = make_disturbance("telegraph", 0.1, 0.1, d1_freq=f, d2_freq=f, seed=5)
+        calls.clear()
+        d.value(t)
+        assert len(calls) <= 2 * (TELEGRAPH_SWITCHES + 1)
 
 
 def test_telegraph_right_continuous_at_switches():

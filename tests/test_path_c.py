@@ -17,10 +17,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from conftest import ROOT
+from fuzz_fmi import SANITIZE_FLAGS
 from ism_controller.design import R_low as design_R_low
 from ism_controller.paths import PathError, parse_path, plan_dubins, random_path_document
 
-ROOT = Path(__file__).resolve().parent.parent
 LIB = ROOT / "fmu_src" / "lib"
 SOURCES = [ROOT / "tests" / "c" / "path_harness.c", LIB / "path.c", LIB / "path_json.c",
            LIB / "dubins.c"]
@@ -40,9 +41,7 @@ def harness(tmp_path_factory) -> Path:
     if shutil.which("gcc") is None:
         pytest.skip("gcc is needed to build tests/c/path_harness.c")
     out = tmp_path_factory.mktemp("harness") / "path_harness"
-    sanitized = ["-fsanitize=address,undefined", "-fno-sanitize-recover=undefined",
-                 "-fno-omit-frame-pointer"]
-    if _compile(out, sanitized):
+    if _compile(out, list(SANITIZE_FLAGS)):
         # LeakSanitizer needs ptrace, which some containers forbid: keep it only if it runs.
         probe = subprocess.run([str(out), "parse", "1", "summary"], input=b"5\npaper",
                                capture_output=True, env={**os.environ, **SANITIZER_ENV})
@@ -213,7 +212,9 @@ def test_every_dubins_word_ends_at_the_goal_and_the_shortest_is_the_reference_wo
     cases = _dubins_cases(rng, 400)
     stdin = "".join(" ".join(repr(v) for v in (*s, *g, r)) + "\n" for s, g, r in cases).encode()
     lines = iter(_run(harness, ["dubins"], stdin))
-    feasible = {w: 0 for w in ("LSL", "RSR", "LSR", "RSL", "RLR", "LRL")}
+    from ism_controller.dubins import WORDS
+
+    feasible = dict.fromkeys(WORDS, 0)
     worst = 0.0
     for start, goal, r in cases:
         words = dubins_words(start, goal, r)

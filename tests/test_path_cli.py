@@ -20,7 +20,9 @@ def test_path_plan_writes_a_segments_document(tmp_path, capsys):
     text = capsys.readouterr().out
     assert text.count("leg ") == 2 and "poses[0] -> poses[1]" in text
     words = [line.split(": ")[2].split(",")[0] for line in text.splitlines() if "leg " in line]
-    assert all(w in ("LSL", "RSR", "LSR", "RSL", "RLR", "LRL") for w in words)
+    from ism_controller.dubins import WORDS
+
+    assert all(w in WORDS for w in words)
     doc = json.loads(out.read_text())
     assert set(doc) == {"start", "segments"}
     p = parse_path(out.read_text())
@@ -152,5 +154,6 @@ def test_readme_your_own_path_examples(fmu_dir):
     exec(snippet.replace('"fmus/', f'"{fmu_dir.as_posix()}/')
          .replace('open("examples/', f'open("{(ROOT / "examples").as_posix()}/'), ns)
     assert ns["result"]["y_tilde"][-1] == pytest.approx(0.4, abs=1e-12)
+    assert ns["result"]["time"][-1] == pytest.approx(0.1)  # the snippet's stop_time is applied
     p = parse_path(files["waypoints.json"], R_low=R_low(0.8, 0.182, 1.0))
     assert ns["result"]["path_length"][-1] == pytest.approx(p.length, rel=1e-12)

@@ -7,8 +7,8 @@ import math
 from pathlib import Path
 
 from ..tables import format_value, markdown_table
-from .options import (add_cosim_options, add_design_options, add_path_argument, design_from,
-                      path_radius, positive_float)
+from .options import (add_cosim_options, add_design_options, add_initial_error_options,
+                      add_path_argument, design_from, path_radius, positive_float, words)
 
 __all__ = ["register"]
 
@@ -28,9 +28,7 @@ def register(sub) -> None:
 
     p = sub.add_parser("run", help="one co-simulated closed loop")
     add_cosim_options(p, None)
-    p.add_argument("--y-tilde0", type=float, default=-0.5, help="initial lateral error [m]")
-    p.add_argument("--theta-tilde0-deg", type=float, default=30.0,
-                   help="initial heading error [deg]")
+    add_initial_error_options(p)
     p.add_argument("--t-end", type=positive_float, default=None,
                    help="stop time [s] (default: 3x the path travel time at v: a safety stop on "
                         "an open path, where the run ends at the path end; three laps on a closed "
@@ -140,8 +138,7 @@ def _cmd_paper(args) -> int:
     fmu_files(MODELS, args.fmi_version, args.fmu_dir)  # fail fast (exit 2) before any work
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    where = "" if args.path == "paper" else (
-        f" on the {args.path} path" if not args.path.startswith("{") else " on the given path")
+    where = "" if args.path == "paper" else f" on {_path_words(args.path)}"
     print(f"paper scenario (Sec. 4){where}: FMI {args.fmi_version}, h = {args.h:g} s, "
           f"{args.ordering}, phi = {args.phi:g}, disturbance = {args.disturbance} "
           f"(seed {args.seed})")
@@ -181,7 +178,7 @@ def _cmd_compare(args) -> int:
     from ..compare import CONTROLLERS, ordering_report, plot_comparison, run_comparison
     from ..locate import fmu_files
 
-    keys = [k.strip() for k in args.controllers.split(",") if k.strip()]
+    keys = words(args.controllers)
     unknown = [k for k in keys if k not in CONTROLLERS]
     if unknown or not keys:
         raise ValueError(f"--controllers: unknown {', '.join(unknown) or '(empty)'}; "

@@ -7,7 +7,8 @@ import math
 from pathlib import Path
 
 __all__ = ["positive_float", "positive_int", "floats", "words", "ints", "path_radius",
-           "disturbance_kinds", "orderings", "add_fmu_options", "add_cosim_options",
+           "disturbance_kinds", "orderings", "add_fmu_options", "add_initial_error_options",
+           "add_scenario_options", "add_cosim_options",
            "add_design_options", "design_from", "read_path_argument", "add_path_argument"]
 
 
@@ -80,9 +81,14 @@ def add_fmu_options(p: argparse.ArgumentParser) -> None:
                    help="FMI version of the FMUs (default: %(default)s)")
 
 
-def add_cosim_options(p: argparse.ArgumentParser, default_out: str | None) -> None:
-    """The FMUs and the scenario of one co-simulated closed loop."""
-    add_fmu_options(p)
+def add_initial_error_options(p: argparse.ArgumentParser) -> None:
+    """The initial Frenet error at s = 0 of the path."""
+    p.add_argument("--y-tilde0", type=float, default=-0.5, help="initial lateral error [m]")
+    p.add_argument("--theta-tilde0-deg", type=float, default=30.0, help="initial heading error [deg]")
+
+
+def add_scenario_options(p: argparse.ArgumentParser) -> None:
+    """The communication step, boundary layer and disturbance of a closed loop."""
     p.add_argument("--h", type=positive_float, default=1e-3,
                    help="communication step = controller sampling period [s] (default: %(default)s)")
     p.add_argument("--phi", type=float, default=0.0,
@@ -90,6 +96,12 @@ def add_cosim_options(p: argparse.ArgumentParser, default_out: str | None) -> No
     p.add_argument("--disturbance", choices=disturbance_kinds(), default="random",
                    help="disturbance profile of the plant (default: %(default)s)")
     p.add_argument("--seed", type=int, default=0, help="disturbance seed (default: %(default)s)")
+
+
+def add_cosim_options(p: argparse.ArgumentParser, default_out: str | None) -> None:
+    """The FMUs and the scenario of one co-simulated closed loop."""
+    add_fmu_options(p)
+    add_scenario_options(p)
     p.add_argument("--ordering", choices=orderings(), default="gauss-seidel",
                    help="master ordering: gauss-seidel (no delay) or jacobi (one step of delay)")
     p.add_argument("--out", default=default_out, help="output " + (

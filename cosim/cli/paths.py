@@ -97,13 +97,13 @@ def _cmd_plan(args) -> int:
 
 
 def _cmd_show(args) -> int:
-    from ism_controller.design import R_low, path_radius_violation
-    from ism_controller.paths import parse_path
+    from ism_controller.design import path_radius_violation
 
     from ..plotting import plot_path
+    from ..scenarios import resolve_path
 
     d = design_from(args)
-    path = parse_path(args.file, R_low=R_low(d.R, d.p, d.y_R_d))
+    path = resolve_path(args.file, d)
     fig = plot_path(path, args.out, design=d, dpi=args.dpi)
     problem = path_radius_violation(path, d)
     print(f"{len(path.segments)} segments, length {path.length:.6g} m"

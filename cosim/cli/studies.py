@@ -9,7 +9,8 @@ import shlex
 from pathlib import Path
 
 from ..locate import resolve_fmu
-from .options import (add_fmu_options, add_path_argument, floats, ints, positive_int, words)
+from .options import (add_fmu_options, add_initial_error_options, add_path_argument, floats,
+                      ints, positive_int, words)
 
 __all__ = ["register"]
 
@@ -93,8 +94,7 @@ def register(sub) -> None:
     p.add_argument("--phi", type=float, default=0.01, help="boundary layer (> 0) (default: %(default)s)")
     p.add_argument("--orderings", type=words, default=list(ORDERINGS),
                    help="comma-separated master orderings (default: gauss-seidel,jacobi)")
-    p.add_argument("--y-tilde0", type=float, default=-0.5, help="initial lateral error [m]")
-    p.add_argument("--theta-tilde0-deg", type=float, default=30.0, help="initial heading error [deg]")
+    add_initial_error_options(p)
     p.add_argument("--disturbance", default="random", help="disturbance profile (default: %(default)s)")
     p.add_argument("--seed", type=int, default=0, help="disturbance seed (default: %(default)s)")
     p.add_argument("--t-end", type=float, default=15.0,

@@ -6,7 +6,8 @@ from __future__ import annotations
 import math
 import sys
 
-from .options import (add_fmu_options, add_path_argument, disturbance_kinds, positive_float)
+from .options import (add_fmu_options, add_initial_error_options, add_path_argument,
+                      add_scenario_options, positive_float)
 
 __all__ = ["register"]
 
@@ -18,14 +19,8 @@ def register(sub) -> None:
 
     p = sub.add_parser("export", help="the closed loop as an SSP archive and a container FMU")
     add_fmu_options(p)
-    p.add_argument("--h", type=positive_float, default=1e-3,
-                   help="communication step = controller sampling period [s] (default: %(default)s)")
-    p.add_argument("--phi", type=float, default=0.0, help="boundary-layer width of eq. (15)-(16)")
-    p.add_argument("--disturbance", choices=disturbance_kinds(), default="random",
-                   help="disturbance profile of the plant (default: %(default)s)")
-    p.add_argument("--seed", type=int, default=0, help="disturbance seed (default: %(default)s)")
-    p.add_argument("--y-tilde0", type=float, default=-0.5, help="initial lateral error [m]")
-    p.add_argument("--theta-tilde0-deg", type=float, default=30.0, help="initial heading error [deg]")
+    add_scenario_options(p)
+    add_initial_error_options(p)
     p.add_argument("--t-end", type=positive_float, default=None,
                    help="stop time of the default experiment [s] (default: 3x the path travel time)")
     add_path_argument(p)

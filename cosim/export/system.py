@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 from fmu_build.variables import Model, Variable, load_model
@@ -100,7 +100,6 @@ class ClosedLoopSystem:
     fmi_version: int
     h: float
     t_end: float
-    scenario: dict = field(default_factory=dict)  # how the default set was made (for reports)
 
     def component(self, name: str) -> Component:
         for c in self.components:
@@ -195,5 +194,4 @@ def closed_loop_system(fmu_dir: str | Path | None, fmi_version: int = 2, *, h: f
     return ClosedLoopSystem(
         fmi_version=int(fmi_version), h=float(h),
         t_end=float(default_t_end(path_name, design) if t_end is None else t_end),
-        components=components, connections=connections, parameter_sets=tuple(sets),
-        scenario=dict(y_tilde0=y_tilde0, theta_tilde0=theta_tilde0, **common))
+        components=components, connections=connections, parameter_sets=tuple(sets))

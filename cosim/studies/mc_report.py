@@ -53,7 +53,8 @@ def _not_converged(rows: pd.DataFrame) -> pd.Series:
 
 
 def sign_law_inside(rows: pd.DataFrame) -> pd.DataFrame:
-    return _ok(rows)[_ok(rows)["inside_guarantees"].astype(bool)]
+    ok = _ok(rows)
+    return ok[ok["inside_guarantees"].astype(bool)]
 
 
 def groups(rows: pd.DataFrame) -> dict[str, pd.DataFrame]:
@@ -139,10 +140,7 @@ def replay_command(results_csv: str | Path, run_id: str, fmu_dir: str | None = N
 
 # --- figures ------------------------------------------------------------------------------
 def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # the backend is the command line's choice (cosim.cli)
 
     return plt
 

@@ -47,17 +47,18 @@ controller FMU's ``in_S``); ``in_S_after_entry``: the error entered S and never 
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, fields, replace
+from dataclasses import dataclass, fields, replace
 from pathlib import Path
 import numpy as np
 
 from ism_controller.design import DesignParameters, check_design, p_min, q_range
 from ism_controller.invariant_set import exit_depth, in_S
 
+from ..scenarios import resolve_path
 from .runs import PROFILES, FmuInfo, SpecIdentity, worst_constant
 
 __all__ = ["Ranges", "MonteCarloSpec", "POPULATIONS", "COLUMNS", "SPEC_COLUMNS", "sample_runs",
-           "execute_monte_carlo_run", "resolve_path", "spec_from_row", "RANDOM_PATH"]
+           "execute_monte_carlo_run", "spec_from_row", "RANDOM_PATH"]
 
 #: population name -> (disturbance scale, initial error inside S)
 POPULATIONS = {"inside": (1.0, True), "outside-S": (1.0, False), "beyond-1.2x": (1.2, True),
@@ -158,6 +159,18 @@ class MonteCarloSpec(SpecIdentity):
     t_end: float
 
     @property
+    def eta(self) -> float:
+        """The step in units of R/v: h v / R."""
+        return self.h * self.v / self.R
+
+    @property
+    def applied_design(self) -> DesignParameters:
+        """The design with the disturbance bounds the plant applies (scaled beyond the design's
+        in the populations outside the guarantees)."""
+        return replace(self.design, d1_bar=self.disturbance_scale * self.d1_bar,
+                       d2_bar=self.disturbance_scale * self.d2_bar)
+
+    @property
     def exit0(self) -> float:
         """exit depth of the initial error (<= 0: inside S)."""
         return float(exit_depth(self.y_tilde0, math.radians(self.theta_tilde0_deg), self.R,
@@ -175,10 +188,6 @@ class MonteCarloSpec(SpecIdentity):
             reasons.append("initial error outside S")
         return reasons
 
-    def row(self) -> dict:
-        return {"run_id": self.run_id, **asdict(self)}
-
-
 SPEC_COLUMNS = tuple(f.name for f in fields(MonteCarloSpec))
 _LEAD = ("run_id", "inside_guarantees", "in_S_always", "max_exit", "converged", "settling_time",
          "y_tilde_bound", "theta_tilde_bound", "y_tilde0", "theta_tilde0_deg", "p", "q", "phi",
@@ -192,12 +201,6 @@ COLUMNS = _LEAD + tuple(c for c in SPEC_COLUMNS if c not in _LEAD) + _OUTCOMES
 
 
 # --- paths -------------------------------------------------------------------------------
-def resolve_path(text: str, design: DesignParameters | None = None):
-    """The :class:`ism_controller.paths.Path` of a ``path`` parameter string (a built-in name or
-    a JSON document) as the controller FMU builds it (:func:`cosim.scenarios.resolve_path`)."""
-    from ..scenarios import resolve_path as scenario_path
-
-    return scenario_path(text, design)
 
 
 #: forms of the random path documents, drawn with equal probability
@@ -372,7 +375,7 @@ def spec_from_row(row: dict) -> MonteCarloSpec:
 def _failed_row(spec: MonteCarloSpec, reasons: list[str], message: str) -> dict:
     row = {**spec.row(), **{c: math.nan for c in _OUTCOMES}}
     row.update(inside_guarantees=not reasons, outside_reasons="; ".join(reasons),
-               exit0=spec.exit0, eta=spec.h * spec.v / spec.R, in_S_always=False,
+               exit0=spec.exit0, eta=spec.eta, in_S_always=False,
                in_S_after_entry=False, max_exit=math.nan, converged=False, settling_time=math.nan,
                y_tilde_bound=math.nan, theta_tilde_bound=math.nan, verdict="error",
                layer_holds_predicted=False, path_done=False, stopped_by="error", steps=0,
@@ -387,9 +390,7 @@ def run_spec(spec: MonteCarloSpec, controller_fmu, plant_fmu, engine: str = "aut
 
     pose = initial_pose(spec.y_tilde0, math.radians(spec.theta_tilde0_deg), spec.path,
                         design=spec.design)
-    applied = replace(spec.design, d1_bar=spec.disturbance_scale * spec.d1_bar,
-                      d2_bar=spec.disturbance_scale * spec.d2_bar)
-    plant_params = plant_parameters(pose, applied, spec.disturbance, spec.seed)
+    plant_params = plant_parameters(pose, spec.applied_design, spec.disturbance, spec.seed)
     plant_params.update(d1_freq=spec.d1_freq, d2_freq=spec.d2_freq)
     return run_closed_loop(
         controller_fmu, plant_fmu, h=spec.h, t_end=spec.t_end, ordering=spec.ordering,
@@ -421,8 +422,8 @@ def run_and_row(spec: MonteCarloSpec, controller_fmu, plant_fmu):
                            spec.R, spec.p, spec.y_R_d)
         if spec.phi > 0:
             bound = ultimate_bound(spec.design, spec.phi, resolve_path(spec.path, spec.design),
-                                   spec.h, spec.ordering, spec.disturbance_scale * spec.d1_bar,
-                                   spec.disturbance_scale * spec.d2_bar)
+                                   spec.h, spec.ordering, spec.applied_design.d1_bar,
+                                   spec.applied_design.d2_bar)
             pred = (bound.y_tilde, bound.theta_tilde, bound.onset_h, bound.layer_holds)
         else:
             pred = (math.nan, math.nan, math.nan, False)
@@ -436,7 +437,7 @@ def run_and_row(spec: MonteCarloSpec, controller_fmu, plant_fmu):
         inside_guarantees=not reasons, outside_reasons="; ".join(reasons),
         max_exit=max(0.0, float(np.max(depth))),
         converged=bool(math.isfinite(metrics["settling_time"])),
-        exit0=spec.exit0, eta=spec.h * spec.v / spec.R, y_tilde_pred=pred[0],
+        exit0=spec.exit0, eta=spec.eta, y_tilde_pred=pred[0],
         theta_tilde_pred=pred[1], layer_onset_h=pred[2], layer_holds_predicted=pred[3],
         verdict=verdict(metrics, spec.h, spec.phi).code, stopped_by=result.meta["stopped_by"],
         steps=int(result.meta["steps"]), engine=result.meta["engine"], error="")

@@ -61,6 +61,10 @@ class SpecIdentity:
     p, d1_bar, d2_bar, y_R_d and h, t_end) derives from its fields: the run id that keys the
     results store, the design, and the work for load balancing."""
 
+    def row(self) -> dict:
+        """The run id and every field: the parameter columns of the results table."""
+        return {"run_id": self.run_id, **asdict(self)}
+
     @property
     def run_id(self) -> str:
         """16 hex digits of the SHA-256 of the parameters (floats by their exact repr)."""
@@ -103,9 +107,6 @@ class RunSpec(SpecIdentity):
     d1_bar: float
     d2_bar: float
     y_R_d: float
-
-    def row(self) -> dict:
-        return {"run_id": self.run_id, **asdict(self)}
 
 
 PARAMETER_COLUMNS = ("run_id",) + tuple(f.name for f in fields(RunSpec))

@@ -61,11 +61,8 @@ static void free_strings(ModelInstance *inst) {
     }
 }
 
-/* Frees what set-up allocated: the model's own (model_release) and the framework's path. */
+/* Frees what set-up allocated: the framework's path, and the string copies. */
 static void release(ModelInstance *inst) {
-#ifdef MODEL_HAS_RELEASE
-    model_release(inst);
-#endif
 #ifdef MODEL_FOLLOWS_PATH
     path_follower_release(&inst->follower);
 #endif
@@ -367,12 +364,13 @@ Status core_check_boolean(ModelInstance *inst, const char *function, uint32_t vr
     return settable(inst, function, v);
 }
 
-/* core_set_<kind> of the types stored by value: checked as core_check_<kind> checks, then
- * stored. (A String is copied: core_set_string below.) */
+/* core_set_<kind> of the types stored by value: stores a value core_check_<kind> accepted (the
+ * shims check every element first, so checking again here would double the work of every
+ * set). (A String is copied: core_set_string below.) */
 #define SET_BY_VALUE(kind, C_type)                                                               \
     Status core_set_##kind(ModelInstance *inst, const char *function, uint32_t vr,               \
                            C_type value) {                                                       \
-        if (core_check_##kind(inst, function, vr, value) >= ST_ERROR) return ST_ERROR;           \
+        (void)function;                                                                          \
         const VarInfo *v = &MODEL_VARS[vr];                                                      \
         mark_set(inst, v);                                                                       \
         *(C_type *)field(inst, v) = value;                                                       \
@@ -393,7 +391,6 @@ Status core_check_string(ModelInstance *inst, const char *function, uint32_t vr,
 }
 
 Status core_set_string(ModelInstance *inst, const char *function, uint32_t vr, const char *value) {
-    if (core_check_string(inst, function, vr, value) >= ST_ERROR) return ST_ERROR;
     const VarInfo *v = &MODEL_VARS[vr];
     /* Any length: a path document of 1e5 segments is megabytes. The copy is made before the
      * parameters are marked for a new set-up, so a failed allocation changes nothing. */

@@ -70,7 +70,6 @@ typedef struct {
  *                      framework gives a placeholder, for models whose state is all in ModelData.
  *   MODEL_HAS_DO_STEP  it advances a state in model_do_step; without it a step only advances
  *                      the time (a memoryless law recomputes its outputs from the inputs).
- *   MODEL_HAS_RELEASE  it frees in model_release what model_setup allocated in ModelState.
  *   MODEL_FOLLOWS_PATH it is a path-following controller: the framework holds the path built from
  *                      the `path` parameter (ModelInstance.follower; core_setup_path), commits the
  *                      nearest point at every doStep as the next projection's search hint
@@ -130,8 +129,9 @@ Status core_get_real(ModelInstance *inst, const char *function, uint32_t vr, dou
 Status core_get_integer(ModelInstance *inst, const char *function, uint32_t vr, int32_t *value);
 Status core_get_boolean(ModelInstance *inst, const char *function, uint32_t vr, bool *value);
 Status core_get_string(ModelInstance *inst, const char *function, uint32_t vr, const char **value);
-/* core_check_<type> answers what core_set_<type> would answer, without applying anything: the
- * shims check every element of a multi-value set before applying any (all or nothing). */
+/* core_check_<type> checks a value without applying anything; core_set_<type> applies a value
+ * that core_check_<type> accepted (only a String's copy can still fail). The shims check every
+ * element of a multi-value set before applying any (all or nothing). */
 Status core_check_real(ModelInstance *inst, const char *function, uint32_t vr, double value);
 Status core_check_integer(ModelInstance *inst, const char *function, uint32_t vr, int32_t value);
 /* (Every bool is in range: `value` is taken for a signature like the other types'.) */
@@ -195,12 +195,6 @@ Status core_me_completed_integrator_step(ModelInstance *inst, const char *functi
  * first time event after inst->time, INFINITY if there is none. */
 Status model_event_update(ModelInstance *inst);
 double model_next_time_event(ModelInstance *inst);
-#endif
-
-#ifdef MODEL_HAS_RELEASE
-/* Optional hook (a model defines MODEL_HAS_RELEASE in model.h): frees what model_setup
- * allocated in ModelState. Called by core_free and core_reset; must accept a zeroed state. */
-void model_release(ModelInstance *inst);
 #endif
 
 #if defined(__GNUC__)

@@ -28,8 +28,7 @@ bool ism_check_path_radius(double R_hat_min, int segment, double R, double p, do
     return true;
 }
 
-bool ism_check_design(const IsmDesign *d, double R_hat_min, int segment, char *message,
-                      size_t size) {
+bool ism_check_design(const IsmDesign *d, char *message, size_t size) {
     if (1.0 - d->d2_bar < 0.5 * (1.0 + d->d1_bar) - SLACK) {
         snprintf(message, size,
                  "eq. (19) admissible disturbances violated: need (1 - d2_bar) >= 0.5 (1 + d1_bar), "
@@ -49,7 +48,7 @@ bool ism_check_design(const IsmDesign *d, double R_hat_min, int segment, char *m
                  d->q, p_min, q_max);
         return false;
     }
-    return ism_check_path_radius(R_hat_min, segment, d->R, d->p, d->y_R_d, message, size);
+    return true;
 }
 
 bool ism_in_S(const IsmDesign *d, double y_tilde, double theta_tilde) {

@@ -30,11 +30,10 @@ double ism_R_low(double R, double p, double y_R_d);
 bool ism_check_path_radius(double R_hat_min, int segment, double R, double p, double y_R_d,
                            char *message, size_t size);
 
-/* Checks eq. (19), (13), (18) and, on the path, (10) in that order. Returns true if all hold;
- * otherwise writes the first violated condition, with the admissible range, into `message`.
- * R_hat_min = INFINITY checks the design alone. */
-bool ism_check_design(const IsmDesign *d, double R_hat_min, int segment, char *message,
-                      size_t size);
+/* Checks the design's eq. (19), (13), (18) in that order (eq. 10 on the path is
+ * ism_check_path_radius). Returns true if all hold; otherwise writes the first violated
+ * condition, with the admissible range, into `message`. */
+bool ism_check_design(const IsmDesign *d, char *message, size_t size);
 
 /* S as the appendix's proof uses it (eq. 11-12): |y_tilde| <= (y/R)_d R, |theta_tilde| <= pi/2,
  * Gamma1 >= 0 where theta_tilde >= 0 and Gamma2 >= 0 where theta_tilde <= 0. */

@@ -205,7 +205,10 @@ static void search_local(const Path *path, const PathHint *hint, double x, doubl
             hi = length;
         }
         Candidate c;
-        candidate_within(path, j, x, y, lo, hi, &c);
+        if (m == 0 && lo <= own.u && own.u <= hi)
+            c = own; /* what candidate_within gives where the nearest point lies inside */
+        else
+            candidate_within(path, j, x, y, lo, hi, &c);
         if (m == -backward)
             *best = c;
         else

@@ -17,7 +17,6 @@ bool path_follower_setup(PathFollower *f, const char *text, double R_low, char *
 const Projection *path_follower_project(PathFollower *f, double x, double y, double theta) {
     path_project(&f->path, &f->hint, x, y, theta, &f->pending);
     f->pending_laps = path_laps(&f->path, &f->hint, &f->pending);
-    f->has_pending = true;
     return &f->pending;
 }
 
@@ -33,7 +32,6 @@ void path_follower_outputs(const PathFollower *f, double *s, double *path_length
 }
 
 void path_follower_commit(PathFollower *f) {
-    if (!f->has_pending || f->path.n_segments == 0) return;
     f->hint.valid = true;
     f->hint.segment = f->pending.segment;
     f->hint.u = f->pending.u;
@@ -47,5 +45,4 @@ void path_follower_release(PathFollower *f) {
     memset(&f->hint, 0, sizeof f->hint);
     memset(&f->pending, 0, sizeof f->pending);
     f->pending_laps = 0;
-    f->has_pending = false;
 }

@@ -22,7 +22,6 @@ typedef struct {
     PathHint hint;         /* committed at the last doStep */
     Projection pending;    /* the projection the current outputs come from */
     int pending_laps;
-    bool has_pending;
 } PathFollower;
 
 /* (Re)builds the path from the parameter text, freeing the previous one; R_low is what

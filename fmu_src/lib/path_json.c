@@ -578,14 +578,10 @@ static bool build_segments(Reader *r, const JNode *doc, Path *path) {
         double radius, angle;
         if (!tuple(r, v, 2, at, "[radius, angle_deg]") ||
             !positive(r, child(r, v, 0), at, "radius", &radius) ||
-            !number(r, child(r, v, 1), at, "angle", &angle))
+            !coordinate(r, child(r, v, 1), at, "angle", &angle))
             return false;
         if (angle == 0.0) {
             fail_at(r, at, "angle must be != 0, got 0");
-            return false;
-        }
-        if (!(fabs(angle) <= 1e6)) {
-            fail_at(r, at, "|angle| must be <= 1e6, got %g", angle);
             return false;
         }
         double a = angle * DEG;
@@ -862,12 +858,6 @@ static const struct {
     {"circle", "{\"start\": [0, 0, 0], \"segments\": [{\"arc\": [2, 360]}]}"},
 };
 #define N_BUILTIN (sizeof BUILTIN / sizeof BUILTIN[0])
-
-const char *path_builtin_document(const char *name) {
-    for (size_t i = 0; i < N_BUILTIN; i++)
-        if (strcmp(name, BUILTIN[i].name) == 0) return BUILTIN[i].document;
-    return NULL;
-}
 
 static bool parse_document(const char *original, double R_low, Path *path, char *message,
                            size_t size) {

@@ -27,8 +27,6 @@
  * built-in names. */
 bool path_parse(const char *text, double R_low, Path *path, char *message, size_t size);
 
-/* The document a built-in name stands for, or NULL. */
-const char *path_builtin_document(const char *name);
 
 #if defined(__GNUC__)
 #pragma GCC visibility pop

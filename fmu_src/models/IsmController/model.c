@@ -1,8 +1,6 @@
 /* iSM path-tracking control law: sigma of eq. (9), omega of eq. (8) or, with a boundary
  * layer phi > 0, eq. (15-16); the law itself is lib/ism_law.c, shared with
  * BalluchiController. This model adds the design checks of Theorems 1-2 and in_S. */
-#include <math.h>
-
 #include "fmu_core.h"
 
 Status model_setup(ModelInstance *inst) {
@@ -12,14 +10,14 @@ Status model_setup(ModelInstance *inst) {
     st->design = (IsmDesign){.R = d->R, .p = d->p, .q = d->q, .d1_bar = d->d1_bar,
                              .d2_bar = d->d2_bar, .y_R_d = d->y_R_d, .phi = d->phi};
     /* The design first (eq. 19, 13, 18): "radius": "R_low" needs a valid R_low. */
-    if (!ism_check_design(&st->design, INFINITY, -1, message, sizeof message)) {
+    if (!ism_check_design(&st->design, message, sizeof message)) {
         log_error(inst, "Inadmissible parameters (Theorems 1-2): %s", message);
         return ST_ERROR;
     }
     if (core_setup_path(inst, ism_R_low(d->R, d->p, d->y_R_d)) >= ST_ERROR) return ST_ERROR;
     const Path *path = &inst->follower.path;
-    if (!ism_check_design(&st->design, path->R_hat_min, path->min_radius_segment, message,
-                          sizeof message)) {
+    if (!ism_check_path_radius(path->R_hat_min, path->min_radius_segment, d->R, d->p, d->y_R_d,
+                               message, sizeof message)) {
         log_error(inst, "Inadmissible parameters (Theorems 1-2): %s", message);
         return ST_ERROR;
     }
