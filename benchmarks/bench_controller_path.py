@@ -11,7 +11,7 @@ slowly varying lateral offset (up to 0.4 m) and heading error (up to 0.3 rad); o
 path (16.6 m) they go back and forth along it. The 1000-segment path is a random admissible
 document (ism_controller.paths.random_path_document: lines and arcs of one to three R_low, every
 radius >= R_low). The paths alternate over the rounds (the first round is dropped as warm-up);
-the ratio of the median costs is the result (issue 8's target: at most 1.5).
+the ratio of the median costs is the result.
 This is a benchmark, not a test: nothing here asserts a wall-clock time.
 """
 from __future__ import annotations

@@ -37,6 +37,39 @@ def fmu_path(root: Path, model: str, version: int) -> Path:
     return root / f"fmi{version}" / f"{model}.fmu"
 
 
+@pytest.fixture(scope="session")
+def rebuilt_from_sources(fmu_dir, tmp_path_factory) -> dict[tuple[str, int], Path]:
+    """(model, version) -> the FMU rebuilt by ``fmpy compile``'s own build (fmpy.build, no flags
+    of ours) from the archive's sources/ alone: what a user on another platform gets. The twelve
+    CMake builds run once per session, two at a time (they are subprocesses)."""
+    import shutil
+    import zipfile
+    from concurrent.futures import ThreadPoolExecutor
+
+    from fmpy.build import build_platform_binary
+
+    root = tmp_path_factory.mktemp("rebuilt")
+
+    def rebuild(pair: tuple[str, int]) -> Path:
+        model, version = pair
+        unzipped = root / f"fmi{version}-{model}"
+        with zipfile.ZipFile(fmu_path(fmu_dir, model, version)) as zf:
+            zf.extractall(unzipped)
+        shutil.rmtree(unzipped / "binaries")
+        cmake = root / f"cmake-fmi{version}-{model}"
+        cmake.mkdir()
+        build_platform_binary(unzipped, cmake)
+        rebuilt = root / f"fmi{version}" / f"{model}.fmu"
+        rebuilt.parent.mkdir(exist_ok=True)
+        shutil.make_archive(str(rebuilt.with_suffix("")), "zip", unzipped)
+        shutil.move(str(rebuilt.with_suffix(".zip")), rebuilt)
+        return rebuilt
+
+    pairs = [(m, v) for m in MODELS for v in FMI_VERSIONS]
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        return dict(zip(pairs, pool.map(rebuild, pairs)))
+
+
 #: Head of a killable study script: ``progress`` prints READY once ``k`` rows are on disk and
 #: waits; the script's own ``if __name__ == "__main__":`` block starts the study with it.
 KILLABLE_STUDY_HEAD = """

@@ -210,8 +210,13 @@ def test_asin_domain_is_guarded_by_the_delta1_range(fmu_dir, version, model):
 # --- provenance of the default gains -------------------------------------------------------------
 def test_lqdg_defaults_are_the_game_design_and_solve_the_game_riccati_equation():
     sol = solve_lqdg()
-    assert design_lqdg() == {"v": 0.8, "k_y": _default("LqdgController", "k_y"),
-                             "k_psi": _default("LqdgController", "k_psi")}
+    designed = design_lqdg()
+    assert set(designed) == {"v", "k_y", "k_psi"} and designed["v"] == 0.8
+    # The Riccati solve goes through LAPACK and OpenBLAS, whose kernel (chosen per CPU) decides
+    # the last bits of the gains: the stored defaults are the design to a relative 1e-12, about
+    # 4500 ulps, which admits any kernel's rounding and no other set of weights.
+    for gain in ("k_y", "k_psi"):
+        assert designed[gain] == pytest.approx(_default("LqdgController", gain), rel=1e-12), gain
     v, r_u, gamma = 0.8, DEFAULT_WEIGHTS["r_u"], 2.0 * math.sqrt(DEFAULT_WEIGHTS["r_u"])
     A = np.array([[0.0, v], [0.0, 0.0]])
     B = np.array([[0.0], [1.0]])

@@ -105,7 +105,7 @@ def test_telegraph_mean_rate_and_balance():
 
 
 def test_telegraph_cost_is_independent_of_time_and_rate(monkeypatch):
-    """Point 2 of issue 9: the state at any t is computed from its own window, TELEGRAPH_SWITCHES
+    """The state at any t is computed from its own window, TELEGRAPH_SWITCHES
     + 1 draws, not by walking every switch since t = 0 (which hung at t = 1e8 or f = 1e300)."""
     calls = []
     real_next = SplitMix64.next

@@ -40,3 +40,11 @@ def test_readme_master_snippet_runs(fmu_dir, capsys, monkeypatch):
     exec(block, {})
     printed = capsys.readouterr().out.split()
     assert printed[0] == "path_done" and float(printed[1]) > 0.4
+
+
+def test_ci_runs_exactly_the_readme_test_command():
+    readme_text = (ROOT / "README.md").read_text()
+    command = re.search(r"\*\*Run the tests\*\*.*?```sh\n(.*?)\n```", readme_text, re.S).group(1)
+    ci = [line for line in (ROOT / ".ci" / "run").read_text().splitlines()
+          if line and not line.startswith(("#", "set ", "cd "))]
+    assert ci == [command]

@@ -38,7 +38,7 @@ def _need_ecos():
         import ecospy  # noqa: F401
     except ImportError:
         pytest.skip("ecospy is not installed (pip install -e '.[test]')")
-    except OSError as e:  # its library needs libtbb, a system package (.ci/run installs it)
+    except OSError as e:  # its library needs libtbb (tests/install-system-packages.sh installs it)
         pytest.skip(f"ecospy cannot load its library, libtbb is missing (apt-get install libtbb12): {e}")
 
 

@@ -41,11 +41,9 @@ def test_fmpy_validate_finds_no_problem(fmu_dir, model, version):
 
 
 @pytest.mark.parametrize("model,version", PAIRS)
-def test_fmu_carries_binary_and_rebuildable_sources(fmu_dir, model, version, tmp_path):
+def test_fmu_carries_binary_and_rebuildable_sources(fmu_dir, rebuilt_from_sources, model, version):
     """`fmpy compile` needs sources/buildDescription.xml; rebuilding from the archive's own
     sources gives a binary that behaves the same (checked on the first outputs)."""
-    from fmpy.build import build_platform_binary
-
     path = fmu_path(fmu_dir, model, version)
     names = zipfile.ZipFile(path).namelist()
     binary = "binaries/linux64/" if version == 2 else "binaries/x86_64-linux/"
@@ -53,17 +51,8 @@ def test_fmu_carries_binary_and_rebuildable_sources(fmu_dir, model, version, tmp
     assert "sources/buildDescription.xml" in names and "sources/model.c" in names
     md = read_model_description(str(path))
     assert md.buildConfigurations and md.buildConfigurations[0].sourceFileSets[0].sourceFiles
-    unzipped = tmp_path / "unzipped"
-    with zipfile.ZipFile(path) as zf:
-        zf.extractall(unzipped)
-    shutil.rmtree(unzipped / "binaries")
-    (tmp_path / "cmake").mkdir()
-    build_platform_binary(unzipped, tmp_path / "cmake")
-    rebuilt = tmp_path / f"{model}.fmu"
-    shutil.make_archive(str(rebuilt.with_suffix("")), "zip", unzipped)
-    shutil.move(str(rebuilt.with_suffix(".zip")), rebuilt)
     values = []
-    for p in (path, rebuilt):
+    for p in (path, rebuilt_from_sources[model, version]):
         with Fmu(p) as fmu:
             fmu.setup()
             values.append(fmu.get(list(fmu.output_names)))

@@ -1,4 +1,4 @@
-"""Issue 9: no garbage output, no hang, no symbol clash, whatever an importer does.
+"""No garbage output, no hang, no symbol clash, whatever an importer does.
 
 One regression test per defect the FMI audit found (huge inputs, the telegraph hang, a minute-long
 doStep, symbol interposition under RTLD_GLOBAL, overflowing accepted values, half-applied
@@ -299,20 +299,14 @@ def _binary(fmu_dir, model, version, tmp_path) -> Path:
 
 @pytest.mark.skipif(shutil.which("nm") is None, reason="nm (binutils) not installed")
 @pytest.mark.parametrize("model,version", PAIRS)
-def test_only_fmi_functions_are_exported_also_when_rebuilt_from_the_sources(fmu_dir, model, version,
-                                                                             tmp_path):
+def test_only_fmi_functions_are_exported_also_when_rebuilt_from_the_sources(
+        fmu_dir, rebuilt_from_sources, model, version, tmp_path):
     """What the project builds, and what fmpy compile builds from sources/ with no flags of ours."""
-    from fmpy.build import build_platform_binary
-
-    so = _binary(fmu_dir, model, version, tmp_path)
     prefix = f"fmi{version}"
-    exported = _exported(so)
+    exported = _exported(_binary(fmu_dir, model, version, tmp_path / "built"))
     assert exported and all(s.startswith(prefix) for s in exported), exported
-    unzipped = so.parents[2]
-    os.remove(so)
-    (tmp_path / "cmake").mkdir()
-    build_platform_binary(unzipped, tmp_path / "cmake")
-    rebuilt = _exported(so)
+    rebuilt_root = rebuilt_from_sources[model, version].parent.parent
+    rebuilt = _exported(_binary(rebuilt_root, model, version, tmp_path / "rebuilt"))
     assert rebuilt and all(s.startswith(prefix) for s in rebuilt), rebuilt
     assert f"{prefix}DoStep" in rebuilt
 
@@ -541,6 +535,7 @@ def test_a_failing_multi_value_set_applies_nothing(fmu_dir, model, version):
 
 # ---- the fuzz test ----------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_fuzz_every_fmu_of_both_versions_also_with_sanitizers(fmu_dir, tmp_path):
     """Random FMI call sequences (tests/fuzz_fmi.py) on all twelve binaries and on ASan/UBSan
     rebuilds from the FMUs' own sources; a crash, hang, leak, non-finite OK output, half-applied

@@ -10,7 +10,8 @@ dependencies of its own: after the wheel is installed with ``--no-deps``, a ``.p
 it see the site-packages folders of this interpreter, where numpy, fmpy, ... are installed.
 Unlike ``--system-site-packages``, a ``.pth`` line does not run the ``.pth`` files of those
 folders, so this checkout's own editable install stays out of the venv, and pip never sees an
-installed copy of this project it might try to replace.  Deselect with ``-m "not packaging"``.
+installed copy of this project it might try to replace.  Deselect with ``-m "not packaging"``
+(or ``-m "not slow"``, which also skips the sanitizer fuzz runs).
 """
 from __future__ import annotations
 
@@ -27,7 +28,7 @@ from pathlib import Path
 import pytest
 from conftest import FMI_VERSIONS, MODELS, ROOT
 
-pytestmark = pytest.mark.packaging
+pytestmark = [pytest.mark.packaging, pytest.mark.slow]
 
 SHIPPED = {f"cosim/data/fmu/fmi{v}/{m}.fmu" for v in FMI_VERSIONS for m in MODELS}
 

@@ -272,6 +272,7 @@ def _mutations(rng, docs, n):
     return out
 
 
+@pytest.mark.slow
 def test_fuzzed_documents_never_crash_and_every_refusal_has_a_message(harness):
     """3000 mutated and random documents (fixed seed) through the sanitized C parser in a
     subprocess with a timeout: no crash, no hang, no sanitizer report; every refusal has a

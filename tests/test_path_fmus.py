@@ -1,4 +1,4 @@
-"""User paths through the controller FMUs (issue 8): every controller against the Python
+"""User paths through the controller FMUs: every controller against the Python
 reference on random paths of every form, stepped so that the committed hint of the windowed
 projection and the lap count are exercised; the paper path written as a document; the
 refusals; strings of any length; and the closed loop on random admissible paths.
