@@ -1,5 +1,7 @@
-"""Figures: the paper's Fig. 1 from co-simulation results (paper Sec. 4), and a path with its
-tube of S and the eq. (10) check (:func:`plot_path`, ``ism-cosim path show``).
+"""Figures: the paper's Fig. 1 from co-simulation results (paper Sec. 4), a path with its
+tube of S and the eq. (10) check (:func:`plot_path`, ``ism-cosim path show``), and the
+counterexample to Theorem 1 as stated (:func:`plot_theorem1_counterexample`,
+``ism-cosim counterexample``).
 
 One figure function for every use: the paper scenario draws one controller, ``ism-cosim
 compare`` draws several on the same axes. Layout as in the paper: one column per initial
@@ -31,7 +33,7 @@ from ism_controller.invariant_set import boundary, sliding_manifold
 from .metrics import frenet_trajectory
 from .scenarios import resolve_path
 
-__all__ = ["plot_fig1", "plot_path", "run_label"]
+__all__ = ["plot_fig1", "plot_path", "plot_theorem1_counterexample", "run_label"]
 
 
 def run_label(result) -> str:
@@ -164,6 +166,52 @@ def plot_path(path, out_png, design: DesignParameters | None = None, dpi: int = 
                            f"{', closed' if path.closed else ''}; min |R_hat| = "
                            f"{path.min_radius:.4g} m, R_low = {r_low:.4g} m: {verdict}"),
                  fontsize=9)
+    return _save(fig, out_png, dpi)
+
+
+def plot_theorem1_counterexample(runs: Mapping[str, Mapping[tuple, object]], design: DesignParameters,
+                                 out_png, dpi: int = 130) -> FsPath:
+    """The phase plane (y_tilde/R, theta_tilde in degrees) of
+    :func:`ism_controller.sliding_reference.counterexample_runs`: S, sigma = 0 for q and for
+    q = p, and the Filippov solutions from the start next to the corner Gamma2 = L2 = 0, the
+    whole of S on the left and the corner enlarged on the right."""
+    from dataclasses import replace
+
+    fig, axes = plt.subplots(1, 2, figsize=(12.5, 5.4))
+    yy, tt = boundary(1.0, design.p, design.y_R_d)
+    th = np.linspace(-math.pi / 2, math.pi / 2, 721)
+    styles = {"q": ("tab:red", f"q = {design.q:g} < p"), "q = p": ("tab:blue", f"q = p = {design.p:g}")}
+    first = next(iter(next(iter(runs.values())).values()))
+    y0, th0 = first.y_tilde[0] / design.R, math.degrees(first.theta_tilde[0])
+    for ax in axes:
+        ax.fill(yy, np.degrees(tt), color="0.92", zorder=0)
+        ax.plot(yy, np.degrees(tt), "k-", lw=1.2, label=f"boundary of S (p = {design.p:g})")
+        for label, (colour, text) in styles.items():
+            q = design.q if label == "q" else design.p
+            ax.plot(sliding_manifold(1.0, q, th), np.degrees(th), color=colour, ls=":", lw=1.2,
+                    label=f"sigma = 0, {text}")
+            dq = design if label == "q" else replace(design, q=design.p)
+            left = sum(not np.all(r.in_S(dq)) for r in runs[label].values())
+            for i, run in enumerate(runs[label].values()):
+                ax.plot(run.y_tilde / design.R, np.degrees(run.theta_tilde), color=colour, lw=1.0,
+                        alpha=0.85, label=None if i else
+                        f"{text}: {left} of {len(runs[label])} disturbances leave S")
+        ax.plot([y0], [th0], "ko", ms=4, label="start, next to the corner Gamma2 = L2 = 0")
+        ax.set_xlabel("y_tilde / R")
+        ax.set_ylabel("theta_tilde [deg]")
+        ax.grid(alpha=0.3)
+    corner = (design.y_R_d, -math.degrees(math.acos(design.p)))
+    axes[0].set_xlim(-1.25 * design.y_R_d, 1.25 * design.y_R_d)
+    axes[0].set_ylim(-95, 95)
+    axes[0].set_title("The sign law in continuous time (Filippov), straight line")
+    axes[1].set_xlim(corner[0] - 0.45, corner[0] + 0.05)
+    axes[1].set_ylim(corner[1] - 25, corner[1] + 20)
+    axes[1].set_title(f"At the corner: sigma = (q - p)(y/R)_d = {(design.q - design.p) * design.y_R_d:g} "
+                      "with q < p")
+    axes[0].legend(fontsize=7, loc="upper left")
+    fig.suptitle(f"Theorem 1 needs q >= p: R = {design.R:g} m, v = {design.v:g} m/s, p = {design.p:g}, "
+                 f"(y/R)_d = {design.y_R_d:g}; no disturbance and the four corners "
+                 f"|d1| = {design.d1_bar:g}, |d2| = {design.d2_bar:g}", fontsize=10)
     return _save(fig, out_png, dpi)
 
 

@@ -85,10 +85,16 @@ def initial_pose(y_tilde0: float, theta_tilde0: float, path="paper", s: float = 
 def controller_parameters(design: DesignParameters | None = None, phi: float = 0.0,
                           path_name="paper") -> dict:
     """IsmController FMU parameters for a design (default: the paper's Sec. 4 values) and a
-    path (name, document or Path; passed inline as the string parameter ``path``)."""
+    path (name, document or Path; passed inline as the string parameter ``path``).
+
+    ``allow_q_below_p`` is set only where the design asks for it, so that every other loop
+    sets the parameters it always did and the FMU keeps its default (false)."""
     d = design or DesignParameters()
-    return {"R": d.R, "v": d.v, "q": d.q, "phi": float(phi), "p": d.p, "d1_bar": d.d1_bar,
-            "d2_bar": d.d2_bar, "y_R_d": d.y_R_d, "path": path_parameter(path_name)}
+    params = {"R": d.R, "v": d.v, "q": d.q, "phi": float(phi), "p": d.p, "d1_bar": d.d1_bar,
+              "d2_bar": d.d2_bar, "y_R_d": d.y_R_d, "path": path_parameter(path_name)}
+    if d.allow_q_below_p:
+        params["allow_q_below_p"] = True
+    return params
 
 
 def plant_parameters(pose: Sequence[float], design: DesignParameters | None = None,

@@ -12,6 +12,14 @@ them against the disturbance bounds d1_bar, d2_bar of the plant (eq. 1):
 * eq. (10)  min |R_hat| >= R_low = 2R/(1-p) - (y/R)_d R
 * Remark 1  the largest S uses p = p_min and (y/R)_d = 1.
 
+and the condition that Theorem 1's proof needs beyond them (docs/design.md, "Theorem 1: the
+missing condition q >= p"):
+
+* q >= p, so that eq. (18) becomes max(p, p_min) <= q <= q_max, which needs p <= q_max.
+
+``DesignParameters.allow_q_below_p`` admits q < p, the paper's conditions alone (as the
+IsmController FMU's parameter of the same name does); S is then not invariant.
+
 Inequality comparisons allow a slack of ``TOL`` in favour of the user, so that
 a p or q typed as the rounded bound (or computed in a slightly different order,
 e.g. in C) is not rejected for a last-bit difference.
@@ -34,6 +42,10 @@ COND_RADIUS = "eq. (10) minimum path radius"
 COND_Y_R_D = "eq. (10) (y/R)_d range"
 COND_R_V = "eq. (2) R and v"
 COND_PHI = "eq. (16) boundary layer phi"
+COND_Q_AT_LEAST_P = "Theorem 1, corrected"
+
+#: where the proof of the corrected Theorem 1 is written down (cited by the FMU's refusal too)
+THEOREM1_SECTION = 'docs/design.md, "Theorem 1: the missing condition q >= p"'
 
 
 @dataclass(frozen=True)
@@ -47,6 +59,9 @@ class DesignParameters:
     p: float = 0.182
     q: float = 0.59
     y_R_d: float = 1.0
+    #: admit q < p (the paper's eq. 13 and 18 alone), for reproducing the paper's conditions;
+    #: S is then not invariant
+    allow_q_below_p: bool = False
 
 
 @dataclass(frozen=True)
@@ -67,6 +82,8 @@ class DesignReport:
 
     ``p_min``, ``q_range`` and ``admissible`` are NaN / (NaN, NaN) / False when
     the disturbance bounds themselves are invalid (they are then meaningless).
+    ``q_range`` is the paper's eq. (18); ``q_range_corrected`` the corrected range
+    [max(p, p_min), q_max] (empty, low > high, when p > q_max).
     ``R_low`` is +inf when p >= 1 (eq. 10 has no finite bound there).
     """
 
@@ -77,6 +94,7 @@ class DesignReport:
     R_low: float
     admissible: bool
     notes: list[str] = field(default_factory=list)
+    q_range_corrected: tuple[float, float] = (math.nan, math.nan)
 
     def raise_if_invalid(self) -> None:
         """Raise ValueError listing every violated condition."""
@@ -116,6 +134,33 @@ def q_range(d1_bar: float, d2_bar: float) -> tuple[float, float]:
     _check_dbar("d2_bar", d2_bar)
     r = _ratio(d1_bar, d2_bar)
     return (1.0 - r, r)
+
+
+def q_range_corrected(p: float, d1_bar: float, d2_bar: float) -> tuple[float, float]:
+    """The q range of the corrected Theorem 1: eq. (18) with q >= p,
+    [max(p, p_min), q_max]; empty (low > high) when p > q_max, where no q is admissible."""
+    lo, hi = q_range(d1_bar, d2_bar)
+    return (max(float(p), lo), hi)
+
+
+def theorem1_corrected_message(params: DesignParameters) -> str | None:
+    """Why the design violates the corrected Theorem 1 (q >= p, slack ``TOL`` in the user's
+    favour), in the words of the IsmController FMU's refusal; None if q >= p.
+
+    The FMU logs ``Inadmissible parameters (Theorem 1, corrected): <this message>``; the
+    numbers are formatted as C's ``%g`` and ``%.6g`` format them, so the two are identical."""
+    P = params
+    if P.q >= P.p - TOL:
+        return None
+    q_max = _ratio(P.d1_bar, P.d2_bar)
+    no_q_left = ""
+    if P.p > q_max + TOL:
+        no_q_left = (f", and no q is left: p is above q_max = {q_max:.6g} of eq. (18), "
+                     f"choose p <= {q_max:.6g}")
+    return (f"q = {P.q:g} < p = {P.p:g}{no_q_left}; the invariance proof needs sigma >= 0 on "
+            "Gamma2 = 0, and sigma = (q - p)(y/R)_d < 0 at its corner with L2 = 0 "
+            f"({THEOREM1_SECTION}). Set allow_q_below_p = true to run the paper's conditions "
+            "alone; S is then not invariant.")
 
 
 def disturbances_admissible(d1_bar: float, d2_bar: float) -> bool:
@@ -162,6 +207,54 @@ def largest_invariant_set(d1_bar: float, d2_bar: float) -> tuple[float, float]:
     Returns ``(p, y_R_d)``.
     """
     return (p_min(d1_bar, d2_bar), 1.0)
+
+
+@dataclass(frozen=True)
+class SuggestedDesign:
+    """A complete admissible design for a vehicle and its disturbance bounds
+    (:func:`suggest_design`): the parameters, eq. (10)'s R_low and why each value was chosen."""
+
+    design: DesignParameters
+    R_low: float
+    reasons: tuple[str, ...]
+
+    def options(self) -> str:
+        """The design as ``ism-cosim`` options; every value by its exact repr, so the pasted
+        design is the checked one (a rounded p_min would fall below eq. 13's bound)."""
+        d = self.design
+        return (f"--R {d.R!r} --v {d.v!r} --d1-bar {d.d1_bar!r} --d2-bar {d.d2_bar!r} "
+                f"--p {d.p!r} --q {d.q!r} --y-R-d {d.y_R_d!r}")
+
+
+def suggest_design(R: float, v: float, d1_bar: float, d2_bar: float) -> SuggestedDesign:
+    """Remark 1's largest S (p = p_min, (y/R)_d = 1) and q = (1 + p)/2, inside the corrected
+    q range [max(p, p_min), q_max].
+
+    Along Boundary 4 of S (Gamma2 = 0) sigma runs linearly from (1 - q)(y/R)_d to
+    (q - p)(y/R)_d (docs/design.md, "Theorem 1: the missing condition q >= p"), and Boundary 3
+    mirrors it: q = (1 + p)/2 makes the smaller end, min(q - p, 1 - q)(y/R)_d, as large as it
+    can be, the widest margin by which the sign law points into S on its boundary.  Raises
+    ValueError when the bounds admit no design (eq. 1, 19) or R, v are not positive."""
+    if not (R > 0.0 and v > 0.0 and math.isfinite(R) and math.isfinite(v)):
+        raise ValueError(f"R = {R!r} and v = {v!r} must both be finite and > 0")
+    pmin = p_min(d1_bar, d2_bar)
+    if not disturbances_admissible(d1_bar, d2_bar):
+        raise ValueError(f"d1_bar = {d1_bar:g}, d2_bar = {d2_bar:g} violate eq. (19), "
+                         "(1 - d2_bar) >= 0.5 (1 + d1_bar): no q satisfies eq. (18)")
+    lo, hi = q_range_corrected(pmin, d1_bar, d2_bar)
+    q = min(max(0.5 * (1.0 + pmin), lo), hi)
+    design = DesignParameters(R=float(R), v=float(v), d1_bar=float(d1_bar),
+                              d2_bar=float(d2_bar), p=pmin, q=q, y_R_d=1.0)
+    reasons = (
+        f"p = p_min = 1 - (1 - d2_bar)/(1 + d1_bar) = {pmin:.6g} and (y/R)_d = 1: the largest S "
+        "(Remark 1), which also gives the smallest R_low of eq. (10)",
+        f"q = (1 + p)/2 = {q:.6g} in the corrected range [max(p, p_min), q_max] = "
+        f"[{lo:.6g}, {hi:.6g}]: on the boundary of S sigma runs from (q - p)(y/R)_d to "
+        "(1 - q)(y/R)_d, and this q makes the smaller end as large as it can be",
+        f"R_low = 2R/(1 - p) - (y/R)_d R = {R_low(R, pmin, 1.0):.6g} m: every arc of the path "
+        "needs |R_hat| >= R_low (eq. 10); no design with these bounds admits a tighter arc",
+    )
+    return SuggestedDesign(design=design, R_low=R_low(R, pmin, 1.0), reasons=reasons)
 
 
 def check_design(
@@ -226,14 +319,14 @@ def check_design(
     else:
         notes.append("eq. (10) not checked: no path radius given")
 
-    if P.q < P.p:
-        # Not one of the paper's conditions, so not a violation: the Monte-Carlo study
-        # (README, "Monte-Carlo verification of Theorems 1-2") finds that with q < p the error
-        # can leave S at the corner of Gamma2 = 0 and L2 = 0, where sigma = (q - p)(y/R)_d < 0.
-        notes.append(
-            f"q = {P.q:g} < p = {P.p:g}: S may not be invariant (the Monte-Carlo study finds exits "
-            "from S at the corner Gamma2 = L2 = 0, where sigma = (q - p)(y/R)_d < 0); "
-            "choose q >= p")
+    q_at_least_p = theorem1_corrected_message(P) if dbar_ok else None
+    if q_at_least_p is not None:
+        if P.allow_q_below_p:
+            notes.append(f"allow_q_below_p: q = {P.q:g} < p = {P.p:g} is admitted by the paper's "
+                         "conditions alone; S is not invariant there (the error can leave S at "
+                         f"the corner Gamma2 = L2 = 0, {THEOREM1_SECTION})")
+        else:
+            violations.append(Violation(COND_Q_AT_LEAST_P, q_at_least_p))
 
     if not (phi >= 0.0):
         violations.append(Violation(COND_PHI, f"phi = {phi!r} must be >= 0"))
@@ -250,6 +343,7 @@ def check_design(
         R_low=rlow,
         admissible=admissible,
         notes=notes,
+        q_range_corrected=q_range_corrected(P.p, P.d1_bar, P.d2_bar) if dbar_ok else (math.nan, math.nan),
     )
 
 
@@ -276,6 +370,10 @@ def format_design(params: DesignParameters, path_min_radius: float | None = None
             f"  {COND_P}: p_min = {rep.p_min:.4f} <= p = {P.p:g} < 1  [{mark(COND_P)}]",
             f"  {COND_Q}: {rep.q_range[0]:.4f} <= q = {P.q:g} <= {rep.q_range[1]:.4f}"
             f"  [{mark(COND_Q)}]",
+            f"  {COND_Q_AT_LEAST_P} (q >= p): max(p, p_min) = {rep.q_range_corrected[0]:.4f} <= "
+            f"q = {P.q:g} <= {rep.q_range_corrected[1]:.4f}  [" + (
+                "admitted by allow_q_below_p" if P.allow_q_below_p and P.q < P.p - TOL
+                else mark(COND_Q_AT_LEAST_P)) + "]",
         ]
     rad = "not checked" if path_min_radius is None else (
         f"path min |R_hat| = {path_min_radius:g} m  [{mark(COND_RADIUS)}]")

@@ -77,3 +77,39 @@ def test_fmu_error_is_reported_with_the_fmu_message(fmu_dir, capsys):
     rc = main(["run", "--fmu-dir", str(fmu_dir), "--h", "0.01", "--t-end", "0.1", "--phi", "-1"])
     assert rc == 1
     assert "phi" in capsys.readouterr().err
+
+
+def test_design_prints_the_corrected_q_range_and_refuses_q_below_p(capsys):
+    assert main(["design", "--p", "0.5", "--q", "0.3", "--path-radius", "none"]) == 1
+    out = capsys.readouterr().out
+    assert "Theorem 1, corrected (q >= p): max(p, p_min) = 0.5000 <= q = 0.3 <= 0.8182  [VIOLATED]" in out
+    assert main(["design", "--p", "0.5", "--q", "0.3", "--path-radius", "none",
+                 "--allow-q-below-p"]) == 0
+    assert "admitted by allow_q_below_p" in capsys.readouterr().out
+
+
+def test_suggested_design_pastes_into_the_commands_and_keeps_the_paper_runs_in_S(fmu_dir, capsys):
+    import shlex
+
+    from cosim.cli import build_parser
+    from cosim.cli.options import design_from
+    from cosim.scenarios import run_paper_scenario
+    from ism_controller.design import check_design, suggest_design
+
+    assert main(["design", "--suggest"]) == 0  # the paper's vehicle and bounds
+    out = capsys.readouterr().out
+    options = next(line for line in out.splitlines() if line.strip().startswith("options:"))
+    options = shlex.split(options.split("options:", 1)[1])
+    assert "result: OK" in out and "VIOLATED" not in out
+    design = design_from(build_parser().parse_args(["design", *options]))
+    assert design == suggest_design(0.8, 0.8, 0.1, 0.1).design  # the printed values are exact
+    assert check_design(design, path_min_radius=2.0).ok            # eq. (10) on the paper path
+    assert main(["design", *options]) == 0
+    capsys.readouterr()
+    summary = run_paper_scenario(fmu_dir, h=2e-3, design=design).summary
+    assert summary["in_S_always"].all() and summary["path_done"].all()
+
+
+def test_design_suggest_refuses_inadmissible_bounds(capsys):
+    assert main(["design", "--suggest", "--d1-bar", "0.5", "--d2-bar", "0.3"]) == 2
+    assert "eq. (19)" in capsys.readouterr().err

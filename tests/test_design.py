@@ -66,7 +66,8 @@ def test_bad_p_named():
 @pytest.mark.parametrize("q", [0.1, 0.9])
 def test_bad_q_named(q):
     rep = check_design(DesignParameters(q=q), path_min_radius=2.0)
-    assert conditions(rep) == [D.COND_Q]
+    # q = 0.1 is below p = 0.182 too: every failed condition is listed
+    assert conditions(rep) == [D.COND_Q] + ([D.COND_Q_AT_LEAST_P] if q < 0.182 else [])
     assert "eq. (18)" in rep.violations[0].condition
     assert "0.818182" in rep.violations[0].message
 
@@ -168,12 +169,60 @@ def test_format_design_reports_numbers_and_failures():
     assert "INVALID" in bad and "VIOLATED" in bad
 
 
-def test_q_below_p_is_admissible_by_the_paper_but_noted():
-    """q < p satisfies eq. (13) and (18) but the Monte-Carlo study finds exits from S there:
-    the report keeps the design admissible (the paper's conditions) and says so in a note."""
-    from ism_controller.design import DesignParameters, check_design
-
+def test_q_below_p_is_refused_unless_the_paper_conditions_alone_are_asked_for():
+    """The corrected Theorem 1 needs q >= p; allow_q_below_p admits the paper's eq. (13) and
+    (18) alone and says in a note that S is then not invariant."""
     below = check_design(DesignParameters(p=0.5, q=0.3), path_min_radius=4.0)
-    assert below.ok and any("q = 0.3 < p = 0.5" in n for n in below.notes)
+    assert conditions(below) == [D.COND_Q_AT_LEAST_P]
+    assert below.violations[0].message == D.theorem1_corrected_message(DesignParameters(p=0.5, q=0.3))
+    assert below.violations[0].message.startswith("q = 0.3 < p = 0.5; the invariance proof needs")
+    assert 'docs/design.md, "Theorem 1: the missing condition q >= p"' in below.violations[0].message
+    allowed = check_design(DesignParameters(p=0.5, q=0.3, allow_q_below_p=True), path_min_radius=4.0)
+    assert allowed.ok and any("allow_q_below_p: q = 0.3 < p = 0.5" in n for n in allowed.notes)
     above = check_design(DesignParameters(p=0.3, q=0.5), path_min_radius=4.0)
     assert above.ok and not any("< p" in n for n in above.notes)
+    assert above.q_range_corrected == (0.3, pytest.approx(0.9 / 1.1, rel=1e-15))
+    assert D.theorem1_corrected_message(DesignParameters(p=0.3, q=0.3 - 1e-13)) is None  # slack
+    assert D.theorem1_corrected_message(DesignParameters(p=0.3, q=0.3 - 1e-9)) is not None
+
+
+def test_p_above_q_max_leaves_no_q_and_says_so():
+    d = DesignParameters(p=0.9, q=0.5)
+    rep = check_design(d)
+    lo, hi = rep.q_range_corrected
+    assert lo == 0.9 and lo > hi  # the corrected range is empty
+    assert conditions(rep) == [D.COND_Q_AT_LEAST_P]
+    assert "no q is left: p is above q_max = 0.818182 of eq. (18), choose p <= 0.818182" in \
+        rep.violations[0].message
+    assert "no q is left" not in D.theorem1_corrected_message(DesignParameters(p=0.5, q=0.3))
+    assert "VIOLATED" in format_design(d) and "Theorem 1, corrected (q >= p)" in format_design(d)
+
+
+@pytest.mark.parametrize("vehicle", [(0.8, 0.8, 0.1, 0.1), (1.5, 2.0, 0.2, 0.05), (0.3, 1.2, 0.0, 0.0),
+                                     (1.0, 1.0, 0.3, 0.35)])
+def test_suggested_design_passes_every_check(vehicle):
+    R, v, d1, d2 = vehicle
+    s = D.suggest_design(R, v, d1, d2)
+    d = s.design
+    assert (d.R, d.v, d.d1_bar, d.d2_bar, d.y_R_d) == (R, v, d1, d2, 1.0)
+    assert d.p == p_min(d1, d2) and d.q >= d.p and not d.allow_q_below_p
+    assert s.R_low == R_low(R, d.p, 1.0)
+    assert check_design(d, path_min_radius=s.R_low).ok          # eq. (10) at the limit too
+    assert not check_design(d, path_min_radius=s.R_low * (1 - 1e-9)).ok
+    lo, hi = check_design(d).q_range_corrected
+    # q = (1 + p)/2 within the corrected range: the smaller end of sigma on Boundary 4 is as
+    # large as the range allows
+    assert lo <= d.q <= hi and d.q == min(max(0.5 * (1 + d.p), lo), hi)
+
+
+def test_suggested_design_for_the_paper_vehicle_is_the_papers_choice_of_q():
+    s = D.suggest_design(0.8, 0.8, 0.1, 0.1)
+    assert s.design.p == pytest.approx(0.1818, abs=5e-5)
+    assert s.design.q == pytest.approx(0.59, abs=1e-3)  # the paper's q = 0.59
+
+
+def test_suggest_refuses_what_admits_no_design():
+    with pytest.raises(ValueError, match=r"eq. \(19\)"):
+        D.suggest_design(0.8, 0.8, 0.5, 0.3)
+    with pytest.raises(ValueError, match="must both be finite and > 0"):
+        D.suggest_design(0.0, 0.8, 0.1, 0.1)

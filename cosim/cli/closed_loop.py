@@ -4,6 +4,7 @@ the paper's Sec. 4 runs (Fig. 1) and the comparison with the baselines."""
 from __future__ import annotations
 
 import math
+import sys
 from pathlib import Path
 
 from ..tables import format_value, markdown_table
@@ -24,7 +25,22 @@ def register(sub) -> None:
     p.add_argument("--path-radius", type=path_radius, default=2.0,
                    help="minimum |R_hat| of the path for eq. (10) (default: %(default)s, the paper "
                         "path); 'none' skips the check")
+    p.add_argument("--suggest", action="store_true",
+                   help="print a complete admissible design for the vehicle (--R, --v) and the "
+                        "disturbance bounds (--d1-bar, --d2-bar): Remark 1's largest S, a q in the "
+                        "corrected range and R_low (--p, --q, --y-R-d are not used)")
     p.set_defaults(handler=_cmd_design)
+
+    p = sub.add_parser("counterexample",
+                       help="Theorem 1 needs q >= p: the sign law in continuous time from the corner "
+                            "of S, with q < p and with q = p, and its figure")
+    add_design_options(p)
+    p.set_defaults(p=0.5, q=0.3)
+    p.add_argument("--t-end", type=positive_float, default=4.0,
+                   help="duration of each solution [s] (default: %(default)s)")
+    p.add_argument("--out", default="results/counterexample/theorem1_counterexample.png",
+                   help="the figure (default: %(default)s)")
+    p.set_defaults(handler=_cmd_counterexample)
 
     p = sub.add_parser("run", help="one co-simulated closed loop")
     add_cosim_options(p, None)
@@ -60,10 +76,22 @@ def _print_metrics(metrics: dict) -> None:
 
 
 def _cmd_design(args) -> int:
-    from ism_controller.design import check_design, format_design
+    from ism_controller.design import check_design, format_design, suggest_design
 
     params = design_from(args)
     radius = args.path_radius
+    if args.suggest:
+        try:
+            suggestion = suggest_design(params.R, params.v, params.d1_bar, params.d2_bar)
+        except ValueError as e:
+            print(f"ism-cosim design --suggest: {e}", file=sys.stderr)
+            return 2
+        params = suggestion.design
+        print("Suggested design (Remark 1's largest S, the corrected q range):")
+        for reason in suggestion.reasons:
+            print(f"  - {reason}")
+        print(f"  options: {suggestion.options()}")
+        print()
     print(format_design(params, radius))
     # format_design already lists every violated condition; the exit status tells scripts.
     return 0 if check_design(params, radius).ok else 1
@@ -93,6 +121,40 @@ def _cmd_replay(args) -> int:
     print("replayed outcomes identical to the table" if rep.identical else
           "REPLAY DIFFERS from the table")
     return 0 if rep.identical else 1
+
+
+def _cmd_counterexample(args) -> int:
+    """The counterexample of docs/design.md, "Theorem 1: the missing condition q >= p"."""
+    from dataclasses import replace
+
+    import numpy as np
+
+    from ism_controller.sliding_reference import counterexample_runs
+
+    from ..plotting import plot_theorem1_counterexample
+
+    design = design_from(args)
+    if not design.q < design.p:
+        print(f"ism-cosim counterexample: needs q < p (got q = {design.q:g}, p = {design.p:g}); "
+              "with q >= p the corrected Theorem 1 holds and there is nothing to show", file=sys.stderr)
+        return 2
+    runs = counterexample_runs(design, t_end=args.t_end)
+    rows = []
+    for label, by_d in runs.items():
+        dq = design if label == "q" else replace(design, q=design.p)
+        for d, run in by_d.items():
+            inside = run.in_S(dq)
+            g2 = run.gamma2(dq)[run.theta_tilde <= 0]
+            rows.append({"q": dq.q, "d1": d[0], "d2": d[1], "left S": not bool(inside.all()),
+                         "min Gamma2": float(np.min(g2)),
+                         "first exit [s]": float(run.time[np.argmin(inside)]) if not inside.all()
+                         else math.nan})
+    import pandas as pd
+
+    print(markdown_table(pd.DataFrame(rows), ".4g"))
+    out = plot_theorem1_counterexample(runs, design, args.out)
+    print(f"wrote {out}")
+    return 0
 
 
 def _cmd_run(args) -> int:

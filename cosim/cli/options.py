@@ -121,6 +121,9 @@ def add_design_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--q", type=float, default=d.q, help="sliding-manifold slope, eq. (18)")
     p.add_argument("--y-R-d", dest="y_R_d", type=float, default=d.y_R_d,
                    help="(y/R)_d, intercept of S, eq. (10)")
+    p.add_argument("--allow-q-below-p", action="store_true",
+                   help="admit q < p, the paper's conditions eq. (13) and (18) alone; S is then not "
+                        "invariant (the corrected Theorem 1 needs q >= p)")
 
 
 def design_from(args):
@@ -128,7 +131,8 @@ def design_from(args):
     from ism_controller.design import DesignParameters
 
     return DesignParameters(R=args.R, v=args.v, d1_bar=args.d1_bar, d2_bar=args.d2_bar,
-                            p=args.p, q=args.q, y_R_d=args.y_R_d)
+                            p=args.p, q=args.q, y_R_d=args.y_R_d,
+                            allow_q_below_p=args.allow_q_below_p)
 
 
 def read_path_argument(text: str) -> str:

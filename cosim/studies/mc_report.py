@@ -14,10 +14,10 @@ from scipy.stats import binomtest
 from ism_controller.invariant_set import boundary
 
 from ..metrics import fit_exponent
-
 from ..tables import format_value, markdown_table
+from .monte_carlo import PAPER_ONLY_REASON
 
-__all__ = ["clopper_pearson_upper", "clopper_pearson_interval", "groups", "exit_vs_h",
+__all__ = ["clopper_pearson_upper", "clopper_pearson_interval", "groups", "paper_only", "exit_vs_h",
            "layer_bound_test", "replay_command", "plot_phase_portrait", "plot_exit_vs_h",
            "markdown_report"]
 
@@ -53,20 +53,29 @@ def _not_converged(rows: pd.DataFrame) -> pd.Series:
 
 
 def sign_law_inside(rows: pd.DataFrame) -> pd.DataFrame:
+    """The runs inside the (corrected) guarantees."""
     ok = _ok(rows)
     return ok[ok["inside_guarantees"].astype(bool)]
+
+
+def paper_only(rows: pd.DataFrame) -> pd.DataFrame:
+    """The runs inside the paper's conditions whose one shortfall is q < p."""
+    ok = _ok(rows)
+    return ok[ok["outside_reasons"].fillna("") == PAPER_ONLY_REASON]
+
+
+INSIDE = "inside the guarantees (sign law, q >= p, in S, at the bounds)"
+PAPER_ONLY = "paper-only designs, q < p (otherwise inside the guarantees)"
 
 
 def groups(rows: pd.DataFrame) -> dict[str, pd.DataFrame]:
     """The populations the report counts separately (runs without an error)."""
     ok = _ok(rows)
-    inside = ok["inside_guarantees"].astype(bool)
     sign = ok["phi"] == 0
     layer = ok["phi"] > 0
     return {
-        "inside the guarantees (sign law, in S, at the bounds)": ok[inside],
-        "  of which q >= p": ok[inside & (ok["q"] >= ok["p"])],
-        "  of which q < p": ok[inside & (ok["q"] < ok["p"])],
+        INSIDE: sign_law_inside(rows),
+        PAPER_ONLY: paper_only(rows),
         "initial error in the shell outside S (sign law)": ok[(ok["population"] == "outside-S") & sign],
         "disturbance 1.2 x the bounds (sign law)": ok[(ok["population"] == "beyond-1.2x") & sign],
         "disturbance 2 x the bounds (sign law)": ok[(ok["population"] == "beyond-2x") & sign],
@@ -93,16 +102,21 @@ def count_table(rows: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(out)
 
 
+def _by_condition(rows: pd.DataFrame) -> tuple[tuple[str, pd.DataFrame], ...]:
+    return (("q >= p", sign_law_inside(rows)), ("q < p", paper_only(rows)))
+
+
 def exit_vs_h(rows: pd.DataFrame, n_bins: int = 6) -> tuple[pd.DataFrame, dict]:
-    """max_exit of the inside-the-guarantees runs against h in log-spaced bins, for q >= p and
-    q < p; and the fitted exponent a (max_exit ~ h^a) of the exits with q >= p (NaN if fewer
-    than two distinct h)."""
-    g = sign_law_inside(rows)
+    """max_exit against h in log-spaced bins, for the runs inside the guarantees (q >= p) and
+    the paper-only runs (q < p); and the fitted exponent a (max_exit ~ h^a) of the exits of
+    each (NaN if fewer than two distinct h)."""
+    both = _by_condition(rows)
+    g = pd.concat([sub for _, sub in both])
     if g.empty:
         return pd.DataFrame(), {}
     edges = np.geomspace(g["h"].min(), g["h"].max() * (1 + 1e-12), n_bins + 1)
     out = []
-    for label, sub in (("q >= p", g[g["q"] >= g["p"]]), ("q < p", g[g["q"] < g["p"]])):
+    for label, sub in both:
         for lo, hi in zip(edges[:-1], edges[1:]):
             b = sub[(sub["h"] >= lo) & (sub["h"] < hi)]
             if b.empty:
@@ -114,7 +128,7 @@ def exit_vs_h(rows: pd.DataFrame, n_bins: int = 6) -> tuple[pd.DataFrame, dict]:
                         "max_exit_median_of_exits": float(b.loc[left, "max_exit"].median())
                         if left.any() else 0.0})
     fits = {}
-    for label, sub in (("q >= p", g[g["q"] >= g["p"]]), ("q < p", g[g["q"] < g["p"]])):
+    for label, sub in both:
         e = sub[sub["max_exit"] > 0]
         fits[label] = fit_exponent(e["h"], e["max_exit"]) if e["h"].nunique() >= 2 else math.nan
     return pd.DataFrame(out), fits
@@ -193,20 +207,21 @@ def plot_phase_portrait(rows: pd.DataFrame, out: str | Path) -> Path:
 
 
 def plot_exit_vs_h(rows: pd.DataFrame, out: str | Path) -> Path:
-    """max_exit against h for the runs inside the guarantees that left S."""
+    """max_exit against h for the runs that left S, inside the guarantees (q >= p) and
+    paper-only (q < p)."""
     plt = _pyplot()
-    g = sign_law_inside(rows)
     fig, ax = plt.subplots(figsize=(7, 5))
-    for label, sub, colour in (("q >= p", g[g["q"] >= g["p"]], "tab:blue"),
-                               ("q < p", g[g["q"] < g["p"]], "tab:red")):
+    any_exit = False
+    for (label, sub), colour in zip(_by_condition(rows), ("tab:blue", "tab:red")):
         e = sub[sub["max_exit"] > 0]
+        any_exit = any_exit or not e.empty
         ax.scatter(e["h"], e["max_exit"], s=10, c=colour, label=f"{label}: {len(e)} of {len(sub)} left S")
     ax.set_xscale("log")
-    if (g["max_exit"] > 0).any():
+    if any_exit:
         ax.set_yscale("log")
     ax.set_xlabel("h [s]")
     ax.set_ylabel("max_exit [units of R]")
-    ax.set_title("Depth of the exits from S inside the guarantees")
+    ax.set_title("Depth of the exits from S, sign law in S at the bounds")
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
     fig.tight_layout()
@@ -249,8 +264,10 @@ def markdown_report(rows: pd.DataFrame, *, command: str, n_runs: int, results_cs
             f"{len(rows)} of {n_runs} runs in the table ({len(errors)} with an error)."
             + (" **The study is incomplete**: rerun the command to finish it.\n\n" if len(rows) < n_runs else "\n\n"),
             "Definitions: a run is *inside the guarantees* when its design satisfies eq. (10), "
-            "(13), (18), (19), the controller is the sign law (phi = 0), the disturbance stays "
-            "within the design bounds and the initial error lies in S. *Left S*: some "
+            "(13), (18), (19) and the corrected Theorem 1's q >= p, the controller is the sign law "
+            "(phi = 0), the disturbance stays within the design bounds and the initial error lies "
+            "in S; *paper-only* when q < p is its one shortfall (inside the paper's conditions; "
+            "it runs with allow_q_below_p). *Left S*: some "
             "communication point with the controller's `in_S` false. *max_exit*: the largest "
             "lateral distance (in units of R) of the error outside S at the same heading error "
             "(`ism_controller.invariant_set.exit_depth`). *Converged*: the settling time exists "
@@ -266,19 +283,24 @@ def markdown_report(rows: pd.DataFrame, *, command: str, n_runs: int, results_cs
     text.append(f"{n_in} runs: {k_left} left S (95% upper bound on the probability "
                 f"{_fmt(clopper_pearson_upper(k_left, n_in))}), {k_nc} did not converge (95% upper "
                 f"bound {_fmt(clopper_pearson_upper(k_nc, n_in))}).\n")
-    qlt = inside[inside["q"] < inside["p"]]
-    qge = inside[inside["q"] >= inside["p"]]
+    text.append("\nEvery run inside the guarantees that left S or did not converge:\n\n")
+    text.append(_run_list(inside[_left(inside) | _not_converged(inside)], results_csv, fmu_dir, facts))
+    qlt = paper_only(rows)
+    k_q, n_q = int(_left(qlt).sum()), len(qlt)
+    lo, hi = clopper_pearson_interval(k_q, n_q)
     text.append(
-        f"\nWhere the exits come from: {int(_left(qlt).sum())} of the {len(qlt)} runs with q < p "
-        f"left S, {int(_left(qge).sum())} of the {len(qge)} with q >= p. The proof of Theorem 1 "
+        "\n## Paper-only designs (q < p): the counterexample to Theorem 1 as stated\n\n"
+        f"{n_q} runs inside the paper's conditions with q < p: {k_q} left S (rate "
+        f"{_fmt(k_q / n_q if n_q else math.nan)}, two-sided 95% interval [{_fmt(lo)}, "
+        f"{_fmt(hi)}]), {int(_not_converged(qlt).sum())} did not converge. The proof of Theorem 1 "
         "(appendix, Boundaries 3 and 4) assumes sigma <= 0 on Gamma1 = 0 and sigma >= 0 on "
         "Gamma2 = 0. At the corner of Gamma2 = 0 with L2 = 0, (y_tilde/R, 1 - cos theta_tilde) = "
         "((y/R)_d, (1-p)(y/R)_d), eq. (9) gives sigma = (q - p)(y/R)_d: for q < p the sign law "
         "turns the error out of S there (Gamma2' < 0), also in continuous time, so the theorem "
-        "as stated (p and q independently in eq. 13 and 18) needs q >= p as well. Exits with "
-        "q < p are that counterexample, not a sampling effect.\n")
-    text.append("\nEvery run inside the guarantees that left S or did not converge:\n\n")
-    text.append(_run_list(inside[_left(inside) | _not_converged(inside)], results_csv, fmu_dir, facts))
+        "needs q >= p as well (docs/design.md, \"Theorem 1: the missing condition q >= p\"). "
+        "Exits with q < p are that counterexample, not a sampling effect.\n")
+    text.append("\nEvery paper-only run that left S or did not converge:\n\n")
+    text.append(_run_list(qlt[_left(qlt) | _not_converged(qlt)], results_csv, fmu_dir, facts))
     text.append("\n### max_exit against h (does the depth vanish as h -> 0?)\n\n")
     if not bins.empty:
         text.append(_table(bins, ["condition", "h_from", "h_to", "runs", "left_S", "left_S_rate",
@@ -286,7 +308,7 @@ def markdown_report(rows: pd.DataFrame, *, command: str, n_runs: int, results_cs
         text.append("\nFitted exponent a of max_exit ~ h^a over the runs that left S: "
                     + ", ".join(f"{k}: {_fmt(v, '.2f')}" for k, v in fits.items()) + ".\n")
         a = fits.get("q >= p", math.nan)
-        exits_ge = int((qge["max_exit"] > 0).sum())
+        exits_ge = int((inside["max_exit"] > 0).sum())
         if exits_ge == 0:
             text.append("With q >= p no run left S at any sampled h: nothing to vanish.\n")
         elif math.isfinite(a) and a > 0.5:
@@ -297,8 +319,9 @@ def markdown_report(rows: pd.DataFrame, *, command: str, n_runs: int, results_cs
                         f"(exponent {_fmt(a, '.2f')}).\n")
     text.append("\n## Outside the guarantees\n\nRates of leaving S and of not converging "
                 "(two-sided 95% Clopper-Pearson intervals):\n\n")
-    text.append(_table(counts.iloc[3:], ["group", "runs", "left_S", "left_S_rate", "left_S_ci95",
-                                         "not_converged", "not_converged_rate", "not_converged_ci95"]))
+    outside = counts[~counts["group"].isin([INSIDE, PAPER_ONLY])]
+    text.append(_table(outside, ["group", "runs", "left_S", "left_S_rate", "left_S_ci95",
+                                 "not_converged", "not_converged_rate", "not_converged_ci95"]))
     outside_fail = ok[~ok["inside_guarantees"].astype(bool) & (ok["phi"] == 0)
                       & (_left(ok) | _not_converged(ok))]
     text.append(f"\nRuns outside the guarantees (sign law) that did not converge: "

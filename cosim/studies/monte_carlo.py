@@ -32,9 +32,14 @@ the documented defaults):
 9. the initial error (y_tilde0, theta_tilde0) at s = 0, by rejection sampling over a box:
    [-(y/R)_d R, (y/R)_d R] x [-pi/2, pi/2] for S, widened by the shell for the shell.
 
-A run is **inside the guarantees** when the design satisfies eq. (10), (13), (18), (19), the
-controller is the sign law of Theorems 1-2 (phi = 0; the boundary layer is not covered by
-them), the disturbance stays within the design bounds and the initial error lies in S.
+A run is **inside the guarantees** when the design satisfies eq. (10), (13), (18), (19) and
+the corrected Theorem 1's q >= p (docs/design.md, "Theorem 1: the missing condition q >= p"),
+the controller is the sign law of Theorems 1-2 (phi = 0; the boundary layer is not covered by
+them), the disturbance stays within the design bounds and the initial error lies in S.  q is
+drawn from the paper's eq. (18), so about a third of the designs have q < p: a run whose only
+shortfall is q < p is **paper-only** (inside the paper's conditions, outside the corrected
+ones; :data:`PAPER_ONLY_REASON`), runs with ``allow_q_below_p`` and is reported as a population
+of its own, the counterexample's evidence.
 
 ``max_exit`` is the largest :func:`ism_controller.invariant_set.exit_depth` over the run's
 samples, 0 if the error never left S: the lateral distance, in units of R, from the error to
@@ -51,19 +56,21 @@ from dataclasses import dataclass, fields, replace
 from pathlib import Path
 import numpy as np
 
-from ism_controller.design import DesignParameters, check_design, p_min, q_range
+from ism_controller.design import COND_Q_AT_LEAST_P, DesignParameters, check_design, p_min, q_range
 from ism_controller.invariant_set import exit_depth, in_S
 
 from ..scenarios import resolve_path
 from .runs import PROFILES, FmuInfo, SpecIdentity, worst_constant
 
 __all__ = ["Ranges", "MonteCarloSpec", "POPULATIONS", "COLUMNS", "SPEC_COLUMNS", "sample_runs",
-           "execute_monte_carlo_run", "spec_from_row", "RANDOM_PATH"]
+           "execute_monte_carlo_run", "spec_from_row", "RANDOM_PATH", "PAPER_ONLY_REASON"]
 
 #: population name -> (disturbance scale, initial error inside S)
 POPULATIONS = {"inside": (1.0, True), "outside-S": (1.0, False), "beyond-1.2x": (1.2, True),
                "beyond-2x": (2.0, True)}
 RANDOM_PATH = "random"
+#: the ``outside_reasons`` of a run whose design has q < p and meets every other condition
+PAPER_ONLY_REASON = "q < p: the paper's conditions alone (the corrected Theorem 1 needs q >= p)"
 
 # Same rule as cosim.scenarios.default_t_end: a safety stop at 3x the path's travel time (an
 # open path's run ends at path_done).  A closed path has no end: its run lasts 1.5 laps.
@@ -176,9 +183,17 @@ class MonteCarloSpec(SpecIdentity):
         return float(exit_depth(self.y_tilde0, math.radians(self.theta_tilde0_deg), self.R,
                                 self.p, self.y_R_d))
 
+    @property
+    def run_design(self) -> DesignParameters:
+        """The design the controller FMU runs: the sampled one, with ``allow_q_below_p`` where
+        q < p (the study samples the paper's eq. 18, which admits it)."""
+        return replace(self.design, allow_q_below_p=self.q < self.p)
+
     def outside_reasons(self) -> list[str]:
-        """Which conditions of Theorems 1-2 this run violates (empty: inside the guarantees)."""
-        reasons = [str(v) for v in check_design(self.design, self.path_min_radius, self.phi).violations]
+        """Which conditions of Theorems 1-2 (with the corrected Theorem 1) this run violates
+        (empty: inside the guarantees; ``[PAPER_ONLY_REASON]``: paper-only)."""
+        reasons = [PAPER_ONLY_REASON if v.condition == COND_Q_AT_LEAST_P else str(v)
+                   for v in check_design(self.design, self.path_min_radius, self.phi).violations]
         if self.phi > 0:
             reasons.append("boundary layer phi > 0 (eq. 15-16), not covered by Theorems 1-2")
         if self.disturbance_scale > 1 and self.disturbance != "none":
@@ -394,7 +409,7 @@ def run_spec(spec: MonteCarloSpec, controller_fmu, plant_fmu, engine: str = "aut
     plant_params.update(d1_freq=spec.d1_freq, d2_freq=spec.d2_freq)
     return run_closed_loop(
         controller_fmu, plant_fmu, h=spec.h, t_end=spec.t_end, ordering=spec.ordering,
-        controller_params=controller_parameters(spec.design, spec.phi, spec.path),
+        controller_params=controller_parameters(spec.run_design, spec.phi, spec.path),
         plant_params=worst_constant(plant_params), stop_on_path_done=True, engine=engine)
 
 

@@ -51,6 +51,25 @@ bool ism_check_design(const IsmDesign *d, char *message, size_t size) {
     return true;
 }
 
+bool ism_check_q_at_least_p(const IsmDesign *d, char *message, size_t size) {
+    if (d->q >= d->p - SLACK) return true;
+    double q_max = ism_q_max(d->d1_bar, d->d2_bar);
+    char no_q_left[160] = "";
+    if (d->p > q_max + SLACK) {
+        snprintf(no_q_left, sizeof no_q_left,
+                 ", and no q is left: p is above q_max = %.6g of eq. (18), choose p <= %.6g", q_max,
+                 q_max);
+    }
+    snprintf(message, size,
+             "q = %g < p = %g%s; the invariance proof needs sigma >= 0 on Gamma2 = 0, and "
+             "sigma = (q - p)(y/R)_d < 0 at its corner with L2 = 0 "
+             "(docs/design.md, \"Theorem 1: the missing condition q >= p\"). "
+             "Set allow_q_below_p = true to run the paper's conditions alone; "
+             "S is then not invariant.",
+             d->q, d->p, no_q_left);
+    return false;
+}
+
 bool ism_in_S(const IsmDesign *d, double y_tilde, double theta_tilde) {
     double y = y_tilde / d->R;
     if (fabs(y) > d->y_R_d || fabs(theta_tilde) > M_PI / 2.0) return false;

@@ -35,6 +35,12 @@ bool ism_check_path_radius(double R_hat_min, int segment, double R, double p, do
  * condition, with the admissible range, into `message`. */
 bool ism_check_design(const IsmDesign *d, char *message, size_t size);
 
+/* The condition Theorem 1's proof needs beyond eq. (13) and (18): q >= p, with slack 1e-12 in
+ * the user's favour (docs/design.md, "Theorem 1: the missing condition q >= p"). Returns true
+ * if it holds; otherwise writes why, and whether any q is left (p <= q_max), into `message`,
+ * in the words of ism_controller.design.theorem1_corrected_message. */
+bool ism_check_q_at_least_p(const IsmDesign *d, char *message, size_t size);
+
 /* S as the appendix's proof uses it (eq. 11-12): |y_tilde| <= (y/R)_d R, |theta_tilde| <= pi/2,
  * Gamma1 >= 0 where theta_tilde >= 0 and Gamma2 >= 0 where theta_tilde <= 0. */
 bool ism_in_S(const IsmDesign *d, double y_tilde, double theta_tilde);

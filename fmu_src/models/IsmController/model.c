@@ -1,6 +1,7 @@
 /* iSM path-tracking control law: sigma of eq. (9), omega of eq. (8) or, with a boundary
  * layer phi > 0, eq. (15-16); the law itself is lib/ism_law.c, shared with
- * BalluchiController. This model adds the design checks of Theorems 1-2 and in_S. */
+ * BalluchiController. This model adds the design checks of Theorems 1-2 (with the corrected
+ * Theorem 1's q >= p unless allow_q_below_p) and in_S. */
 #include "fmu_core.h"
 
 Status model_setup(ModelInstance *inst) {
@@ -12,6 +13,10 @@ Status model_setup(ModelInstance *inst) {
     /* The design first (eq. 19, 13, 18): "radius": "R_low" needs a valid R_low. */
     if (!ism_check_design(&st->design, message, sizeof message)) {
         log_error(inst, "Inadmissible parameters (Theorems 1-2): %s", message);
+        return ST_ERROR;
+    }
+    if (!d->allow_q_below_p && !ism_check_q_at_least_p(&st->design, message, sizeof message)) {
+        log_error(inst, "Inadmissible parameters (Theorem 1, corrected): %s", message);
         return ST_ERROR;
     }
     if (core_setup_path(inst, ism_R_low(d->R, d->p, d->y_R_d)) >= ST_ERROR) return ST_ERROR;
