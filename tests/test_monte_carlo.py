@@ -60,7 +60,10 @@ def test_sampling_is_reproducible_extensible_and_inside_the_documented_ranges(fm
     r = Ranges()
     for s in a:
         assert 1 - s.d2_bar >= 0.5 * (1 + s.d1_bar)                       # eq. (19)
-        assert check_design(s.design, s.path_min_radius).ok               # eq. (10), (13), (18)
+        # eq. (10), (13), (18); q from the paper's eq. (18), so q < p is drawn too, and those
+        # designs run with allow_q_below_p
+        assert check_design(s.run_design, s.path_min_radius).ok
+        assert s.run_design.allow_q_below_p == (s.q < s.p)
         assert p_min(s.d1_bar, s.d2_bar) <= s.p <= r.p_max
         assert r.R[0] <= s.R <= r.R[1] and r.v[0] <= s.v <= r.v[1]
         assert r.eta[0] <= s.h * s.v / s.R <= r.eta[1]
@@ -75,6 +78,7 @@ def test_sampling_is_reproducible_extensible_and_inside_the_documented_ranges(fm
     assert {s.disturbance for s in a} == {"none", "constant", "sine", "random", "telegraph"}
     assert {s.ordering for s in a} == {"gauss-seidel", "jacobi"}
     assert 0.2 < np.mean([s.phi > 0 for s in a]) < 0.4
+    assert 0.15 < np.mean([s.q < s.p for s in a]) < 0.5  # the paper-only designs
 
 
 def test_exit_depth_is_zero_on_S_and_the_lateral_distance_outside(fmu_dir):
@@ -116,26 +120,39 @@ def test_table_is_complete_one_row_per_run_every_column(study, fmu_dir):
 def test_no_run_inside_the_guarantees_fails_to_converge(study):
     rows = study.rows
     inside = rows[rows["inside_guarantees"]]
-    assert len(inside) > 80
+    assert len(inside) > 50
     assert inside["converged"].all()
-    assert (inside["phi"] == 0).all()
+    assert (inside["phi"] == 0).all() and (inside["q"] >= inside["p"]).all()
     assert ((inside["disturbance_scale"] == 1) | (inside["disturbance"] == "none")).all()
     assert (inside["outside_reasons"] == "").all()
     outside = rows[~rows["inside_guarantees"]]
     assert (outside["outside_reasons"] != "").all()
 
 
-def test_every_exit_from_S_inside_the_guarantees_has_q_below_p(study):
-    """The finding the report explains: on Gamma2 = 0 at y_tilde = (y/R)_d R, sigma = (q-p)(y/R)_d,
-    so the sign law turns the error out of S only when q < p."""
-    inside = study.rows[study.rows["inside_guarantees"]]
-    left = inside[~inside["in_S_always"]]
-    assert (left["q"] < left["p"]).all()
+def test_the_paper_only_designs_are_a_population_of_their_own_and_the_only_exits(study):
+    """On Gamma2 = 0 at y_tilde = (y/R)_d R, sigma = (q-p)(y/R)_d, so the sign law turns the error
+    out of S only when q < p: the runs inside the guarantees (q >= p) stay in S, the paper-only
+    runs (q < p, every other condition met) are counted apart, with their exits."""
+    from cosim.studies.monte_carlo import PAPER_ONLY_REASON
+
+    rows = study.rows
+    inside = rows[rows["inside_guarantees"]]
+    assert inside["in_S_always"].all()
+    paper_only = mc_report.paper_only(rows)
+    assert len(paper_only) > 15 and (paper_only["q"] < paper_only["p"]).all()
+    assert (paper_only["outside_reasons"] == PAPER_ONLY_REASON).all()
+    assert (paper_only["phi"] == 0).all() and (paper_only["population"] != "outside-S").all()
+    counts = study.counts.set_index("group")
+    assert counts.loc[mc_report.PAPER_ONLY, "runs"] == len(paper_only)
+    assert counts.loc[mc_report.PAPER_ONLY, "left_S"] == int((~paper_only["in_S_always"]).sum())
+    text = study.files[-1].read_text()
+    assert "## Paper-only designs (q < p): the counterexample to Theorem 1 as stated" in text
+    assert f"{len(paper_only)} runs inside the paper's conditions with q < p" in text
 
 
 def test_report_counts_bounds_figures(study):
     counts = study.counts.set_index("group")
-    g = counts.loc["inside the guarantees (sign law, in S, at the bounds)"]
+    g = counts.loc[mc_report.INSIDE]
     assert g["not_converged"] == 0
     assert g["not_converged_upper95"] == pytest.approx(1 - 0.05 ** (1 / g["runs"]), rel=1e-9)
     text = (study.files[-1]).read_text()
@@ -214,7 +231,7 @@ def test_runs_outside_the_guarantees_are_classified_and_their_failures_reported(
     assert strong.run_id not in inside and far.run_id not in inside
     counts = mc_report.count_table(rows.reset_index()).set_index("group")
     assert counts.loc["disturbance 2 x the bounds (sign law)", "runs"] == 0
-    assert counts.loc["inside the guarantees (sign law, in S, at the bounds)", "runs"] == 1
+    assert counts.loc[mc_report.INSIDE, "runs"] == 1
 
 
 # --- statistics ---------------------------------------------------------------------------
