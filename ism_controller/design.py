@@ -242,13 +242,16 @@ def suggest_design(R: float, v: float, d1_bar: float, d2_bar: float) -> Suggeste
         raise ValueError(f"d1_bar = {d1_bar:g}, d2_bar = {d2_bar:g} violate eq. (19), "
                          "(1 - d2_bar) >= 0.5 (1 + d1_bar): no q satisfies eq. (18)")
     lo, hi = q_range_corrected(pmin, d1_bar, d2_bar)
-    q = min(max(0.5 * (1.0 + pmin), lo), hi)
+    middle = 0.5 * (1.0 + pmin)
+    q = min(max(middle, lo), hi)
     design = DesignParameters(R=float(R), v=float(v), d1_bar=float(d1_bar),
                               d2_bar=float(d2_bar), p=pmin, q=q, y_R_d=1.0)
+    chosen = (f"q = (1 + p)/2 = {q:.6g}" if q == middle else
+              f"q = q_max = {q:.6g} ((1 + p)/2 = {middle:.6g} lies above eq. (18)'s upper end)")
     reasons = (
         f"p = p_min = 1 - (1 - d2_bar)/(1 + d1_bar) = {pmin:.6g} and (y/R)_d = 1: the largest S "
         "(Remark 1), which also gives the smallest R_low of eq. (10)",
-        f"q = (1 + p)/2 = {q:.6g} in the corrected range [max(p, p_min), q_max] = "
+        f"{chosen} in the corrected range [max(p, p_min), q_max] = "
         f"[{lo:.6g}, {hi:.6g}]: on the boundary of S sigma runs from (q - p)(y/R)_d to "
         "(1 - q)(y/R)_d, and this q makes the smaller end as large as it can be",
         f"R_low = 2R/(1 - p) - (y/R)_d R = {R_low(R, pmin, 1.0):.6g} m: every arc of the path "

@@ -145,7 +145,11 @@ def test_compare_command_writes_figure_and_tables(fmu_dir, tmp_path, capsys):
 
 def test_docs_page_shows_the_default_comparison(comparison):
     """docs/comparison.md quotes the table of `ism-cosim compare` in the default setting; the
-    fresh run must reproduce it digit for digit (rerun the command and update the page if not)."""
+    fresh run must reproduce it digit for digit (rerun the command and update the page if not).
+
+    The tables print 4 significant digits: the LQDG gains come from a Riccati solve whose last
+    bits depend on the BLAS kernel, and that rounding is the tolerance that absorbs them (the
+    FMU trajectories themselves are C, the same on every machine for the same gains)."""
     from conftest import ROOT
     from cosim.tables import markdown_table
 

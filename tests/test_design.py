@@ -213,6 +213,8 @@ def test_suggested_design_passes_every_check(vehicle):
     # q = (1 + p)/2 within the corrected range: the smaller end of sigma on Boundary 4 is as
     # large as the range allows
     assert lo <= d.q <= hi and d.q == min(max(0.5 * (1 + d.p), lo), hi)
+    said = s.reasons[1]
+    assert said.startswith("q = (1 + p)/2" if d.q == 0.5 * (1 + d.p) else "q = q_max")
 
 
 def test_suggested_design_for_the_paper_vehicle_is_the_papers_choice_of_q():

@@ -325,3 +325,23 @@ def test_container_in_fmpy_equals_the_gauss_seidel_master(exported, fmu_dir):
         np.testing.assert_allclose(rows[name].astype(float), ours[key].astype(float), rtol=0,
                                    atol=1e-9, err_msg=name)
     assert np.ptp(rows["d1"]) > 0.1  # the telegraph disturbance ran, not the default "none"
+
+
+def test_an_inadmissible_design_is_refused_before_anything_is_written(fmu_dir, tmp_path):
+    """The controller FMU would refuse q < p in the importer; export says so first, and with
+    allow_q_below_p the default parameter set carries the flag the FMU needs."""
+    from dataclasses import replace
+
+    from cosim.export import export
+    from cosim.export.system import CONTROLLER, closed_loop_system
+    from ism_controller.design import DesignParameters
+
+    below = DesignParameters(p=0.5, q=0.3)
+    with pytest.raises(ValueError, match=r"(?s)inadmissible.*Theorem 1, corrected: q = 0.3 < p = 0.5"):
+        export(tmp_path / "out", fmu_dir, container=False, path_name="straight", design=below)
+    assert not (tmp_path / "out").exists()
+    system = closed_loop_system(fmu_dir, path_name="straight",
+                                design=replace(below, allow_q_below_p=True))
+    assert all(s.values[CONTROLLER]["allow_q_below_p"] is True for s in system.parameter_sets)
+    with pytest.raises(ValueError, match="eq. \\(10\\) minimum path radius"):
+        closed_loop_system(fmu_dir, design=replace(below, allow_q_below_p=True))  # R_low 2.4 > 2

@@ -107,7 +107,12 @@ def test_table_is_complete_one_row_per_run_every_column(study, fmu_dir):
     assert rows[must].notna().all().all()
     assert rows.loc[rows["converged"], "settling_time"].notna().all()
     assert rows.loc[~rows["converged"], "settling_time"].isna().all()
-    assert ((rows["max_exit"] > 0) == ~rows["in_S_always"]).all()
+    # max_exit goes through numpy's vectorised cos (SIMD kernels chosen per CPU, not libm) and
+    # in_S through the FMU's libm cos: they may disagree only on a sample within rounding of
+    # the boundary of S, where max_exit is 0 to a few ulps
+    disagree = (rows["max_exit"] > 0) != ~rows["in_S_always"]
+    assert (rows.loc[disagree, "max_exit"].abs() < 1e-12).all()
+    assert (~rows["in_S_always"]).any() and (rows["max_exit"] > 1e-3).any()
     layer = rows[rows["phi"] > 0]
     assert len(layer) > 30
     # a prediction exists wherever the layer can give the turn rate the arcs need (always at the

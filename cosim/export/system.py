@@ -144,6 +144,21 @@ def _check_values(component: Component, values: Mapping[str, object]) -> None:
             raise ValueError(f"{component.name}.{name} = {value!r} is not a finite real")
 
 
+def _check_design(design, path_name, phi: float) -> None:
+    """Refuse, before anything is written, a design that the controller FMU would refuse in the
+    importer's hands: Theorems 1-2 with the corrected Theorem 1 (q >= p unless the design
+    allows q < p) and eq. (10) on the path."""
+    from ism_controller.design import DesignParameters, check_design
+
+    from ..scenarios import resolve_path
+
+    d = design or DesignParameters()
+    report = check_design(d, resolve_path(path_name, d).min_radius, phi)
+    if report.violations:
+        raise ValueError("the exported loop's design is inadmissible (the controller FMU would "
+                         "refuse it):\n" + "\n".join(f"  - {v}" for v in report.violations))
+
+
 def scenario_parameter_set(name: str, description: str, y_tilde0: float, theta_tilde0: float, *,
                            phi: float, disturbance: str, seed: int, path_name: str,
                            design=None) -> ParameterSet:
@@ -168,6 +183,7 @@ def closed_loop_system(fmu_dir: str | Path | None, fmi_version: int = 2, *, h: f
     """
     if not (math.isfinite(h) and h > 0):
         raise ValueError(f"communication step h must be a finite number > 0, got {h!r}")
+    _check_design(design, path_name, phi)
     controller_fmu, plant_fmu = fmu_files(MODELS, fmi_version, fmu_dir)
     connections = _connections()
     components = (Component(CONTROLLER, load_table(controller_fmu), controller_fmu),
