@@ -390,7 +390,7 @@ print(json.dumps({{"pose": [x, y, th], "worst_y_tilde": worst, "messages": messa
 def test_fmus_loaded_with_rtld_global_in_one_process_run_a_correct_loop(fmu_dir, version, tmp_path):
     """All six binaries of a version loaded RTLD_GLOBAL into one process (as several importers
     do), then IsmController + DubinsPlant in closed loop: the same trajectory, bit for bit, as
-    with RTLD_LOCAL. Before, the plant's core_* calls bound to the first-loaded FMU's code."""
+    with RTLD_LOCAL: no binary's internal core_* call may bind to another FMU's copy."""
     fmus = {}
     for model in ("IsmController", "BalluchiController", "FosmController", "SosmController",
                   "LqdgController", "DubinsPlant"):
