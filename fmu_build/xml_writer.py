@@ -33,6 +33,11 @@ def _units(model: Model) -> list[str]:
     return lines
 
 
+#: Every interface of every FMU gets, sets and serialises its state (fmu_core.c).
+_FMI2_STATE = 'canGetAndSetFMUstate="true" canSerializeFMUstate="true"'
+_FMI3_STATE = 'canGetAndSetFMUState="true" canSerializeFMUState="true"'
+
+
 def _log_categories() -> list[str]:
     return (["  <LogCategories>"]
             + [f"    <Category name={quoteattr(n)} description={quoteattr(d)}/>" for n, d in LOG_CATEGORIES]
@@ -76,7 +81,8 @@ def _model_exchange_fmi2(model: Model, source_files: list[str]) -> list[str]:
     if not model.states:
         return []
     return ([f'  <ModelExchange modelIdentifier={quoteattr(model.name)} '
-             'completedIntegratorStepNotNeeded="true" canNotUseMemoryManagementFunctions="true">',
+             'completedIntegratorStepNotNeeded="true" canNotUseMemoryManagementFunctions="true" '
+             f'{_FMI2_STATE}>',
              "    <SourceFiles>"]
             + [f"      <File name={quoteattr(f)}/>" for f in source_files]
             + ["    </SourceFiles>", "  </ModelExchange>"])
@@ -86,7 +92,8 @@ def model_description_fmi2(model: Model, source_files: list[str]) -> str:
     lines = _header(model, "2.0", "guid")
     lines += _model_exchange_fmi2(model, source_files)
     lines += [f'  <CoSimulation modelIdentifier={quoteattr(model.name)} '
-              'canHandleVariableCommunicationStepSize="true" canNotUseMemoryManagementFunctions="true">',
+              'canHandleVariableCommunicationStepSize="true" canNotUseMemoryManagementFunctions="true" '
+              f'{_FMI2_STATE}>',
               "    <SourceFiles>"]
     lines += [f"      <File name={quoteattr(f)}/>" for f in source_files]
     lines += ["    </SourceFiles>", "  </CoSimulation>"]
@@ -132,9 +139,9 @@ def model_description_fmi3(model: Model) -> str:
     lines = _header(model, "3.0", "instantiationToken")
     if model.states:  # the same binary serves Model Exchange and co-simulation
         lines.append(f'  <ModelExchange modelIdentifier={quoteattr(model.name)} '
-                     'needsCompletedIntegratorStep="false"/>')
+                     f'needsCompletedIntegratorStep="false" {_FMI3_STATE}/>')
     lines.append(f'  <CoSimulation modelIdentifier={quoteattr(model.name)} '
-                 'canHandleVariableCommunicationStepSize="true"/>')
+                 f'canHandleVariableCommunicationStepSize="true" {_FMI3_STATE}/>')
     lines += _units(model) + _log_categories()
     lines.append(f'  <DefaultExperiment startTime="0" stepSize="{_num(model.step_size)}"/>')
     lines.append("  <ModelVariables>")

@@ -111,8 +111,9 @@ def test_telegraph_switches_are_time_events(fmu_dir, version):
     assert set(np.round(switches, 12)) <= set(np.round(off_grid, 12))
 
 
-def _model(fmu_dir, version, messages):
-    """A raw Model Exchange instance of the plant through fmpy, collecting log messages."""
+def _model(fmu_dir, version, messages, start=None):
+    """A raw Model Exchange instance of the plant through fmpy, collecting log messages, past
+    initialization with the Real and String values ``start`` (name -> value)."""
     from fmpy.fmi2 import FMU2Model
     from fmpy.fmi3 import FMU3Model
 
@@ -137,6 +138,12 @@ def _model(fmu_dir, version, messages):
         model.setupExperiment(startTime=0.0)
     else:
         model.instantiate(logMessage=lambda env, status, cat, msg: messages.append(msg.decode()))
+    by_name = {v.name: v for v in md.modelVariables}
+    for name, value in (start or {}).items():
+        v = by_name[name]
+        setter = (model.setString if v.type == "String" else
+                  model.setReal if version == 2 else model.setFloat64)
+        setter([v.valueReference], [value])
     model.enterInitializationMode(**({} if version == 2 else {"startTime": 0.0}))
     model.exitInitializationMode()
     return model

@@ -249,35 +249,38 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
     return unsupported(c, "fmi2GetRealOutputDerivatives");
 }
 
+/* FMU state: the core owns the state and its image; an fmi2FMUstate is a CoreState. */
+#define STATE_ENTER(c)                                                                           \
+    if (!(c)) return fmi2Error;                                                                  \
+    ModelInstance *inst = ((Fmi2Component *)(c))->inst
+
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *state) {
-    (void)state;
-    return unsupported(c, "fmi2GetFMUstate");
+    STATE_ENTER(c);
+    return (fmi2Status)core_get_state(inst, "fmi2GetFMUstate", (CoreState **)state);
 }
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
-    (void)state;
-    return unsupported(c, "fmi2SetFMUstate");
+    STATE_ENTER(c);
+    return (fmi2Status)core_set_state(inst, "fmi2SetFMUstate", state);
 }
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *state) {
-    (void)state;
-    return unsupported(c, "fmi2FreeFMUstate");
+    STATE_ENTER(c);
+    return (fmi2Status)core_free_state(inst, "fmi2FreeFMUstate", (CoreState **)state);
 }
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t *size) {
-    (void)state;
-    (void)size;
-    return unsupported(c, "fmi2SerializedFMUstateSize");
+    STATE_ENTER(c);
+    return (fmi2Status)core_state_size(inst, "fmi2SerializedFMUstateSize", state, size);
 }
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte bytes[], size_t size) {
-    (void)state;
-    (void)bytes;
-    (void)size;
-    return unsupported(c, "fmi2SerializeFMUstate");
+    STATE_ENTER(c);
+    return (fmi2Status)core_serialize_state(inst, "fmi2SerializeFMUstate", state,
+                                            (unsigned char *)bytes, size);
 }
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size,
                                    fmi2FMUstate *state) {
-    (void)bytes;
-    (void)size;
-    (void)state;
-    return unsupported(c, "fmi2DeSerializeFMUstate");
+    STATE_ENTER(c);
+    return (fmi2Status)core_deserialize_state(inst, "fmi2DeSerializeFMUstate",
+                                              (const unsigned char *)bytes, size,
+                                              (CoreState **)state);
 }
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown[],
                                         size_t nUnknown, const fmi2ValueReference vKnown[],

@@ -299,25 +299,38 @@ fmi3Status fmi3GetVariableDependencies(fmi3Instance c, fmi3ValueReference depend
                                        fmi3DependencyKind dependencyKinds[], size_t nDependencies) {
     return unsupported(c, "fmi3GetVariableDependencies");
 }
+/* FMU state: the core owns the state and its image; an fmi3FMUState is a CoreState. */
+#define STATE_ENTER(c)                                                                           \
+    if (!(c)) return fmi3Error;                                                                  \
+    ModelInstance *inst = ((Fmi3Component *)(c))->inst
+
 fmi3Status fmi3GetFMUState(fmi3Instance c, fmi3FMUState *FMUState) {
-    return unsupported(c, "fmi3GetFMUState");
+    STATE_ENTER(c);
+    return (fmi3Status)core_get_state(inst, "fmi3GetFMUState", (CoreState **)FMUState);
 }
 fmi3Status fmi3SetFMUState(fmi3Instance c, fmi3FMUState FMUState) {
-    return unsupported(c, "fmi3SetFMUState");
+    STATE_ENTER(c);
+    return (fmi3Status)core_set_state(inst, "fmi3SetFMUState", FMUState);
 }
 fmi3Status fmi3FreeFMUState(fmi3Instance c, fmi3FMUState *FMUState) {
-    return unsupported(c, "fmi3FreeFMUState");
+    STATE_ENTER(c);
+    return (fmi3Status)core_free_state(inst, "fmi3FreeFMUState", (CoreState **)FMUState);
 }
 fmi3Status fmi3SerializedFMUStateSize(fmi3Instance c, fmi3FMUState FMUState, size_t *size) {
-    return unsupported(c, "fmi3SerializedFMUStateSize");
+    STATE_ENTER(c);
+    return (fmi3Status)core_state_size(inst, "fmi3SerializedFMUStateSize", FMUState, size);
 }
 fmi3Status fmi3SerializeFMUState(fmi3Instance c, fmi3FMUState FMUState, fmi3Byte serializedState[],
                                  size_t size) {
-    return unsupported(c, "fmi3SerializeFMUState");
+    STATE_ENTER(c);
+    return (fmi3Status)core_serialize_state(inst, "fmi3SerializeFMUState", FMUState,
+                                            serializedState, size);
 }
 fmi3Status fmi3DeserializeFMUState(fmi3Instance c, const fmi3Byte serializedState[], size_t size,
                                    fmi3FMUState *FMUState) {
-    return unsupported(c, "fmi3DeserializeFMUState");
+    STATE_ENTER(c);
+    return (fmi3Status)core_deserialize_state(inst, "fmi3DeserializeFMUState", serializedState,
+                                              size, (CoreState **)FMUState);
 }
 fmi3Status fmi3GetDirectionalDerivative(fmi3Instance c, const fmi3ValueReference unknowns[],
                                         size_t nUnknowns, const fmi3ValueReference knowns[],

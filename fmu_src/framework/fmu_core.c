@@ -411,3 +411,418 @@ Status core_set_string(ModelInstance *inst, const char *function, uint32_t vr, c
     *stored = copy;
     return ST_OK;
 }
+
+/* ---- FMU state: get, set, serialise ------------------------------------------------------
+ * An FMU state is its serialised image (docs/design.md, "FMU state image"), so that getting,
+ * setting, copying and serialising one are the same code, and a state holds no pointer into
+ * the instance: the path is rebuilt from the `path` string on restore, never shared. */
+
+struct CoreState {
+    size_t size;
+    unsigned char bytes[]; /* the image */
+};
+
+static const unsigned char STATE_MAGIC[4] = {'I', 'S', 'M', 'S'};
+#define STATE_FORMAT_VERSION 1u
+/* magic, format version, token length | token | payload length | payload | checksum */
+#define STATE_HEADER_SIZE (4 + 4 + 4)
+#define STATE_TRAILER_SIZE 8
+
+/* FNV-1a, 64 bits: the FMU links nothing beyond the C library, which has no checksum, and these
+ * few lines catch the truncations and flipped bits of an image kept in a file. It is no defence
+ * against a forged image: the decoder below checks every value it takes as well. */
+static uint64_t fnv1a(const unsigned char *bytes, size_t n) {
+    uint64_t h = 14695981039346656037u;
+    for (size_t i = 0; i < n; i++) {
+        h ^= bytes[i];
+        h *= 1099511628211u;
+    }
+    return h;
+}
+
+/* Writes into `bytes` up to `capacity`, counting past it: a first pass with no buffer sizes
+ * the image. Numbers are written little-endian byte by byte, so an image is the same on every
+ * platform the FMUs are built for. */
+typedef struct {
+    unsigned char *bytes;
+    size_t capacity, n;
+} Writer;
+
+static void put_u64(Writer *w, uint64_t x, int n_bytes) {
+    for (int i = 0; i < n_bytes; i++, w->n++)
+        if (w->bytes && w->n < w->capacity) w->bytes[w->n] = (unsigned char)(x >> (8 * i));
+}
+static void put_u8(Writer *w, unsigned x) { put_u64(w, x, 1); }
+static void put_u32(Writer *w, uint32_t x) { put_u64(w, x, 4); }
+static void put_f64(Writer *w, double x) {
+    uint64_t bits;
+    memcpy(&bits, &x, sizeof bits);
+    put_u64(w, bits, 8);
+}
+static void put_bytes(Writer *w, const void *data, size_t n) {
+    if (w->bytes && w->n + n <= w->capacity) memcpy(w->bytes + w->n, data, n);
+    w->n += n;
+}
+
+typedef struct {
+    const unsigned char *bytes;
+    size_t size, pos;
+    bool ok; /* false once a read ran past the end */
+} Reader;
+
+static uint64_t get_u64(Reader *r, int n_bytes) {
+    if (!r->ok || r->size - r->pos < (size_t)n_bytes) {
+        r->ok = false;
+        return 0;
+    }
+    uint64_t x = 0;
+    for (int i = 0; i < n_bytes; i++) x |= (uint64_t)r->bytes[r->pos++] << (8 * i);
+    return x;
+}
+static unsigned get_u8(Reader *r) { return (unsigned)get_u64(r, 1); }
+static uint32_t get_u32(Reader *r) { return (uint32_t)get_u64(r, 4); }
+static double get_f64(Reader *r) {
+    uint64_t bits = get_u64(r, 8);
+    double x;
+    memcpy(&x, &bits, sizeof x);
+    return x;
+}
+static const unsigned char *get_bytes(Reader *r, size_t n) {
+    if (!r->ok || r->size - r->pos < n) {
+        r->ok = false;
+        return NULL;
+    }
+    const unsigned char *p = r->bytes + r->pos;
+    r->pos += n;
+    return p;
+}
+
+/* The payload: what a doStep, a read or an event update depends on, field by field. Derived
+ * data (the parsed path, a design, the disturbance profiles' coefficients and caches) is not in
+ * it: set-up rebuilds it from the parameters, which are. */
+static void write_payload(Writer *w, ModelInstance *inst) {
+    put_u32(w, (uint32_t)inst->mode);
+    put_f64(w, inst->time);
+    put_f64(w, inst->start_time);
+    put_u8(w, inst->setup_done);
+    put_u8(w, inst->model_exchange);
+    put_u8(w, inst->event_mode);
+    put_u32(w, MODEL_NVARS);
+    for (uint32_t vr = 1; vr < MODEL_NVARS; vr++) {
+        const VarInfo *v = &MODEL_VARS[vr];
+        const void *p = field(inst, v);
+        switch (v->type) {
+        case VT_REAL: put_f64(w, *(const double *)p); break;
+        case VT_INTEGER: put_u32(w, (uint32_t) * (const int32_t *)p); break;
+        case VT_BOOLEAN: put_u8(w, *(const bool *)p); break;
+        case VT_STRING: {
+            const char *s = *(const char *const *)p;
+            size_t n = strlen(s);
+            put_u64(w, n, 8);
+            put_bytes(w, s, n);
+            break;
+        }
+        }
+    }
+#ifdef MODEL_STATE_IMAGE
+#define PUT_BOOL(name) put_u8(w, inst->state.name);
+#define PUT_REAL(name) put_f64(w, inst->state.name);
+    MODEL_STATE_IMAGE(PUT_BOOL, PUT_REAL)
+#undef PUT_BOOL
+#undef PUT_REAL
+#endif
+#ifdef MODEL_FOLLOWS_PATH
+    const PathHint *hint = &inst->follower.hint;
+    put_u8(w, hint->valid);
+    put_u32(w, (uint32_t)hint->segment);
+    put_f64(w, hint->u);
+    put_f64(w, hint->s);
+    put_f64(w, hint->s_wrapped);
+    put_u32(w, (uint32_t)hint->laps);
+#endif
+}
+
+static void write_image(Writer *w, ModelInstance *inst) {
+    put_bytes(w, STATE_MAGIC, sizeof STATE_MAGIC);
+    put_u32(w, STATE_FORMAT_VERSION);
+    put_u32(w, (uint32_t)strlen(INSTANTIATION_TOKEN));
+    put_bytes(w, INSTANTIATION_TOKEN, strlen(INSTANTIATION_TOKEN));
+    Writer sizing = {NULL, 0, 0};
+    write_payload(&sizing, inst);
+    put_u64(w, sizing.n, 8);
+    write_payload(w, inst);
+    if (w->bytes && w->n <= w->capacity) put_u64(w, fnv1a(w->bytes, w->n), 8);
+    else w->n += STATE_TRAILER_SIZE;
+}
+
+/* Checks an image's frame (magic, format, model, length, checksum); logs why it is refused. */
+static bool check_frame(ModelInstance *inst, const char *function, const unsigned char *bytes,
+                        size_t size, Reader *payload) {
+    size_t token_n = strlen(INSTANTIATION_TOKEN);
+    if (!bytes || size < STATE_HEADER_SIZE + STATE_TRAILER_SIZE) {
+        log_error(inst, "%s: %zu bytes are no FMU state image of this FMU.", function,
+                  bytes ? size : 0);
+        return false;
+    }
+    Reader r = {bytes, size, 0, true};
+    if (memcmp(get_bytes(&r, sizeof STATE_MAGIC), STATE_MAGIC, sizeof STATE_MAGIC) != 0) {
+        log_error(inst, "%s: the bytes are no FMU state image (wrong magic number).", function);
+        return false;
+    }
+    uint32_t format = get_u32(&r);
+    if (format != STATE_FORMAT_VERSION) {
+        log_error(inst, "%s: the image has format version %u; this FMU reads version %u.",
+                  function, (unsigned)format, STATE_FORMAT_VERSION);
+        return false;
+    }
+    uint32_t n = get_u32(&r);
+    const unsigned char *token = get_bytes(&r, n);
+    if (!token || n != token_n || memcmp(token, INSTANTIATION_TOKEN, n) != 0) {
+        log_error(inst, "%s: the image is the state of another model or build, not of %s (%s).",
+                  function, MODEL_NAME, INSTANTIATION_TOKEN);
+        return false;
+    }
+    uint64_t payload_n = get_u64(&r, 8);
+    if (!r.ok || size - r.pos < STATE_TRAILER_SIZE ||
+        payload_n != size - r.pos - STATE_TRAILER_SIZE) {
+        log_error(inst, "%s: the image is %zu bytes, not the length its header gives "
+                  "(truncated or extended).", function, size);
+        return false;
+    }
+    size_t body = size - STATE_TRAILER_SIZE;
+    Reader trailer = {bytes + body, STATE_TRAILER_SIZE, 0, true};
+    if (get_u64(&trailer, 8) != fnv1a(bytes, body)) {
+        log_error(inst, "%s: the image's checksum does not match its contents (corrupted).",
+                  function);
+        return false;
+    }
+    *payload = (Reader){bytes + r.pos, (size_t)payload_n, 0, true};
+    return true;
+}
+
+static Status refuse_value(ModelInstance *inst, const char *function, const char *what) {
+    log_error(inst, "%s: the image holds an invalid %s; the state was not set.", function, what);
+    return ST_ERROR;
+}
+
+/* Decodes a payload into `out` (a fresh instance: strings it reads are its own copies) and
+ * rebuilds what set-up derives. Every value is checked as a setter or the model would. */
+static Status read_payload(ModelInstance *inst, const char *function, Reader *r,
+                           ModelInstance *out) {
+    uint32_t mode = get_u32(r);
+    out->time = get_f64(r);
+    out->start_time = get_f64(r);
+    unsigned setup_done = get_u8(r), model_exchange = get_u8(r), event_mode = get_u8(r);
+    uint32_t nvars = get_u32(r);
+    if (!r->ok) return refuse_value(inst, function, "header");
+    if (mode != MODE_INSTANTIATED && mode != MODE_INITIALIZATION && mode != MODE_STEP &&
+        mode != MODE_TERMINATED)
+        return refuse_value(inst, function, "interface state");
+    if (!(fabs(out->time) <= TIME_HORIZON) || !(fabs(out->start_time) <= TIME_HORIZON))
+        return refuse_value(inst, function, "time");
+    if (setup_done > 1 || model_exchange > 1 || event_mode > 1 || nvars != MODEL_NVARS)
+        return refuse_value(inst, function, "flag");
+    if ((bool)model_exchange != inst->model_exchange) {
+        log_error(inst, "%s: the image is the state of a %s instance, this one is %s.", function,
+                  model_exchange ? "Model Exchange" : "co-simulation",
+                  inst->model_exchange ? "Model Exchange" : "co-simulation");
+        return ST_ERROR;
+    }
+    out->mode = (Mode)mode;
+    out->setup_done = setup_done;
+    out->model_exchange = model_exchange;
+    out->event_mode = event_mode;
+    for (uint32_t vr = 1; vr < MODEL_NVARS; vr++) {
+        const VarInfo *v = &MODEL_VARS[vr];
+        void *p = field(out, v);
+        double x = 0.0;
+        switch (v->type) {
+        case VT_REAL: x = *(double *)p = get_f64(r); break;
+        case VT_INTEGER: x = *(int32_t *)p = (int32_t)get_u32(r); break;
+        case VT_BOOLEAN: {
+            unsigned b = get_u8(r);
+            if (b > 1) return refuse_value(inst, function, v->name);
+            *(bool *)p = b;
+            break;
+        }
+        case VT_STRING: {
+            uint64_t n = get_u64(r, 8);
+            const unsigned char *s = n < r->size ? get_bytes(r, (size_t)n) : NULL;
+            if (!s || memchr(s, '\0', (size_t)n)) return refuse_value(inst, function, v->name);
+            char *copy = malloc((size_t)n + 1);
+            if (!copy) {
+                log_error(inst, "%s: no memory for the %zu characters of %s.", function,
+                          (size_t)n, v->name);
+                return ST_ERROR;
+            }
+            memcpy(copy, s, (size_t)n);
+            copy[n] = '\0';
+            *(const char **)p = copy;
+            break;
+        }
+        }
+        if (!r->ok) return refuse_value(inst, function, "length (it ends early)");
+        /* What a setter would refuse (a range applies to what the importer sets). */
+        bool settable_kind = v->causality == CAUS_PARAMETER || v->causality == CAUS_INPUT;
+        if (!isfinite(x) || (settable_kind && check_range(inst, function, v, x) >= ST_ERROR))
+            return refuse_value(inst, function, v->name);
+    }
+    if (setup_done) {
+        /* Set-up rebuilds the path, the design and the profiles from the parameters and may
+         * write outputs (a plant's pose from its start pose): the decoded values are put back. */
+        ModelData decoded = out->data;
+        if (model_setup(out) >= ST_ERROR) return ST_ERROR;
+        out->data = decoded;
+    }
+#ifdef MODEL_STATE_IMAGE
+#define GET_BOOL(name)                                                                           \
+    {                                                                                            \
+        unsigned b = get_u8(r);                                                                  \
+        if (b > 1) return refuse_value(inst, function, #name);                                   \
+        out->state.name = b;                                                                     \
+    }
+#define GET_REAL(name)                                                                           \
+    out->state.name = get_f64(r);                                                                \
+    if (r->ok && !isfinite(out->state.name)) return refuse_value(inst, function, #name);
+    MODEL_STATE_IMAGE(GET_BOOL, GET_REAL)
+#undef GET_BOOL
+#undef GET_REAL
+#endif
+#ifdef MODEL_FOLLOWS_PATH
+    PathHint hint;
+    unsigned valid = get_u8(r);
+    hint.valid = valid;
+    hint.segment = (int)(int32_t)get_u32(r);
+    hint.u = get_f64(r);
+    hint.s = get_f64(r);
+    hint.s_wrapped = get_f64(r);
+    hint.laps = (int)(int32_t)get_u32(r);
+    if (r->ok && valid > 1) return refuse_value(inst, function, "projection hint");
+    if (r->ok && valid && setup_done) {
+        /* The hint is what the windowed projection searches around: it must lie on the path. */
+        const Path *path = &out->follower.path;
+        if (hint.segment < 0 || hint.segment >= path->n_segments || hint.laps < 0 ||
+            hint.laps == INT32_MAX)
+            return refuse_value(inst, function, "projection hint");
+        const PathSegment *seg = &path->segments[hint.segment];
+        if (!(hint.u >= 0 && hint.u <= seg->length) || hint.s != seg->s0 + hint.u ||
+            !(hint.s_wrapped >= 0 && hint.s_wrapped <= path->length))
+            return refuse_value(inst, function, "projection hint");
+        out->follower.hint = hint;
+    }
+#endif
+    if (!r->ok) return refuse_value(inst, function, "length (it ends early)");
+    if (r->pos != r->size) return refuse_value(inst, function, "length (bytes left over)");
+    /* The outputs are recomputed from what was restored, on the next read or step: the same
+     * values, as the laws are deterministic. */
+    out->values_stale = true;
+    return ST_OK;
+}
+
+static const unsigned STATE_MODES = MODE_INSTANTIATED | MODE_INITIALIZATION | MODE_STEP |
+                                    MODE_TERMINATED;
+
+Status core_get_state(ModelInstance *inst, const char *function, CoreState **state) {
+    if (!core_allowed(inst, function, STATE_MODES)) return ST_ERROR;
+    if (!state) {
+        log_error(inst, "%s: NULL state pointer passed.", function);
+        return ST_ERROR;
+    }
+    Writer sizing = {NULL, 0, 0};
+    write_image(&sizing, inst);
+    /* A state passed back in is reused (FMI allows it): resized, not leaked. */
+    CoreState *s = realloc(*state, sizeof *s + sizing.n);
+    if (!s) {
+        log_error(inst, "%s: no memory for an FMU state of %zu bytes.", function, sizing.n);
+        return ST_ERROR;
+    }
+    Writer w = {s->bytes, sizing.n, 0};
+    write_image(&w, inst);
+    s->size = sizing.n;
+    *state = s;
+    return ST_OK;
+}
+
+Status core_set_state(ModelInstance *inst, const char *function, const CoreState *state) {
+    if (!core_allowed(inst, function, STATE_MODES)) return ST_ERROR;
+    Reader payload;
+    if (!state) {
+        log_error(inst, "%s: NULL state passed.", function);
+        return ST_ERROR;
+    }
+    if (!check_frame(inst, function, state->bytes, state->size, &payload)) return ST_ERROR;
+    /* Decoded into a scratch instance and swapped in only when complete: a refused image
+     * leaves the instance as it was. */
+    ModelInstance *fresh = calloc(1, sizeof *fresh);
+    if (!fresh) {
+        log_error(inst, "%s: no memory to restore the state.", function);
+        return ST_ERROR;
+    }
+    memcpy(fresh->instance_name, inst->instance_name, sizeof fresh->instance_name);
+    fresh->logging_on = inst->logging_on;
+    fresh->log = inst->log;
+    fresh->environment = inst->environment;
+    model_vars_set_defaults(&fresh->data);
+    if (read_payload(inst, function, &payload, fresh) >= ST_ERROR) {
+        core_free(fresh);
+        return ST_ERROR;
+    }
+    release(inst);
+    *inst = *fresh; /* takes over the strings and the path */
+    free(fresh);
+    return ST_OK;
+}
+
+Status core_free_state(ModelInstance *inst, const char *function, CoreState **state) {
+    (void)inst;
+    (void)function;
+    if (state) {
+        free(*state);
+        *state = NULL;
+    }
+    return ST_OK;
+}
+
+Status core_state_size(ModelInstance *inst, const char *function, const CoreState *state,
+                       size_t *size) {
+    if (!state || !size) {
+        log_error(inst, "%s: NULL state or size pointer passed.", function);
+        return ST_ERROR;
+    }
+    *size = state->size;
+    return ST_OK;
+}
+
+Status core_serialize_state(ModelInstance *inst, const char *function, const CoreState *state,
+                            unsigned char *bytes, size_t size) {
+    if (!state || !bytes) {
+        log_error(inst, "%s: NULL state or buffer passed.", function);
+        return ST_ERROR;
+    }
+    if (size != state->size) {
+        log_error(inst, "%s: the buffer holds %zu bytes; the state needs %zu (its serialized "
+                  "size).", function, size, state->size);
+        return ST_ERROR;
+    }
+    memcpy(bytes, state->bytes, size);
+    return ST_OK;
+}
+
+Status core_deserialize_state(ModelInstance *inst, const char *function,
+                              const unsigned char *bytes, size_t size, CoreState **state) {
+    Reader payload;
+    if (!state) {
+        log_error(inst, "%s: NULL state pointer passed.", function);
+        return ST_ERROR;
+    }
+    if (!check_frame(inst, function, bytes, size, &payload)) return ST_ERROR;
+    CoreState *s = malloc(sizeof *s + size);
+    if (!s) {
+        log_error(inst, "%s: no memory for an FMU state of %zu bytes.", function, size);
+        return ST_ERROR;
+    }
+    s->size = size;
+    memcpy(s->bytes, bytes, size);
+    *state = s;
+    return ST_OK;
+}

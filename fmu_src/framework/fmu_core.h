@@ -68,6 +68,9 @@ typedef struct {
 /* Options a model.h may define, so that a model writes only its physics or control law:
  *   MODEL_HAS_STATE    it defines ModelState (private, non-variable state); without it the
  *                      framework gives a placeholder, for models whose state is all in ModelData.
+ *   MODEL_STATE_IMAGE(BOOL, REAL)  with MODEL_HAS_STATE: the ModelState fields that set-up does
+ *                      not derive from the parameters, as BOOL(name) REAL(name) ...; an FMU
+ *                      state image carries them (and, of ModelState, nothing else).
  *   MODEL_HAS_DO_STEP  it advances a state in model_do_step; without it a step only advances
  *                      the time (a memoryless law recomputes its outputs from the inputs).
  *   MODEL_FOLLOWS_PATH it is a path-following controller: the framework holds the path built from
@@ -141,6 +144,25 @@ Status core_set_real(ModelInstance *inst, const char *function, uint32_t vr, dou
 Status core_set_integer(ModelInstance *inst, const char *function, uint32_t vr, int32_t value);
 Status core_set_boolean(ModelInstance *inst, const char *function, uint32_t vr, bool value);
 Status core_set_string(ModelInstance *inst, const char *function, uint32_t vr, const char *value);
+
+/* FMU state (FMI get/set/free/serialise): a state is a flat byte image of everything a step,
+ * a read or an event update depends on (docs/design.md, "FMU state image"), with no pointer into
+ * an instance, so one may be restored into another instance of the same FMU or in another
+ * process. Get and set are allowed from instantiation to termination; setting a state refused
+ * (another model or build, a truncated or corrupted image, a value a setter would refuse)
+ * logs why and leaves the instance unchanged. */
+typedef struct CoreState CoreState;
+Status core_get_state(ModelInstance *inst, const char *function, CoreState **state);
+Status core_set_state(ModelInstance *inst, const char *function, const CoreState *state);
+Status core_free_state(ModelInstance *inst, const char *function, CoreState **state);
+Status core_state_size(ModelInstance *inst, const char *function, const CoreState *state,
+                       size_t *size);
+Status core_serialize_state(ModelInstance *inst, const char *function, const CoreState *state,
+                            unsigned char *bytes, size_t size);
+/* Checks the image's frame (magic, format, model and build, length, checksum) and copies it;
+ * its contents are checked when the state is set. */
+Status core_deserialize_state(ModelInstance *inst, const char *function,
+                              const unsigned char *bytes, size_t size, CoreState **state);
 
 /* printf-style logging; errors are always forwarded, the rest only with debug logging on. */
 void fmu_log(ModelInstance *inst, Status status, const char *category, const char *format, ...)

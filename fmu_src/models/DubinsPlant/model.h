@@ -20,6 +20,9 @@ typedef struct {
 } ModelState;
 
 #define MODEL_HAS_STATE
+/* The latch is the plant's only state beyond its variables: the profiles are functions of the
+ * time and the parameters, their caches are refilled on demand. */
+#define MODEL_STATE_IMAGE(BOOL, REAL) BOOL(latched) REAL(d1_latched) REAL(d2_latched)
 #define MODEL_HAS_DO_STEP /* RK4 integration of eq. (1) over the step */
 
 #endif
