@@ -10,8 +10,10 @@
 Each batch is one child process (this script with ``--child``) that runs ``--calls`` random
 FMI calls on one binary: calls in every state and in the wrong state, invalid value references,
 NaN/inf/huge values, empty, non-ASCII, invalid UTF-8 and very long strings, unknown names,
-wrong times and zero/negative/huge steps, with the valid call sequence favoured so that Step
-Mode is reached. The child fails (exit status 1, with the seed) when
+wrong times and zero/negative/huge steps, FMU states got, set, freed and serialised, and
+images deserialised whole, flipped, cut, extended, random or forged (payload changed, checksum
+recomputed), with the valid call sequence favoured so that Step Mode is reached. The child
+fails (exit status 1, with the seed) when
 
 - a Real read with status OK is not finite, or a Boolean is neither 0 nor 1;
 - a set call that returned an error changed a value (sets are all or nothing);
@@ -137,7 +139,7 @@ def bind(lib: ctypes.CDLL, version: int) -> None:
         proto("fmi2DoStep", c_int, C, c_double, c_double, c_int)
         proto("fmi2SetDebugLogging", c_int, C, c_int, c_size_t, POINTER(c_char_p))
         proto("fmi2GetStatus", c_int, C, c_int, POINTER(c_int))
-        proto("fmi2GetFMUstate", c_int, C, POINTER(c_void_p))
+        _state_protos(proto, "fmi2", "FMUstate", "DeSerialize")
         for t, ct in (("Real", c_double), ("Integer", c_int), ("Boolean", c_int), ("String", c_char_p)):
             proto(f"fmi2Get{t}", c_int, C, POINTER(c_uint32), c_size_t, POINTER(ct))
             proto(f"fmi2Set{t}", c_int, C, POINTER(c_uint32), c_size_t, POINTER(ct))
@@ -156,7 +158,7 @@ def bind(lib: ctypes.CDLL, version: int) -> None:
         proto("fmi3DoStep", c_int, C, c_double, c_double, c_bool, POINTER(c_bool), POINTER(c_bool),
               POINTER(c_bool), POINTER(c_double))
         proto("fmi3SetDebugLogging", c_int, C, c_bool, c_size_t, POINTER(c_char_p))
-        proto("fmi3GetFMUState", c_int, C, POINTER(c_void_p))
+        _state_protos(proto, "fmi3", "FMUState", "Deserialize")
         for t, ct in (("Float64", c_double), ("Int32", c_int32), ("Boolean", c_bool),
                       ("String", c_char_p)):
             proto(f"fmi3Get{t}", c_int, C, POINTER(c_uint32), c_size_t, POINTER(ct), c_size_t)
@@ -165,6 +167,25 @@ def bind(lib: ctypes.CDLL, version: int) -> None:
             proto(f"fmi3Get{t}", c_int, C, POINTER(c_uint32), c_size_t, C, c_size_t)
             proto(f"fmi3Set{t}", c_int, C, POINTER(c_uint32), c_size_t, C, c_size_t)
         proto("fmi3GetVersion", c_char_p)
+
+
+def _state_protos(proto, prefix: str, state: str, deserialize: str) -> None:
+    """The FMU state functions, named alike in both versions but for two spellings."""
+    C = c_void_p
+    proto(f"{prefix}Get{state}", c_int, C, POINTER(c_void_p))
+    proto(f"{prefix}Set{state}", c_int, C, c_void_p)
+    proto(f"{prefix}Free{state}", c_int, C, POINTER(c_void_p))
+    proto(f"{prefix}Serialized{state}Size", c_int, C, c_void_p, POINTER(c_size_t))
+    proto(f"{prefix}Serialize{state}", c_int, C, c_void_p, ctypes.c_char_p, c_size_t)
+    proto(f"{prefix}{deserialize}{state}", c_int, C, ctypes.c_char_p, c_size_t, POINTER(c_void_p))
+
+
+def fnv1a(data: bytes) -> int:
+    """The checksum of an FMU state image (fmu_core.c), to forge images that pass it."""
+    h = 14695981039346656037
+    for b in data:
+        h = ((h ^ b) * 1099511628211) & 0xFFFFFFFFFFFFFFFF
+    return h
 
 
 # ---- the fuzzer -------------------------------------------------------------------------------
@@ -191,6 +212,8 @@ class Fuzzer:
         self.silent = False  # the instance was given no logger: errors cannot explain themselves
         self.errors_logged = 0
         self.calls = 0
+        self.states: list[c_void_p] = []  # FMU states of the current instance, freed with it
+        self.images: list[bytes] = []  # serialised states, valid across instances
         self.resource = (unzipped / "resources").as_uri().encode()
         if self.version == 2:
             self.callbacks = Fmi2Callbacks(FMI2_LOGGER(self._log2), FMI2_ALLOC(0), FMI2_FREE(0),
@@ -305,6 +328,8 @@ class Fuzzer:
 
     def free(self):
         if self.inst is not None:
+            while self.states:
+                self._state_fn("Free")(self.inst, byref(self.states.pop()))
             (self.lib.fmi2FreeInstance if self.version == 2 else self.lib.fmi3FreeInstance)(self.inst)
             self.calls += 1
             self.inst = None
@@ -453,24 +478,20 @@ class Fuzzer:
     def op_other(self, c):
         r = self.rng
         if self.version == 2:
-            which = r.randrange(4)
+            which = r.randrange(3)
             if which == 0:
                 cats = (c_char_p * 2)(b"logAll", b"nonsense")
                 self.call(self.lib.fmi2SetDebugLogging, c, r.random() < 0.5, r.choice([0, 2]), cats)
             elif which == 1:
                 self.call(self.lib.fmi2GetStatus, c, 0, byref(c_int()))
-            elif which == 2:
-                self.call(self.lib.fmi2GetFMUstate, c, byref(c_void_p()))
             else:
                 self.lib.fmi2GetVersion(), self.lib.fmi2GetTypesPlatform()
         else:
-            which = r.randrange(4)
+            which = r.randrange(3)
             if which == 0:
                 cats = (c_char_p * 2)(b"logAll", b"nonsense")
                 self.call(self.lib.fmi3SetDebugLogging, c, r.random() < 0.5, r.choice([0, 2]), cats)
             elif which == 1:
-                self.call(self.lib.fmi3GetFMUState, c, byref(c_void_p()))
-            elif which == 2:
                 t = r.choice(["Float32", "Int8", "UInt8", "Int16", "UInt16", "UInt32", "Int64", "UInt64"])
                 buf = (ctypes.c_uint64 * 4)()
                 vrs = self.vr_list("Real")
@@ -479,6 +500,75 @@ class Fuzzer:
                 self.call(fn, c, vr_arr, len(vrs), ctypes.cast(buf, c_void_p), len(vrs))
             else:
                 self.lib.fmi3GetVersion()
+
+    def _state_fn(self, what: str):
+        state = "FMUstate" if self.version == 2 else "FMUState"
+        if what == "Deserialize":
+            what = "DeSerialize" if self.version == 2 else "Deserialize"
+        if what == "Size":
+            return getattr(self.lib, f"fmi{self.version}Serialized{state}Size")
+        return getattr(self.lib, f"fmi{self.version}{what}{state}")
+
+    def _bad_image(self) -> bytes:
+        """A serialised state, often damaged: bits flipped, cut, extended, replaced by noise,
+        or with its payload changed and the checksum recomputed (so the values are checked)."""
+        r = self.rng
+        image = r.choice(self.images) if self.images else bytes(r.randrange(256) for _ in range(64))
+        kind = r.randrange(7)
+        data = bytearray(image)
+        if kind == 1 and data:
+            for _ in range(r.randint(1, 4)):
+                data[r.randrange(len(data))] ^= 1 << r.randrange(8)
+        elif kind == 2:
+            del data[r.randrange(len(data) + 1):]
+        elif kind == 3:
+            data += bytes(r.randrange(256) for _ in range(r.randint(1, 16)))
+        elif kind == 4:
+            data = bytearray(r.randrange(256) for _ in range(r.randrange(len(data) + 16)))
+        elif kind >= 5 and len(data) > 8:
+            body = data[:-8]
+            for _ in range(r.randint(1, 3)):
+                i = r.randrange(12, len(body)) if len(body) > 12 else 0
+                body[i] = r.choice([0, 1, 2, 0x7F, 0x80, 0xFF, r.randrange(256)])
+            data = body + fnv1a(bytes(body)).to_bytes(8, "little")
+        return bytes(data)
+
+    def op_state(self, c):
+        """The FMU state functions: get (new or reused), set, free, serialise (exact and wrong
+        buffer sizes), deserialise good and damaged images and set the result."""
+        r = self.rng
+        which = r.randrange(5)
+        if which == 0:
+            reuse = self.states and r.random() < 0.3
+            handle = self.states.pop(r.randrange(len(self.states))) if reuse else c_void_p()
+            self.call(self._state_fn("Get"), c, byref(handle))
+            if handle.value:
+                self.states.append(handle)
+        elif which == 1:
+            handle = r.choice(self.states) if self.states and r.random() < 0.9 else c_void_p()
+            self.call(self._state_fn("Set"), c, handle)
+        elif which == 2 and self.states:
+            handle = self.states.pop(r.randrange(len(self.states)))
+            self.call(self._state_fn("Free"), c, byref(handle))
+            if handle.value:  # not freed (no instance): still ours
+                self.states.append(handle)
+        elif which == 3 and self.states:
+            handle = r.choice(self.states)
+            size = c_size_t()
+            if self.call(self._state_fn("Size"), c, handle, byref(size)) == 0:
+                n = size.value if r.random() < 0.9 else r.choice([0, max(0, size.value - 1)])
+                buf = ctypes.create_string_buffer(max(1, n))
+                if self.call(self._state_fn("Serialize"), c, handle, buf, n) == 0:
+                    self.images.append(buf.raw[:n])
+                    del self.images[:-8]
+        elif which == 4:
+            image = self._bad_image() if r.random() < 0.7 or not self.images else r.choice(self.images)
+            handle = c_void_p()
+            self.call(self._state_fn("Deserialize"), c, image, len(image), byref(handle))
+            if handle.value:
+                self.states.append(handle)
+                if r.random() < 0.8:
+                    self.call(self._state_fn("Set"), c, handle)
 
     def valid_setup(self, c):
         """The well-formed start of a simulation, with random in-range parameters, so that the
@@ -501,7 +591,7 @@ class Fuzzer:
     def run(self, n_calls: int) -> int:
         r = self.rng
         ops = [(self.op_get, 30), (self.op_set, 30), (self.op_step, 15), (self.op_simple, 8),
-               (self.op_experiment, 5), (self.op_other, 4), (None, 2)]
+               (self.op_experiment, 5), (self.op_other, 3), (self.op_state, 6), (None, 2)]
         funcs, weights = zip(*ops)
         self.instantiate()
         while self.calls < n_calls:

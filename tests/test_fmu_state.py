@@ -17,6 +17,7 @@ from fmpy import extract, instantiate_fmu, read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
 
 from conftest import FMI_VERSIONS, MODELS, fmu_path
+from fuzz_fmi import fnv1a
 from cosim.fmus import Fmu, FmuError
 
 CONTROLLERS = [m for m in MODELS if m != "DubinsPlant"]
@@ -165,16 +166,9 @@ def test_fmpy_resumes_from_a_serialised_state(fmu_dir, version):
 
 # ---- refusals ---------------------------------------------------------------------------------
 
-def _fnv1a(data: bytes) -> int:
-    h = 14695981039346656037
-    for b in data:
-        h = ((h ^ b) * 1099511628211) & 0xFFFFFFFFFFFFFFFF
-    return h
-
-
 def _reseal(body: bytes) -> bytes:
     """An image with the checksum recomputed: past the frame check, to the value checks."""
-    return body + struct.pack("<Q", _fnv1a(body))
+    return body + struct.pack("<Q", fnv1a(body))
 
 
 def _payload_offset(image: bytes) -> int:
