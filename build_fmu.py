@@ -4,6 +4,7 @@
     python build_fmu.py                 # all models -> cosim/data/fmu/fmi2/<Model>.fmu, .../fmi3/<Model>.fmu
     python build_fmu.py --out DIR       # another output root: DIR/fmi2/<Model>.fmu, DIR/fmi3/<Model>.fmu
     python build_fmu.py --model IsmController --fmi-version 3
+    python build_fmu.py --platforms x86_64-linux aarch64-linux   # only these binaries
     python build_fmu.py --readme        # regenerate the README's variable tables
 
 It also compiles the master's native stepping loop (cosim/native/stepper.c) into
@@ -16,9 +17,13 @@ carries the FMUs and the library it ships (cosim/locate.py): after ``pip install
 from a wheel (whose build runs this script, hatch_build.py).  Staging and CMake files go to
 build/fmu-work/ (``--work``), outside the package.
 
-Each FMU holds its Linux x86-64 binary (compiled through fmpy.build with warnings as
-errors) and its C sources with sources/buildDescription.xml, so ``fmpy compile`` rebuilds it
-on another platform. The steps live in the ``fmu_build`` package.
+Each FMU holds its binaries and its C sources with sources/buildDescription.xml, so ``fmpy
+compile`` rebuilds it on yet another platform. The binaries: Linux x86-64 (compiled through
+fmpy.build), Windows x86-64 and, in FMI 3.0 FMUs, Linux aarch64 (FMI 2.0 has no folder for it),
+cross-compiled with Debian's MinGW-w64 and aarch64 GCC, all with warnings as errors and the
+same flags (fmu_build/platforms.py). By default every platform whose compiler is installed is
+built, and the others are named with the reason they were left out. The steps live in the
+``fmu_build`` package.
 """
 from __future__ import annotations
 
@@ -28,7 +33,7 @@ import time
 from pathlib import Path
 
 from cosim import locate
-from fmu_build import package
+from fmu_build import package, platforms
 from fmu_build.variables import TableError
 
 
@@ -42,6 +47,9 @@ def main(argv: list[str] | None = None) -> int:
                         help="build only this model (repeatable)")
     parser.add_argument("--fmi-version", type=int, action="append", choices=package.FMI_VERSIONS,
                         help="build only this FMI version (repeatable)")
+    parser.add_argument("--platforms", nargs="+", choices=list(platforms.BY_NAME),
+                        help="build binaries for these platforms only (default: every platform "
+                             "whose compiler is installed)")
     parser.add_argument("--native-dir", type=Path, default=None,
                         help="where to put the native stepper library (default: <out>/../native)")
     parser.add_argument("--require-native", action="store_true",
@@ -52,7 +60,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return _run(args)
-    except (package.UnknownModelError, TableError) as e:
+    except (package.UnknownModelError, TableError, platforms.CrossBuildError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
 
@@ -67,10 +75,14 @@ def _run(args: argparse.Namespace) -> int:
         return 0
     out = args.out.resolve()
     work = args.work.resolve()
+    targets, left_out = platforms.select(args.platforms)
+    print(f"platforms: {', '.join(p.name for p in targets)}", flush=True)
+    for line in left_out:
+        print(f"left out {line}", flush=True)
     for name in args.model or package.model_names():
         for version in args.fmi_version or package.FMI_VERSIONS:
             t0 = time.perf_counter()
-            path = package.build(name, version, out, work, quiet=not args.verbose)
+            path = package.build(name, version, out, work, quiet=not args.verbose, targets=targets)
             print(f"built {path} ({time.perf_counter() - t0:.1f} s)", flush=True)
     built = _build_native((args.native_dir or out.parent / "native").resolve())
     return 0 if built or not args.require_native else 1

@@ -6,13 +6,17 @@ package, where :mod:`cosim.locate` looks first::
 
     cosim/data/fmu/fmi2/<Model>.fmu, cosim/data/fmu/fmi3/<Model>.fmu, cosim/data/native/<lib>
 
-The wheel then holds Linux (or whatever platform built it) binaries loaded through ctypes and
-fmpy, none of which links against the Python C API: its tag is ``py3-none-<platform>``.  An
+The FMUs carry binaries for every platform whose compiler is installed (build_fmu.py says which
+were left out and why); the environment variable ISM_FMU_PLATFORMS (names separated by spaces,
+as ``build_fmu.py --platforms`` takes them) narrows that. The native stepper is a Linux (or
+whatever platform built it) binary loaded through ctypes, and no binary links against the
+Python C API: the wheel's tag is ``py3-none-<platform>``.  An
 editable install (``pip install -e .``) builds nothing here; ``python build_fmu.py`` writes
 the same layout into the checkout's cosim/data/.
 """
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 import sys
@@ -35,6 +39,8 @@ class FmuBuildHook(BuildHookInterface):
         fmu, native = self._tmp / "fmu", self._tmp / "native"
         cmd = [sys.executable, str(Path(self.root) / "build_fmu.py"), "--out", str(fmu),
                "--work", str(self._tmp / "work"), "--native-dir", str(native), "--require-native"]
+        if os.environ.get("ISM_FMU_PLATFORMS"):
+            cmd += ["--platforms", *os.environ["ISM_FMU_PLATFORMS"].split()]
         self.app.display_info("compiling the FMUs and the native stepper: " + " ".join(cmd))
         if subprocess.run(cmd, cwd=self.root).returncode != 0:
             raise RuntimeError("building the FMUs or the native stepper failed (see above); "

@@ -2,6 +2,7 @@
 """Cost per communication step of the closed loop, for every master that runs here.
 
     python build_fmu.py && python benchmarks/bench_stepping.py [--reps 9] [--skip-study]
+    python benchmarks/bench_stepping.py --compare-fmu-dir DIR   # this build's FMUs against DIR's
 
 One process runs the paper's closed loop (first initial error y_tilde0 = -0.5 m,
 theta_tilde0 = 30 deg; random disturbance, seed 0; h = 1e-3 s; Gauss-Seidel; the same
@@ -54,6 +55,8 @@ import fmpy  # noqa: E402
 from fmpy import extract, read_model_description  # noqa: E402
 
 from cosim import locate, native  # noqa: E402
+from fmu_build.platforms import BY_NAME as PLATFORMS  # noqa: E402
+from fmu_build.platforms import Platform  # noqa: E402
 from cosim.master import run_closed_loop  # noqa: E402
 from cosim.scenarios import (  # noqa: E402
     PAPER_INITIAL_ERRORS,
@@ -162,6 +165,9 @@ def scenario_params(y0=-0.5, th0=math.radians(30.0), disturbance=DISTURBANCE):
                                                      disturbance=disturbance, seed=SEED)
 
 
+HOST = PLATFORMS["x86_64-linux"]
+
+
 def fmus(fmu_dir: Path, version: int):
     return fmu_dir / f"fmi{version}" / "IsmController.fmu", fmu_dir / f"fmi{version}" / "DubinsPlant.fmu"
 
@@ -191,21 +197,24 @@ def compile_plain_loop(work: Path) -> Path:
     return exe
 
 
-def plain_loop_config(fmu_dir, version, n_end, work: Path, params) -> Path:
-    """The configuration file of plain_loop.c: binaries, value references, parameters."""
+def plain_loop_config(fmu_dir, version, n_end, work: Path, params, h: float = H,
+                      platform: Platform = HOST, name_of=str, trace: bool = False) -> Path:
+    """The configuration file of plain_loop.c: binaries (of ``platform``, named as ``name_of``
+    gives a file's name to the program: wine's drive letter for Windows), value references,
+    parameters; ``trace``: print every row."""
     cp, pp = params
-    lines = [f"fmi {version}", f"h {H!r}", "t0 0.0", f"n_end {n_end}", "reps 1"]
+    lines = [f"fmi {version}", f"h {h!r}", "t0 0.0", f"n_end {n_end}", "reps 1",
+             f"trace {int(trace)}"]
     outputs = {}
     for role, path, values in (("controller", fmus(fmu_dir, version)[0], cp),
                                ("plant", fmus(fmu_dir, version)[1], pp)):
         md = read_model_description(str(path))
         unzip = Path(extract(str(path), unzipdir=str(work / f"{role}{version}")))
         ident = md.coSimulation.modelIdentifier
-        platform_dir = "linux64" if version == 2 else "x86_64-linux"
-        lib = unzip / "binaries" / platform_dir / f"{ident}.so"
+        lib = unzip / "binaries" / platform.folders[version] / f"{ident}{platform.suffix}"
         resources = unzip / "resources"
         res = resources.as_uri() if version == 2 else str(resources) + "/"
-        lines.append(f"fmu {role} {lib} {md.guid} {res} {role}")
+        lines.append(f"fmu {role} {name_of(lib)} {md.guid} {res} {role}")
         variables = {v.name: v for v in md.modelVariables}
         for name, value in values.items():
             v = variables[name]
@@ -422,6 +431,36 @@ def measure(fmu_dir, reps, params, peers: bool):
     return samples, n, same
 
 
+def compare_builds(fmu_dir: Path, other: Path, reps: int) -> dict[int, tuple[float, float]]:
+    """{FMI version: (median, fastest) ratio of this build's per-step cost to the other's}, on the
+    plain C loop (the least master work around the FMUs' doStep), in interleaved rounds; both
+    builds must reach the same final state bit for bit."""
+    params = scenario_params()
+    _, ref = run_master(fmu_dir, 2, "native", params)
+    n = ref.meta["steps"]
+    times = defaultdict(list)
+    with tempfile.TemporaryDirectory(prefix="bench_compare_") as tmp:
+        work = Path(tmp)
+        exe = compile_plain_loop(work)
+        configs = {}
+        for key, root in (("this", fmu_dir), ("other", other)):
+            (work / key).mkdir()
+            configs[key] = {v: plain_loop_config(root, v, n + 10, work / key, params) for v in (2, 3)}
+        for rnd in range(reps + 1):
+            log(f"comparing builds, round {rnd} of {reps}" + (" (warm-up)" if rnd == 0 else ""))
+            for v in (2, 3):
+                finals = set()
+                for key in ("this", "other"):
+                    r = run_plain(exe, configs[key][v])
+                    finals.add((r["steps"], r["x"], r["y"]))
+                    if rnd > 0:
+                        times[(key, v)].append(r["loop"])
+                if len(finals) != 1:
+                    raise SystemExit(f"FMI {v}: the two builds end in different states: {finals}")
+    return {v: (median(times[("this", v)]) / median(times[("other", v)]),
+                min(times[("this", v)]) / min(times[("other", v)])) for v in (2, 3)}
+
+
 def pp_name(params) -> str:
     return f"disturbance {params[1]['disturbance']}"
 
@@ -478,6 +517,9 @@ def main(argv=None) -> int:
                         help="root of the FMUs (default: the package folder cosim/data/fmu)")
     parser.add_argument("--reps", type=int, default=9, help="measured rounds (default: 9)")
     parser.add_argument("--skip-study", action="store_true", help="skip the step-size study")
+    parser.add_argument("--compare-fmu-dir", type=Path, metavar="DIR",
+                        help="only compare the plain C loop's cost per step with the FMUs of "
+                             "another build (e.g. another commit's `build_fmu.py --out DIR`)")
     parser.add_argument("--child", choices=sorted(PEERS), help=argparse.SUPPRESS)
     parser.add_argument("--steps", type=int, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
@@ -496,6 +538,14 @@ def main(argv=None) -> int:
     print("## Machine\n")
     for line in machine_description():
         print(f"- {line}")
+    if args.compare_fmu_dir:
+        other = args.compare_fmu_dir.resolve()
+        print(f"\n## This build against {other}\n\nPlain C loop, the scenario below, cost per "
+              f"step of this build / of the other, median of {reps} interleaved rounds (fastest "
+              f"rounds); the same final state bit for bit.\n")
+        for v, (ratio, fastest) in compare_builds(fmu_dir, other, reps).items():
+            print(f"- FMI {v}: {ratio:.3f} ({fastest:.3f})")
+        return 0
 
     study = None
     if not args.skip_study:

@@ -1,22 +1,32 @@
 /*
- * The practical limit of a master: a plain C program that dlopen()s the two extracted FMU
- * binaries and runs the Gauss-Seidel closed loop (docs/design.md, "Master: orderings") with nothing
- * else around it.  Compiled and driven by benchmarks/bench_stepping.py, which writes the
- * configuration (FMU binaries, value references, parameters) to a file:
+ * The practical limit of a master: a plain C program that loads the two extracted FMU
+ * binaries (dlopen on POSIX, LoadLibrary on Windows) and runs the Gauss-Seidel closed loop
+ * (docs/design.md, "Master: orderings") with nothing else around it.  Compiled and driven by
+ * benchmarks/bench_stepping.py, which writes the configuration (FMU binaries, value references,
+ * parameters) to a file, and, cross-compiled for each platform the FMUs carry binaries for, by
+ * tests/test_cross.py (Windows under wine, aarch64 under qemu-user):
  *
- *   plain_loop CONFIG      prints, per repetition: steps, loop seconds, total seconds, final x, y
+ *   plain_loop CONFIG      prints, per repetition: steps, loop seconds, total seconds, final x, y;
+ *                          with "trace 1" in CONFIG first every recorded row, one line per step:
+ *                          the plant's then the controller's outputs as the 16 hex digits of
+ *                          their bits (exact, and independent of the C library's printf)
  *
  * Per step it makes exactly the FMI calls of cosim/master.py: GetReal(plant),
  * SetReal(controller), GetReal + GetBoolean(controller), record both rows, SetReal(plant),
  * DoStep(controller), DoStep(plant); it stops at path_done or n_end.
  */
 #define _POSIX_C_SOURCE 200809L
-#include <dlfcn.h>
 #include <stdarg.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#ifdef _WIN32
+#include <windows.h>
+#else
+#include <dlfcn.h>
+#endif
 
 #include "fmi2FunctionTypes.h"
 #include "fmi3FunctionTypes.h"
@@ -71,7 +81,7 @@ typedef struct {
 
 static int fmi = 2;
 static double h = 1e-3, t0 = 0.0;
-static long n_end = 1, reps = 1;
+static long n_end = 1, reps = 1, trace = 0;
 static int done_index = -1;
 
 static void die(const char *what) {
@@ -86,24 +96,56 @@ static void check(int status, const char *what) {
     }
 }
 
+#ifdef _WIN32
+static double now(void) {
+    LARGE_INTEGER count, frequency;
+    QueryPerformanceCounter(&count);
+    QueryPerformanceFrequency(&frequency);
+    return (double)count.QuadPart / (double)frequency.QuadPart;
+}
+
+static void *open_library(const char *path) {
+    void *dll = (void *)LoadLibraryA(path);
+    if (!dll) die("LoadLibrary failed");
+    return dll;
+}
+
+/* GetProcAddress returns a function pointer of another type; the memcpy below copies it. */
+static void (*find_symbol(void *dll, const char *name))(void) {
+    return (void (*)(void))GetProcAddress((HMODULE)dll, name);
+}
+#else
 static double now(void) {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
+static void *open_library(const char *path) {
+    void *dll = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    if (!dll) die(dlerror());
+    return dll;
+}
+
 /* dlsym returns an object pointer; ISO C has no conversion to function pointers, POSIX
  * guarantees this memcpy works. */
+static void (*find_symbol(void *dll, const char *name))(void) {
+    void (*f)(void);
+    void *p = dlsym(dll, name);
+    memcpy(&f, &p, sizeof f);
+    return f;
+}
+#endif
+
 #define LOAD(f, fieldname, symbol)                                         \
     do {                                                                   \
-        void *p_ = dlsym((f)->dll, symbol);                                \
+        void (*p_)(void) = find_symbol((f)->dll, symbol);                  \
         if (!p_) die("missing symbol " symbol);                            \
         memcpy(&(f)->fieldname, &p_, sizeof p_);                           \
     } while (0)
 
 static void load(Fmu *f) {
-    f->dll = dlopen(f->lib, RTLD_NOW | RTLD_LOCAL);
-    if (!f->dll) die(dlerror());
+    f->dll = open_library(f->lib);
     if (fmi == 2) {
         LOAD(f, f2_instantiate, "fmi2Instantiate");
         LOAD(f, f2_setup, "fmi2SetupExperiment");
@@ -255,6 +297,7 @@ static void read_config(const char *path, Fmu *c, Fmu *p) {
         if (!strcmp(key, "t0")) { if (fscanf(in, "%lf", &t0) != 1) die("t0"); continue; }
         if (!strcmp(key, "n_end")) { if (fscanf(in, "%ld", &n_end) != 1) die("n_end"); continue; }
         if (!strcmp(key, "reps")) { if (fscanf(in, "%ld", &reps) != 1) die("reps"); continue; }
+        if (!strcmp(key, "trace")) { if (fscanf(in, "%ld", &trace) != 1) die("trace"); continue; }
         if (!strcmp(key, "done")) { if (fscanf(in, "%d", &done_index) != 1) die("done"); continue; }
         if (fscanf(in, "%63s", who) != 1) die("truncated configuration");
         f = !strcmp(who, "controller") ? c : p;
@@ -285,6 +328,18 @@ static void read_config(const char *path, Fmu *c, Fmu *p) {
         }
     }
     fclose(in);
+}
+
+static void print_rows(const double *rec, long n_rows, size_t width) {
+    long k;
+    size_t i;
+    for (k = 0; k < n_rows; k++)
+        for (i = 0; i < width; i++) {
+            uint64_t bits;
+            memcpy(&bits, &rec[(size_t)k * width + i], sizeof bits);
+            printf("%08lx%08lx%c", (unsigned long)(bits >> 32), (unsigned long)(bits & 0xffffffffu),
+                   i + 1 < width ? ' ' : '\n');
+        }
 }
 
 int main(int argc, char **argv) {
@@ -336,6 +391,7 @@ int main(int argc, char **argv) {
         loop_end = now();
         finish(&plant);
         finish(&controller);
+        if (trace) print_rows(rec, k + 1, width);
         printf("steps %ld loop_s %.9f total_s %.9f x %.17g y %.17g\n", k, loop_end - loop_start,
                now() - start, p_row[0], p_row[1]);
         fflush(stdout);

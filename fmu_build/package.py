@@ -1,4 +1,5 @@
-"""Stage an FMU's files, compile its binary with ``fmpy.build`` and zip it."""
+"""Stage an FMU's files, compile its binaries (the host's with ``fmpy.build``, the others with
+cross compilers: :mod:`platforms`) and zip it."""
 from __future__ import annotations
 
 import contextlib
@@ -12,7 +13,7 @@ from pathlib import Path
 import fmpy
 from fmpy.build import build_platform_binary
 
-from . import codegen, xml_writer
+from . import codegen, platforms, xml_writer
 from .variables import Model, load_model
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -91,8 +92,8 @@ def compile_binary(stage_dir: Path, cmake_dir: Path, quiet: bool = True) -> None
     if cmake_dir.exists():
         shutil.rmtree(cmake_dir)
     cmake_dir.mkdir(parents=True)
-    # -fvisibility=hidden repeats what the sources declare (fmu_core.h), for a header that forgets.
-    options = {"CMAKE_C_FLAGS:STRING": "-Werror -fvisibility=hidden", "CMAKE_C_EXTENSIONS:BOOL": "OFF"}
+    options = {"CMAKE_C_FLAGS:STRING": " ".join(platforms.COMMON_CFLAGS),
+               "CMAKE_C_EXTENSIONS:BOOL": "OFF"}
     if fmpy.system != "windows":
         # fmpy's CMake project links no libm; without it the binary only loads into hosts that
         # happen to have libm loaded already (Python does, a bare C importer does not).
@@ -147,11 +148,22 @@ def zip_fmu(stage_dir: Path, fmu_path: Path) -> None:
     tmp.replace(fmu_path)  # atomic: a concurrent reader never sees half an FMU
 
 
-def build(name: str, version: int, out_dir: Path, work_dir: Path, quiet: bool = True) -> Path:
+def build(name: str, version: int, out_dir: Path, work_dir: Path, quiet: bool = True,
+          targets: list[platforms.Platform] | None = None) -> Path:
+    """Build one FMU with binaries for ``targets`` (default: the host only) that FMI ``version``
+    has a folder for."""
     model = load(name)
     stage_dir = work_dir / f"fmi{version}" / name / "fmu"
     stage(model, version, stage_dir)
-    compile_binary(stage_dir, work_dir / f"fmi{version}" / name / "cmake", quiet=quiet)
+    for target in targets or [platforms.BY_NAME["x86_64-linux"]]:
+        folder = target.folders.get(version)
+        if folder is None:
+            continue
+        if target.compiler is None:
+            compile_binary(stage_dir, work_dir / f"fmi{version}" / name / "cmake", quiet=quiet)
+        else:
+            platforms.cross_compile(target, stage_dir / "sources", compiled_sources(model, version),
+                                    stage_dir / "binaries" / folder / f"{name}{target.suffix}")
     fmu_path = out_dir / f"fmi{version}" / f"{name}.fmu"
     zip_fmu(stage_dir, fmu_path)
     return fmu_path

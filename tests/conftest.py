@@ -25,8 +25,9 @@ def fmu_dir(tmp_path_factory) -> Path:
     from cosim import native
 
     out = tmp_path_factory.mktemp("fmu")
+    # The host's binaries only: the cross-compiled ones are built and run by tests/test_cross.py.
     assert build_fmu.main(["--out", str(out), "--work", str(out / "work"),
-                           "--native-dir", str(out / "native")]) == 0
+                           "--native-dir", str(out / "native"), "--platforms", "x86_64-linux"]) == 0
     # run_closed_loop (engine "auto") uses the native stepper built just now, not the one in
     # the package folder (cosim/data/native/, cosim.locate)
     os.environ[native.ENV_LIBRARY] = str(out / "native" / native.library_filename())

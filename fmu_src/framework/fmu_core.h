@@ -166,7 +166,10 @@ Status core_deserialize_state(ModelInstance *inst, const char *function,
 
 /* printf-style logging; errors are always forwarded, the rest only with debug logging on. */
 void fmu_log(ModelInstance *inst, Status status, const char *category, const char *format, ...)
-#if defined(__GNUC__)
+#if defined(__MINGW_PRINTF_FORMAT)
+    /* MinGW: the C99 printf of its ANSI stdio (-D__USE_MINGW_ANSI_STDIO=1), which has %zu */
+    __attribute__((format(__MINGW_PRINTF_FORMAT, 4, 5)))
+#elif defined(__GNUC__)
     __attribute__((format(printf, 4, 5)))
 #endif
     ;
