@@ -1,5 +1,5 @@
 """FMU state: get, set and serialise, in every FMU of both FMI versions (docs/design.md, "FMU
-state image"). Replays are exact contracts (the same C code on the same inputs), so outputs are
+framework: FMU state image"). Replays are exact contracts (the same C code on the same inputs), so outputs are
 compared for equality; the refusals check the status, the log message and that the instance
 kept its state."""
 from __future__ import annotations

@@ -413,9 +413,10 @@ Status core_set_string(ModelInstance *inst, const char *function, uint32_t vr, c
 }
 
 /* ---- FMU state: get, set, serialise ------------------------------------------------------
- * An FMU state is its serialised image (docs/design.md, "FMU state image"), so that getting,
- * setting, copying and serialising one are the same code, and a state holds no pointer into
- * the instance: the path is rebuilt from the `path` string on restore, never shared. */
+ * An FMU state is its serialised image (docs/design.md, "FMU framework: FMU state image"), so
+ * that getting, setting, copying and serialising one are the same code, and a state holds no
+ * pointer into the instance: the path is rebuilt from the `path` string on restore, never
+ * shared. */
 
 struct CoreState {
     size_t size;

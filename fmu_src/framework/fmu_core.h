@@ -146,9 +146,9 @@ Status core_set_boolean(ModelInstance *inst, const char *function, uint32_t vr, 
 Status core_set_string(ModelInstance *inst, const char *function, uint32_t vr, const char *value);
 
 /* FMU state (FMI get/set/free/serialise): a state is a flat byte image of everything a step,
- * a read or an event update depends on (docs/design.md, "FMU state image"), with no pointer into
- * an instance, so one may be restored into another instance of the same FMU or in another
- * process. Get and set are allowed from instantiation to termination; setting a state refused
+ * a read or an event update depends on (docs/design.md, "FMU framework: FMU state image"), with
+ * no pointer into an instance, so one may be restored into another instance of the same FMU or
+ * in another process. Get and set are allowed from instantiation to termination; setting a state refused
  * (another model or build, a truncated or corrupted image, a value a setter would refuse)
  * logs why and leaves the instance unchanged. */
 typedef struct CoreState CoreState;
