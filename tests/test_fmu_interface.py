@@ -70,6 +70,24 @@ def test_fmu_carries_binary_and_rebuildable_sources(fmu_dir, model, version, tmp
     assert values[0] == values[1]
 
 
+def test_platforms_left_out_are_named_with_the_package_that_brings_them(monkeypatch):
+    """By default a platform whose compiler is missing is left out with the reason; asked for by
+    name, it is an error. (The binaries themselves: tests/test_cross.py.)"""
+    import build_fmu
+    from fmu_build import platforms
+
+    real_which = shutil.which
+    monkeypatch.setattr(platforms.shutil, "which",
+                        lambda name: None if name == "aarch64-linux-gnu-gcc" else real_which(name))
+    chosen, left_out = platforms.select(None)
+    assert "aarch64-linux" not in [p.name for p in chosen]
+    assert ("aarch64-linux: aarch64-linux-gnu-gcc not found (apt-get install gcc-aarch64-linux-gnu)"
+            in left_out)
+    with pytest.raises(platforms.CrossBuildError, match="cannot build aarch64-linux"):
+        platforms.select(["x86_64-linux", "aarch64-linux"])
+    assert build_fmu.main(["--platforms", "aarch64-linux", "--model", "DubinsPlant"]) == 2
+
+
 @pytest.mark.parametrize("version", FMI_VERSIONS)
 def test_binary_declares_the_math_library(fmu_dir, version, tmp_path):
     """A bare C importer (no libm loaded) must be able to dlopen the binary."""

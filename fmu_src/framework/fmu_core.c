@@ -514,7 +514,7 @@ static void write_payload(Writer *w, ModelInstance *inst) {
         const void *p = field(inst, v);
         switch (v->type) {
         case VT_REAL: put_f64(w, *(const double *)p); break;
-        case VT_INTEGER: put_u32(w, (uint32_t) * (const int32_t *)p); break;
+        case VT_INTEGER: put_u32(w, (uint32_t)*(const int32_t *)p); break;
         case VT_BOOLEAN: put_u8(w, *(const bool *)p); break;
         case VT_STRING: {
             const char *s = *(const char *const *)p;
