@@ -33,7 +33,8 @@ from ism_controller.invariant_set import boundary, sliding_manifold
 from .metrics import frenet_trajectory
 from .scenarios import resolve_path
 
-__all__ = ["plot_fig1", "plot_path", "plot_theorem1_counterexample", "run_label"]
+__all__ = ["plot_fig1", "plot_path", "plot_theorem1_counterexample", "run_label", "run_figure",
+           "plot_run", "RUN_PANELS"]
 
 
 def run_label(result) -> str:
@@ -223,3 +224,75 @@ def _save(fig, out_png, dpi: int) -> FsPath:
     fig.savefig(out, dpi=dpi)
     plt.close(fig)
     return out
+
+
+#: the panels of :func:`run_figure`, by their titles
+RUN_PANELS = ("path and trajectory", "errors", "phase plane", "turn rate")
+
+
+def run_figure(result, scenario, max_points: int = 4000):
+    """The figure of one run of ``ism-cosim run`` (a :class:`cosim.scenario.Scenario`): the path
+    with the tube |y_tilde| <= (y/R)_d R of S and the vehicle's trajectory; y_tilde and
+    theta_tilde against time; the phase plane with S (eqs. 11-12) and sigma = 0 (eq. 9); the
+    applied turn rate with the limits |omega| <= v/R (eq. 2).  The errors are those of the
+    plant pose (eq. 4).  Returns the Figure, its axes titled by :data:`RUN_PANELS`."""
+    d = scenario.design
+    path = scenario.reference_path
+    t = result.time
+    y_t, th_t, _ = frenet_trajectory(result, path)
+    sel = slice(None, None, max(1, len(t) // max_points))
+    band = d.y_R_d * d.R
+    fig, axes = plt.subplots(2, 2, figsize=(11.5, 8.5))
+    ax_path, ax_err, ax_phase, ax_omega = axes.ravel()
+
+    xs, ys = path.sample(600)
+    left, right = _offset_curve(path, +band), _offset_curve(path, -band)
+    ax_path.fill(np.concatenate((left[0], right[0][::-1])), np.concatenate((left[1], right[1][::-1])),
+                 color="0.88", lw=0, label=f"tube of S: |ỹ| <= (y/R)_d R = {band:g} m")
+    ax_path.plot(xs, ys, "k--", lw=0.9, label="reference")
+    ax_path.plot(result["plant.x"][sel], result["plant.y"][sel], color="C0", lw=1.1, label="vehicle")
+    ax_path.plot(result["plant.x"][:1], result["plant.y"][:1], "ko", ms=3, label="start")
+    ax_path.set_aspect("equal", adjustable="datalim")
+    ax_path.set_xlabel("x [m]")
+    ax_path.set_ylabel("y [m]")
+
+    ax_err.axhline(0.0, color="0.6", lw=0.6)
+    ax_err.plot(t[sel], y_t[sel], color="C0", lw=0.9, label="ỹ [m]")
+    ax_err.plot(t[sel], th_t[sel], color="C1", lw=0.9, label="θ̃ [rad]")
+    ax_err.set_xlabel("t [s]")
+    ax_err.set_ylabel("ỹ [m], θ̃ [rad]")
+
+    s_y, s_th = boundary(d.R, d.p, d.y_R_d, reading="appendix")
+    th_m = np.linspace(-math.pi / 2, math.pi / 2, 401)
+    m_y = sliding_manifold(d.R, d.q, th_m)
+    keep = np.abs(m_y) <= 1.2 * band
+    ax_phase.fill(s_y, np.degrees(s_th), color="0.5", alpha=0.12, label="S")
+    ax_phase.plot(s_y, np.degrees(s_th), color="0.5", lw=0.8)
+    ax_phase.plot(m_y[keep], np.degrees(th_m[keep]), "k:", lw=0.8, label="σ = 0")
+    ax_phase.plot(y_t[sel], np.degrees(th_t[sel]), color="C0", lw=0.9, label="error")
+    ax_phase.set_xlabel("ỹ [m]")
+    ax_phase.set_ylabel("θ̃ [deg]")
+
+    limit = d.v / d.R
+    ax_omega.plot(t[sel], result["plant.omega_applied"][sel], color="C0", lw=0.7,
+                  label="ω applied")
+    for sign in (1, -1):
+        ax_omega.axhline(sign * limit, color="0.5", ls="--", lw=0.7,
+                         label=f"|ω| = v/R = {limit:g} rad/s" if sign > 0 else None)
+    ax_omega.set_xlabel("t [s]")
+    ax_omega.set_ylabel("ω [rad/s]")
+
+    for ax, title in zip((ax_path, ax_err, ax_phase, ax_omega), RUN_PANELS):
+        ax.set_title(title, fontsize=10)
+        ax.grid(True, lw=0.3)
+        ax.legend(fontsize=7, loc="best")
+    y0, th0 = result.meta.get("y_tilde0", math.nan), math.degrees(result.meta.get("theta_tilde0", math.nan))
+    fig.suptitle(f"{scenario.controller}: R = {d.R:g} m, v = {d.v:g} m/s, p = {d.p:g}, q = {d.q:g}, "
+                 f"(y/R)_d = {d.y_R_d:g}, phi = {scenario.phi:g}; h = {scenario.h:g} s, "
+                 f"{scenario.disturbance} disturbance; ỹ0 = {y0:g} m, θ̃0 = {th0:g}°", fontsize=10)
+    return fig
+
+
+def plot_run(result, scenario, out_png, dpi: int = 110) -> FsPath:
+    """:func:`run_figure` written to ``out_png``; returns the output path."""
+    return _save(run_figure(result, scenario), out_png, dpi)

@@ -49,8 +49,9 @@ def test_verdict_codes_on_synthetic_metrics():
     assert predicted_onset(0.0, "jacobi") is None
 
 
-def test_run_prints_the_verdict(fmu_dir, capsys):
-    assert main(["run", "--fmu-dir", str(fmu_dir), "--h", "0.004", "--phi", "0"]) == 0
+def test_run_prints_the_verdict(fmu_dir, tmp_path, capsys):
+    assert main(["run", "--fmu-dir", str(fmu_dir), "--h", "0.004", "--phi", "0", "--no-plot",
+                 "--out", str(tmp_path / "run")]) == 0
     out = capsys.readouterr().out
     assert "chattering (sampling-chattering): Chattering set by the sampling rate" in out
     assert "switches_per_step" in out

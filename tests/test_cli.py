@@ -92,7 +92,7 @@ def test_suggested_design_pastes_into_the_commands_and_keeps_the_paper_runs_in_S
     import shlex
 
     from cosim.cli import build_parser
-    from cosim.cli.options import design_from
+    from cosim.cli.options import scenario_from
     from cosim.scenarios import run_paper_scenario
     from ism_controller.design import check_design, suggest_design
 
@@ -101,7 +101,7 @@ def test_suggested_design_pastes_into_the_commands_and_keeps_the_paper_runs_in_S
     options = next(line for line in out.splitlines() if line.strip().startswith("options:"))
     options = shlex.split(options.split("options:", 1)[1])
     assert "result: OK" in out and "VIOLATED" not in out
-    design = design_from(build_parser().parse_args(["design", *options]))
+    design = scenario_from(build_parser().parse_args(["design", *options])).design
     assert design == suggest_design(0.8, 0.8, 0.1, 0.1).design  # the printed values are exact
     assert check_design(design, path_min_radius=2.0).ok            # eq. (10) on the paper path
     assert main(["design", *options]) == 0

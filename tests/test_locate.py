@@ -94,7 +94,8 @@ def test_fmus_command_without_shipped_fmus_exits_2_saying_how_to_build(shipped, 
     assert not (tmp_path / "out").exists()
 
 
-def test_run_without_fmu_dir_co_simulates_the_shipped_fmus(fmu_dir, shipped, capsys):
+def test_run_without_fmu_dir_co_simulates_the_shipped_fmus(fmu_dir, shipped, tmp_path, capsys):
     shipped(fmu_dir)
-    assert main(["run", "--fmi-version", "3", "--h", "0.05", "--t-end", "0.5"]) == 0
+    assert main(["run", "--fmi-version", "3", "--h", "0.05", "--t-end", "0.5", "--no-plot",
+                 "--out", str(tmp_path / "run")]) == 0
     assert "10 steps, stopped by t_end" in capsys.readouterr().out

@@ -79,11 +79,12 @@ def test_missing_file_and_bad_document_exit_2(tmp_path, capsys):
     assert "path file not found" in err and "unknown path 'nowhere'" in err
     bad = tmp_path / "bad.json"
     bad.write_text('{"start": [0, 0, 0], "segments": [{"arc": [-1, 90]}]}')
-    with pytest.raises(SystemExit):
-        main(["paper", "--path", str(bad)])
-    assert f"{bad}: path: segments[0].arc: radius must be > 0, got -1" in capsys.readouterr().err
-    with pytest.raises(SystemExit):
-        main(["study", "step-size", "--path", str(bad)])
+    # the document is judged with the command's design, before any run or output folder
+    assert main(["paper", "--path", str(bad), "--out", str(tmp_path / "p")]) == 1
+    assert "path: segments[0].arc: radius must be > 0, got -1" in capsys.readouterr().err
+    assert main(["study", "step-size", "--path", str(bad), "--out", str(tmp_path / "s")]) == 1
+    assert "path: segments[0].arc" in capsys.readouterr().err
+    assert not (tmp_path / "p").exists() and not (tmp_path / "s").exists()
 
 
 def test_initial_pose_on_a_random_path_gives_the_requested_errors():

@@ -44,19 +44,20 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from . import closed_loop, paths, studies, tools
+from . import closed_loop, paths, scenario, studies, tools
+from .options import ExactParser
 
 __all__ = ["main", "build_parser"]
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = ExactParser(
         prog="ism-cosim",
         description="Robust Dubins path tracking (iSM controller) as FMI co-simulation.",
     )
     sub = parser.add_subparsers(dest="command", required=True,
-                                metavar="{paper,design,run,compare,study,path,fmus,export}")
-    for module in (closed_loop, studies, paths, tools):
+                                metavar="{paper,design,run,compare,study,path,scenario,fmus,export}")
+    for module in (closed_loop, studies, paths, scenario, tools):
         module.register(sub)
     return parser
 
@@ -65,6 +66,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``ism-cosim`` (returns the exit status)."""
     from ..fmus import FmuError
     from ..locate import FmuNotFoundError
+    from ..scenario import ScenarioError
 
     import matplotlib
 
@@ -79,6 +81,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except FmuError as e:
         print(f"ism-cosim: FMU error: {e}", file=sys.stderr)
         return 1
+    except ScenarioError as e:  # inadmissible values as the design check's exit status; a
+        print(f"ism-cosim: {e}", file=sys.stderr)  # malformed file as bad usage
+        return 1 if e.inadmissible else 2
     except ValueError as e:  # bad option values that only the master or the FMUs can judge
         print(f"ism-cosim: {e}", file=sys.stderr)
         return 2

@@ -3,28 +3,31 @@ the paper's Sec. 4 runs (Fig. 1) and the comparison with the baselines."""
 
 from __future__ import annotations
 
+import argparse
 import math
+import shlex
 import sys
 from pathlib import Path
 
 from ..tables import format_value, markdown_table
-from .options import (add_cosim_options, add_design_options, add_initial_error_options,
-                      add_path_argument, design_from, path_radius, positive_float, words)
+from .options import (add_design_options, add_fmu_dir_option, add_scenario_arguments,
+                      design_from, path_radius, positive_float, scenario_from, words)
 
 __all__ = ["register"]
 
 
 def register(sub) -> None:
     p = sub.add_parser("paper", help="the paper's Sec. 4 runs and Fig. 1")
-    add_cosim_options(p, "results/paper")
-    add_path_argument(p)
+    add_fmu_dir_option(p)
+    add_scenario_arguments(p)
+    p.add_argument("--out", default="results/paper", help="output directory (default: %(default)s)")
     p.set_defaults(handler=_cmd_paper)
 
     p = sub.add_parser("design", help="check a design against Theorems 1-2")
-    add_design_options(p)
-    p.add_argument("--path-radius", type=path_radius, default=2.0,
-                   help="minimum |R_hat| of the path for eq. (10) (default: %(default)s, the paper "
-                        "path); 'none' skips the check")
+    add_scenario_arguments(p, plant=False, initial=False, cosim=False, fmi=False)
+    p.add_argument("--path-radius", type=path_radius, default=argparse.SUPPRESS,
+                   help="minimum |R_hat| of the path for eq. (10) (default: that of the "
+                        "scenario's path, 2 m for the paper path); 'none' skips the check")
     p.add_argument("--suggest", action="store_true",
                    help="print a complete admissible design for the vehicle (--R, --v) and the "
                         "disturbance bounds (--d1-bar, --d2-bar): Remark 1's largest S, a q in the "
@@ -43,13 +46,13 @@ def register(sub) -> None:
     p.set_defaults(handler=_cmd_counterexample)
 
     p = sub.add_parser("run", help="one co-simulated closed loop")
-    add_cosim_options(p, None)
-    add_initial_error_options(p)
-    p.add_argument("--t-end", type=positive_float, default=None,
-                   help="stop time [s] (default: 3x the path travel time at v: a safety stop on "
-                        "an open path, where the run ends at the path end; three laps on a closed "
-                        "path)")
-    add_path_argument(p)
+    add_fmu_dir_option(p)
+    add_scenario_arguments(p, controller=True)
+    p.add_argument("--out", default="results/run",
+                   help="output directory for run.csv, run.png and scenario.toml, or a CSV file "
+                        "FILE.csv (the figure FILE.png and scenario.toml next to it) (default: "
+                        "%(default)s)")
+    p.add_argument("--no-plot", action="store_true", help="skip the figure")
     p.add_argument("--from-results", default=None, metavar="FILE",
                    help="replay one row of a Monte-Carlo results.csv (with --run-id): every other "
                         "parameter comes from the row; exit status 1 if the outcomes differ")
@@ -60,8 +63,9 @@ def register(sub) -> None:
 
     p = sub.add_parser("compare", help="iSM against the Balluchi, FOSM, SOSM and LQDG baselines "
                                        "(the paper's Fig. 1 comparison)")
-    add_cosim_options(p, "results/compare")
-    add_path_argument(p)
+    add_fmu_dir_option(p)
+    add_scenario_arguments(p)
+    p.add_argument("--out", default="results/compare", help="output directory (default: %(default)s)")
     p.add_argument("--controllers", default=",".join(DEFAULT_CONTROLLERS),
                    help="comma-separated controllers to compare, from "
                         f"{', '.join(CONTROLLERS)} (default: all)")
@@ -78,8 +82,15 @@ def _print_metrics(metrics: dict) -> None:
 def _cmd_design(args) -> int:
     from ism_controller.design import check_design, format_design, suggest_design
 
-    params = design_from(args)
-    radius = args.path_radius
+    scenario = scenario_from(args, check=False)  # the report below is the check
+    params = scenario.design
+    if hasattr(args, "path_radius"):
+        radius = args.path_radius
+    else:
+        try:
+            radius = scenario.reference_path.min_radius
+        except ValueError:  # no R_low for this design (p >= 1, R <= 0): the report says why
+            radius = None
     if args.suggest:
         try:
             suggestion = suggest_design(params.R, params.v, params.d1_bar, params.d2_bar)
@@ -157,6 +168,10 @@ def _cmd_counterexample(args) -> int:
     return 0
 
 
+def _command(args, words_: list[str]) -> str:
+    return "ism-cosim " + shlex.join(getattr(args, "argv", None) or words_)
+
+
 def _cmd_run(args) -> int:
     import textwrap
 
@@ -164,70 +179,92 @@ def _cmd_run(args) -> int:
         return _cmd_replay(args)
 
     from ..chattering import assess, predicted_onset
-    from ..locate import fmu_files
-    from ..scenarios import MODELS, run_scenario
+    from ..compare import run_metrics
+    from ..scenario import run_loop, write_scenario
 
-    controller, plant = fmu_files(MODELS, args.fmi_version, args.fmu_dir)
-    res = run_scenario(controller, plant, args.y_tilde0, math.radians(args.theta_tilde0_deg),
-                       h=args.h, phi=args.phi, disturbance=args.disturbance, seed=args.seed,
-                       ordering=args.ordering, path_name=args.path, t_end=args.t_end)
-    print(f"closed loop: FMI {args.fmi_version}, h = {args.h:g} s, {args.ordering}, "
-          f"phi = {args.phi:g}, disturbance = {args.disturbance} (seed {args.seed}), "
-          f"y_tilde0 = {args.y_tilde0:g} m, theta_tilde0 = {args.theta_tilde0_deg:g} deg")
+    s = scenario_from(args)
+    if s.initial_errors is not None and len(s.initial_errors) != 1:
+        raise ValueError(f"initial.errors: run takes one initial error, the scenario has "
+                         f"{len(s.initial_errors)} (paper and compare run several)")
+    (y0, th0), = s.errors([(-0.5, 30.0)])
+    res = run_loop(s, args.fmu_dir)
+    print(f"closed loop: {s.controller}, FMI {s.fmi_version}, h = {s.h:g} s, {s.ordering}, "
+          f"phi = {s.phi:g}, disturbance = {s.disturbance} (seed {s.seed}), "
+          f"y_tilde0 = {y0:g} m, theta_tilde0 = {th0:g} deg; R = {s.R:g} m, v = {s.v:g} m/s")
     print(f"  {res.meta['steps']} steps, stopped by {res.meta['stopped_by']}")
-    metrics, verdict = assess(res, onset_h=predicted_onset(args.phi, args.ordering,
-                                                          path_name=args.path))
-    _print_metrics(metrics)
-    print(textwrap.fill(f"chattering ({verdict.code}): {verdict.text}", width=100,
-                        subsequent_indent="  "))
-    if args.out:
-        out = Path(args.out)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        res.to_dataframe().to_csv(out, index=False)
-        print(f"wrote {out}")
+    if s.controller == "ism":
+        metrics, verdict = assess(res, onset_h=predicted_onset(s.phi, s.ordering, s.design,
+                                                              path_name=s.reference_path))
+        _print_metrics(metrics)
+        print(textwrap.fill(f"chattering ({verdict.code}): {verdict.text}", width=100,
+                            subsequent_indent="  "))
+    else:  # a baseline has no sigma or in_S: the comparison's metrics, from the plant pose
+        _print_metrics(run_metrics(res, s.reference_path))
+    out = Path(args.out)
+    csv = out if out.suffix == ".csv" else out / "run.csv"
+    csv.parent.mkdir(parents=True, exist_ok=True)
+    res.to_dataframe().to_csv(csv, index=False)
+    written = [csv, write_scenario(s, csv.parent, _command(args, ["run"]), [(y0, th0)])]
+    if not args.no_plot:
+        from ..plotting import plot_run
+
+        written.append(plot_run(res, s, csv.with_suffix(".png")))
+    print("wrote " + ", ".join(map(str, written)))
     return 0
+
+
+def _paper_errors_deg() -> list[tuple[float, float]]:
+    from ..scenarios import PAPER_INITIAL_ERRORS
+
+    return [(y, round(math.degrees(th), 9)) for y, th in PAPER_INITIAL_ERRORS]  # 30, not 29.999...
 
 
 def _cmd_paper(args) -> int:
     import numpy as np
+    import pandas as pd
 
-    from ism_controller.design import DesignParameters
-
-    from ..plotting import plot_fig1
     from ..locate import fmu_files
-    from ..scenarios import MODELS, resolve_path, run_paper_scenario
+    from ..metrics import summarize
+    from ..plotting import plot_fig1
+    from ..scenario import run_loop, write_scenario
+    from ..scenarios import MODELS
 
-    fmu_files(MODELS, args.fmi_version, args.fmu_dir)  # fail fast (exit 2) before any work
+    s = scenario_from(args)
+    if s.controller != "ism":
+        raise ValueError(f"controller.model: the paper scenario runs iSM, not {s.controller!r} "
+                         "(ism-cosim compare runs the baselines)")
+    fmu_files(MODELS, s.fmi_version, args.fmu_dir)  # fail fast (exit 2) before any work
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    where = "" if args.path == "paper" else f" on {_path_words(args.path)}"
-    print(f"paper scenario (Sec. 4){where}: FMI {args.fmi_version}, h = {args.h:g} s, "
-          f"{args.ordering}, phi = {args.phi:g}, disturbance = {args.disturbance} "
-          f"(seed {args.seed})")
-
-    def progress(i, n, res):
+    where = "" if s.path == "paper" else f" on {_path_words(s.path)}"
+    setting = (f"FMI {s.fmi_version}, h = {s.h:g} s, {s.ordering}, phi = {s.phi:g}, "
+               f"disturbance = {s.disturbance} (seed {s.seed}); R = {s.R:g} m, v = {s.v:g} m/s, "
+               f"p = {s.p:g}, q = {s.q:g}")
+    print(f"paper scenario (Sec. 4){where}: {setting}")
+    errors = s.errors(_paper_errors_deg())
+    results, rows = [], []
+    for i, error in enumerate(errors, start=1):
+        res = run_loop(s, args.fmu_dir, error)
+        results.append(res)
+        rows.append({"y_tilde0": error[0], "theta_tilde0_deg": error[1], **summarize(res),
+                     "stopped_by": res.meta["stopped_by"]})
         m = res.meta
-        print(f"  run {i}/{n}: y_tilde0 = {m['y_tilde0']:g} m, theta_tilde0 = "
+        print(f"  run {i}/{len(errors)}: y_tilde0 = {m['y_tilde0']:g} m, theta_tilde0 = "
               f"{np.degrees(m['theta_tilde0']):g} deg: {m['steps']} steps, "
               f"stopped by {m['stopped_by']} at t = {m['t_final']:.3f} s", flush=True)
-
-    results, summary = run_paper_scenario(args.fmu_dir, args.fmi_version, h=args.h,
-                                          disturbance=args.disturbance, seed=args.seed,
-                                          ordering=args.ordering, phi=args.phi,
-                                          progress=progress, path=args.path)
-    d = DesignParameters()
-    fig = plot_fig1({"iSM": results}, resolve_path(args.path, d), out / "fig1.png", design=d,
-                    title=f"iSM, FMI {args.fmi_version} co-simulation, h = {args.h:g} s, "
-                          f"{args.disturbance} disturbance")
+    summary = pd.DataFrame(rows)
+    fig = plot_fig1({"iSM": results}, s.reference_path, out / "fig1.png", design=s.design,
+                    title=f"iSM, FMI {s.fmi_version} co-simulation, h = {s.h:g} s, "
+                          f"{s.disturbance} disturbance, R = {s.R:g} m, v = {s.v:g} m/s")
     summary.to_csv(out / "summary.csv", index=False)
     md = markdown_table(summary)
     (out / "summary.md").write_text(
-        f"Paper scenario{where}: FMI {args.fmi_version}, h = {args.h:g} s, ordering {args.ordering}, "
-        f"phi = {args.phi:g}, disturbance {args.disturbance} (seed {args.seed}).\n"
+        f"Paper scenario{where}: {setting}.\n"
         "Metrics as in docs/design.md, \"Metrics\" (bounds and rates over the last half of each "
         "run; theta_tilde_bound in rad).\n\n" + md)
+    toml = write_scenario(s, out, _command(args, ["paper"]), errors)
     print(md, end="")
-    print(f"wrote {fig}, {out / 'summary.csv'}, {out / 'summary.md'}")
+    print(f"wrote {fig}, {out / 'summary.csv'}, {out / 'summary.md'}, {toml}")
     return 0
 
 
@@ -239,19 +276,22 @@ def _cmd_compare(args) -> int:
     """``ism-cosim compare``: run, print the table, write comparison.png/.csv/.md to --out."""
     from ..compare import CONTROLLERS, ordering_report, plot_comparison, run_comparison
     from ..locate import fmu_files
+    from ..scenario import write_scenario
 
+    s = scenario_from(args)
     keys = words(args.controllers)
     unknown = [k for k in keys if k not in CONTROLLERS]
     if unknown or not keys:
         raise ValueError(f"--controllers: unknown {', '.join(unknown) or '(empty)'}; "
                          f"choose from {', '.join(CONTROLLERS)}")
     # fail fast (exit 2) before any work
-    fmu_files([CONTROLLERS[k].model for k in keys] + ["DubinsPlant"], args.fmi_version, args.fmu_dir)
+    fmu_files([CONTROLLERS[k].model for k in keys] + ["DubinsPlant"], s.fmi_version, args.fmu_dir)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    setting = (f"FMI {args.fmi_version}, h = {args.h:g} s, {args.ordering}, phi = {args.phi:g} "
-               f"(iSM, Balluchi), {args.disturbance} disturbance (seed {args.seed})")
-    where = _path_words(args.path)
+    setting = (f"FMI {s.fmi_version}, h = {s.h:g} s, {s.ordering}, phi = {s.phi:g} "
+               f"(iSM, Balluchi), {s.disturbance} disturbance (seed {s.seed}), R = {s.R:g} m, "
+               f"v = {s.v:g} m/s")
+    where = _path_words(s.path)
     print(f"comparison on {where}: {', '.join(keys)}; {setting}", flush=True)
 
     def progress(key, i, n, res):
@@ -260,9 +300,12 @@ def _cmd_compare(args) -> int:
               f"{math.degrees(m['theta_tilde0']):g} deg: {m['steps']} steps, stopped by "
               f"{m['stopped_by']} at t = {m['t_final']:.3f} s", flush=True)
 
-    cmp = run_comparison(args.fmu_dir, args.fmi_version, keys, h=args.h,
-                         disturbance=args.disturbance, seed=args.seed, ordering=args.ordering,
-                         phi=args.phi, progress=progress, path_name=args.path)
+    errors = s.errors(_paper_errors_deg())
+    cmp = run_comparison(args.fmu_dir, s.fmi_version, keys,
+                         initial_errors=[(y, math.radians(th)) for y, th in errors], h=s.h,
+                         disturbance=s.disturbance, seed=s.seed, ordering=s.ordering, phi=s.phi,
+                         design=s.design, path_name=s.path, t_end=s.t_end,
+                         plant_params=s.plant_overrides(), progress=progress)
     fig = plot_comparison(cmp, out / "comparison.png", dpi=args.dpi,
                           title=f"iSM and baselines: {setting}")
     cmp.table.to_csv(out / "comparison.csv", index=False)
@@ -276,7 +319,8 @@ def _cmd_compare(args) -> int:
             + markdown_table(cmp.table) + "\nPer controller:\n\n" + markdown_table(cmp.summary)
             + f"\nPaper's ordering (iSM < SOSM < FOSM in settling time): {report['text']}.\n")
     (out / "comparison.md").write_text(text)
+    toml = write_scenario(s, out, _command(args, ["compare"]), errors)
     print(text, end="")
     print(f"wrote {fig}, {out / 'comparison.csv'}, {out / 'comparison_summary.csv'}, "
-          f"{out / 'comparison.md'}")
+          f"{out / 'comparison.md'}, {toml}")
     return 0

@@ -6,10 +6,20 @@ import argparse
 import math
 from pathlib import Path
 
-__all__ = ["positive_float", "positive_int", "floats", "words", "ints", "path_radius",
-           "disturbance_kinds", "orderings", "add_fmu_options", "add_initial_error_options",
-           "add_scenario_options", "add_cosim_options",
-           "add_design_options", "design_from", "read_path_argument", "add_path_argument"]
+__all__ = ["ExactParser", "positive_float", "positive_int", "floats", "words", "ints",
+           "path_radius", "disturbance_kinds", "orderings", "add_fmu_options", "add_fmu_dir_option",
+           "add_design_options", "design_from", "add_scenario_arguments", "scenario_from",
+           "path_text"]
+
+
+class ExactParser(argparse.ArgumentParser):
+    """A parser that takes options only as spelled: argparse's prefix matching would read
+    ``--h`` as ``--help`` where no ``--h`` is defined, and refuse ``--p`` as ambiguous where
+    ``--p`` and ``--path`` are; subparsers inherit the class (add_subparsers)."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs["allow_abbrev"] = False
+        super().__init__(*args, **kwargs)
 
 
 def positive_float(text: str) -> float:
@@ -74,38 +84,15 @@ def orderings() -> tuple[str, ...]:
 
 def add_fmu_options(p: argparse.ArgumentParser) -> None:
     """Where the FMUs come from (cosim.locate): --fmu-dir, else those shipped in the package."""
-    p.add_argument("--fmu-dir", default=None,
-                   help="root of the FMUs, <dir>/fmi<version>/<Model>.fmu (default: the FMUs "
-                        "shipped in the package)")
+    add_fmu_dir_option(p)
     p.add_argument("--fmi-version", type=int, choices=(2, 3), default=2,
                    help="FMI version of the FMUs (default: %(default)s)")
 
 
-def add_initial_error_options(p: argparse.ArgumentParser) -> None:
-    """The initial Frenet error at s = 0 of the path."""
-    p.add_argument("--y-tilde0", type=float, default=-0.5, help="initial lateral error [m]")
-    p.add_argument("--theta-tilde0-deg", type=float, default=30.0, help="initial heading error [deg]")
-
-
-def add_scenario_options(p: argparse.ArgumentParser) -> None:
-    """The communication step, boundary layer and disturbance of a closed loop."""
-    p.add_argument("--h", type=positive_float, default=1e-3,
-                   help="communication step = controller sampling period [s] (default: %(default)s)")
-    p.add_argument("--phi", type=float, default=0.0,
-                   help="boundary-layer width of eq. (15)-(16); 0 = sign law (8) (default: %(default)s)")
-    p.add_argument("--disturbance", choices=disturbance_kinds(), default="random",
-                   help="disturbance profile of the plant (default: %(default)s)")
-    p.add_argument("--seed", type=int, default=0, help="disturbance seed (default: %(default)s)")
-
-
-def add_cosim_options(p: argparse.ArgumentParser, default_out: str | None) -> None:
-    """The FMUs and the scenario of one co-simulated closed loop."""
-    add_fmu_options(p)
-    add_scenario_options(p)
-    p.add_argument("--ordering", choices=orderings(), default="gauss-seidel",
-                   help="master ordering: gauss-seidel (no delay) or jacobi (one step of delay)")
-    p.add_argument("--out", default=default_out, help="output " + (
-        "directory (default: %(default)s)" if default_out else "CSV file of the recorded signals"))
+def add_fmu_dir_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--fmu-dir", default=None,
+                   help="root of the FMUs, <dir>/fmi<version>/<Model>.fmu (default: the FMUs "
+                        "shipped in the package)")
 
 
 def add_design_options(p: argparse.ArgumentParser) -> None:
@@ -135,37 +122,100 @@ def design_from(args):
                             allow_q_below_p=args.allow_q_below_p)
 
 
-def read_path_argument(text: str) -> str:
+def path_text(text: str) -> str:
     """The ``--path`` value as the FMUs' string parameter: a built-in name, an inline document,
-    or the contents of a JSON file; the document is checked here (with the default design's
-    R_low for ``"radius": "R_low"``), so a bad one stops the command before any run."""
-    from ism_controller.design import DesignParameters, R_low
-    from ism_controller.paths import BUILTIN_DOCUMENTS, PathError, parse_path
+    or the contents of a JSON file (parsed later, once, with the command's design)."""
+    from ism_controller.paths import BUILTIN_DOCUMENTS
 
     value = text.strip()
-    source = ""
-    if value not in BUILTIN_DOCUMENTS and not value.startswith("{"):
-        f = Path(value)
-        if not f.is_file():
-            if f.suffix or "/" in value:
-                raise argparse.ArgumentTypeError(f"path file not found: {value}")
-            raise argparse.ArgumentTypeError(
-                f"unknown path {value!r}: give a built-in path ({', '.join(BUILTIN_DOCUMENTS)}) "
-                "or a JSON path document file")
-        try:
-            value = f.read_text(encoding="utf-8").strip()
-        except (OSError, UnicodeDecodeError) as e:
-            raise argparse.ArgumentTypeError(f"cannot read {f}: {e}") from None
-        source = f"{f}: "
-    d = DesignParameters()
+    if value in BUILTIN_DOCUMENTS or value.startswith("{"):
+        return value
+    f = Path(value)
+    if not f.is_file():
+        if f.suffix or "/" in value:
+            raise argparse.ArgumentTypeError(f"path file not found: {value}")
+        raise argparse.ArgumentTypeError(
+            f"unknown path {value!r}: give a built-in path ({', '.join(BUILTIN_DOCUMENTS)}) "
+            "or a JSON path document file")
     try:
-        parse_path(value, R_low=R_low(d.R, d.p, d.y_R_d))
-    except PathError as e:
-        raise argparse.ArgumentTypeError(f"{source}{e}") from None
-    return value
+        return f.read_text(encoding="utf-8").strip()
+    except (OSError, UnicodeDecodeError) as e:
+        raise argparse.ArgumentTypeError(f"cannot read {f}: {e}") from None
 
 
-def add_path_argument(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--path", type=read_path_argument, default="paper", metavar="NAME|FILE.json",
-                   help="reference path: paper, straight, circle or a JSON path document "
-                        "(README, 'Your own path') (default: %(default)s)")
+#: option dest -> Scenario field, for the options of add_scenario_arguments
+_OVERRIDES = ("R", "v", "d1_bar", "d2_bar", "p", "q", "y_R_d", "phi", "allow_q_below_p",
+              "disturbance", "plant_d1_bar", "plant_d2_bar", "d1_freq", "d2_freq", "seed", "path",
+              "h", "ordering", "fmi_version", "t_end", "controller")
+
+
+def add_scenario_arguments(p: argparse.ArgumentParser, *, phi: bool = True, plant: bool = True,
+                           initial: bool = True, cosim: bool = True, controller: bool = False,
+                           path: bool = True, fmi: bool = True) -> None:
+    """``--scenario FILE.toml`` (cosim.scenario) and the options that override it, each left
+    None unless given, so that the file, then cosim.scenario.Scenario, gives the rest."""
+    g = p.add_argument_group("scenario", "a scenario file and the values that override it "
+                                         "(defaults: the paper's Sec. 4; README, 'Your vehicle "
+                                         "and your path')")
+    g.add_argument("--scenario", default=None, metavar="FILE.toml",
+                   help="the whole run as one TOML document (ism-cosim scenario init)")
+    g.add_argument("--R", type=float, help="vehicle: minimum turning radius R [m] (eq. 2)")
+    g.add_argument("--v", type=float, help="vehicle: speed v [m/s]")
+    g.add_argument("--d1-bar", type=float, help="design: bound of d1 (speed) of Theorems 1-2")
+    g.add_argument("--d2-bar", type=float, help="design: bound of d2 (turn rate) of Theorems 1-2")
+    g.add_argument("--p", type=float, help="design: shape of S, eq. (13)")
+    g.add_argument("--q", type=float, help="design: sliding-manifold slope, eq. (18)")
+    g.add_argument("--y-R-d", dest="y_R_d", type=float, help="design: (y/R)_d, intercept of S, eq. (10)")
+    if phi:
+        g.add_argument("--phi", type=float,
+                       help="design: boundary-layer width of eq. (15)-(16); 0 = sign law (8)")
+    g.add_argument("--allow-q-below-p", action="store_const", const=True, default=None,
+                   help="design: admit q < p, the paper's conditions eq. (13) and (18) alone; S "
+                        "is then not invariant (the corrected Theorem 1 needs q >= p)")
+    if plant:
+        g.add_argument("--disturbance", choices=disturbance_kinds(), help="disturbance profile")
+        g.add_argument("--plant-d1-bar", type=float,
+                       help="the plant's bound of d1 (default: the design's --d1-bar)")
+        g.add_argument("--plant-d2-bar", type=float,
+                       help="the plant's bound of d2 (default: the design's --d2-bar)")
+        g.add_argument("--d1-freq", type=positive_float, help="frequency of d1 [Hz]")
+        g.add_argument("--d2-freq", type=positive_float, help="frequency of d2 [Hz]")
+        g.add_argument("--seed", type=int, help="disturbance seed")
+    if path:
+        g.add_argument("--path", type=path_text, metavar="NAME|FILE.json",
+                       help="reference path: paper, straight, circle or a JSON path document")
+    if initial:
+        g.add_argument("--y-tilde0", type=float, help="initial lateral error [m]")
+        g.add_argument("--theta-tilde0-deg", type=float, help="initial heading error [deg]")
+    if cosim:
+        g.add_argument("--h", type=positive_float,
+                       help="communication step = controller sampling period [s]")
+        g.add_argument("--ordering", choices=orderings(),
+                       help="master ordering: gauss-seidel (no delay) or jacobi (one step of delay)")
+        g.add_argument("--t-end", type=positive_float, help="stop time [s] (default: 3 L/v)")
+    if fmi:
+        g.add_argument("--fmi-version", type=int, choices=(2, 3), help="FMI version of the FMUs")
+    if controller:
+        from ..compare import CONTROLLERS
+
+        g.add_argument("--controller", choices=tuple(CONTROLLERS), help="the controller FMU")
+
+
+def scenario_from(args, check: bool = True, skip: tuple[str, ...] = ()):
+    """The cosim.scenario.Scenario of a command: ``--scenario`` (else the defaults), then every
+    option given (but those in ``skip``, which the command uses otherwise); checked once
+    (cosim.scenario.check_scenario) unless ``check`` is false."""
+    from dataclasses import replace
+
+    from ..scenario import Scenario, checked, read_scenario
+
+    start = read_scenario(args.scenario) if getattr(args, "scenario", None) else Scenario()
+    given = {name: getattr(args, name) for name in _OVERRIDES
+             if name not in skip and getattr(args, name, None) is not None}
+    y0, th0 = getattr(args, "y_tilde0", None), getattr(args, "theta_tilde0_deg", None)
+    if y0 is not None or th0 is not None:
+        base = start.errors([(-0.5, 30.0)])[0]
+        given["initial_errors"] = ((base[0] if y0 is None else y0, base[1] if th0 is None else th0),)
+    s = replace(start, **given)
+    source = f"scenario {args.scenario}" if getattr(args, "scenario", None) else "scenario"
+    return checked(s, getattr(args, "fmu_dir", None), source) if check else s

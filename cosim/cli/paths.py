@@ -15,7 +15,7 @@ import argparse
 import json
 from pathlib import Path
 
-from .options import add_design_options, design_from, positive_float, read_path_argument
+from .options import add_scenario_arguments, path_text, positive_float, scenario_from
 
 __all__ = ["register"]
 
@@ -33,15 +33,15 @@ def register(sub) -> None:
                    help="turning radius [m], or R_low: the smallest the design admits (eq. 10)")
     p.add_argument("--closed", action="store_true", help="plan back to the first pose (a circuit)")
     p.add_argument("--out", required=True, help="output JSON file")
-    add_design_options(p)
+    add_scenario_arguments(p, plant=False, initial=False, cosim=False, path=False, fmi=False)
     p.set_defaults(handler=_cmd_plan)
 
     p = psub.add_parser("show", help="draw a path, its tube of S and where eq. (10) fails")
-    p.add_argument("file", type=read_path_argument, metavar="FILE.json|NAME",
-                   help="path document file or built-in name")
+    p.add_argument("file", type=path_text, nargs="?", default=None, metavar="FILE.json|NAME",
+                   help="path document file or built-in name (default: the scenario's path)")
     p.add_argument("--out", required=True, help="output PNG file")
     p.add_argument("--dpi", type=int, default=120, help="resolution (default: %(default)s)")
-    add_design_options(p)
+    add_scenario_arguments(p, plant=False, initial=False, cosim=False, path=False, fmi=False)
     p.set_defaults(handler=_cmd_show)
 
 
@@ -68,7 +68,7 @@ def _cmd_plan(args) -> int:
     from ism_controller.design import R_low, path_radius_violation
     from ism_controller.paths import DEG, parse_path, path_document, plan_poses
 
-    d = design_from(args)
+    d = scenario_from(args, check=False).design  # the path below is checked against it
     r_low = R_low(d.R, d.p, d.y_R_d)
     doc = {"poses": args.poses, "radius": args.radius}
     if args.closed:
@@ -97,13 +97,17 @@ def _cmd_plan(args) -> int:
 
 
 def _cmd_show(args) -> int:
+    from dataclasses import replace
+
     from ism_controller.design import path_radius_violation
 
     from ..plotting import plot_path
-    from ..scenarios import resolve_path
 
-    d = design_from(args)
-    path = resolve_path(args.file, d)
+    scenario = scenario_from(args, check=False)  # the figure shows where eq. (10) fails
+    if args.file is not None:
+        scenario = replace(scenario, path=args.file)
+    d = scenario.design
+    path = scenario.reference_path
     fig = plot_path(path, args.out, design=d, dpi=args.dpi)
     problem = path_radius_violation(path, d)
     print(f"{len(path.segments)} segments, length {path.length:.6g} m"

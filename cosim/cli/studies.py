@@ -9,21 +9,36 @@ import shlex
 from pathlib import Path
 
 from ..locate import resolve_fmu
-from .options import (add_fmu_options, add_initial_error_options, add_path_argument, floats,
-                      ints, positive_int, words)
+from .options import (add_fmu_dir_option, add_fmu_options, add_scenario_arguments, floats,
+                      ints, positive_int, scenario_from, words)
 
 __all__ = ["register"]
 
 
-def _study_fmu_options(p: argparse.ArgumentParser) -> None:
-    add_fmu_options(p)
+def _study_fmu_options(p: argparse.ArgumentParser, **scenario_groups) -> None:
+    add_fmu_dir_option(p)
+    add_scenario_arguments(p, **scenario_groups)
     p.add_argument("--controller-fmu", default="IsmController",
                    help="controller: a model name (in --fmu-dir, else among the shipped FMUs) "
                         "or a path to an .fmu (default: %(default)s)")
     p.add_argument("--plant-fmu", default="DubinsPlant",
                    help="plant: a model name (as --controller-fmu) or a path to an .fmu "
                         "(default: %(default)s)")
-    add_path_argument(p)
+
+
+def _study_scenario(args, skip: tuple[str, ...] = ()):
+    """The study's base scenario (--scenario and the options), with what its runs cannot vary
+    refused: a study run (cosim.studies.runs.RunSpec) gives the plant the design's bounds and
+    the FMU's frequencies."""
+    s = scenario_from(args, skip=skip)
+    for key, value, default in (("disturbance.d1_bar", s.plant_d1_bar, s.d1_bar),
+                                ("disturbance.d2_bar", s.plant_d2_bar, s.d2_bar),
+                                ("disturbance.d1_freq", s.d1_freq, None),
+                                ("disturbance.d2_freq", s.d2_freq, None)):
+        if value is not None and value != default:
+            raise ValueError(f"{key}: the studies' runs take the design's disturbance bounds and "
+                             f"the plant's default frequencies; leave {key} out (got {value!r})")
+    return s
 
 
 def _add_execution_options(p: argparse.ArgumentParser, default_out: str) -> None:
@@ -50,7 +65,7 @@ def register(sub) -> None:
         description="Sweep log-spaced communication steps h and boundary layers phi over initial "
                     "errors, disturbance profiles and orderings. Writes results.csv (one row per "
                     "run; an interrupted study resumes), metrics_vs_h.png, onset.png and report.md.")
-    _study_fmu_options(p)
+    _study_fmu_options(p, phi=False, plant=False, initial=False, cosim=False)
     p.add_argument("--h-min", type=float, default=5e-4, help="smallest h [s] (default: %(default)s)")
     p.add_argument("--h-max", type=float, default=0.2, help="largest h [s] (default: %(default)s)")
     p.add_argument("--n-h", type=positive_int, default=10,
@@ -66,15 +81,18 @@ def register(sub) -> None:
                    metavar=("Y_TILDE0", "THETA_TILDE0_DEG"),
                    help="an initial error of your own (m, deg); repeatable; replaces the paper's "
                         "unless --initial-errors gives indices or 'all'")
-    p.add_argument("--disturbances", type=words, default=["random"],
+    p.add_argument("--disturbances", type=words, default=None,
                    help=f"comma-separated profiles from {', '.join(PROFILES)}; 'constant' is the "
-                        "worst constant case d1 = +d1_bar, d2 = -d2_bar (default: random)")
-    p.add_argument("--seeds", type=ints, default=[0],
-                   help="comma-separated seeds of the random/telegraph profiles (default: 0)")
+                        "worst constant case d1 = +d1_bar, d2 = -d2_bar (default: the scenario's "
+                        "profile, random)")
+    p.add_argument("--seeds", type=ints, default=None,
+                   help="comma-separated seeds of the random/telegraph profiles (default: the "
+                        "scenario's seed, 0)")
     p.add_argument("--orderings", type=words, default=list(ORDERINGS),
                    help="comma-separated master orderings (default: gauss-seidel,jacobi)")
     p.add_argument("--t-end", type=float, default=None,
-                   help="safety stop [s] (default: 3x the path travel time; runs end at the path end)")
+                   help="safety stop [s] (default: the scenario's, else 3x the path travel time; "
+                        "runs end at the path end)")
     p.add_argument("--max-y-tilde", type=float, default=None, help="bound on the y_tilde bound [m]")
     p.add_argument("--max-theta-tilde-deg", type=float, default=None,
                    help="bound on the theta_tilde bound [deg]")
@@ -88,27 +106,28 @@ def register(sub) -> None:
         description="Compare the FMU co-simulation of the boundary-layer loop with a python-control "
                     "nonlinear reference of the whole loop (DOP853, rtol 1e-10) and fit the order "
                     "of the error in h.")
-    _study_fmu_options(p)
+    _study_fmu_options(p, phi=False, cosim=False)
     p.add_argument("--h", dest="h_list", type=floats, default=[1e-3, 2e-3, 4e-3, 8e-3, 1.6e-2],
                    help="comma-separated h values [s] (default: 1e-3,2e-3,4e-3,8e-3,1.6e-2)")
-    p.add_argument("--phi", type=float, default=0.01, help="boundary layer (> 0) (default: %(default)s)")
+    p.add_argument("--phi", type=float, default=None,
+                   help="boundary layer (> 0) (default: the scenario's phi if > 0, else 0.01)")
     p.add_argument("--orderings", type=words, default=list(ORDERINGS),
                    help="comma-separated master orderings (default: gauss-seidel,jacobi)")
-    add_initial_error_options(p)
-    p.add_argument("--disturbance", default="random", help="disturbance profile (default: %(default)s)")
-    p.add_argument("--seed", type=int, default=0, help="disturbance seed (default: %(default)s)")
-    p.add_argument("--t-end", type=float, default=15.0,
-                   help="compared interval [0, t_end] [s] (default: %(default)s)")
+    p.add_argument("--t-end", type=float, default=None,
+                   help="compared interval [0, t_end] [s] (default: the scenario's t_end, else 15)")
     p.add_argument("--out", default="results/cosim-error", help="output directory (default: %(default)s)")
     p.set_defaults(handler=_cmd_cosim_error)
 
     _register_monte_carlo(ssub)
 
 
-def _initial_errors(args) -> list[tuple[float, float]]:
+def _initial_errors(args, scenario) -> list[tuple[float, float]]:
     from ..scenarios import PAPER_INITIAL_ERRORS
 
     paper = [(y, round(math.degrees(th), 9)) for y, th in PAPER_INITIAL_ERRORS]
+    if (scenario.initial_errors is not None and args.initial_error is None
+            and args.initial_errors == "paper"):  # the options given win over the file
+        return list(scenario.initial_errors)
     chosen: list[tuple[float, float]] = []
     if args.initial_error is None or args.initial_errors != "paper":
         if args.initial_errors.strip().lower() in ("paper", "all"):
@@ -132,22 +151,29 @@ def _cmd_step_size(args) -> int:
     from ..studies.runs import log_spaced
     from ..studies.step_size import run_step_size_study
 
-    controller = resolve_fmu(args.controller_fmu, args.fmi_version, args.fmu_dir)
-    plant = resolve_fmu(args.plant_fmu, args.fmi_version, args.fmu_dir)
+    from ..scenario import write_scenario
+
+    s = _study_scenario(args, skip=("phi",))  # --phi here is the swept list
+    controller = resolve_fmu(args.controller_fmu, s.fmi_version, args.fmu_dir)
+    plant = resolve_fmu(args.plant_fmu, s.fmi_version, args.fmu_dir)
     hs = sorted(set(args.h_list)) if args.h_list else log_spaced(args.h_min, args.h_max, args.n_h)
-    errors = _initial_errors(args)
-    print(f"step-size study: {controller.name} + {plant.name} (FMI {args.fmi_version}), "
+    errors = _initial_errors(args, s)
+    disturbances = args.disturbances or [s.disturbance]
+    seeds = args.seeds or [s.seed]
+    print(f"step-size study: {controller.name} + {plant.name} (FMI {s.fmi_version}), "
+          f"R = {s.R:g} m, v = {s.v:g} m/s, p = {s.p:g}, q = {s.q:g}, "
           f"h = {', '.join(f'{h:g}' for h in hs)} s, phi = {', '.join(f'{p:g}' for p in args.phi)}, "
-          f"{len(errors)} initial error(s), disturbances {', '.join(args.disturbances)}, "
+          f"{len(errors)} initial error(s), disturbances {', '.join(disturbances)}, "
           f"orderings {', '.join(args.orderings)}", flush=True)
+    command = "ism-cosim " + shlex.join(getattr(args, "argv", None) or ["study", "step-size"])
+    write_scenario(s, args.out, command, errors)
     study = run_step_size_study(
         controller, plant, h_values=hs, phis=args.phi, initial_errors=errors,
-        disturbances=args.disturbances, orderings=args.orderings, seeds=args.seeds,
-        path=args.path, t_end=args.t_end, out=args.out,
+        disturbances=disturbances, orderings=args.orderings, seeds=seeds, design=s.design,
+        path=s.path, t_end=s.t_end, out=args.out,
         bounds=Bounds(args.max_y_tilde, args.max_theta_tilde_deg, args.max_switching_rate),
         workers=args.workers, scheduler=args.scheduler, max_runs=args.max_runs,
-        plots=not args.no_plots, progress=lambda s: print(s, flush=True),
-        command="ism-cosim " + shlex.join(getattr(args, "argv", None) or ["study", "step-size"]))
+        plots=not args.no_plots, progress=lambda text: print(text, flush=True), command=command)
     run = study.run
     print(f"{run.ran} run(s) in {run.elapsed:.1f} s ({run.skipped} already done, "
           f"{run.failed} failed); {len(study.rows)} of {run.total} rows in {args.out}/results.csv")
@@ -170,18 +196,31 @@ def _cmd_step_size(args) -> int:
 def _cmd_cosim_error(args) -> int:
     from ..studies.cosim_error import orders, plot_cosim_error, run_cosim_error_study
 
-    controller = resolve_fmu(args.controller_fmu, args.fmi_version, args.fmu_dir)
-    plant = resolve_fmu(args.plant_fmu, args.fmi_version, args.fmu_dir)
-    print(f"co-simulation error vs the continuous-time reference: phi = {args.phi:g}, "
-          f"{args.disturbance} disturbance, t in [0, {args.t_end:g}] s", flush=True)
+    from dataclasses import replace
+
+    from ..scenario import write_scenario
+
+    s = _study_scenario(args, skip=("phi", "t_end"))
+    phi = args.phi if args.phi is not None else (s.phi if s.phi > 0 else 0.01)
+    t_end = args.t_end if args.t_end is not None else (15.0 if s.t_end is None else s.t_end)
+    s = replace(s, phi=phi, t_end=t_end)
+    if s.initial_errors is not None and len(s.initial_errors) != 1:
+        raise ValueError(f"initial.errors: the co-simulation error study takes one initial "
+                         f"error, the scenario has {len(s.initial_errors)}")
+    (y0, th0), = s.errors([(-0.5, 30.0)])
+    controller = resolve_fmu(args.controller_fmu, s.fmi_version, args.fmu_dir)
+    plant = resolve_fmu(args.plant_fmu, s.fmi_version, args.fmu_dir)
+    print(f"co-simulation error vs the continuous-time reference: R = {s.R:g} m, v = {s.v:g} m/s, "
+          f"phi = {phi:g}, {s.disturbance} disturbance, t in [0, {t_end:g}] s", flush=True)
     errors = run_cosim_error_study(
-        controller, plant, h_values=args.h_list, phi=args.phi, orderings=args.orderings,
-        y_tilde0=args.y_tilde0, theta_tilde0_deg=args.theta_tilde0_deg,
-        disturbance=args.disturbance, seed=args.seed, path=args.path, t_end=args.t_end,
-        progress=lambda s: print(s, flush=True))
+        controller, plant, h_values=args.h_list, phi=phi, orderings=args.orderings,
+        y_tilde0=y0, theta_tilde0_deg=th0, disturbance=s.disturbance, seed=s.seed,
+        design=s.design, path=s.path, t_end=t_end, progress=lambda text: print(text, flush=True))
     fitted = orders(errors)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    write_scenario(s, out, "ism-cosim " + shlex.join(getattr(args, "argv", None)
+                                                     or ["study", "cosim-error"]), [(y0, th0)])
     errors.to_csv(out / "cosim_error.csv", index=False)
     fitted.to_csv(out / "cosim_error_orders.csv", index=False)
     fig = plot_cosim_error(errors, fitted, out / "cosim_error.png")

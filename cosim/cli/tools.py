@@ -4,10 +4,10 @@ container FMU, for other tools."""
 from __future__ import annotations
 
 import math
+import shlex
 import sys
 
-from .options import (add_fmu_options, add_initial_error_options, add_path_argument,
-                      add_scenario_options, positive_float)
+from .options import add_fmu_dir_option, add_scenario_arguments, scenario_from
 
 __all__ = ["register"]
 
@@ -18,12 +18,8 @@ def register(sub) -> None:
     p.set_defaults(handler=_cmd_fmus)
 
     p = sub.add_parser("export", help="the closed loop as an SSP archive and a container FMU")
-    add_fmu_options(p)
-    add_scenario_options(p)
-    add_initial_error_options(p)
-    p.add_argument("--t-end", type=positive_float, default=None,
-                   help="stop time of the default experiment [s] (default: 3x the path travel time)")
-    add_path_argument(p)
+    add_fmu_dir_option(p)
+    add_scenario_arguments(p)
     p.add_argument("--no-container", action="store_true",
                    help="write only ClosedLoop.ssp (no fmu-manipulation-toolbox needed)")
     p.add_argument("--out", default="results/export",
@@ -42,16 +38,33 @@ def _cmd_fmus(args) -> int:
 def _cmd_export(args) -> int:
     from ..export import export
     from ..export.container import ContainerBuildError
+    from ..scenario import write_scenario
 
+    s = scenario_from(args)
+    if s.controller != "ism":
+        raise ValueError(f"controller.model: the exported loop is iSM's, not {s.controller!r}")
+    if s.initial_errors is not None and len(s.initial_errors) != 1:
+        raise ValueError(f"initial.errors: the export's default parameter set takes one initial "
+                         f"error, the scenario has {len(s.initial_errors)}")
+    for name in ("d1_bar", "d2_bar"):
+        plant = getattr(s, f"plant_{name}")
+        if plant is not None and plant != getattr(s, name):
+            # the container exposes one parameter for the controller's and the plant's bound
+            raise ValueError(f"disturbance.{name}: the exported loop shares {name} between the "
+                             f"controller and the plant; give the design's {getattr(s, name)!r} "
+                             f"(or leave it out), not {plant!r}")
+    (y0, th0), = s.errors([(-0.5, 30.0)])
     try:
-        written = export(args.out, args.fmu_dir, args.fmi_version, container=not args.no_container,
-                         h=args.h, y_tilde0=args.y_tilde0,
-                         theta_tilde0=math.radians(args.theta_tilde0_deg), phi=args.phi,
-                         disturbance=args.disturbance, seed=args.seed, path_name=args.path,
-                         t_end=args.t_end)
+        written = export(args.out, args.fmu_dir, s.fmi_version, container=not args.no_container,
+                         h=s.h, y_tilde0=y0, theta_tilde0=math.radians(th0), phi=s.phi,
+                         disturbance=s.disturbance, seed=s.seed, path_name=s.path,
+                         t_end=s.t_end, design=s.design, plant_overrides=s.plant_overrides())
     except ContainerBuildError as e:
         print(f"ism-cosim: {e}", file=sys.stderr)
         return 2
+    written["scenario"] = write_scenario(
+        s, args.out, "ism-cosim " + shlex.join(getattr(args, "argv", None) or ["export"]),
+        [(y0, th0)])
     for path in written.values():
         print(f"wrote {path}")
     return 0

@@ -146,12 +146,15 @@ def _check_values(component: Component, values: Mapping[str, object]) -> None:
 
 def scenario_parameter_set(name: str, description: str, y_tilde0: float, theta_tilde0: float, *,
                            phi: float, disturbance: str, seed: int, path_name: str,
-                           design=None) -> ParameterSet:
-    """The parameters :func:`cosim.scenarios.run_scenario` sets, as a named set."""
-    pose = initial_pose(y_tilde0, theta_tilde0, path_name)
+                           design=None, plant_overrides: Mapping[str, object] | None = None
+                           ) -> ParameterSet:
+    """The parameters :func:`cosim.scenarios.run_scenario` sets, as a named set;
+    ``plant_overrides``: the plant's parameters beyond the design's
+    (:meth:`cosim.scenario.Scenario.plant_overrides`)."""
+    pose = initial_pose(y_tilde0, theta_tilde0, path_name, design=design)
     return ParameterSet(name, description, {
         CONTROLLER: controller_parameters(design, phi, path_name),
-        PLANT: plant_parameters(pose, design, disturbance, seed),
+        PLANT: {**plant_parameters(pose, design, disturbance, seed), **(plant_overrides or {})},
     })
 
 
@@ -159,7 +162,8 @@ def closed_loop_system(fmu_dir: str | Path | None, fmi_version: int = 2, *, h: f
                        y_tilde0: float = -0.5, theta_tilde0: float = math.radians(30.0),
                        phi: float = 0.0, disturbance: str = "random", seed: int = 0,
                        path_name: str = "paper", t_end: float | None = None,
-                       design=None) -> ClosedLoopSystem:
+                       design=None, plant_overrides: Mapping[str, object] | None = None
+                       ) -> ClosedLoopSystem:
     """The iSM closed loop of the FMUs in ``fmu_dir`` (None: those shipped in the package;
     cosim.locate).
 
@@ -175,7 +179,7 @@ def closed_loop_system(fmu_dir: str | Path | None, fmi_version: int = 2, *, h: f
     for c in components:
         _check_component(c, connections)
     common = dict(phi=float(phi), disturbance=disturbance, seed=int(seed), path_name=path_name,
-                  design=design)
+                  design=design, plant_overrides=plant_overrides)
     sets = [scenario_parameter_set(
         "default", f"y_tilde0 = {y_tilde0:g} m, theta_tilde0 = {math.degrees(theta_tilde0):g} deg, "
                    f"phi = {phi:g}, disturbance {disturbance} (seed {seed}), path {path_name}",

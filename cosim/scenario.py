@@ -1,0 +1,545 @@
+"""One scenario: the vehicle, the iSM design, the plant's disturbance, the path, the initial
+errors, the co-simulation settings and the controller of a closed loop, as one frozen dataclass
+(:class:`Scenario`, the one place where their defaults live) and one TOML document
+(docs/design.md, "Master"; README, "Your vehicle and your path").
+
+Sections and keys of the document (every key optional; a missing key keeps its default)::
+
+    [vehicle]      R, v                                  eq. (2)
+    [design]       d1_bar, d2_bar, p, q, y_R_d, phi,     eq. (1) bounds the design is made for,
+                   allow_q_below_p                       eq. (9)-(13), (15)-(16), (18)
+    [disturbance]  profile, d1_bar, d2_bar, d1_freq,     what the plant applies (eq. 1); its
+                   d2_freq, seed                         bounds default to the design's
+    [path]         name | file | document                a built-in name, a JSON file, the JSON inline
+    [initial]      y_tilde0, theta_tilde0_deg | errors   errors = [[y_tilde0, theta_tilde0_deg], ...]
+    [cosim]        h, ordering, fmi_version, t_end
+    [controller]   model                                 ism, balluchi, fosm, sosm, lqdg
+
+The design's disturbance bounds (what Theorems 1-2 are checked for) and the plant's (what the
+disturbance profile applies) are separate: a plant disturbed beyond the design's bounds is how a
+user tests the margin of a design.
+
+:func:`read_scenario` reads a document (standard library ``tomllib``); :func:`scenario_toml`
+writes one by hand, every float by its repr so that it reads back bit-identical;
+:func:`check_scenario` lists every inadmissible value at once, each message led by the key
+path that holds it (``design.q: ...``).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import tomllib
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
+from functools import cached_property
+from pathlib import Path
+
+from ism_controller.design import (COND_ADMISSIBLE, COND_DBAR, COND_P, COND_PHI, COND_Q,
+                                   COND_Q_AT_LEAST_P, COND_R_V, COND_RADIUS, COND_Y_R_D,
+                                   DesignParameters, R_low, check_design)
+
+__all__ = ["Scenario", "ScenarioError", "SECTIONS", "read_scenario", "scenario_from_document",
+           "scenario_toml", "template_toml", "check_scenario", "checked", "fmu_tables",
+           "write_scenario", "run_loop", "SCENARIO_FILE"]
+
+#: the file every output folder gets: the scenario that ran
+SCENARIO_FILE = "scenario.toml"
+
+_FLOAT, _INT, _STR, _BOOL = "a number", "an integer", "a string", "true or false"
+
+#: section -> key -> (Scenario field, expected kind, comment of the template)
+SECTIONS: dict[str, dict[str, tuple[str, str, str]]] = {
+    "vehicle": {
+        "R": ("R", _FLOAT, "minimum turning radius [m], |omega/v| <= 1/R (eq. 2)"),
+        "v": ("v", _FLOAT, "forward speed [m/s] (the controller's v, the plant's v_max)"),
+    },
+    "design": {
+        "d1_bar": ("d1_bar", _FLOAT, "speed-disturbance bound the design is made for, |d1| <= d1_bar (eq. 1)"),
+        "d2_bar": ("d2_bar", _FLOAT, "turn-rate-disturbance bound the design is made for (eq. 1)"),
+        "p": ("p", _FLOAT, "shape of S, p_min <= p < 1 (eq. 13)"),
+        "q": ("q", _FLOAT, "sliding-manifold slope, max(p, p_min) <= q <= q_max (eq. 18, corrected Theorem 1)"),
+        "y_R_d": ("y_R_d", _FLOAT, "(y/R)_d, lateral extent of S in units of R, 0 < (y/R)_d <= 1 (eq. 10-12)"),
+        "phi": ("phi", _FLOAT, "boundary-layer width of eq. (15)-(16); 0 = the sign law (8)"),
+        "allow_q_below_p": ("allow_q_below_p", _BOOL,
+                            "admit q < p, the paper's eq. (13) and (18) alone (S is then not invariant)"),
+    },
+    "disturbance": {
+        "profile": ("disturbance", _STR, "none | constant | sine | random | telegraph"),
+        "d1_bar": ("plant_d1_bar", _FLOAT, "bound of the plant's d1 (default: the design's d1_bar)"),
+        "d2_bar": ("plant_d2_bar", _FLOAT, "bound of the plant's d2 (default: the design's d2_bar)"),
+        "d1_freq": ("d1_freq", _FLOAT, "frequency of d1 [Hz] (sine, random spectrum, telegraph rate)"),
+        "d2_freq": ("d2_freq", _FLOAT, "frequency of d2 [Hz]"),
+        "seed": ("seed", _INT, "seed of the random and telegraph profiles"),
+    },
+    "path": {
+        "name": ("path", _STR, "a built-in path: paper, straight, circle"),
+        "file": ("path", _STR, "or a JSON path document file (relative to this file)"),
+        "document": ("path", _STR, "or the JSON path document inline"),
+    },
+    "initial": {
+        "y_tilde0": ("initial_errors", _FLOAT, "initial lateral error at s = 0 [m] (eq. 4)"),
+        "theta_tilde0_deg": ("initial_errors", _FLOAT, "initial heading error at s = 0 [deg]"),
+        "errors": ("initial_errors", "a list of [y_tilde0, theta_tilde0_deg] pairs",
+                   "or several: [[y_tilde0, theta_tilde0_deg], ...]"),
+    },
+    "cosim": {
+        "h": ("h", _FLOAT, "communication step = controller sampling period [s]"),
+        "ordering": ("ordering", _STR, "gauss-seidel (no delay) | jacobi (one step of delay)"),
+        "fmi_version": ("fmi_version", _INT, "FMI version of the FMUs: 2 | 3"),
+        "t_end": ("t_end", _FLOAT, "stop time [s] (default: 3 L/v, L the path length)"),
+    },
+    "controller": {
+        "model": ("controller", _STR, "ism | balluchi | fosm | sosm | lqdg (the baselines take their own gains)"),
+    },
+}
+
+
+class ScenarioError(ValueError):
+    """Every problem of a scenario, each a ``key.path: message`` line; ``inadmissible``: values
+    refused by :func:`check_scenario` (else the document itself is malformed)."""
+
+    def __init__(self, problems: Sequence[str], source: str = "scenario",
+                 inadmissible: bool = False):
+        self.problems = list(problems)
+        self.inadmissible = inadmissible
+        super().__init__(f"{source}: {len(self.problems)} problem(s):\n"
+                         + "\n".join(f"  {p}" for p in self.problems))
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A whole closed-loop run; the defaults are the paper's Sec. 4 scenario, column (a).
+
+    ``plant_d1_bar``, ``plant_d2_bar`` None: the design's bounds; ``d1_freq``, ``d2_freq`` None:
+    the plant FMU's defaults; ``initial_errors`` None: the command's own (one run from the
+    paper's first error, or the paper's four); ``t_end`` None: 3 L/v
+    (:func:`cosim.scenarios.default_t_end`).  :meth:`resolved` fills all of them in."""
+
+    R: float = DesignParameters.R
+    v: float = DesignParameters.v
+    d1_bar: float = DesignParameters.d1_bar
+    d2_bar: float = DesignParameters.d2_bar
+    p: float = DesignParameters.p
+    q: float = DesignParameters.q
+    y_R_d: float = DesignParameters.y_R_d
+    phi: float = 0.0
+    allow_q_below_p: bool = False
+    disturbance: str = "random"
+    plant_d1_bar: float | None = None
+    plant_d2_bar: float | None = None
+    d1_freq: float | None = None
+    d2_freq: float | None = None
+    seed: int = 0
+    path: str = "paper"
+    #: (y_tilde0 [m], theta_tilde0 [deg]) at s = 0 of the path
+    initial_errors: tuple[tuple[float, float], ...] | None = None
+    h: float = 1e-3
+    ordering: str = "gauss-seidel"
+    fmi_version: int = 2
+    t_end: float | None = None
+    controller: str = "ism"
+
+    @property
+    def design(self) -> DesignParameters:
+        return DesignParameters(R=self.R, v=self.v, d1_bar=self.d1_bar, d2_bar=self.d2_bar,
+                                p=self.p, q=self.q, y_R_d=self.y_R_d,
+                                allow_q_below_p=self.allow_q_below_p)
+
+    @cached_property
+    def reference_path(self):
+        """The path, parsed once with this design's R_low (eq. 10) for ``"radius": "R_low"``."""
+        from .scenarios import resolve_path
+
+        return resolve_path(self.path, self.design)
+
+    def errors(self, default: Sequence[tuple[float, float]]) -> tuple[tuple[float, float], ...]:
+        return tuple(default) if self.initial_errors is None else self.initial_errors
+
+    def controller_parameters(self) -> dict:
+        """The controller FMU's parameters (:func:`cosim.compare.default_controller_parameters`:
+        iSM the whole design, a baseline R, v and its own gains)."""
+        from .compare import default_controller_parameters
+
+        return default_controller_parameters(self.controller, self.design, self.path, self.phi)
+
+    def plant_overrides(self) -> dict:
+        """What the plant takes beyond :func:`cosim.scenarios.plant_parameters` of the design:
+        its own bounds and the frequencies, where given."""
+        out = {}
+        for name, value in (("d1_bar", self.plant_d1_bar), ("d2_bar", self.plant_d2_bar),
+                            ("d1_freq", self.d1_freq), ("d2_freq", self.d2_freq)):
+            if value is not None:
+                out[name] = float(value)
+        return out
+
+    def plant_parameters(self, y_tilde0: float, theta_tilde0_deg: float) -> dict:
+        from .scenarios import plant_parameters
+
+        pose = self.reference_path.pose_from_error(0.0, y_tilde0, math.radians(theta_tilde0_deg))
+        return {**plant_parameters(pose, self.design, self.disturbance, self.seed),
+                **self.plant_overrides()}
+
+    def stop_time(self) -> float:
+        return 3.0 * self.reference_path.length / self.v if self.t_end is None else self.t_end
+
+    def resolved(self, default_errors: Sequence[tuple[float, float]] | None = None) -> Scenario:
+        """Every default filled in: what :func:`scenario_toml` writes after a run."""
+        plant = fmu_tables()["DubinsPlant"]
+        return replace(
+            self,
+            plant_d1_bar=self.d1_bar if self.plant_d1_bar is None else self.plant_d1_bar,
+            plant_d2_bar=self.d2_bar if self.plant_d2_bar is None else self.plant_d2_bar,
+            d1_freq=float(plant.by_name("d1_freq").start) if self.d1_freq is None else self.d1_freq,
+            d2_freq=float(plant.by_name("d2_freq").start) if self.d2_freq is None else self.d2_freq,
+            initial_errors=self.errors(default_errors or ()) or None,
+            t_end=self.stop_time())
+
+
+# --- reading ---------------------------------------------------------------------------------
+def _kind_ok(value, kind: str) -> bool:
+    if kind == _FLOAT:
+        return isinstance(value, (int, float)) and not isinstance(value, bool)
+    if kind == _INT:
+        return isinstance(value, int) and not isinstance(value, bool)
+    if kind == _STR:
+        return isinstance(value, str)
+    if kind == _BOOL:
+        return isinstance(value, bool)
+    return True
+
+
+def _pairs(value, key: str, problems: list[str]) -> tuple[tuple[float, float], ...] | None:
+    if not isinstance(value, list) or not value:
+        problems.append(f"{key}: must be a non-empty list of [y_tilde0, theta_tilde0_deg] pairs, "
+                        f"got {value!r}")
+        return None
+    out = []
+    for i, pair in enumerate(value):
+        if not (isinstance(pair, list) and len(pair) == 2 and all(_kind_ok(x, _FLOAT) for x in pair)):
+            problems.append(f"{key}[{i}]: must be [y_tilde0, theta_tilde0_deg] (two numbers), "
+                            f"got {pair!r}")
+            continue
+        out.append((float(pair[0]), float(pair[1])))
+    return tuple(out)
+
+
+def _read_path(section: Mapping, base: Path, problems: list[str]) -> str | None:
+    given = [k for k in ("name", "file", "document") if k in section]
+    if len(given) > 1:
+        problems.append(f"path: give one of name, file, document, not {' and '.join(given)}")
+        return None
+    if not given:
+        return None
+    key = given[0]
+    value = section[key]
+    if key == "document" and isinstance(value, dict):  # the document written as a TOML table
+        return json.dumps(value)
+    if not isinstance(value, str):
+        problems.append(f"path.{key}: must be a string, got {type(value).__name__} {value!r}")
+        return None
+    if key == "file":
+        f = Path(value) if Path(value).is_absolute() else base / value
+        try:
+            return f.read_text(encoding="utf-8").strip()
+        except (OSError, UnicodeDecodeError) as e:
+            problems.append(f"path.file: cannot read {f}: {e}")
+            return None
+    return value
+
+
+def scenario_from_document(doc: Mapping, base: str | Path = ".", start: Scenario | None = None,
+                           source: str = "scenario") -> Scenario:
+    """The Scenario of a parsed TOML document (``start`` gives what the document leaves out);
+    unknown sections and keys and values of the wrong type are errors naming the key.  Values
+    are not judged here (:func:`check_scenario`)."""
+    problems: list[str] = []
+    values: dict[str, object] = {}
+    for section, body in doc.items():
+        if section not in SECTIONS:
+            problems.append(f"{section}: unknown section; known: {', '.join(SECTIONS)}")
+            continue
+        if not isinstance(body, dict):
+            problems.append(f"{section}: must be a table ([{section}]), got {body!r}")
+            continue
+        for key, value in body.items():
+            spec = SECTIONS[section].get(key)
+            if spec is None:
+                problems.append(f"{section}.{key}: unknown key; known in [{section}]: "
+                                f"{', '.join(SECTIONS[section])}")
+                continue
+            field_name, kind, _ = spec
+            if section in ("path", "initial"):
+                continue  # read below, as a whole
+            if not _kind_ok(value, kind):
+                problems.append(f"{section}.{key}: must be {kind}, got {type(value).__name__} "
+                                f"{value!r}")
+                continue
+            values[field_name] = float(value) if kind == _FLOAT else value
+    path_section = doc.get("path")
+    if isinstance(path_section, dict):
+        path = _read_path(path_section, Path(base), problems)
+        if path is not None:
+            values["path"] = path
+    initial = doc.get("initial")
+    if isinstance(initial, dict):
+        if "errors" in initial:
+            if {"y_tilde0", "theta_tilde0_deg"} & set(initial):
+                problems.append("initial: give errors or y_tilde0 and theta_tilde0_deg, not both")
+            pairs = _pairs(initial["errors"], "initial.errors", problems)
+            if pairs:
+                values["initial_errors"] = pairs
+        elif {"y_tilde0", "theta_tilde0_deg"} & set(initial):
+            base_error = (start or Scenario()).errors([(-0.5, 30.0)])[0]
+            pair = []
+            for i, key in enumerate(("y_tilde0", "theta_tilde0_deg")):
+                value = initial.get(key, base_error[i])
+                if not _kind_ok(value, _FLOAT):
+                    problems.append(f"initial.{key}: must be a number, got "
+                                    f"{type(value).__name__} {value!r}")
+                pair.append(value)
+            if all(_kind_ok(x, _FLOAT) for x in pair):
+                values["initial_errors"] = ((float(pair[0]), float(pair[1])),)
+    if problems:
+        raise ScenarioError(problems, source)
+    return replace(start or Scenario(), **values)
+
+
+def read_scenario(file: str | Path, start: Scenario | None = None) -> Scenario:
+    """The Scenario of a TOML file (:func:`scenario_from_document`)."""
+    f = Path(file)
+    try:
+        doc = tomllib.loads(f.read_text(encoding="utf-8"))
+    except OSError as e:
+        raise ScenarioError([f"cannot read the file: {e}"], str(f)) from None
+    except tomllib.TOMLDecodeError as e:
+        raise ScenarioError([f"not a TOML document: {e}"], str(f)) from None
+    return scenario_from_document(doc, f.parent, start, str(f))
+
+
+# --- checking --------------------------------------------------------------------------------
+#: condition of check_design -> the key that holds the value to fix
+_CONDITION_KEYS = {COND_P: "design.p", COND_Q: "design.q", COND_Q_AT_LEAST_P: "design.q",
+                   COND_Y_R_D: "design.y_R_d", COND_RADIUS: "path", COND_PHI: "design.phi",
+                   COND_ADMISSIBLE: "design.d2_bar"}
+
+#: FMU parameter -> the key it comes from, per side (x0, y0, theta0: the initial errors)
+_CONTROLLER_KEYS = {"R": "vehicle.R", "v": "vehicle.v", "v_max": "vehicle.v", "p": "design.p",
+                    "q": "design.q", "phi": "design.phi", "d1_bar": "design.d1_bar",
+                    "d2_bar": "design.d2_bar", "y_R_d": "design.y_R_d", "path": "path"}
+_PLANT_KEYS = {"R": "vehicle.R", "v_max": "vehicle.v", "d1_bar": "disturbance.d1_bar",
+               "d2_bar": "disturbance.d2_bar", "d1_freq": "disturbance.d1_freq",
+               "d2_freq": "disturbance.d2_freq", "seed": "disturbance.seed",
+               "x0": "initial", "y0": "initial", "theta0": "initial"}
+
+
+def fmu_tables(fmu_dir: str | Path | None = None, fmi_version: int = 2,
+               models: Sequence[str] = ("DubinsPlant",)) -> dict:
+    """The variable tables (:func:`cosim.export.system.load_table`) of the FMUs a scenario
+    runs, read from the FMUs found by :mod:`cosim.locate`, else from the checkout's sources."""
+    from .export.system import load_table
+    from .locate import FmuNotFoundError, fmu_file
+
+    tables = {}
+    for model in models:
+        try:
+            tables[model] = load_table(fmu_file(model, fmi_version, fmu_dir))
+        except FmuNotFoundError:
+            tables[model] = load_table(model)
+    return tables
+
+
+def _range_problems(table, values: Mapping[str, object], keys: Mapping[str, str],
+                    default_key: str) -> list[str]:
+    problems = []
+    for name, value in values.items():
+        var = table.by_name(name)
+        if var.type not in ("Real", "Integer") or isinstance(value, str):
+            continue
+        key = keys.get(name, default_key)
+        if not math.isfinite(value):
+            problems.append(f"{key}: {table.name}.{name} = {value!r} must be finite")
+        elif ((var.min is not None and value < var.min)
+              or (var.max is not None and value > var.max)):
+            problems.append(f"{key}: {table.name}.{name} = {value!r} outside the FMU's range "
+                            f"[{var.min:g}, {var.max:g}]")
+    return problems
+
+
+def check_scenario(s: Scenario, fmu_dir: str | Path | None = None) -> list[str]:
+    """Every inadmissible value of ``s``, each message led by its key: the choices, Theorems
+    1-2 with the corrected q range (:func:`ism_controller.design.check_design`), the path and
+    eq. (10) on it, and the ranges of the FMUs' variable tables (min/max)."""
+    from ism_controller.paths import PathError, parse_path
+    from plant_models.disturbances import KINDS
+
+    from .compare import CONTROLLERS
+    from .master import ORDERINGS
+
+    problems: list[str] = []
+    for key, value, choices in (("disturbance.profile", s.disturbance, tuple(KINDS)),
+                                ("cosim.ordering", s.ordering, ORDERINGS),
+                                ("cosim.fmi_version", s.fmi_version, (2, 3)),
+                                ("controller.model", s.controller, tuple(CONTROLLERS))):
+        if value not in choices:
+            problems.append(f"{key}: {value!r} is not one of {', '.join(map(str, choices))}")
+    if not (math.isfinite(s.h) and s.h > 0):
+        problems.append(f"cosim.h: must be a finite number > 0, got {s.h!r}")
+    if s.t_end is not None and not (math.isfinite(s.t_end) and s.t_end > 0):
+        problems.append(f"cosim.t_end: must be a finite number > 0, got {s.t_end!r}")
+    for i, (y0, th0) in enumerate(s.initial_errors or ()):
+        if not (math.isfinite(y0) and math.isfinite(th0)):
+            problems.append(f"initial.errors[{i}]: ({y0!r}, {th0!r}) must be finite")
+
+    d = s.design
+    try:
+        r_low = R_low(d.R, d.p, d.y_R_d)
+    except ValueError:
+        r_low = None  # the design's own messages below say why
+    path = None
+    try:
+        path = parse_path(s.path, R_low=r_low)
+    except PathError as e:
+        problems.append(f"path: {e}")
+    report = check_design(d, path.min_radius if path is not None and r_low is not None else None,
+                          s.phi)
+    for v in report.violations:
+        key = _CONDITION_KEYS.get(v.condition)
+        if v.condition == COND_DBAR:
+            key = "design." + v.message.split(" ", 1)[0]
+        elif v.condition == COND_R_V:
+            key = "vehicle.R" if not d.R > 0 else "vehicle.v"
+        problems.append(f"{key}: {v}")
+    if not (d.R > 0 and d.v > 0):
+        return problems  # the FMU parameters cannot be formed without a vehicle
+
+    tables = fmu_tables(None if problems and s.fmi_version not in (2, 3) else fmu_dir,
+                        s.fmi_version if s.fmi_version in (2, 3) else 2,
+                        ("DubinsPlant",) + ((CONTROLLERS[s.controller].model,)
+                                            if s.controller in CONTROLLERS else ()))
+    if s.controller in CONTROLLERS:
+        model = CONTROLLERS[s.controller].model
+        try:
+            params = s.controller_parameters()
+        except ValueError as e:
+            problems.append(f"controller.model: {e}")
+        else:
+            problems += _range_problems(tables[model], params, _CONTROLLER_KEYS, "controller.model")
+    if path is not None:
+        errors = s.initial_errors or ((-0.5, 30.0),)
+        for y0, th0 in errors:
+            pose = path.pose_from_error(0.0, y0, math.radians(th0))
+            from .scenarios import plant_parameters
+
+            plant = {**plant_parameters(pose, d, s.disturbance, s.seed), **s.plant_overrides()}
+            problems += [p for p in _range_problems(tables["DubinsPlant"], plant, _PLANT_KEYS,
+                                                    "disturbance") if p not in problems]
+    return problems
+
+
+def checked(s: Scenario, fmu_dir: str | Path | None = None, source: str = "scenario") -> Scenario:
+    """``s`` if :func:`check_scenario` finds nothing, else ScenarioError with every problem."""
+    problems = check_scenario(s, fmu_dir)
+    if problems:
+        raise ScenarioError(problems, source, inadmissible=True)
+    return s
+
+
+# --- writing ---------------------------------------------------------------------------------
+def _toml_value(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        return repr(value)  # the shortest text that reads back to the same double
+    if isinstance(value, str):
+        if "'" not in value and value.isprintable():
+            return f"'{value}'"  # a literal string: a JSON document reads as written
+        # a JSON string is a TOML basic string once DEL is escaped too
+        return json.dumps(value, ensure_ascii=False).replace("\x7f", "\\u007f")
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    raise TypeError(f"no TOML form for {value!r}")
+
+
+def _entries(s: Scenario) -> dict[str, list[tuple[str, object]]]:
+    from ism_controller.paths import BUILTIN_DOCUMENTS
+
+    out: dict[str, list[tuple[str, object]]] = {}
+    for section, keys in SECTIONS.items():
+        rows = []
+        for key, (field_name, _, _) in keys.items():
+            if section in ("path", "initial"):
+                continue
+            rows.append((key, getattr(s, field_name)))
+        out[section] = rows
+    out["path"] = [("name" if s.path.strip() in BUILTIN_DOCUMENTS else "document", s.path.strip())]
+    errors = s.initial_errors
+    if errors is not None and len(errors) == 1:
+        out["initial"] = [("y_tilde0", errors[0][0]), ("theta_tilde0_deg", errors[0][1])]
+    else:
+        out["initial"] = [("errors", [list(e) for e in errors] if errors else None)]
+    return out
+
+
+def scenario_toml(s: Scenario, header: str = "", comments: bool = False) -> str:
+    """``s`` as a TOML document, floats by repr; a value None (a default left to the command)
+    is written as a comment."""
+    lines = [f"# {line}" if line else "#" for line in header.splitlines()]
+    for section, rows in _entries(s).items():
+        lines += ["", f"[{section}]"]
+        for key, value in rows:
+            note = f"  # {SECTIONS[section][key][2]}" if comments else ""
+            if value is None:
+                lines.append(f"# {key} = ...{note or '  (the default)'}")
+            else:
+                lines.append(f"{key} = {_toml_value(value)}{note}")
+        if comments and section == "path":  # the two other ways to give a path
+            lines += ["# file = 'my_path.json'  # " + SECTIONS["path"]["file"][2],
+                      "# document = '{\"waypoints\": [[0, 0], [12, 0], [12, 8]], \"radius\": "
+                      "\"R_low\"}'  # " + SECTIONS["path"]["document"][2]]
+    return "\n".join(lines).lstrip("\n") + "\n"
+
+
+def template_toml() -> str:
+    """The commented template of ``ism-cosim scenario init``: the paper's Sec. 4 values."""
+    s = replace(Scenario(), initial_errors=((-0.5, 30.0),))
+    plant = fmu_tables()["DubinsPlant"]
+    s = replace(s, d1_freq=float(plant.by_name("d1_freq").start),
+                d2_freq=float(plant.by_name("d2_freq").start))
+    return scenario_toml(s, comments=True, header=(
+        "A whole closed-loop run of ism-cosim (README, \"Your vehicle and your path\"): the\n"
+        "paper's Sec. 4 values. Every key is optional; a command option (--R, --q, ...) wins\n"
+        "over the file. Check it with: ism-cosim scenario check FILE.toml"))
+
+
+def write_scenario(s: Scenario, folder: str | Path, command: str = "",
+                   default_errors: Sequence[tuple[float, float]] | None = None) -> Path:
+    """Write ``folder/scenario.toml``: the complete scenario that ran (:meth:`Scenario.resolved`)."""
+    out = Path(folder) / SCENARIO_FILE
+    out.parent.mkdir(parents=True, exist_ok=True)
+    header = "The scenario that ran" + (f": {command}" if command else "")
+    out.write_text(scenario_toml(s.resolved(default_errors), header=header), encoding="utf-8")
+    return out
+
+
+def run_loop(s: Scenario, fmu_dir: str | Path | None = None,
+             error: tuple[float, float] | None = None):
+    """One closed loop of ``s`` from ``error`` (y_tilde0 [m], theta_tilde0 [deg]) at s = 0 of
+    its path (default: its first initial error, else the paper's first); the same FMU
+    parameters as :func:`cosim.scenarios.run_scenario` for the same values."""
+    from .compare import CONTROLLERS
+    from .locate import fmu_files
+    from .master import run_closed_loop
+
+    controller, plant = fmu_files([CONTROLLERS[s.controller].model, "DubinsPlant"],
+                                  s.fmi_version, fmu_dir)
+    y0, th0 = error if error is not None else s.errors([(-0.5, 30.0)])[0]
+    result = run_closed_loop(controller, plant, h=s.h, t_end=s.stop_time(), ordering=s.ordering,
+                             controller_params=s.controller_parameters(),
+                             plant_params=s.plant_parameters(y0, th0))
+    result.meta.update(controller=s.controller, y_tilde0=float(y0),
+                       theta_tilde0=math.radians(th0), path_name=s.path, phi=float(s.phi),
+                       disturbance=s.disturbance, seed=int(s.seed))
+    return result
