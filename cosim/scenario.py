@@ -1,7 +1,7 @@
 """One scenario: the vehicle, the iSM design, the plant's disturbance, the path, the initial
 errors, the co-simulation settings and the controller of a closed loop, as one frozen dataclass
 (:class:`Scenario`, the one place where their defaults live) and one TOML document
-(docs/design.md, "Master"; README, "Your vehicle and your path").
+(docs/design.md, "Master: scenarios"; README, "Your vehicle and your path").
 
 Sections and keys of the document (every key optional; a missing key keeps its default)::
 

@@ -293,3 +293,16 @@ def test_path_is_judged_with_the_scenarios_design():
                 path='{"waypoints": [[0, 0], [12, 0], [12, 12]], "radius": "R_low"}')
     assert s.reference_path.min_radius == pytest.approx(R_low(D.R, D.p, D.y_R_d), rel=1e-12)
     assert check_scenario(s) == []
+
+
+def test_readme_scenario_is_the_example_file_and_admissible():
+    import re
+
+    from conftest import ROOT
+
+    text = (ROOT / "README.md").read_text()
+    section = text.split("## Your vehicle and your path", 1)[1].split("\n## ", 1)[0]
+    (block,) = re.findall(r"```toml\n(.*?)```", section, re.S)
+    example = read_scenario(ROOT / "examples" / "scenarios" / "my_vehicle.toml")
+    assert scenario_from_document(tomllib.loads(block)) == example
+    assert example.design == D and check_scenario(example) == []

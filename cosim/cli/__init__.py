@@ -24,13 +24,21 @@ Subcommands::
         Co-simulation error against a monolithic continuous-time reference and its order in h.
     ism-cosim study monte-carlo [--n 1000 --seed 0 ...] [--workers K | --scheduler ADDR]
         Monte-Carlo verification of Theorems 1-2 and the boundary-layer bound (resumable).
+    ism-cosim scenario init --out FILE.toml
+    ism-cosim scenario check FILE.toml
+        The commented template of a scenario file (the paper's values); every inadmissible
+        value of one, each named by its key (cosim.scenario).
     ism-cosim fmus --out DIR
         Copy the FMUs shipped in the package to DIR/fmi2/<Model>.fmu and DIR/fmi3/<Model>.fmu.
     ism-cosim export [--out results/export --fmi-version 2 --h 1e-3 --disturbance random ...]
         The closed loop for other tools: ClosedLoop.ssp (SSP 1.0) and ClosedLoop.fmu (container).
 
-``run``, ``paper``, ``compare`` and ``study step-size`` take ``--path NAME|FILE.json``: a
-built-in path or a JSON path document (passed inline to the controller FMU).
+``run``, ``paper``, ``compare``, ``study step-size``, ``study cosim-error``, ``export``,
+``design`` and ``path plan|show`` take ``--scenario FILE.toml`` (cosim.scenario) and the design
+and plant options that override it (options.add_scenario_arguments), among them
+``--path NAME|FILE.json``: a built-in path or a JSON path document (passed inline to the
+controller FMU). Every output folder gets the scenario that ran, scenario.toml. Options are
+taken only as spelled (no prefix matching).
 
 One module per group of subcommands (closed_loop, studies, paths, tools), the shared options in
 options.py; library modules never import this package.

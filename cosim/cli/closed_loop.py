@@ -53,6 +53,7 @@ def register(sub) -> None:
                         "FILE.csv (the figure FILE.png and scenario.toml next to it) (default: "
                         "%(default)s)")
     p.add_argument("--no-plot", action="store_true", help="skip the figure")
+    p.add_argument("--dpi", type=int, default=110, help="resolution of the figure (default: %(default)s)")
     p.add_argument("--from-results", default=None, metavar="FILE",
                    help="replay one row of a Monte-Carlo results.csv (with --run-id): every other "
                         "parameter comes from the row; exit status 1 if the outcomes differ")
@@ -208,7 +209,7 @@ def _cmd_run(args) -> int:
     if not args.no_plot:
         from ..plotting import plot_run
 
-        written.append(plot_run(res, s, csv.with_suffix(".png")))
+        written.append(plot_run(res, s, csv.with_suffix(".png"), dpi=args.dpi))
     print("wrote " + ", ".join(map(str, written)))
     return 0
 
