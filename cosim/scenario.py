@@ -41,10 +41,13 @@ from ism_controller.design import (COND_ADMISSIBLE, COND_DBAR, COND_P, COND_PHI,
 
 __all__ = ["Scenario", "ScenarioError", "SECTIONS", "read_scenario", "scenario_from_document",
            "scenario_toml", "template_toml", "check_scenario", "checked", "fmu_tables",
-           "write_scenario", "run_loop", "SCENARIO_FILE"]
+           "write_scenario", "run_loop", "SCENARIO_FILE", "RUN_ERROR"]
 
 #: the file every output folder gets: the scenario that ran
 SCENARIO_FILE = "scenario.toml"
+
+#: (y_tilde0 [m], theta_tilde0 [deg]) of a single run unless given: the paper's Fig. 1 (a)
+RUN_ERROR = (-0.5, 30.0)
 
 _FLOAT, _INT, _STR, _BOOL = "a number", "an integer", "a string", "true or false"
 
@@ -153,7 +156,9 @@ class Scenario:
 
         return resolve_path(self.path, self.design)
 
-    def errors(self, default: Sequence[tuple[float, float]]) -> tuple[tuple[float, float], ...]:
+    def errors(self, default: Sequence[tuple[float, float]] = (RUN_ERROR,)
+               ) -> tuple[tuple[float, float], ...]:
+        """The initial errors, else ``default`` (one run from :data:`RUN_ERROR`)."""
         return tuple(default) if self.initial_errors is None else self.initial_errors
 
     def controller_parameters(self) -> dict:
@@ -290,7 +295,7 @@ def scenario_from_document(doc: Mapping, base: str | Path = ".", start: Scenario
             if pairs:
                 values["initial_errors"] = pairs
         elif {"y_tilde0", "theta_tilde0_deg"} & set(initial):
-            base_error = (start or Scenario()).errors([(-0.5, 30.0)])[0]
+            base_error = (start or Scenario()).errors()[0]
             pair = []
             for i, key in enumerate(("y_tilde0", "theta_tilde0_deg")):
                 value = initial.get(key, base_error[i])
@@ -375,6 +380,7 @@ def check_scenario(s: Scenario, fmu_dir: str | Path | None = None) -> list[str]:
 
     from .compare import CONTROLLERS
     from .master import ORDERINGS
+    from .scenarios import plant_parameters
 
     problems: list[str] = []
     for key, value, choices in (("disturbance.profile", s.disturbance, tuple(KINDS)),
@@ -399,8 +405,8 @@ def check_scenario(s: Scenario, fmu_dir: str | Path | None = None) -> list[str]:
     path = None
     try:
         path = parse_path(s.path, R_low=r_low)
-    except PathError as e:
-        problems.append(f"path: {e}")
+    except PathError as e:  # its message already begins with "path:"
+        problems.append(str(e) if str(e).startswith("path:") else f"path: {e}")
     report = check_design(d, path.min_radius if path is not None and r_low is not None else None,
                           s.phi)
     for v in report.violations:
@@ -413,27 +419,19 @@ def check_scenario(s: Scenario, fmu_dir: str | Path | None = None) -> list[str]:
     if not (d.R > 0 and d.v > 0):
         return problems  # the FMU parameters cannot be formed without a vehicle
 
-    tables = fmu_tables(None if problems and s.fmi_version not in (2, 3) else fmu_dir,
-                        s.fmi_version if s.fmi_version in (2, 3) else 2,
-                        ("DubinsPlant",) + ((CONTROLLERS[s.controller].model,)
-                                            if s.controller in CONTROLLERS else ()))
+    version = s.fmi_version if s.fmi_version in (2, 3) else 2  # its own message is above
+    models = ("DubinsPlant",) + ((CONTROLLERS[s.controller].model,)
+                                 if s.controller in CONTROLLERS else ())
+    tables = fmu_tables(fmu_dir, version, models)
     if s.controller in CONTROLLERS:
-        model = CONTROLLERS[s.controller].model
-        try:
-            params = s.controller_parameters()
-        except ValueError as e:
-            problems.append(f"controller.model: {e}")
-        else:
-            problems += _range_problems(tables[model], params, _CONTROLLER_KEYS, "controller.model")
+        problems += _range_problems(tables[models[1]], s.controller_parameters(),
+                                    _CONTROLLER_KEYS, "controller.model")
     if path is not None:
-        errors = s.initial_errors or ((-0.5, 30.0),)
-        for y0, th0 in errors:
+        for y0, th0 in s.errors():
             pose = path.pose_from_error(0.0, y0, math.radians(th0))
-            from .scenarios import plant_parameters
-
             plant = {**plant_parameters(pose, d, s.disturbance, s.seed), **s.plant_overrides()}
             problems += [p for p in _range_problems(tables["DubinsPlant"], plant, _PLANT_KEYS,
-                                                    "disturbance") if p not in problems]
+                                                    "initial") if p not in problems]
     return problems
 
 
@@ -504,7 +502,7 @@ def scenario_toml(s: Scenario, header: str = "", comments: bool = False) -> str:
 
 def template_toml() -> str:
     """The commented template of ``ism-cosim scenario init``: the paper's Sec. 4 values."""
-    s = replace(Scenario(), initial_errors=((-0.5, 30.0),))
+    s = replace(Scenario(), initial_errors=(RUN_ERROR,))
     plant = fmu_tables()["DubinsPlant"]
     s = replace(s, d1_freq=float(plant.by_name("d1_freq").start),
                 d2_freq=float(plant.by_name("d2_freq").start))
@@ -535,7 +533,7 @@ def run_loop(s: Scenario, fmu_dir: str | Path | None = None,
 
     controller, plant = fmu_files([CONTROLLERS[s.controller].model, "DubinsPlant"],
                                   s.fmi_version, fmu_dir)
-    y0, th0 = error if error is not None else s.errors([(-0.5, 30.0)])[0]
+    y0, th0 = error if error is not None else s.errors()[0]
     result = run_closed_loop(controller, plant, h=s.h, t_end=s.stop_time(), ordering=s.ordering,
                              controller_params=s.controller_parameters(),
                              plant_params=s.plant_parameters(y0, th0))

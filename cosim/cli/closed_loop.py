@@ -5,13 +5,13 @@ from __future__ import annotations
 
 import argparse
 import math
-import shlex
 import sys
 from pathlib import Path
 
 from ..tables import format_value, markdown_table
 from .options import (add_design_options, add_fmu_dir_option, add_scenario_arguments,
-                      design_from, path_radius, positive_float, scenario_from, words)
+                      command_line, design_from, path_radius, positive_float, scenario_from,
+                      words)
 
 __all__ = ["register"]
 
@@ -24,7 +24,7 @@ def register(sub) -> None:
     p.set_defaults(handler=_cmd_paper)
 
     p = sub.add_parser("design", help="check a design against Theorems 1-2")
-    add_scenario_arguments(p, plant=False, initial=False, cosim=False, fmi=False)
+    add_scenario_arguments(p, phi=False, plant=False, initial=False, cosim=False, fmi=False)
     p.add_argument("--path-radius", type=path_radius, default=argparse.SUPPRESS,
                    help="minimum |R_hat| of the path for eq. (10) (default: that of the "
                         "scenario's path, 2 m for the paper path); 'none' skips the check")
@@ -169,10 +169,6 @@ def _cmd_counterexample(args) -> int:
     return 0
 
 
-def _command(args, words_: list[str]) -> str:
-    return "ism-cosim " + shlex.join(getattr(args, "argv", None) or words_)
-
-
 def _cmd_run(args) -> int:
     import textwrap
 
@@ -187,7 +183,7 @@ def _cmd_run(args) -> int:
     if s.initial_errors is not None and len(s.initial_errors) != 1:
         raise ValueError(f"initial.errors: run takes one initial error, the scenario has "
                          f"{len(s.initial_errors)} (paper and compare run several)")
-    (y0, th0), = s.errors([(-0.5, 30.0)])
+    (y0, th0), = s.errors()
     res = run_loop(s, args.fmu_dir)
     print(f"closed loop: {s.controller}, FMI {s.fmi_version}, h = {s.h:g} s, {s.ordering}, "
           f"phi = {s.phi:g}, disturbance = {s.disturbance} (seed {s.seed}), "
@@ -205,7 +201,7 @@ def _cmd_run(args) -> int:
     csv = out if out.suffix == ".csv" else out / "run.csv"
     csv.parent.mkdir(parents=True, exist_ok=True)
     res.to_dataframe().to_csv(csv, index=False)
-    written = [csv, write_scenario(s, csv.parent, _command(args, ["run"]), [(y0, th0)])]
+    written = [csv, write_scenario(s, csv.parent, command_line(args, ["run"]), [(y0, th0)])]
     if not args.no_plot:
         from ..plotting import plot_run
 
@@ -263,7 +259,7 @@ def _cmd_paper(args) -> int:
         f"Paper scenario{where}: {setting}.\n"
         "Metrics as in docs/design.md, \"Metrics\" (bounds and rates over the last half of each "
         "run; theta_tilde_bound in rad).\n\n" + md)
-    toml = write_scenario(s, out, _command(args, ["paper"]), errors)
+    toml = write_scenario(s, out, command_line(args, ["paper"]), errors)
     print(md, end="")
     print(f"wrote {fig}, {out / 'summary.csv'}, {out / 'summary.md'}, {toml}")
     return 0
@@ -320,7 +316,7 @@ def _cmd_compare(args) -> int:
             + markdown_table(cmp.table) + "\nPer controller:\n\n" + markdown_table(cmp.summary)
             + f"\nPaper's ordering (iSM < SOSM < FOSM in settling time): {report['text']}.\n")
     (out / "comparison.md").write_text(text)
-    toml = write_scenario(s, out, _command(args, ["compare"]), errors)
+    toml = write_scenario(s, out, command_line(args, ["compare"]), errors)
     print(text, end="")
     print(f"wrote {fig}, {out / 'comparison.csv'}, {out / 'comparison_summary.csv'}, "
           f"{out / 'comparison.md'}, {toml}")

@@ -9,7 +9,7 @@ from pathlib import Path
 __all__ = ["ExactParser", "positive_float", "positive_int", "floats", "words", "ints",
            "path_radius", "disturbance_kinds", "orderings", "add_fmu_options", "add_fmu_dir_option",
            "add_design_options", "design_from", "add_scenario_arguments", "scenario_from",
-           "path_text"]
+           "path_text", "command_line"]
 
 
 class ExactParser(argparse.ArgumentParser):
@@ -214,8 +214,15 @@ def scenario_from(args, check: bool = True, skip: tuple[str, ...] = ()):
              if name not in skip and getattr(args, name, None) is not None}
     y0, th0 = getattr(args, "y_tilde0", None), getattr(args, "theta_tilde0_deg", None)
     if y0 is not None or th0 is not None:
-        base = start.errors([(-0.5, 30.0)])[0]
+        base = start.errors()[0]
         given["initial_errors"] = ((base[0] if y0 is None else y0, base[1] if th0 is None else th0),)
     s = replace(start, **given)
     source = f"scenario {args.scenario}" if getattr(args, "scenario", None) else "scenario"
     return checked(s, getattr(args, "fmu_dir", None), source) if check else s
+
+
+def command_line(args, words: list[str]) -> str:
+    """How to rerun the command (for reports and scenario.toml): its arguments as given."""
+    import shlex
+
+    return "ism-cosim " + shlex.join(getattr(args, "argv", None) or words)

@@ -9,8 +9,8 @@ import shlex
 from pathlib import Path
 
 from ..locate import resolve_fmu
-from .options import (add_fmu_dir_option, add_fmu_options, add_scenario_arguments, floats,
-                      ints, positive_int, scenario_from, words)
+from .options import (add_fmu_dir_option, add_fmu_options, add_scenario_arguments,
+                      command_line, floats, ints, positive_int, scenario_from, words)
 
 __all__ = ["register"]
 
@@ -165,7 +165,7 @@ def _cmd_step_size(args) -> int:
           f"h = {', '.join(f'{h:g}' for h in hs)} s, phi = {', '.join(f'{p:g}' for p in args.phi)}, "
           f"{len(errors)} initial error(s), disturbances {', '.join(disturbances)}, "
           f"orderings {', '.join(args.orderings)}", flush=True)
-    command = "ism-cosim " + shlex.join(getattr(args, "argv", None) or ["study", "step-size"])
+    command = command_line(args, ["study", "step-size"])
     write_scenario(s, args.out, command, errors)
     study = run_step_size_study(
         controller, plant, h_values=hs, phis=args.phi, initial_errors=errors,
@@ -207,7 +207,7 @@ def _cmd_cosim_error(args) -> int:
     if s.initial_errors is not None and len(s.initial_errors) != 1:
         raise ValueError(f"initial.errors: the co-simulation error study takes one initial "
                          f"error, the scenario has {len(s.initial_errors)}")
-    (y0, th0), = s.errors([(-0.5, 30.0)])
+    (y0, th0), = s.errors()
     controller = resolve_fmu(args.controller_fmu, s.fmi_version, args.fmu_dir)
     plant = resolve_fmu(args.plant_fmu, s.fmi_version, args.fmu_dir)
     print(f"co-simulation error vs the continuous-time reference: R = {s.R:g} m, v = {s.v:g} m/s, "
@@ -219,8 +219,7 @@ def _cmd_cosim_error(args) -> int:
     fitted = orders(errors)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    write_scenario(s, out, "ism-cosim " + shlex.join(getattr(args, "argv", None)
-                                                     or ["study", "cosim-error"]), [(y0, th0)])
+    write_scenario(s, out, command_line(args, ["study", "cosim-error"]), [(y0, th0)])
     errors.to_csv(out / "cosim_error.csv", index=False)
     fitted.to_csv(out / "cosim_error_orders.csv", index=False)
     fig = plot_cosim_error(errors, fitted, out / "cosim_error.png")

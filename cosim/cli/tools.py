@@ -4,10 +4,9 @@ container FMU, for other tools."""
 from __future__ import annotations
 
 import math
-import shlex
 import sys
 
-from .options import add_fmu_dir_option, add_scenario_arguments, scenario_from
+from .options import add_fmu_dir_option, add_scenario_arguments, command_line, scenario_from
 
 __all__ = ["register"]
 
@@ -53,7 +52,7 @@ def _cmd_export(args) -> int:
             raise ValueError(f"disturbance.{name}: the exported loop shares {name} between the "
                              f"controller and the plant; give the design's {getattr(s, name)!r} "
                              f"(or leave it out), not {plant!r}")
-    (y0, th0), = s.errors([(-0.5, 30.0)])
+    (y0, th0), = s.errors()
     try:
         written = export(args.out, args.fmu_dir, s.fmi_version, container=not args.no_container,
                          h=s.h, y_tilde0=y0, theta_tilde0=math.radians(th0), phi=s.phi,
@@ -62,9 +61,7 @@ def _cmd_export(args) -> int:
     except ContainerBuildError as e:
         print(f"ism-cosim: {e}", file=sys.stderr)
         return 2
-    written["scenario"] = write_scenario(
-        s, args.out, "ism-cosim " + shlex.join(getattr(args, "argv", None) or ["export"]),
-        [(y0, th0)])
+    written["scenario"] = write_scenario(s, args.out, command_line(args, ["export"]), [(y0, th0)])
     for path in written.values():
         print(f"wrote {path}")
     return 0
