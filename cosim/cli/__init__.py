@@ -4,9 +4,10 @@ Subcommands::
 
     ism-cosim design [--R 0.8 --v 0.8 --d1-bar 0.1 --d2-bar 0.1 --p 0.182 --q 0.59 ...]
         Theorems 1-2 check (eqs. (10), (13), (18), (19)); exit status 1 if inadmissible.
-    ism-cosim run [--y-tilde0 -0.5 --theta-tilde0-deg 30 --h 1e-3 --phi 0 ...] [--out run.csv]
+    ism-cosim run [--scenario FILE.toml] [--y-tilde0 -0.5 --theta-tilde0-deg 30 --h 1e-3 ...]
         One co-simulated closed loop; prints the metrics of docs/design.md, "Metrics" and a
-        chattering verdict (cosim.chattering).
+        chattering verdict (cosim.chattering); writes run.csv, run.png (the four-panel figure)
+        and scenario.toml to --out (default results/run).
     ism-cosim run --from-results DIR/results.csv --run-id ID
         Replays one row of a Monte-Carlo study and compares its outcomes with the table.
     ism-cosim paper [--fmi-version 2 --h 1e-3 --disturbance random ...] [--out results/paper]

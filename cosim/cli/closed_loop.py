@@ -15,6 +15,9 @@ from .options import (add_design_options, add_fmu_dir_option, add_scenario_argum
 
 __all__ = ["register"]
 
+#: where ``ism-cosim run`` writes unless told
+RUN_OUT = "results/run"
+
 
 def register(sub) -> None:
     p = sub.add_parser("paper", help="the paper's Sec. 4 runs and Fig. 1")
@@ -48,10 +51,10 @@ def register(sub) -> None:
     p = sub.add_parser("run", help="one co-simulated closed loop")
     add_fmu_dir_option(p)
     add_scenario_arguments(p, controller=True)
-    p.add_argument("--out", default="results/run",
+    p.add_argument("--out", default=None,
                    help="output directory for run.csv, run.png and scenario.toml, or a CSV file "
-                        "FILE.csv (the figure FILE.png and scenario.toml next to it) (default: "
-                        "%(default)s)")
+                        f"FILE.csv (the figure FILE.png and scenario.toml next to it) (default: "
+                        f"{RUN_OUT}; with --from-results: the replayed run's CSV, if given)")
     p.add_argument("--no-plot", action="store_true", help="skip the figure")
     p.add_argument("--dpi", type=int, default=110, help="resolution of the figure (default: %(default)s)")
     p.add_argument("--from-results", default=None, metavar="FILE",
@@ -197,7 +200,7 @@ def _cmd_run(args) -> int:
                             subsequent_indent="  "))
     else:  # a baseline has no sigma or in_S: the comparison's metrics, from the plant pose
         _print_metrics(run_metrics(res, s.reference_path))
-    out = Path(args.out)
+    out = Path(args.out or RUN_OUT)
     csv = out if out.suffix == ".csv" else out / "run.csv"
     csv.parent.mkdir(parents=True, exist_ok=True)
     res.to_dataframe().to_csv(csv, index=False)
