@@ -513,11 +513,13 @@ def template_toml() -> str:
 
 
 def write_scenario(s: Scenario, folder: str | Path, command: str = "",
-                   default_errors: Sequence[tuple[float, float]] | None = None) -> Path:
-    """Write ``folder/scenario.toml``: the complete scenario that ran (:meth:`Scenario.resolved`)."""
+                   default_errors: Sequence[tuple[float, float]] | None = None,
+                   what: str = "The scenario that ran") -> Path:
+    """Write ``folder/scenario.toml``: the complete scenario that ran (:meth:`Scenario.resolved`;
+    for a study, ``what`` says it is the base that the study varies)."""
     out = Path(folder) / SCENARIO_FILE
     out.parent.mkdir(parents=True, exist_ok=True)
-    header = "The scenario that ran" + (f": {command}" if command else "")
+    header = what + (f": {command}" if command else "")
     out.write_text(scenario_toml(s.resolved(default_errors), header=header), encoding="utf-8")
     return out
 

@@ -72,7 +72,8 @@ def register(sub) -> None:
     p.add_argument("--out", default="results/compare", help="output directory (default: %(default)s)")
     p.add_argument("--controllers", default=",".join(DEFAULT_CONTROLLERS),
                    help="comma-separated controllers to compare, from "
-                        f"{', '.join(CONTROLLERS)} (default: all)")
+                        f"{', '.join(CONTROLLERS)} (default: all; a scenario's controller.model "
+                        "is not used here)")
     p.add_argument("--dpi", type=int, default=110, help="resolution of the figure (default: %(default)s)")
     p.set_defaults(handler=_cmd_compare)
 

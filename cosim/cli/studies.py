@@ -166,7 +166,9 @@ def _cmd_step_size(args) -> int:
           f"{len(errors)} initial error(s), disturbances {', '.join(disturbances)}, "
           f"orderings {', '.join(args.orderings)}", flush=True)
     command = command_line(args, ["study", "step-size"])
-    write_scenario(s, args.out, command, errors)
+    write_scenario(s, args.out, command, errors,
+                   what="The base scenario; the study sweeps h, phi, the orderings, the profiles "
+                        "and the seeds of")
     study = run_step_size_study(
         controller, plant, h_values=hs, phis=args.phi, initial_errors=errors,
         disturbances=disturbances, orderings=args.orderings, seeds=seeds, design=s.design,
@@ -219,7 +221,8 @@ def _cmd_cosim_error(args) -> int:
     fitted = orders(errors)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    write_scenario(s, out, command_line(args, ["study", "cosim-error"]), [(y0, th0)])
+    write_scenario(s, out, command_line(args, ["study", "cosim-error"]), [(y0, th0)],
+                   what="The base scenario; the study sweeps h and the orderings of")
     errors.to_csv(out / "cosim_error.csv", index=False)
     fitted.to_csv(out / "cosim_error_orders.csv", index=False)
     fig = plot_cosim_error(errors, fitted, out / "cosim_error.png")
