@@ -37,7 +37,7 @@ from pathlib import Path
 
 from ism_controller.design import (COND_ADMISSIBLE, COND_DBAR, COND_P, COND_PHI, COND_Q,
                                    COND_Q_AT_LEAST_P, COND_R_V, COND_RADIUS, COND_Y_R_D,
-                                   DesignParameters, R_low, check_design)
+                                   DesignParameters, check_design)
 
 __all__ = ["Scenario", "ScenarioError", "SECTIONS", "read_scenario", "scenario_from_document",
            "scenario_toml", "template_toml", "check_scenario", "checked", "fmu_tables",
@@ -398,17 +398,13 @@ def check_scenario(s: Scenario, fmu_dir: str | Path | None = None) -> list[str]:
             problems.append(f"initial.errors[{i}]: ({y0!r}, {th0!r}) must be finite")
 
     d = s.design
-    try:
-        r_low = R_low(d.R, d.p, d.y_R_d)
-    except ValueError:
-        r_low = None  # the design's own messages below say why
+    has_r_low = d.R > 0 and d.p < 1  # else the design's own messages below say why
     path = None
-    try:
-        path = parse_path(s.path, R_low=r_low)
+    try:  # the one parse of the command (cached on s), with this design's R_low
+        path = s.reference_path if has_r_low else parse_path(s.path)
     except PathError as e:  # its message already begins with "path:"
         problems.append(str(e) if str(e).startswith("path:") else f"path: {e}")
-    report = check_design(d, path.min_radius if path is not None and r_low is not None else None,
-                          s.phi)
+    report = check_design(d, path.min_radius if path is not None and has_r_low else None, s.phi)
     for v in report.violations:
         key = _CONDITION_KEYS.get(v.condition)
         if v.condition == COND_DBAR:
