@@ -4,9 +4,10 @@ Subcommands::
 
     ism-cosim design [--R 0.8 --v 0.8 --d1-bar 0.1 --d2-bar 0.1 --p 0.182 --q 0.59 ...]
         Theorems 1-2 check (eqs. (10), (13), (18), (19)); exit status 1 if inadmissible.
-    ism-cosim run [--y-tilde0 -0.5 --theta-tilde0-deg 30 --h 1e-3 --phi 0 ...] [--out run.csv]
+    ism-cosim run [--scenario FILE.toml] [--y-tilde0 -0.5 --theta-tilde0-deg 30 --h 1e-3 ...]
         One co-simulated closed loop; prints the metrics of docs/design.md, "Metrics" and a
-        chattering verdict (cosim.chattering).
+        chattering verdict (cosim.chattering); writes run.csv, run.png (the four-panel figure)
+        and scenario.toml to --out (default results/run).
     ism-cosim run --from-results DIR/results.csv --run-id ID
         Replays one row of a Monte-Carlo study and compares its outcomes with the table.
     ism-cosim paper [--fmi-version 2 --h 1e-3 --disturbance random ...] [--out results/paper]
@@ -24,13 +25,21 @@ Subcommands::
         Co-simulation error against a monolithic continuous-time reference and its order in h.
     ism-cosim study monte-carlo [--n 1000 --seed 0 ...] [--workers K | --scheduler ADDR]
         Monte-Carlo verification of Theorems 1-2 and the boundary-layer bound (resumable).
+    ism-cosim scenario init --out FILE.toml
+    ism-cosim scenario check FILE.toml
+        The commented template of a scenario file (the paper's values); every inadmissible
+        value of one, each named by its key (cosim.scenario).
     ism-cosim fmus --out DIR
         Copy the FMUs shipped in the package to DIR/fmi2/<Model>.fmu and DIR/fmi3/<Model>.fmu.
     ism-cosim export [--out results/export --fmi-version 2 --h 1e-3 --disturbance random ...]
         The closed loop for other tools: ClosedLoop.ssp (SSP 1.0) and ClosedLoop.fmu (container).
 
-``run``, ``paper``, ``compare`` and ``study step-size`` take ``--path NAME|FILE.json``: a
-built-in path or a JSON path document (passed inline to the controller FMU).
+``run``, ``paper``, ``compare``, ``study step-size``, ``study cosim-error``, ``export``,
+``design`` and ``path plan|show`` take ``--scenario FILE.toml`` (cosim.scenario) and the design
+and plant options that override it (options.add_scenario_arguments), among them
+``--path NAME|FILE.json``: a built-in path or a JSON path document (passed inline to the
+controller FMU). Every output folder gets the scenario that ran, scenario.toml. Options are
+taken only as spelled (no prefix matching).
 
 One module per group of subcommands (closed_loop, studies, paths, tools), the shared options in
 options.py; library modules never import this package.
@@ -44,19 +53,20 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from . import closed_loop, paths, studies, tools
+from . import closed_loop, paths, scenario, studies, tools
+from .options import ExactParser
 
 __all__ = ["main", "build_parser"]
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = ExactParser(
         prog="ism-cosim",
         description="Robust Dubins path tracking (iSM controller) as FMI co-simulation.",
     )
     sub = parser.add_subparsers(dest="command", required=True,
-                                metavar="{paper,design,run,compare,study,path,fmus,export}")
-    for module in (closed_loop, studies, paths, tools):
+                                metavar="{paper,design,run,compare,study,path,scenario,fmus,export}")
+    for module in (closed_loop, studies, paths, scenario, tools):
         module.register(sub)
     return parser
 
@@ -65,6 +75,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``ism-cosim`` (returns the exit status)."""
     from ..fmus import FmuError
     from ..locate import FmuNotFoundError
+    from ..scenario import ScenarioError
 
     import matplotlib
 
@@ -79,6 +90,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except FmuError as e:
         print(f"ism-cosim: FMU error: {e}", file=sys.stderr)
         return 1
+    except ScenarioError as e:  # inadmissible values as the design check's exit status; a
+        print(f"ism-cosim: {e}", file=sys.stderr)  # malformed file as bad usage
+        return 1 if e.inadmissible else 2
     except ValueError as e:  # bad option values that only the master or the FMUs can judge
         print(f"ism-cosim: {e}", file=sys.stderr)
         return 2
