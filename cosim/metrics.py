@@ -28,6 +28,8 @@ __all__ = [
     "settling_time",
     "evaluation_mask",
     "ultimate_bounds",
+    "late_window_maxima",
+    "LATE_WINDOWS",
     "switching_rate",
     "sign_changes",
     "omega_tv_rate",
@@ -103,6 +105,23 @@ def ultimate_bounds(t, y_tilde, theta_tilde,
     _same_length(t, y_tilde=y, theta_tilde=th)
     m = evaluation_mask(t, window)
     return float(np.max(np.abs(y[m]))), float(np.max(np.abs(th[m])))
+
+
+#: the late windows of :func:`late_window_maxima`, as fractions of the run's duration: three
+#: consecutive windows after the first half, so that a decaying transient (maxima falling from
+#: window to window) and a stationary oscillation (maxima equal) are told apart
+LATE_WINDOWS = ((0.5, 2.0 / 3.0), (2.0 / 3.0, 5.0 / 6.0), (5.0 / 6.0, 1.0))
+
+
+def late_window_maxima(t, x, windows=LATE_WINDOWS) -> list[float]:
+    """max |x| over each window (t_start + a T, t_start + b T) of ``windows`` (fractions of the
+    run's duration T; docs/boundary-layer-bound.md, "How it is tested")."""
+    t = _as_1d("t", t)
+    x = _as_1d("x", x)
+    _same_length(t, x=x)
+    t0, span = float(t[0]), float(t[-1] - t[0])
+    return [float(np.max(np.abs(x[evaluation_mask(t, (t0 + a * span, t0 + b * span))])))
+            for a, b in windows]
 
 
 def sign_changes(x) -> int:

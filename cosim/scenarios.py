@@ -98,13 +98,19 @@ def controller_parameters(design: DesignParameters | None = None, phi: float = 0
 
 
 def plant_parameters(pose: Sequence[float], design: DesignParameters | None = None,
-                     disturbance: str = "random", seed: int = 0, v_max: float | None = None) -> dict:
-    """DubinsPlant FMU parameters: initial pose, the design's R and disturbance bounds, v_max = v."""
+                     disturbance: str = "random", seed: int = 0, v_max: float | None = None,
+                     d1_freq: float | None = None, d2_freq: float | None = None) -> dict:
+    """DubinsPlant FMU parameters: initial pose, the design's R and disturbance bounds, v_max = v;
+    the frequencies only where given (else the plant's defaults)."""
     d = design or DesignParameters()
     x0, y0, th0 = pose
-    return {"x0": float(x0), "y0": float(y0), "theta0": float(th0), "R": d.R,
-            "v_max": float(d.v if v_max is None else v_max), "d1_bar": d.d1_bar,
-            "d2_bar": d.d2_bar, "disturbance": disturbance, "seed": int(seed)}
+    params = {"x0": float(x0), "y0": float(y0), "theta0": float(th0), "R": d.R,
+              "v_max": float(d.v if v_max is None else v_max), "d1_bar": d.d1_bar,
+              "d2_bar": d.d2_bar, "disturbance": disturbance, "seed": int(seed)}
+    for name, f in (("d1_freq", d1_freq), ("d2_freq", d2_freq)):
+        if f is not None:
+            params[name] = float(f)
+    return params
 
 
 def default_t_end(path_name="paper", design: DesignParameters | None = None) -> float:
@@ -119,9 +125,11 @@ def run_scenario(controller_fmu, plant_fmu, y_tilde0: float, theta_tilde0: float
                  h: float = 1e-3, phi: float = 0.0, disturbance: str = "random", seed: int = 0,
                  ordering: str = "gauss-seidel", design: DesignParameters | None = None,
                  path_name="paper", t_end: float | None = None,
-                 record_every: int = 1, stop_on_path_done: bool = True) -> CosimResult:
+                 record_every: int = 1, stop_on_path_done: bool = True,
+                 d1_freq: float | None = None, d2_freq: float | None = None) -> CosimResult:
     """One closed loop from the initial error (y_tilde0, theta_tilde0) at s = 0 of
-    ``path_name`` (a built-in name, a JSON document or a Path)."""
+    ``path_name`` (a built-in name, a JSON document or a Path); ``d1_freq``, ``d2_freq`` set the
+    plant's disturbance frequencies where given."""
     path = resolve_path(path_name, design)  # parsed once; the FMU gets the string as given
     pose = initial_pose(y_tilde0, theta_tilde0, path, design=design)
     result = run_closed_loop(
@@ -129,7 +137,8 @@ def run_scenario(controller_fmu, plant_fmu, y_tilde0: float, theta_tilde0: float
         t_end=default_t_end(path, design) if t_end is None else t_end,
         ordering=ordering,
         controller_params=controller_parameters(design, phi, path_name),
-        plant_params=plant_parameters(pose, design, disturbance, seed),
+        plant_params=plant_parameters(pose, design, disturbance, seed, d1_freq=d1_freq,
+                                      d2_freq=d2_freq),
         stop_on_path_done=stop_on_path_done, record_every=record_every,
     )
     result.meta.update(y_tilde0=float(y_tilde0), theta_tilde0=float(theta_tilde0),

@@ -20,7 +20,15 @@ import operator
 TWO_PI = 2.0 * math.pi
 MASK64 = (1 << 64) - 1
 
-KINDS = ("none", "constant", "sine", "random", "telegraph")
+KINDS = ("none", "constant", "sine", "random", "telegraph", "antiphase_sine", "antiphase_square",
+         "input")
+
+# The adversarial profiles of the boundary-layer bound (docs/boundary-layer-bound.md): d2 has
+# the shape of -d1, both at d1's frequency, so that the speed rises while the turn rate falls.
+ANTIPHASE_KINDS = ("antiphase_sine", "antiphase_square")
+
+# The profiles that are constant between their discontinuities.
+PIECEWISE_KINDS = ("none", "constant", "telegraph", "antiphase_square", "input")
 
 # Number of sinusoidal terms of the smooth random profile.
 RANDOM_TERMS = 8
@@ -85,6 +93,55 @@ class _Sine(_Channel):
 
     def value(self, t: float) -> float:
         return self.amp * math.sin(TWO_PI * self.f * t)
+
+
+class _Square(_Channel):
+    """Square wave amp * (+1 on [k T, (k + 1/2) T), -1 on [(k + 1/2) T, (k+1) T)), T = 1/f,
+    right-continuous; half period k is settled against its bounds as computed, as
+    fmu_src/lib/disturbance.c does (``square_index``)."""
+
+    def __init__(self, amp: float, f: float):
+        self.amp = amp
+        self.half = 0.5 / f
+
+    def index(self, t: float) -> int:
+        k = int(math.floor(t / self.half))
+        if t < float(k) * self.half:
+            k -= 1
+        elif t >= float(k + 1) * self.half:
+            k += 1
+        return k
+
+    def value(self, t: float) -> float:
+        return self.amp * (-1.0 if self.index(t) & 1 else 1.0)
+
+    def discontinuities(self, t0: float, t1: float) -> list[float]:
+        if not t1 > t0:
+            return []
+        out = []
+        for k in range(self.index(t0) + 1, self.index(t1) + 1):
+            x = float(k) * self.half
+            if t0 < x < t1:
+                out.append(x)
+        return out
+
+
+def clamp_input(d_in: float, bound: float) -> float:
+    """The ``input`` profile's value: the importer's d_in limited to |d| <= |d_bar| (eq. 1),
+    as ``disturbance_clamp_input`` in C."""
+    b = abs(bound)
+    return b if d_in > b else (-b if d_in < -b else d_in)
+
+
+class _Input(_Channel):
+    """The importer's value (:meth:`Disturbance.set_input`), limited to the bound."""
+
+    def __init__(self, bound: float):
+        self.bound = bound
+        self.d_in = 0.0
+
+    def value(self, t: float) -> float:
+        return clamp_input(self.d_in, self.bound)
 
 
 class _Random(_Channel):
@@ -194,16 +251,25 @@ class Disturbance:
     def piecewise_constant(self) -> bool:
         """True when d is constant between discontinuities (an integrator may then
         hold it over each piece)."""
-        return self.kind in ("none", "constant", "telegraph")
+        return self.kind in PIECEWISE_KINDS
 
     def value(self, t: float) -> tuple[float, float]:
         """(d1(t), d2(t))."""
         t = float(t)
         return (self._channels[0].value(t), self._channels[1].value(t))
 
+    def set_input(self, d1_in: float, d2_in: float) -> bool:
+        """The ``input`` profile: hold the importer's (d1_in, d2_in), as the plant's inputs of
+        those names; returns whether either is limited to its bound (the plant's ``d_clamped``)."""
+        if self.kind != "input":
+            raise ValueError(f"set_input needs the 'input' profile, not {self.kind!r}")
+        ch0, ch1 = self._channels
+        ch0.d_in, ch1.d_in = float(d1_in), float(d2_in)
+        return ch0.value(0.0) != ch0.d_in or ch1.value(0.0) != ch1.d_in
+
     def discontinuities(self, t0: float, t1: float) -> list[float]:
         """Sorted switch instants of either channel in the open interval (t0, t1)
-        (telegraph only; [] for the continuous kinds)."""
+        (telegraph and antiphase_square; [] for the other kinds)."""
         pts = self._channels[0].discontinuities(t0, t1) + self._channels[1].discontinuities(t0, t1)
         return sorted(set(pts))
 
@@ -219,6 +285,9 @@ def make_disturbance(kind: str, d1_bar: float, d2_bar: float, d1_freq: float = 0
     kind: one of KINDS.  ``constant`` uses d1_bar, d2_bar as signed values (the
     worst constant case is d1 = +d1_bar, d2 = -d2_bar); the other kinds use
     |d_i_bar| as amplitude.  Frequencies are in Hz; ``seed`` is an integer >= 0.
+    ``antiphase_sine`` is d1 = |d1_bar| sin(2 pi f1 t), d2 = -|d2_bar| sin(2 pi f1 t);
+    ``antiphase_square`` the same with a square wave of frequency f1 (d2_freq unused);
+    ``input`` holds the values of :meth:`Disturbance.set_input`, limited to the bounds.
     """
     if kind not in KINDS:
         raise ValueError(f"unknown disturbance kind {kind!r}; valid kinds: {', '.join(KINDS)}")
@@ -235,14 +304,16 @@ def make_disturbance(kind: str, d1_bar: float, d2_bar: float, d1_freq: float = 0
     for name, f in (("d1_freq", d1_freq), ("d2_freq", d2_freq)):
         if not (f >= 0.0 and math.isfinite(f)):
             raise ValueError(f"{name} = {f!r} must be a finite frequency >= 0 (Hz)")
-        if kind == "telegraph" and not f > 0.0:
-            raise ValueError(f"{name} = {f!r}: the telegraph profile needs a switching rate > 0 (Hz)")
+        if kind in ("telegraph", "antiphase_square") and not f > 0.0:
+            raise ValueError(f"{name} = {f!r}: the {kind} profile needs a switching rate > 0 (Hz)")
 
     d_bars = (float(d1_bar), float(d2_bar))
     freqs = (float(d1_freq), float(d2_freq))
     channels = []
     for i in range(2):
         amp = abs(d_bars[i])
+        # C: polarity * fabs(bound), exact in either order
+        polarity = 1.0 if i == 0 else -1.0
         if kind == "none":
             ch: _Channel = _Constant(0.0)
         elif kind == "constant":
@@ -251,6 +322,12 @@ def make_disturbance(kind: str, d1_bar: float, d2_bar: float, d1_freq: float = 0
             ch = _Sine(amp, freqs[i])
         elif kind == "random":
             ch = _Random(amp, freqs[i], _stream(seed, i))
+        elif kind == "antiphase_sine":
+            ch = _Sine(polarity * amp, freqs[0])
+        elif kind == "antiphase_square":
+            ch = _Square(polarity * amp, freqs[0])
+        elif kind == "input":
+            ch = _Input(d_bars[i])
         else:
             ch = _Telegraph(amp, freqs[i], _stream(seed, i))
         channels.append(ch)

@@ -34,6 +34,8 @@ def test_splitmix64_wraps_mod_2_64():
 @pytest.mark.parametrize("d1_bar,d2_bar", [(0.1, 0.1), (0.3, -0.2), (0.0, 0.9)])
 def test_bounds(kind, d1_bar, d2_bar):
     d = make_disturbance(kind, d1_bar, d2_bar, d1_freq=0.9, d2_freq=1.3, seed=7)
+    if kind == "input":
+        d.set_input(3.0, -3.0)  # beyond either bound: the profile limits it
     vals = np.array([d.value(t) for t in TS])
     assert np.all(np.abs(vals[:, 0]) <= abs(d1_bar))
     assert np.all(np.abs(vals[:, 1]) <= abs(d2_bar))
@@ -163,8 +165,45 @@ def test_reproducible_and_seed_dependent(kind):
     assert [x[0] / 0.1 for x in a] != [x[1] / 0.1 for x in a]
 
 
+def test_antiphase_profiles_run_d2_against_d1_at_d1_freq():
+    """d2 = -(|d2_bar|/|d1_bar|) d1 at every t, whatever d2_freq: the turn rate falls while the
+    speed rises, the pumping of the boundary layer docs/boundary-layer-bound.md describes."""
+    for kind in ("antiphase_sine", "antiphase_square"):
+        d = make_disturbance(kind, 0.1, -0.2, d1_freq=0.9115, d2_freq=5.0)
+        for t in TS:
+            d1, d2 = d.value(t)
+            assert d2 == -2.0 * d1 or (d1 == 0.0 and d2 == 0.0) or d2 == pytest.approx(-2.0 * d1, rel=1e-15)
+    sine = make_disturbance("antiphase_sine", 0.1, 0.1, d1_freq=0.5)
+    assert sine.value(0.5) == (0.1 * math.sin(2 * math.pi * 0.5 * 0.5), -0.1 * math.sin(2 * math.pi * 0.5 * 0.5))
+
+
+def test_antiphase_square_switches_every_half_period():
+    f = 0.8
+    d = make_disturbance("antiphase_square", 0.1, 0.1, d1_freq=f)
+    sw = d.discontinuities(0.0, 10.0)
+    assert sw == [k * 0.5 / f for k in range(1, 16)]
+    assert d.value(0.0) == (0.1, -0.1)
+    for k, x in enumerate(sw, start=1):
+        assert d.value(x) == ((-0.1, 0.1) if k % 2 else (0.1, -0.1))  # right-continuous
+        assert d.value(x - 1e-9) == ((0.1, -0.1) if k % 2 else (-0.1, 0.1))
+    assert d.piecewise_constant
+
+
+def test_input_profile_limits_to_the_bounds_and_says_so():
+    d = make_disturbance("input", 0.1, -0.2)
+    assert d.value(3.0) == (0.0, 0.0)
+    assert d.set_input(0.05, -0.15) is False
+    assert d.value(3.0) == (0.05, -0.15)
+    assert d.set_input(0.5, 0.1) is True
+    assert d.value(3.0) == (0.1, 0.1)
+    assert d.set_input(-0.05, -7.0) is True
+    assert d.value(3.0) == (-0.05, -0.2)
+    with pytest.raises(ValueError, match="input"):
+        make_disturbance("sine", 0.1, 0.1).set_input(0.0, 0.0)
+
+
 def test_discontinuities_empty_for_continuous_kinds():
-    for kind in ("none", "constant", "sine", "random"):
+    for kind in ("none", "constant", "sine", "random", "antiphase_sine", "input"):
         assert make_disturbance(kind, 0.1, 0.1).discontinuities(0.0, 100.0) == []
 
 

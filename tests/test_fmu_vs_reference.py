@@ -96,6 +96,11 @@ def test_plant_steps_match_tight_reference(fmu_dir, version, kind):
             t = k * h
             omega, v = rng.uniform(-2.0, 2.0), rng.uniform(-0.2, 1.2)
             fmu.set(omega=omega, v=v)
+            if kind == "input":
+                d_in = rng.uniform(-0.2, 0.2, 2)  # half of the requests beyond the bounds
+                clamped = dist.set_input(*d_in)
+                fmu.set(d1_in=d_in[0], d2_in=d_in[1])
+                assert fmu.get("d_clamped") is clamped
             got = fmu.get(["omega_applied", "v_applied", "d1", "d2"])
             assert (got["omega_applied"], got["v_applied"]) == saturate(omega, v, R, v_max)
             assert (got["d1"], got["d2"]) == pytest.approx(dist.value(t), abs=1e-15)

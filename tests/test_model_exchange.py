@@ -64,6 +64,8 @@ def test_constant_inputs_give_the_exact_circle(fmu_dir, version, omega, v):
 def _reference(kind, start, omega, v):
     dist = make_disturbance(kind, start.get("d1_bar", 0.1), start.get("d2_bar", 0.1),
                             seed=start["seed"])
+    if kind == "input":
+        dist.set_input(start["d1_in"], start["d2_in"])
     state = np.array([start["x0"], start["y0"], start["theta0"]])
     out = [state]
     for k in range(round(T_END / DT)):
@@ -80,6 +82,8 @@ def test_every_profile_matches_the_cosimulation_plant_and_dop853(fmu_dir, versio
                  disturbance=kind, seed=3)
     if kind == "constant":
         start.update(d1_bar=0.1, d2_bar=-0.1)  # the worst constant case
+    if kind == "input":
+        start.update(d1_in=0.3, d2_in=-0.05)  # d1 beyond its bound: the plant applies 0.1
     me = _me(fmu_dir, version, start)
     cs = simulate_fmu(str(fmu_path(fmu_dir, "DubinsPlant", version)), fmi_type="CoSimulation",
                       stop_time=T_END, step_size=1e-3, output_interval=DT, start_values=start,

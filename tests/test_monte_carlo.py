@@ -18,7 +18,8 @@ from cosim.cli import main
 from cosim.studies import mc_report
 from cosim.studies.executor import run_study
 from cosim.studies.mc_study import replay_run, run_monte_carlo_study
-from cosim.studies.monte_carlo import (COLUMNS, Ranges, execute_monte_carlo_run, sample_runs)
+from cosim.studies.monte_carlo import (COLUMNS, LATE_COLUMNS, Ranges, execute_monte_carlo_run,
+                                      sample_runs)
 from cosim.studies.runs import fmu_info
 from cosim.studies.store import ResultsStore, read_results
 from ism_controller.design import check_design, p_min
@@ -72,7 +73,13 @@ def test_sampling_is_reproducible_extensible_and_inside_the_documented_ranges(fm
         assert s.disturbance_scale == {"beyond-1.2x": 1.2, "beyond-2x": 2.0}.get(s.population, 1.0)
     pops = pd.Series([s.population for s in a]).value_counts(normalize=True)
     assert abs(pops["inside"] - 0.6) < 0.08 and abs(pops["outside-S"] - 0.2) < 0.06
-    assert {s.disturbance for s in a} == {"none", "constant", "sine", "random", "telegraph"}
+    assert {s.disturbance for s in a} == {"none", "constant", "sine", "random", "telegraph",
+                                          "antiphase_sine", "antiphase_square"}
+    # draw 10: an antiphase profile under a boundary layer hits omega_n or 2 omega_n
+    for s in a:
+        if s.phi > 0 and s.disturbance.startswith("antiphase"):
+            w_n = (s.v / s.R) * math.sqrt((1 - s.q) / s.phi)
+            assert min(abs(s.d1_freq - k * w_n / (2 * math.pi)) for k in (1, 2)) < 1e-12 * w_n
     assert {s.ordering for s in a} == {"gauss-seidel", "jacobi"}
     assert 0.2 < np.mean([s.phi > 0 for s in a]) < 0.4
 
@@ -106,11 +113,12 @@ def test_table_is_complete_one_row_per_run_every_column(study, fmu_dir):
     assert ((rows["max_exit"] > 0) == ~rows["in_S_always"]).all()
     layer = rows[rows["phi"] > 0]
     assert len(layer) > 30
-    # a prediction exists wherever the layer can give the turn rate the arcs need (always at the
-    # design bounds; not always for a disturbance beyond them)
-    at_bounds = layer[layer["disturbance_scale"] == 1]
-    assert at_bounds[["y_tilde_pred", "theta_tilde_pred"]].notna().all().all()
-    assert layer["y_tilde_pred"].notna().mean() > 0.9
+    # every boundary-layer run has its late-window maxima; the bound exists where (A1)-(A2) hold
+    assert layer[list(LATE_COLUMNS) + ["layer_Y0"]].notna().all().all()
+    holds = layer[layer["layer_bound_holds"].astype(bool)]
+    assert len(holds) > 0
+    assert holds[["y_tilde_ult_bound", "theta_tilde_ult_bound", "sigma_ult_bound"]].notna().all().all()
+    assert (rows.loc[rows["phi"] == 0, list(LATE_COLUMNS)].isna()).all().all()
 
 
 def test_no_run_inside_the_guarantees_fails_to_converge(study):
@@ -143,8 +151,10 @@ def test_report_counts_bounds_figures(study):
                     "## Outside the guarantees", "## The boundary layer's ultimate bound",
                     "## Speed", "runs/s"):
         assert heading in text
-    n_layer = int((study.rows["phi"] > 0).sum())
-    assert f"all boundary-layer runs: {n_layer} runs, worst measured/predicted ratio" in text
+    layer = study.rows[study.rows["phi"] > 0]
+    n_holds = int(layer["layer_bound_holds"].astype(bool).sum())
+    assert f"{len(layer)} boundary-layer runs, {n_holds} inside (A1)-(A2)" in text
+    assert f"- inside (A1)-(A2): {n_holds} runs; worst ratios y_ratio" in text
     for name in ("phase_portrait.png", "max_exit_vs_h.png"):
         f = next(f for f in study.files if f.name == name)
         assert f.stat().st_size > 20_000 and f"![{name}]" in text

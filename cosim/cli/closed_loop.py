@@ -9,7 +9,8 @@ from pathlib import Path
 
 from ..tables import format_value, markdown_table
 from .options import (add_cosim_options, add_design_options, add_initial_error_options,
-                      add_path_argument, design_from, path_radius, positive_float, words)
+                      add_path_argument, design_from, path_radius, positive_float,
+                      read_path_argument, words)
 
 __all__ = ["register"]
 
@@ -25,6 +26,18 @@ def register(sub) -> None:
     p.add_argument("--path-radius", type=path_radius, default=2.0,
                    help="minimum |R_hat| of the path for eq. (10) (default: %(default)s, the paper "
                         "path); 'none' skips the check")
+    p.add_argument("--path", type=read_path_argument, default=None, metavar="NAME|FILE.json",
+                   help="the reference path (built-in name or JSON document): eq. (10) on its "
+                        "tightest segment and the boundary-layer bound's (A2) on each segment "
+                        "(replaces --path-radius)")
+    p.add_argument("--phi", type=float, default=0.0,
+                   help="boundary-layer width of eq. (15)-(16): with phi > 0, print the "
+                        "boundary layer's ultimate bound and its conditions (A1), (A2) "
+                        "(docs/boundary-layer-bound.md) (default: %(default)s, the sign law)")
+    p.add_argument("--json", action="store_true",
+                   help="print the whole design report as JSON (Theorems 1-2 with the corrected "
+                        "q range, eq. (10) on the path, the boundary-layer bound and its "
+                        "conditions; NaN as null, a line's radius as \"inf\")")
     p.add_argument("--suggest", action="store_true",
                    help="print a complete admissible design for the vehicle (--R, --v) and the "
                         "disturbance bounds (--d1-bar, --d2-bar): Remark 1's largest S, a q in the "
@@ -50,6 +63,11 @@ def register(sub) -> None:
                         "an open path, where the run ends at the path end; three laps on a closed "
                         "path)")
     add_path_argument(p)
+    p.add_argument("--d1-freq", type=positive_float, default=None,
+                   help="the plant's d1_freq [Hz] (default: the plant's, 0.5); the antiphase "
+                        "profiles run d2 at it too")
+    p.add_argument("--d2-freq", type=positive_float, default=None,
+                   help="the plant's d2_freq [Hz] (default: the plant's, 0.7)")
     p.add_argument("--from-results", default=None, metavar="FILE",
                    help="replay one row of a Monte-Carlo results.csv (with --run-id): every other "
                         "parameter comes from the row; exit status 1 if the outcomes differ")
@@ -75,11 +93,27 @@ def _print_metrics(metrics: dict) -> None:
         print(f"  {k:<{width}}  {format_value(v)}")
 
 
+def _design_radii(args, params) -> list[float] | None:
+    """|R_hat| of the segments the design is checked on: those of --path, else an arc of
+    --path-radius and a line (the tightest segment and the loosest; None: no path)."""
+    if args.path is not None:
+        from ..scenarios import resolve_path
+
+        return [seg.radius for seg in resolve_path(args.path, params).segments]
+    return None if args.path_radius is None else [args.path_radius, math.inf]
+
+
 def _cmd_design(args) -> int:
+    import json
+
+    from ism_controller.boundary_layer import design_report, layer_bound
     from ism_controller.design import check_design, format_design, suggest_design
 
     params = design_from(args)
-    radius = args.path_radius
+    if not (math.isfinite(args.phi) and args.phi >= 0):
+        print(f"ism-cosim design: --phi must be a finite number >= 0, got {args.phi!r}",
+              file=sys.stderr)
+        return 2
     if args.suggest:
         try:
             suggestion = suggest_design(params.R, params.v, params.d1_bar, params.d2_bar)
@@ -92,9 +126,17 @@ def _cmd_design(args) -> int:
             print(f"  - {reason}")
         print(f"  options: {suggestion.options()}")
         print()
+    radii = _design_radii(args, params)
+    radius = None if radii is None else min(radii)
+    ok = check_design(params, radius, args.phi).ok
+    if args.json:
+        print(json.dumps(design_report(params, radii, args.phi), indent=2, allow_nan=False))
+        return 0 if ok else 1
     print(format_design(params, radius))
+    if args.phi > 0:
+        print("\n".join(layer_bound(params, args.phi, radii=radii or [math.inf]).lines()))
     # format_design already lists every violated condition; the exit status tells scripts.
-    return 0 if check_design(params, radius).ok else 1
+    return 0 if ok else 1
 
 
 def _cmd_replay(args) -> int:
@@ -170,7 +212,8 @@ def _cmd_run(args) -> int:
     controller, plant = fmu_files(MODELS, args.fmi_version, args.fmu_dir)
     res = run_scenario(controller, plant, args.y_tilde0, math.radians(args.theta_tilde0_deg),
                        h=args.h, phi=args.phi, disturbance=args.disturbance, seed=args.seed,
-                       ordering=args.ordering, path_name=args.path, t_end=args.t_end)
+                       ordering=args.ordering, path_name=args.path, t_end=args.t_end,
+                       d1_freq=args.d1_freq, d2_freq=args.d2_freq)
     print(f"closed loop: FMI {args.fmi_version}, h = {args.h:g} s, {args.ordering}, "
           f"phi = {args.phi:g}, disturbance = {args.disturbance} (seed {args.seed}), "
           f"y_tilde0 = {args.y_tilde0:g} m, theta_tilde0 = {args.theta_tilde0_deg:g} deg")

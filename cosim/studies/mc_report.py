@@ -135,13 +135,26 @@ def exit_vs_h(rows: pd.DataFrame, n_bins: int = 6) -> tuple[pd.DataFrame, dict]:
 
 
 def layer_bound_test(rows: pd.DataFrame) -> pd.DataFrame:
-    """Every boundary-layer run: measured ultimate bounds against the candidate of
-    :func:`ism_controller.boundary_layer.ultimate_bound` (ratios > 1 exceed it)."""
+    """Every boundary-layer run with its late-window maxima against the rigorous bound of
+    :func:`ism_controller.boundary_layer.layer_bound` (docs/boundary-layer-bound.md).
+
+    ``y_ratio``, ``theta_ratio``, ``sigma_ratio``: the last window's maximum over the ultimate
+    bound (> 1 exceeds it); ``Y0_ratio``: the largest late |y_tilde| over Y0 and ``phi_ratio`` the
+    largest late |sigma| over phi, the invariant set that holds across the joints of a path;
+    ``decay``: last window's |y_tilde| maximum over the first's (< 1: a transient still decaying,
+    about 1: a stationary oscillation)."""
     g = _ok(rows)
     g = g[g["phi"] > 0].copy()
-    g["y_ratio"] = g["y_tilde_bound"] / g["y_tilde_pred"]
-    g["theta_ratio"] = g["theta_tilde_bound"] / g["theta_tilde_pred"]
-    g["exceeds"] = (g["y_ratio"] > 1) | (g["theta_ratio"] > 1)
+    g["y_ratio"] = g["y_tilde_late3"] / g["y_tilde_ult_bound"]
+    g["theta_ratio"] = g["theta_tilde_late3"] / g["theta_tilde_ult_bound"]
+    g["sigma_ratio"] = g["sigma_late3"] / g["sigma_ult_bound"]
+    late_y = g[["y_tilde_late1", "y_tilde_late2", "y_tilde_late3"]].max(axis=1)
+    late_s = g[["sigma_late1", "sigma_late2", "sigma_late3"]].max(axis=1)
+    g["Y0_ratio"] = late_y / g["layer_Y0"]
+    g["phi_ratio"] = late_s / g["phi"]
+    g["decay"] = g["y_tilde_late3"] / g["y_tilde_late1"]
+    g["exceeds"] = ((g[["y_ratio", "theta_ratio", "sigma_ratio", "Y0_ratio", "phi_ratio"]] > 1)
+                    .any(axis=1) & g["layer_bound_holds"].astype(bool))
     return g
 
 
@@ -328,38 +341,35 @@ def markdown_report(rows: pd.DataFrame, *, command: str, n_runs: int, results_cs
                 f"{int(_not_converged(outside_fail).sum())}; with the replay command:\n\n")
     text.append(_run_list(outside_fail[_not_converged(outside_fail)], results_csv, fmu_dir,
                           ["population", "disturbance", "disturbance_scale", "exit0"]))
-    text.append("\n## The boundary layer's ultimate bound (a conjecture, docs/boundary-layer-bound.md)\n\n")
+    text.append("\n## The boundary layer's ultimate bound (docs/boundary-layer-bound.md)\n\n")
     if layer.empty:
         text.append("No boundary-layer run in this study.\n")
     else:
-        holds = layer[layer["layer_holds_predicted"].astype(bool)]
-        held = layer[layer["layer_exit_fraction"] == 0]
-        at_bounds = layer[(layer["population"] == "inside") & (layer["layer_exit_fraction"] == 0)]
-        for name, g in (("in S and at the bounds, loop inside the layer over the evaluation "
-                         "window", at_bounds),
-                        ("loop inside the layer over the evaluation window (layer_exit_fraction "
-                         "= 0, the bound's hypothesis)", held),
-                        ("predicted to stay in the layer (h below the predicted onset)", holds),
-                        ("all boundary-layer runs", layer)):
+        holds = layer[layer["layer_bound_holds"].astype(bool)]
+        text.append(
+            f"{len(layer)} boundary-layer runs, {len(holds)} inside (A1)-(A2) (the bound's "
+            "hypotheses, for the disturbance bounds the plant applies). The bound is "
+            "continuous-time and ultimate on a segment followed long enough; the invariant set "
+            "|y_tilde| <= Y0, |sigma| <= phi holds across joints. Ratios are measured/bound over "
+            "the late windows (last window for the ultimate bounds).\n\n")
+        for name, g in (("inside (A1)-(A2)", holds),
+                        ("inside (A1)-(A2), disturbance profile antiphase_sine or "
+                         "antiphase_square", holds[holds["disturbance"].astype(str)
+                                                   .str.startswith("antiphase")])):
             if g.empty:
                 continue
-            wy, wt = g["y_ratio"].max(), g["theta_ratio"].max()
-            text.append(f"- {name}: {len(g)} runs, worst measured/predicted ratio {_fmt(wy)} "
-                        f"(y_tilde), {_fmt(wt)} (theta_tilde); {int(g['exceeds'].sum())} exceed "
-                        f"the bound (95% upper bound on the probability "
-                        f"{_fmt(clopper_pearson_upper(int(g['exceeds'].sum()), len(g)))}); median "
-                        f"ratios {_fmt(g['y_ratio'].median())}, {_fmt(g['theta_ratio'].median())}.\n")
-        undefined = int(layer["y_tilde_pred"].isna().sum())
-        if undefined:
-            text.append(f"- {undefined} runs have no prediction: an arc needs a larger turn rate "
-                        "than the layer gives at the applied disturbance (no equilibrium inside "
-                        "the layer), all of them with a disturbance beyond the bounds: "
-                        f"{int(layer.loc[layer['y_tilde_pred'].isna(), 'disturbance_scale'].gt(1).sum())}"
-                        f" of {undefined}.\n")
-        text.append("\nEvery run that exceeds the candidate bound:\n\n")
-        text.append(_run_list(layer[layer["exceeds"]], results_csv, fmu_dir,
+            worst = {c: _fmt(g[c].max()) for c in ("y_ratio", "theta_ratio", "sigma_ratio",
+                                                   "Y0_ratio", "phi_ratio")}
+            text.append(f"- {name}: {len(g)} runs; worst ratios " + ", ".join(
+                f"{k} {v}" for k, v in worst.items())
+                + f"; {int(g['exceeds'].sum())} exceed (95% upper bound on the probability "
+                f"{_fmt(clopper_pearson_upper(int(g['exceeds'].sum()), len(g)))}); "
+                f"{int((g['decay'] > 0.9).sum())} stationary (decay > 0.9), "
+                f"{int((g['decay'] <= 0.9).sum())} still decaying.\n")
+        text.append("\nEvery run inside (A1)-(A2) that exceeds the bound:\n\n")
+        text.append(_run_list(holds[holds["exceeds"]], results_csv, fmu_dir,
                               ["population", "phi", "h", "ordering", "disturbance", "y_ratio",
-                               "theta_ratio", "verdict", "layer_exit_fraction"]))
+                               "theta_ratio", "sigma_ratio", "Y0_ratio", "phi_ratio", "decay"]))
     text.append("\n## Speed\n\n")
     if speed.get("ran"):
         text.append(f"This invocation ran {speed['ran']} runs in {speed['elapsed']:.1f} s on "

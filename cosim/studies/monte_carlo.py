@@ -30,7 +30,17 @@ the documented defaults):
    ``beyond-1.2x`` and ``beyond-2x`` (10 % each: initial error in S, the plant's disturbance
    amplitude 1.2 x / 2 x the design bounds the controller was designed for);
 9. the initial error (y_tilde0, theta_tilde0) at s = 0, by rejection sampling over a box:
-   [-(y/R)_d R, (y/R)_d R] x [-pi/2, pi/2] for S, widened by the shell for the shell.
+   [-(y/R)_d R, (y/R)_d R] x [-pi/2, pi/2] for S, widened by the shell for the shell;
+10. for a boundary layer and an antiphase profile, the resonance the profile is meant to hit
+   (docs/boundary-layer-bound.md): d1_freq = k omega_n/(2 pi), k = 1 or 2 equally likely,
+   omega_n = (v/R) sqrt((1 - q)/phi) the layer's natural frequency.
+
+For phi > 0 the row holds the rigorous bound of :func:`ism_controller.boundary_layer.layer_bound`
+for the disturbance bounds the plant applies (``layer_bound_holds``: (A1) and (A2) on every
+segment; ``y_tilde_ult_bound``, ``theta_tilde_ult_bound``, ``sigma_ult_bound``: the largest of
+|liminf|, limsup; ``layer_Y0``: the half-width Y0 of the invariant set) and the measured maxima
+of |y_tilde|, |theta_tilde|, |sigma| over the three late windows of
+:data:`cosim.metrics.LATE_WINDOWS` (``y_tilde_late1`` .. ``_late3`` and so on).
 
 A run is **inside the guarantees** when the design satisfies eq. (10), (13), (18), (19) and
 the corrected Theorem 1's q >= p (docs/design.md, "Theorem 1: the missing condition q >= p"),
@@ -59,10 +69,13 @@ import numpy as np
 from ism_controller.design import COND_Q_AT_LEAST_P, DesignParameters, check_design, p_min, q_range
 from ism_controller.invariant_set import exit_depth, in_S
 
+from plant_models.disturbances import ANTIPHASE_KINDS
+
 from ..scenarios import resolve_path
 from .runs import PROFILES, FmuInfo, SpecIdentity, worst_constant
 
-__all__ = ["Ranges", "MonteCarloSpec", "POPULATIONS", "COLUMNS", "SPEC_COLUMNS", "sample_runs",
+__all__ = ["Ranges", "MonteCarloSpec", "POPULATIONS", "COLUMNS", "SPEC_COLUMNS", "LATE_COLUMNS",
+           "BOUND_COLUMNS", "sample_runs", "layer_bound_of",
            "execute_monte_carlo_run", "spec_from_row", "RANDOM_PATH", "PAPER_ONLY_REASON"]
 
 #: population name -> (disturbance scale, initial error inside S)
@@ -207,8 +220,13 @@ SPEC_COLUMNS = tuple(f.name for f in fields(MonteCarloSpec))
 _LEAD = ("run_id", "inside_guarantees", "in_S_always", "max_exit", "converged", "settling_time",
          "y_tilde_bound", "theta_tilde_bound", "y_tilde0", "theta_tilde0_deg", "p", "q", "phi",
          "h", "ordering", "path", "disturbance", "d1_bar", "d2_bar", "d1_freq", "d2_freq", "seed")
-_OUTCOMES = ("in_S_after_entry", "outside_reasons", "exit0", "eta", "y_tilde_pred", "theta_tilde_pred",
-             "layer_onset_h", "layer_holds_predicted", "sigma_bound", "layer_exit_fraction",
+#: the late windows' maxima (cosim.metrics.LATE_WINDOWS) of a boundary-layer run
+LATE_COLUMNS = tuple(f"{x}_late{k}" for x in ("y_tilde", "theta_tilde", "sigma") for k in (1, 2, 3))
+#: the rigorous bound of a boundary-layer run (ism_controller.boundary_layer.layer_bound)
+BOUND_COLUMNS = ("layer_bound_holds", "y_tilde_ult_bound", "theta_tilde_ult_bound",
+                 "sigma_ult_bound", "layer_Y0")
+_OUTCOMES = ("in_S_after_entry", "outside_reasons", "exit0", "eta", *BOUND_COLUMNS, *LATE_COLUMNS,
+             "sigma_bound", "layer_exit_fraction",
              "switches_per_step", "switching_rate", "verdict", "t_final", "path_done",
              "stopped_by", "steps", "engine", "error")
 #: columns of results.csv: the issue's list first, then the rest of the parameters, outcomes
@@ -347,6 +365,8 @@ def sample_run(seed: int, index: int, controller: FmuInfo, plant: FmuInfo,
     population = _population(rng, r)
     scale, inside = POPULATIONS[population]
     y0, th0 = _initial_error(rng, R, p, y_R_d, inside, r.shell)
+    if phi > 0 and disturbance in ANTIPHASE_KINDS:
+        f1 = int(rng.integers(1, 3)) * (v / R) * math.sqrt((1.0 - q) / phi) / (2.0 * math.pi)
     return MonteCarloSpec(
         controller=controller.model_name, controller_token=controller.token,
         plant=plant.model_name, plant_token=plant.token, fmi_version=controller.fmi_version,
@@ -393,7 +413,7 @@ def _failed_row(spec: MonteCarloSpec, reasons: list[str], message: str) -> dict:
                exit0=spec.exit0, eta=spec.eta, in_S_always=False,
                in_S_after_entry=False, max_exit=math.nan, converged=False, settling_time=math.nan,
                y_tilde_bound=math.nan, theta_tilde_bound=math.nan, verdict="error",
-               layer_holds_predicted=False, path_done=False, stopped_by="error", steps=0,
+               layer_bound_holds=False, path_done=False, stopped_by="error", steps=0,
                engine="", error=message.replace("\n", " ").strip() or "error")
     return {c: row[c] for c in COLUMNS}
 
@@ -420,13 +440,28 @@ def execute_monte_carlo_run(spec: MonteCarloSpec, controller_fmu: str | Path,
     return run_and_row(spec, controller_fmu, plant_fmu)[1]
 
 
+def layer_bound_of(spec: MonteCarloSpec):
+    """The rigorous boundary-layer bound of a run with phi > 0, for the disturbance bounds the
+    plant applies (:func:`ism_controller.boundary_layer.layer_bound`)."""
+    from ism_controller.boundary_layer import layer_bound
+
+    return layer_bound(spec.applied_design, spec.phi, resolve_path(spec.path, spec.design))
+
+
+def _bound_columns(b) -> dict:
+    def worst(*xs: float) -> float:
+        return max(abs(x) for x in xs) if all(math.isfinite(x) for x in xs) else math.nan
+
+    return {"layer_bound_holds": b.holds, "y_tilde_ult_bound": worst(b.y_tilde_max, b.y_tilde_min),
+            "theta_tilde_ult_bound": worst(b.theta_tilde_max),
+            "sigma_ult_bound": worst(b.sigma_max, b.sigma_min), "layer_Y0": b.Y0}
+
+
 def run_and_row(spec: MonteCarloSpec, controller_fmu, plant_fmu):
     """(the :class:`cosim.master.CosimResult` or None on error, the results.csv row)."""
-    from ism_controller.boundary_layer import ultimate_bound
-
     from ..chattering import chattering_metrics, verdict
     from ..fmus import FmuError
-    from ..metrics import summarize
+    from ..metrics import late_window_maxima, summarize
 
     reasons = spec.outside_reasons()
     try:
@@ -435,13 +470,14 @@ def run_and_row(spec: MonteCarloSpec, controller_fmu, plant_fmu):
         metrics.update(chattering_metrics(result, phi=spec.phi))
         depth = exit_depth(result["controller.y_tilde"], result["controller.theta_tilde"],
                            spec.R, spec.p, spec.y_R_d)
+        layer = {c: math.nan for c in BOUND_COLUMNS + LATE_COLUMNS}
+        layer["layer_bound_holds"] = False
         if spec.phi > 0:
-            bound = ultimate_bound(spec.design, spec.phi, resolve_path(spec.path, spec.design),
-                                   spec.h, spec.ordering, spec.applied_design.d1_bar,
-                                   spec.applied_design.d2_bar)
-            pred = (bound.y_tilde, bound.theta_tilde, bound.onset_h, bound.layer_holds)
-        else:
-            pred = (math.nan, math.nan, math.nan, False)
+            layer.update(_bound_columns(layer_bound_of(spec)))
+            t = result["time"]
+            for x in ("y_tilde", "theta_tilde", "sigma"):
+                for k, m in enumerate(late_window_maxima(t, result[f"controller.{x}"]), start=1):
+                    layer[f"{x}_late{k}"] = m
     except (FmuError, ValueError, FileNotFoundError) as e:
         return None, _failed_row(spec, reasons, f"{type(e).__name__}: {e}")
     inside = np.asarray(result["controller.in_S"], dtype=bool)
@@ -452,8 +488,7 @@ def run_and_row(spec: MonteCarloSpec, controller_fmu, plant_fmu):
         inside_guarantees=not reasons, outside_reasons="; ".join(reasons),
         max_exit=max(0.0, float(np.max(depth))),
         converged=bool(math.isfinite(metrics["settling_time"])),
-        exit0=spec.exit0, eta=spec.eta, y_tilde_pred=pred[0],
-        theta_tilde_pred=pred[1], layer_onset_h=pred[2], layer_holds_predicted=pred[3],
+        exit0=spec.exit0, eta=spec.eta, **layer,
         verdict=verdict(metrics, spec.h, spec.phi).code, stopped_by=result.meta["stopped_by"],
         steps=int(result.meta["steps"]), engine=result.meta["engine"], error="")
     return result, {c: row[c] for c in COLUMNS}

@@ -45,7 +45,9 @@ __all__ = [
 
 #: disturbance profiles of a study.  'constant' is the worst constant case of Theorem 1,
 #: d1 = +d1_bar, d2 = -d2_bar (docs/design.md, "Disturbances"); the others use the design's bounds.
-PROFILES = tuple(KINDS)
+# 'input' needs a master that drives the plant's d1_in, d2_in; the studies do not, so there it
+# would be 'none' under another name.
+PROFILES = tuple(k for k in KINDS if k != "input")
 _SEEDED = ("random", "telegraph")  # profiles that depend on the seed
 
 #: metric columns of the results table (docs/design.md, "Metrics" and cosim.chattering)

@@ -26,7 +26,10 @@ static const struct {
              {"constant", DIST_CONSTANT},
              {"sine", DIST_SINE},
              {"random", DIST_RANDOM},
-             {"telegraph", DIST_TELEGRAPH}};
+             {"telegraph", DIST_TELEGRAPH},
+             {"antiphase_sine", DIST_ANTIPHASE_SINE},
+             {"antiphase_square", DIST_ANTIPHASE_SQUARE},
+             {"input", DIST_INPUT}};
 
 bool disturbance_kind_from_name(const char *name, DisturbanceKind *kind, char *message, size_t size) {
     size_t n = sizeof KINDS / sizeof KINDS[0];
@@ -49,6 +52,19 @@ static uint64_t mix64(uint64_t z) {
     return z ^ (z >> 31);
 }
 
+bool disturbance_piecewise(DisturbanceKind kind) {
+    return kind == DIST_TELEGRAPH || kind == DIST_ANTIPHASE_SQUARE;
+}
+
+bool disturbance_antiphase(DisturbanceKind kind) {
+    return kind == DIST_ANTIPHASE_SINE || kind == DIST_ANTIPHASE_SQUARE;
+}
+
+double disturbance_clamp_input(double input, double bound) {
+    double b = fabs(bound);
+    return input > b ? b : (input < -b ? -b : input);
+}
+
 void disturbance_init(DisturbanceChannel *ch, DisturbanceKind kind, double bound, double frequency,
                       uint64_t seed, int channel_index) {
     memset(ch, 0, sizeof *ch);
@@ -68,6 +84,20 @@ void disturbance_init(DisturbanceChannel *ch, DisturbanceKind kind, double bound
         ch->window = (TELEGRAPH_SWITCHES + 0.5) / frequency;
         ch->key = mix64(rng);
     }
+    ch->polarity = channel_index == 0 ? 1.0 : -1.0;
+    ch->half_period = 0.5 / frequency;
+}
+
+/* Index k of the half period [k T/2, (k+1) T/2) holding t, settled against the bounds as
+ * computed, as telegraph_window settles its windows (one step, never a loop). */
+static int64_t square_index(const DisturbanceChannel *ch, double t) {
+    double q = floor(t / ch->half_period);
+    int64_t k = fabs(q) <= 0x1p52 ? (int64_t)q : 0;
+    if (t < (double)k * ch->half_period)
+        k--;
+    else if (t >= (double)(k + 1) * ch->half_period)
+        k++;
+    return k;
 }
 
 /* The telegraph profile (README, "Disturbance profiles"): time is cut into windows
@@ -134,11 +164,17 @@ double disturbance_value(DisturbanceChannel *ch, double t) {
         return ch->cached_value;
     }
     case DIST_TELEGRAPH: return fabs(ch->bound) * telegraph_sign(ch, t);
+    case DIST_ANTIPHASE_SINE: return ch->polarity * fabs(ch->bound) * sin(2.0 * M_PI * ch->frequency * t);
+    case DIST_ANTIPHASE_SQUARE:
+        /* +|d_bar| on the first half of each period, -|d_bar| on the second (right-continuous) */
+        return ch->polarity * fabs(ch->bound) * ((square_index(ch, t) & 1) ? -1.0 : 1.0);
+    case DIST_INPUT: return disturbance_clamp_input(ch->input, ch->bound);
     }
     return 0.0;
 }
 
 double disturbance_next_switch(DisturbanceChannel *ch, double t) {
+    if (ch->kind == DIST_ANTIPHASE_SQUARE) return (double)(square_index(ch, t) + 1) * ch->half_period;
     if (ch->kind != DIST_TELEGRAPH) return INFINITY;
     telegraph_window(ch, t);
     for (int j = 0; j < ch->n_switches; j++)
@@ -147,6 +183,8 @@ double disturbance_next_switch(DisturbanceChannel *ch, double t) {
 }
 
 double disturbance_max_splits(const DisturbanceChannel *ch, double h) {
+    /* An interval of length h holds at most floor(h / (T/2)) + 1 half-period ends. */
+    if (ch->kind == DIST_ANTIPHASE_SQUARE) return floor(h / ch->half_period) + 1.0;
     if (ch->kind != DIST_TELEGRAPH) return 0.0;
     /* An interval of length h meets at most floor(h/W) + 2 windows, each with M switches and
      * its end. */

@@ -17,7 +17,18 @@
 /* Switch instants per window of the telegraph profile (M, even or odd; see disturbance.c). */
 #define TELEGRAPH_SWITCHES 8
 
-typedef enum { DIST_NONE, DIST_CONSTANT, DIST_SINE, DIST_RANDOM, DIST_TELEGRAPH } DisturbanceKind;
+typedef enum {
+    DIST_NONE,
+    DIST_CONSTANT,
+    DIST_SINE,
+    DIST_RANDOM,
+    DIST_TELEGRAPH,
+    /* The adversarial profiles of the boundary-layer bound (docs/boundary-layer-bound.md): d2
+     * in antiphase to d1, both at d1's frequency, and d1, d2 read from the plant's inputs. */
+    DIST_ANTIPHASE_SINE,
+    DIST_ANTIPHASE_SQUARE,
+    DIST_INPUT
+} DisturbanceKind;
 
 /* One channel (d1 or d2). */
 typedef struct {
@@ -39,10 +50,24 @@ typedef struct {
     /* The plant asks for the same instant several times per step (outputs, the RK4 stages at
      * both ends of a sub-step); the smooth profiles cost 8 sines, so the last value is kept. */
     double cached_t, cached_value;
+    /* antiphase profiles: +1 for d1, -1 for d2; square: half period 1/(2 f) */
+    double polarity, half_period;
+    /* input profile: the importer's value, set by the plant before each evaluation */
+    double input;
 } DisturbanceChannel;
 
 /* For an unknown name, writes the reason and the known names into `message` and returns false. */
 bool disturbance_kind_from_name(const char *name, DisturbanceKind *kind, char *message, size_t size);
+
+/* True for the profiles that are constant between the instants of disturbance_next_switch: an
+ * integrator reads them once per piece, at its midpoint. */
+bool disturbance_piecewise(DisturbanceKind kind);
+
+/* True for the profiles whose d2 runs at d1's frequency (the plant passes d1_freq to both). */
+bool disturbance_antiphase(DisturbanceKind kind);
+
+/* The input profile's value: the importer's d_in limited to |d| <= |d_bar| (eq. 1). */
+double disturbance_clamp_input(double input, double bound);
 
 void disturbance_init(DisturbanceChannel *ch, DisturbanceKind kind, double bound, double frequency,
                       uint64_t seed, int channel_index);

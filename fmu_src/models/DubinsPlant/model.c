@@ -13,7 +13,9 @@ Status model_setup(ModelInstance *inst) {
         return ST_ERROR;
     }
     disturbance_init(&inst->state.d1, kind, d->d1_bar, d->d1_freq, (uint64_t)d->seed, 0);
-    disturbance_init(&inst->state.d2, kind, d->d2_bar, d->d2_freq, (uint64_t)d->seed, 1);
+    /* The antiphase profiles pump the boundary layer at one frequency (d2 = -d1 in shape). */
+    double f2 = disturbance_antiphase(kind) ? d->d1_freq : d->d2_freq;
+    disturbance_init(&inst->state.d2, kind, d->d2_bar, f2, (uint64_t)d->seed, 1);
     d->x = d->x0;
     d->y = d->y0;
     d->theta = d->theta0;
@@ -34,10 +36,22 @@ static void apply_limits(ModelData *d) {
     actuator_limits(d->v, d->omega, d->R, d->v_max, &d->v_applied, &d->omega_applied);
 }
 
+/* The input profile holds the importer's d1_in, d2_in over the step, as it holds omega and v. */
+static void take_inputs(ModelInstance *inst) {
+    ModelData *d = &inst->data;
+    ModelState *st = &inst->state;
+    st->d1.input = d->d1_in;
+    st->d2.input = d->d2_in;
+    d->d_clamped = st->d1.kind == DIST_INPUT &&
+                   (disturbance_clamp_input(d->d1_in, d->d1_bar) != d->d1_in ||
+                    disturbance_clamp_input(d->d2_in, d->d2_bar) != d->d2_in);
+}
+
 Status model_calculate_values(ModelInstance *inst) {
     ModelData *d = &inst->data;
     ModelState *st = &inst->state;
     apply_limits(d);
+    take_inputs(inst);
     if (st->latched) {
         d->d1 = st->d1_latched;
         d->d2 = st->d2_latched;
@@ -56,7 +70,7 @@ Status model_calculate_values(ModelInstance *inst) {
 
 Status model_event_update(ModelInstance *inst) {
     ModelState *st = &inst->state;
-    st->latched = st->d1.kind == DIST_TELEGRAPH;
+    st->latched = disturbance_piecewise(st->d1.kind);
     if (st->latched) {
         st->d1_latched = disturbance_value(&st->d1, inst->time);
         st->d2_latched = disturbance_value(&st->d2, inst->time);
@@ -64,7 +78,8 @@ Status model_event_update(ModelInstance *inst) {
     return ST_OK;
 }
 
-/* The telegraph switches (and window ends, where the sign may jump) are the time events. */
+/* The telegraph switches (and window ends, where the sign may jump) and the square wave's
+ * half periods are the time events. */
 double model_next_time_event(ModelInstance *inst) {
     return fmin(disturbance_next_switch(&inst->state.d1, inst->time),
                 disturbance_next_switch(&inst->state.d2, inst->time));
@@ -74,12 +89,12 @@ static Pose axpy(Pose p, double a, Pose k) {
     return (Pose){p.x + a * k.x, p.y + a * k.y, p.theta + a * k.theta};
 }
 
-/* One classical RK4 step from t to t + h. A telegraph profile is constant on the piece (the
+/* One classical RK4 step from t to t + h. A piecewise-constant profile is constant on the piece (the
  * caller splits at its switches), so it is read at the midpoint, away from either switch;
  * smooth profiles are read at the stage times, which keeps RK4 fourth order. */
 static Pose rk4(ModelInstance *inst, Pose p, double t, double h, double v, double omega) {
     DisturbanceChannel *c1 = &inst->state.d1, *c2 = &inst->state.d2;
-    bool piecewise = c1->kind == DIST_TELEGRAPH;
+    bool piecewise = disturbance_piecewise(c1->kind);
     double ts[3] = {t, t + 0.5 * h, t + h}, d1[3], d2[3];
     for (int i = 0; i < 3; i++) {
         double ti = piecewise ? t + 0.5 * h : ts[i];
@@ -98,6 +113,7 @@ static Pose rk4(ModelInstance *inst, Pose p, double t, double h, double v, doubl
 Status model_do_step(ModelInstance *inst, double t, double h) {
     ModelData *d = &inst->data;
     apply_limits(d);
+    take_inputs(inst);
     /* Equal sub-steps covering h exactly: no remainder is dropped or added. The 1e-9 keeps an
      * h that is a multiple of max_step up to rounding from gaining an extra sub-step. */
     double n_real = ceil(h / d->max_step - 1e-9);
@@ -116,7 +132,7 @@ Status model_do_step(ModelInstance *inst, double t, double h) {
     Pose p = {d->x, d->y, d->theta};
     for (long i = 0; i < n; i++) {
         double a = t + (double)i * dt, b = (i + 1 == n) ? t + h : t + (double)(i + 1) * dt;
-        /* Split the sub-step at telegraph switches so that RK4 never straddles a jump. */
+        /* Split the sub-step at the profile's switches so that RK4 never straddles a jump. */
         while (a < b) {
             double next = fmin(disturbance_next_switch(&inst->state.d1, a),
                                disturbance_next_switch(&inst->state.d2, a));
