@@ -101,19 +101,22 @@ class ReferenceRun:
 def simulate_reference(initial_pose: Sequence[float], times: Sequence[float], phi: float, *,
                        design: DesignParameters | None = None, path_name="paper",
                        disturbance: str = "none", d1_bar: float | None = None,
-                       d2_bar: float | None = None, seed: int = 0, rtol: float = RTOL,
+                       d2_bar: float | None = None, seed: int = 0,
+                       d1_freq: float = 0.5, d2_freq: float = 0.7, rtol: float = RTOL,
                        atol: float = ATOL, method: str = "DOP853") -> ReferenceRun:
     """Integrate :func:`closed_loop_system` from ``initial_pose`` (x0, y0, theta0) and return
     its outputs at ``times`` (increasing, starting at the initial time).
 
     ``disturbance`` is a profile name of :mod:`plant_models.disturbances` with bounds d1_bar,
-    d2_bar (default the design's; signed for 'constant'), as the DubinsPlant FMU takes them.
+    d2_bar (default the design's; signed for 'constant') and frequencies d1_freq, d2_freq
+    (default the plant's), as the DubinsPlant FMU takes them.
     Telegraph profiles are integrated piece by piece between their switch instants, holding
     the value of each piece, so the integrator never steps across a jump (the FMU's rule).
     """
     d = design or DesignParameters()
     dist = make_disturbance(disturbance, d.d1_bar if d1_bar is None else d1_bar,
-                            d.d2_bar if d2_bar is None else d2_bar, seed=seed)
+                            d.d2_bar if d2_bar is None else d2_bar, d1_freq=d1_freq,
+                            d2_freq=d2_freq, seed=seed)
     sys_ = closed_loop_system(phi, d, path_name, dist)
     t = np.asarray(times, dtype=float)
     if t.ndim != 1 or t.size < 2 or np.any(np.diff(t) <= 0):
