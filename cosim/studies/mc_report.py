@@ -229,8 +229,9 @@ def plot_exit_vs_h(rows: pd.DataFrame, out: str | Path) -> Path:
         e = sub[sub["max_exit"] > 0]
         any_exit = any_exit or not e.empty
         ax.scatter(e["h"], e["max_exit"], s=10, c=colour, label=f"{label}: {len(e)} of {len(sub)} left S")
-    ax.set_xscale("log")
+    # a log axis needs a positive point (a study with no sign-law run in S has none)
     if any_exit:
+        ax.set_xscale("log")
         ax.set_yscale("log")
     ax.set_xlabel("h [s]")
     ax.set_ylabel("max_exit [units of R]")
@@ -348,7 +349,8 @@ def markdown_report(rows: pd.DataFrame, *, command: str, n_runs: int, results_cs
         holds = layer[layer["layer_bound_holds"].astype(bool)]
         text.append(
             f"{len(layer)} boundary-layer runs, {len(holds)} inside (A1)-(A2) (the bound's "
-            "hypotheses, for the disturbance bounds the plant applies). The bound is "
+            "hypotheses, for the disturbance bounds the plant applies, from an initial error in "
+            "S). The bound is "
             "continuous-time and ultimate on a segment followed long enough; the invariant set "
             "|y_tilde| <= Y0, |sigma| <= phi holds across joints. Ratios are measured/bound over "
             "the late windows (last window for the ultimate bounds).\n\n")

@@ -37,8 +37,9 @@ the documented defaults):
 
 For phi > 0 the row holds the rigorous bound of :func:`ism_controller.boundary_layer.layer_bound`
 for the disturbance bounds the plant applies (``layer_bound_holds``: (A1) and (A2) on every
-segment; ``y_tilde_ult_bound``, ``theta_tilde_ult_bound``, ``sigma_ult_bound``: the largest of
-|liminf|, limsup; ``layer_Y0``: the half-width Y0 of the invariant set) and the measured maxima
+segment and the initial error in S, the bound's hypotheses; ``y_tilde_ult_bound``,
+``theta_tilde_ult_bound``, ``sigma_ult_bound``: the largest of |liminf|, limsup; ``layer_Y0``:
+the half-width Y0 of the invariant set) and the measured maxima
 of |y_tilde|, |theta_tilde|, |sigma| over the three late windows of
 :data:`cosim.metrics.LATE_WINDOWS` (``y_tilde_late1`` .. ``_late3`` and so on).
 
@@ -474,6 +475,7 @@ def run_and_row(spec: MonteCarloSpec, controller_fmu, plant_fmu):
         layer["layer_bound_holds"] = False
         if spec.phi > 0:
             layer.update(_bound_columns(layer_bound_of(spec)))
+            layer["layer_bound_holds"] = layer["layer_bound_holds"] and spec.exit0 <= 0
             t = result["time"]
             for x in ("y_tilde", "theta_tilde", "sigma"):
                 for k, m in enumerate(late_window_maxima(t, result[f"controller.{x}"]), start=1):
