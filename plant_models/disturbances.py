@@ -62,6 +62,18 @@ class SplitMix64:
         return (self.next() >> 11) * 2.0 ** -53
 
 
+def _settled_index(t: float, w: float) -> int:
+    """Index k of the interval [k w, (k+1) w) holding t, settled against the bounds as computed
+    (floor(t / w) may be off by one at a bound after rounding), as ``settled_index`` in
+    fmu_src/lib/disturbance.c: the telegraph's windows and the square wave's half periods."""
+    k = int(math.floor(t / w))
+    if t < float(k) * w:
+        k -= 1
+    elif t >= float(k + 1) * w:
+        k += 1
+    return k
+
+
 def _stream(seed: int, channel: int) -> SplitMix64:
     return SplitMix64((seed * 2 + channel) & MASK64)
 
@@ -97,20 +109,14 @@ class _Sine(_Channel):
 
 class _Square(_Channel):
     """Square wave amp * (+1 on [k T, (k + 1/2) T), -1 on [(k + 1/2) T, (k+1) T)), T = 1/f,
-    right-continuous; half period k is settled against its bounds as computed, as
-    fmu_src/lib/disturbance.c does (``square_index``)."""
+    right-continuous; half period k as the telegraph's windows (``_settled_index``)."""
 
     def __init__(self, amp: float, f: float):
         self.amp = amp
         self.half = 0.5 / f
 
     def index(self, t: float) -> int:
-        k = int(math.floor(t / self.half))
-        if t < float(k) * self.half:
-            k -= 1
-        elif t >= float(k + 1) * self.half:
-            k += 1
-        return k
+        return _settled_index(t, self.half)
 
     def value(self, t: float) -> float:
         return self.amp * (-1.0 if self.index(t) & 1 else 1.0)
@@ -191,14 +197,8 @@ class _Telegraph(_Channel):
         self._k = None  # the last window evaluated, as in the C (a cache, not state)
 
     def window_of(self, t: float) -> int:
-        """Index k of the window [k W, (k+1) W) holding t, settled against the bounds as
-        computed (floor(t / W) may be off by one at a bound after rounding)."""
-        k = int(math.floor(t / self.W))
-        if t < float(k) * self.W:
-            k -= 1
-        elif t >= float(k + 1) * self.W:
-            k += 1
-        return k
+        """Index k of the window [k W, (k+1) W) holding t."""
+        return _settled_index(t, self.W)
 
     def window(self, k: int) -> tuple[float, float, float, list[float]]:
         """(start, end, start sign, sorted switch instants < end) of window k."""

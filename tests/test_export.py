@@ -189,16 +189,19 @@ def test_libcosim_runs_the_archive_as_the_jacobi_master(exports, fmu_dir):
 
 # --- ecos --------------------------------------------------------------------------------------
 def _assert_ecos_is_jacobi(record, ours, version):
-    """ecos's states are the Jacobi master's samples k+1; outputs with direct feedthrough it
-    re-reads after delivering the new inputs, which the master records at k+2."""
+    """ecos's states are the Jacobi master's samples k+1; outputs with direct feedthrough from a
+    connected input it re-reads after delivering the new inputs, which the master records at
+    k+2 (the plant's d1_in, d2_in are left unconnected: d1, d2 are read once)."""
     models = {"controller": load_table("IsmController"), "plant": load_table("DubinsPlant")}
+    connected = {"controller": {dst for _, dst in PLANT_TO_CONTROLLER},
+                 "plant": {dst for _, dst in CONTROLLER_TO_PLANT}}
     n = len(record["time"])
     np.testing.assert_allclose(record["time"], ours.time[1:n + 1], rtol=0, atol=1e-12)
     compared = [k for k in record if k != "time"]
     assert {"plant.x", "plant.y", "plant.theta", "controller.omega", "plant.omega_applied"} <= set(compared)
     for name in compared:
         prefix, var = name.split(".", 1)
-        if models[prefix].by_name(var).depends:
+        if connected[prefix] & set(models[prefix].by_name(var).depends):
             np.testing.assert_allclose(record[name][:-1], ours[name][2:n + 1], rtol=0, atol=1e-9,
                                        err_msg=f"{name} (FMI {version})")
         else:

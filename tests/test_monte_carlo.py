@@ -61,7 +61,8 @@ def test_sampling_is_reproducible_extensible_and_inside_the_documented_ranges(fm
     r = Ranges()
     for s in a:
         assert 1 - s.d2_bar >= 0.5 * (1 + s.d1_bar)                       # eq. (19)
-        assert check_design(s.design, s.path_min_radius).ok               # eq. (10), (13), (18)
+        # eq. (10), (13), (18); q from the paper's eq. (18), so q < p runs with allow_q_below_p
+        assert check_design(s.run_design, s.path_min_radius).ok
         assert p_min(s.d1_bar, s.d2_bar) <= s.p <= r.p_max
         assert r.R[0] <= s.R <= r.R[1] and r.v[0] <= s.v <= r.v[1]
         assert r.eta[0] <= s.h * s.v / s.R <= r.eta[1]
@@ -124,7 +125,7 @@ def test_table_is_complete_one_row_per_run_every_column(study, fmu_dir):
 def test_no_run_inside_the_guarantees_fails_to_converge(study):
     rows = study.rows
     inside = rows[rows["inside_guarantees"]]
-    assert len(inside) > 80
+    assert len(inside) > 50  # about 60 % in S x 70 % sign law x 2/3 with q >= p of the 240
     assert inside["converged"].all()
     assert (inside["phi"] == 0).all()
     assert ((inside["disturbance_scale"] == 1) | (inside["disturbance"] == "none")).all()
@@ -143,7 +144,7 @@ def test_every_exit_from_S_inside_the_guarantees_has_q_below_p(study):
 
 def test_report_counts_bounds_figures(study):
     counts = study.counts.set_index("group")
-    g = counts.loc["inside the guarantees (sign law, in S, at the bounds)"]
+    g = counts.loc[mc_report.INSIDE]
     assert g["not_converged"] == 0
     assert g["not_converged_upper95"] == pytest.approx(1 - 0.05 ** (1 / g["runs"]), rel=1e-9)
     text = (study.files[-1]).read_text()
@@ -224,7 +225,7 @@ def test_runs_outside_the_guarantees_are_classified_and_their_failures_reported(
     assert strong.run_id not in inside and far.run_id not in inside
     counts = mc_report.count_table(rows.reset_index()).set_index("group")
     assert counts.loc["disturbance 2 x the bounds (sign law)", "runs"] == 0
-    assert counts.loc["inside the guarantees (sign law, in S, at the bounds)", "runs"] == 1
+    assert counts.loc[mc_report.INSIDE, "runs"] == 1
 
 
 # --- statistics ---------------------------------------------------------------------------

@@ -88,18 +88,6 @@ void disturbance_init(DisturbanceChannel *ch, DisturbanceKind kind, double bound
     ch->half_period = 0.5 / frequency;
 }
 
-/* Index k of the half period [k T/2, (k+1) T/2) holding t, settled against the bounds as
- * computed, as telegraph_window settles its windows (one step, never a loop). */
-static int64_t square_index(const DisturbanceChannel *ch, double t) {
-    double q = floor(t / ch->half_period);
-    int64_t k = fabs(q) <= 0x1p52 ? (int64_t)q : 0;
-    if (t < (double)k * ch->half_period)
-        k--;
-    else if (t >= (double)(k + 1) * ch->half_period)
-        k++;
-    return k;
-}
-
 /* The telegraph profile (README, "Disturbance profiles"): time is cut into windows
  * [k W, (k+1) W), W = (M + 1/2)/f, M = TELEGRAPH_SWITCHES. Window k draws, from a splitmix64
  * generator with state mix64(mix64(2 seed + channel) + k), its start sign (first draw < 1/2
@@ -107,18 +95,25 @@ static int64_t square_index(const DisturbanceChannel *ch, double t) {
  * boundary the sign jumps with probability 1/2 (a fresh start sign), so the mean switching rate
  * is (M + 1/2)/W = f, and the state at any t needs only its own window: no walk over the
  * switches since t = 0. */
-static void telegraph_window(DisturbanceChannel *ch, double t) {
-    double q = floor(t / ch->window);
+/* Index k of the interval [k w, (k+1) w) holding t, for the telegraph's windows and the square
+ * wave's half periods. */
+static int64_t settled_index(double t, double w) {
+    double q = floor(t / w);
     /* |q| <= 2^52 keeps the int64 conversion exact and defined; the time horizon keeps far
-     * below it (|t| <= 1e9 s, W >= 8.5e-3 s: |q| <= 1.2e11). */
+     * below it (|t| <= 1e9 s, W >= 8.5e-3 s: |q| <= 1.2e11; T/2 >= 5e-4 s: |q| <= 2e12). */
     int64_t k = fabs(q) <= 0x1p52 ? (int64_t)q : 0;
-    /* Window bounds are (double)k * W exactly as computed here; floor(t / W) can be off by one
-     * at a bound after rounding, so t's window is settled against those bounds (one step
+    /* Bounds are (double)k * w exactly as computed here; floor(t / w) can be off by one at a
+     * bound after rounding, so t's interval is settled against those bounds (one step
      * suffices; at most one, so that no input can make this loop). */
-    if (t < (double)k * ch->window)
+    if (t < (double)k * w)
         k--;
-    else if (t >= (double)(k + 1) * ch->window)
+    else if (t >= (double)(k + 1) * w)
         k++;
+    return k;
+}
+
+static void telegraph_window(DisturbanceChannel *ch, double t) {
+    int64_t k = settled_index(t, ch->window);
     if (ch->have_window && ch->window_index == k) return;
     ch->have_window = true;
     ch->window_index = k;
@@ -167,14 +162,16 @@ double disturbance_value(DisturbanceChannel *ch, double t) {
     case DIST_ANTIPHASE_SINE: return ch->polarity * fabs(ch->bound) * sin(2.0 * M_PI * ch->frequency * t);
     case DIST_ANTIPHASE_SQUARE:
         /* +|d_bar| on the first half of each period, -|d_bar| on the second (right-continuous) */
-        return ch->polarity * fabs(ch->bound) * ((square_index(ch, t) & 1) ? -1.0 : 1.0);
+        return ch->polarity * fabs(ch->bound) *
+               ((settled_index(t, ch->half_period) & 1) ? -1.0 : 1.0);
     case DIST_INPUT: return disturbance_clamp_input(ch->input, ch->bound);
     }
     return 0.0;
 }
 
 double disturbance_next_switch(DisturbanceChannel *ch, double t) {
-    if (ch->kind == DIST_ANTIPHASE_SQUARE) return (double)(square_index(ch, t) + 1) * ch->half_period;
+    if (ch->kind == DIST_ANTIPHASE_SQUARE)
+        return (double)(settled_index(t, ch->half_period) + 1) * ch->half_period;
     if (ch->kind != DIST_TELEGRAPH) return INFINITY;
     telegraph_window(ch, t);
     for (int j = 0; j < ch->n_switches; j++)
