@@ -215,6 +215,21 @@ def test_a_state_feedback_adversary_through_the_input_profile_stays_inside(fmu_d
 
 
 # --- the retracted candidate ------------------------------------------------------------------
+def test_the_documented_counterexample_command_reproduces_it(fmu_dir, capsys):
+    """The command of docs/boundary-layer-bound.md, "Retracted": its y_tilde_bound (the last
+    half of the run, [100, 200] s) is far above the candidate of a straight line."""
+    args = ["run", "--fmu-dir", str(fmu_dir), "--path", LINE, "--phi", "0.05",
+            "--disturbance", "antiphase_sine", "--d1-freq", "0.9115", "--y-tilde0", "0.1",
+            "--theta-tilde0-deg", "0", "--t-end", "200"]
+    assert main(args) == 0
+    line = next(x for x in capsys.readouterr().out.splitlines() if "y_tilde_bound" in x)
+    cycle = limit_cycle(layer_loop(PHI, PAPER, math.inf, PAPER.d1_bar, -PAPER.d2_bar), H,
+                        "gauss-seidel")
+    assert float(line.split()[-1]) > 50 * cycle.y_amplitude
+    assert main(["design", "--suggest", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["theorems_1_2"]["ok"]
+
+
 def test_the_counterexample_exceeds_the_retracted_candidate(fmu_dir):
     """On a straight line the retracted candidate was the sampled limit cycle alone (no arc
     offset, no curvature jump). d2 in antiphase to d1 at twice the layer's natural frequency

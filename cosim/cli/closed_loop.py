@@ -121,11 +121,12 @@ def _cmd_design(args) -> int:
             print(f"ism-cosim design --suggest: {e}", file=sys.stderr)
             return 2
         params = suggestion.design
-        print("Suggested design (Remark 1's largest S, the corrected q range):")
-        for reason in suggestion.reasons:
-            print(f"  - {reason}")
-        print(f"  options: {suggestion.options()}")
-        print()
+        if not args.json:  # with --json the report alone, so that it parses
+            print("Suggested design (Remark 1's largest S, the corrected q range):")
+            for reason in suggestion.reasons:
+                print(f"  - {reason}")
+            print(f"  options: {suggestion.options()}")
+            print()
     radii = _design_radii(args, params)
     radius = None if radii is None else min(radii)
     ok = check_design(params, radius, args.phi).ok
