@@ -27,10 +27,16 @@ def register(sub) -> None:
     p.set_defaults(handler=_cmd_paper)
 
     p = sub.add_parser("design", help="check a design against Theorems 1-2")
-    add_scenario_arguments(p, phi=False, plant=False, initial=False, cosim=False, fmi=False)
+    add_scenario_arguments(p, plant=False, initial=False, cosim=False, fmi=False)
     p.add_argument("--path-radius", type=path_radius, default=argparse.SUPPRESS,
                    help="minimum |R_hat| of the path for eq. (10) (default: that of the "
-                        "scenario's path, 2 m for the paper path); 'none' skips the check")
+                        "scenario's path, 2 m for the paper path; with it the boundary-layer "
+                        "bound's (A2) is checked on an arc of that radius and a line); 'none' "
+                        "skips the check")
+    p.add_argument("--json", action="store_true",
+                   help="print the whole design report as JSON (Theorems 1-2 with the corrected "
+                        "q range, eq. (10) on the path, the boundary-layer bound and its "
+                        "conditions; NaN as null, a line's radius as \"inf\")")
     p.add_argument("--suggest", action="store_true",
                    help="print a complete admissible design for the vehicle (--R, --v) and the "
                         "disturbance bounds (--d1-bar, --d2-bar): Remark 1's largest S, a q in the "
@@ -84,18 +90,34 @@ def _print_metrics(metrics: dict) -> None:
         print(f"  {k:<{width}}  {format_value(v)}")
 
 
+def _design_radii(args, scenario, params) -> list[float] | None:
+    """|R_hat| of the segments the design is checked on: an arc of --path-radius and a line
+    (the tightest segment and the loosest) if given, else those of the scenario's path, judged
+    with ``params`` (its "radius": "R_low" is this design's); None: no path, or none that
+    this design can build (the report says why)."""
+    if hasattr(args, "path_radius"):
+        return None if args.path_radius is None else [args.path_radius, math.inf]
+    from ..scenarios import resolve_path
+
+    try:
+        return [seg.radius for seg in resolve_path(scenario.path, params).segments]
+    except ValueError:  # no R_low for this design (p >= 1, R <= 0)
+        return None
+
+
 def _cmd_design(args) -> int:
+    import json
+
+    from ism_controller.boundary_layer import design_report, layer_bound
     from ism_controller.design import check_design, format_design, suggest_design
 
     scenario = scenario_from(args, check=False)  # the report below is the check
     params = scenario.design
-    if hasattr(args, "path_radius"):
-        radius = args.path_radius
-    else:
-        try:
-            radius = scenario.reference_path.min_radius
-        except ValueError:  # no R_low for this design (p >= 1, R <= 0): the report says why
-            radius = None
+    phi = scenario.phi
+    if not (math.isfinite(phi) and phi >= 0):
+        print(f"ism-cosim design: --phi must be a finite number >= 0, got {phi!r}",
+              file=sys.stderr)
+        return 2
     if args.suggest:
         try:
             suggestion = suggest_design(params.R, params.v, params.d1_bar, params.d2_bar)
@@ -103,14 +125,23 @@ def _cmd_design(args) -> int:
             print(f"ism-cosim design --suggest: {e}", file=sys.stderr)
             return 2
         params = suggestion.design
-        print("Suggested design (Remark 1's largest S, the corrected q range):")
-        for reason in suggestion.reasons:
-            print(f"  - {reason}")
-        print(f"  options: {suggestion.options()}")
-        print()
+        if not args.json:  # with --json the report alone, so that it parses
+            print("Suggested design (Remark 1's largest S, the corrected q range):")
+            for reason in suggestion.reasons:
+                print(f"  - {reason}")
+            print(f"  options: {suggestion.options()}")
+            print()
+    radii = _design_radii(args, scenario, params)
+    radius = None if radii is None else min(radii)
+    ok = check_design(params, radius, phi).ok
+    if args.json:
+        print(json.dumps(design_report(params, radii, phi), indent=2, allow_nan=False))
+        return 0 if ok else 1
     print(format_design(params, radius))
+    if phi > 0:
+        print("\n".join(layer_bound(params, phi, radii=radii or [math.inf]).lines()))
     # format_design already lists every violated condition; the exit status tells scripts.
-    return 0 if check_design(params, radius).ok else 1
+    return 0 if ok else 1
 
 
 def _cmd_replay(args) -> int:

@@ -26,7 +26,10 @@ static const struct {
              {"constant", DIST_CONSTANT},
              {"sine", DIST_SINE},
              {"random", DIST_RANDOM},
-             {"telegraph", DIST_TELEGRAPH}};
+             {"telegraph", DIST_TELEGRAPH},
+             {"antiphase_sine", DIST_ANTIPHASE_SINE},
+             {"antiphase_square", DIST_ANTIPHASE_SQUARE},
+             {"input", DIST_INPUT}};
 
 bool disturbance_kind_from_name(const char *name, DisturbanceKind *kind, char *message, size_t size) {
     size_t n = sizeof KINDS / sizeof KINDS[0];
@@ -49,6 +52,19 @@ static uint64_t mix64(uint64_t z) {
     return z ^ (z >> 31);
 }
 
+bool disturbance_piecewise(DisturbanceKind kind) {
+    return kind == DIST_TELEGRAPH || kind == DIST_ANTIPHASE_SQUARE;
+}
+
+bool disturbance_antiphase(DisturbanceKind kind) {
+    return kind == DIST_ANTIPHASE_SINE || kind == DIST_ANTIPHASE_SQUARE;
+}
+
+double disturbance_clamp_input(double input, double bound) {
+    double b = fabs(bound);
+    return input > b ? b : (input < -b ? -b : input);
+}
+
 void disturbance_init(DisturbanceChannel *ch, DisturbanceKind kind, double bound, double frequency,
                       uint64_t seed, int channel_index) {
     memset(ch, 0, sizeof *ch);
@@ -68,6 +84,8 @@ void disturbance_init(DisturbanceChannel *ch, DisturbanceKind kind, double bound
         ch->window = (TELEGRAPH_SWITCHES + 0.5) / frequency;
         ch->key = mix64(rng);
     }
+    ch->polarity = channel_index == 0 ? 1.0 : -1.0;
+    ch->half_period = 0.5 / frequency;
 }
 
 /* The telegraph profile (README, "Disturbance profiles"): time is cut into windows
@@ -77,18 +95,25 @@ void disturbance_init(DisturbanceChannel *ch, DisturbanceKind kind, double bound
  * boundary the sign jumps with probability 1/2 (a fresh start sign), so the mean switching rate
  * is (M + 1/2)/W = f, and the state at any t needs only its own window: no walk over the
  * switches since t = 0. */
-static void telegraph_window(DisturbanceChannel *ch, double t) {
-    double q = floor(t / ch->window);
+/* Index k of the interval [k w, (k+1) w) holding t, for the telegraph's windows and the square
+ * wave's half periods. */
+static int64_t settled_index(double t, double w) {
+    double q = floor(t / w);
     /* |q| <= 2^52 keeps the int64 conversion exact and defined; the time horizon keeps far
-     * below it (|t| <= 1e9 s, W >= 8.5e-3 s: |q| <= 1.2e11). */
+     * below it (|t| <= 1e9 s, W >= 8.5e-3 s: |q| <= 1.2e11; T/2 >= 5e-4 s: |q| <= 2e12). */
     int64_t k = fabs(q) <= 0x1p52 ? (int64_t)q : 0;
-    /* Window bounds are (double)k * W exactly as computed here; floor(t / W) can be off by one
-     * at a bound after rounding, so t's window is settled against those bounds (one step
+    /* Bounds are (double)k * w exactly as computed here; floor(t / w) can be off by one at a
+     * bound after rounding, so t's interval is settled against those bounds (one step
      * suffices; at most one, so that no input can make this loop). */
-    if (t < (double)k * ch->window)
+    if (t < (double)k * w)
         k--;
-    else if (t >= (double)(k + 1) * ch->window)
+    else if (t >= (double)(k + 1) * w)
         k++;
+    return k;
+}
+
+static void telegraph_window(DisturbanceChannel *ch, double t) {
+    int64_t k = settled_index(t, ch->window);
     if (ch->have_window && ch->window_index == k) return;
     ch->have_window = true;
     ch->window_index = k;
@@ -134,11 +159,19 @@ double disturbance_value(DisturbanceChannel *ch, double t) {
         return ch->cached_value;
     }
     case DIST_TELEGRAPH: return fabs(ch->bound) * telegraph_sign(ch, t);
+    case DIST_ANTIPHASE_SINE: return ch->polarity * fabs(ch->bound) * sin(2.0 * M_PI * ch->frequency * t);
+    case DIST_ANTIPHASE_SQUARE:
+        /* +|d_bar| on the first half of each period, -|d_bar| on the second (right-continuous) */
+        return ch->polarity * fabs(ch->bound) *
+               ((settled_index(t, ch->half_period) & 1) ? -1.0 : 1.0);
+    case DIST_INPUT: return disturbance_clamp_input(ch->input, ch->bound);
     }
     return 0.0;
 }
 
 double disturbance_next_switch(DisturbanceChannel *ch, double t) {
+    if (ch->kind == DIST_ANTIPHASE_SQUARE)
+        return (double)(settled_index(t, ch->half_period) + 1) * ch->half_period;
     if (ch->kind != DIST_TELEGRAPH) return INFINITY;
     telegraph_window(ch, t);
     for (int j = 0; j < ch->n_switches; j++)
@@ -147,6 +180,8 @@ double disturbance_next_switch(DisturbanceChannel *ch, double t) {
 }
 
 double disturbance_max_splits(const DisturbanceChannel *ch, double h) {
+    /* An interval of length h holds at most floor(h / (T/2)) + 1 half-period ends. */
+    if (ch->kind == DIST_ANTIPHASE_SQUARE) return floor(h / ch->half_period) + 1.0;
     if (ch->kind != DIST_TELEGRAPH) return 0.0;
     /* An interval of length h meets at most floor(h/W) + 2 windows, each with M switches and
      * its end. */
