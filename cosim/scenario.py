@@ -38,6 +38,7 @@ from pathlib import Path
 from ism_controller.design import (COND_ADMISSIBLE, COND_DBAR, COND_P, COND_PHI, COND_Q,
                                    COND_Q_AT_LEAST_P, COND_R_V, COND_RADIUS, COND_Y_R_D,
                                    DesignParameters, check_design)
+from plant_models.disturbances import KINDS as _PROFILES
 
 __all__ = ["Scenario", "ScenarioError", "SECTIONS", "read_scenario", "scenario_from_document",
            "scenario_toml", "template_toml", "check_scenario", "checked", "fmu_tables",
@@ -68,7 +69,7 @@ SECTIONS: dict[str, dict[str, tuple[str, str, str]]] = {
                             "admit q < p, the paper's eq. (13) and (18) alone (S is then not invariant)"),
     },
     "disturbance": {
-        "profile": ("disturbance", _STR, "none | constant | sine | random | telegraph"),
+        "profile": ("disturbance", _STR, " | ".join(_PROFILES)),
         "d1_bar": ("plant_d1_bar", _FLOAT, "bound of the plant's d1 (default: the design's d1_bar)"),
         "d2_bar": ("plant_d2_bar", _FLOAT, "bound of the plant's d2 (default: the design's d2_bar)"),
         "d1_freq": ("d1_freq", _FLOAT, "frequency of d1 [Hz] (sine, random spectrum, telegraph rate)"),
