@@ -106,11 +106,11 @@ def test_unknown_keys_and_wrong_types_name_the_key(tmp_path, capsys):
 
 
 def test_options_are_taken_only_as_spelled(capsys):
-    with pytest.raises(SystemExit) as e:  # --h used to abbreviate --help: help, exit 0
+    with pytest.raises(SystemExit) as e:  # not an abbreviation of --help: an error, exit 2
         main(["design", "--h", "0.01"])
     assert e.value.code == 2
     assert "unrecognized arguments: --h" in capsys.readouterr().err
-    args = build_parser().parse_args(["run", "--p", "0.25"])  # used to clash with --path
+    args = build_parser().parse_args(["run", "--p", "0.25"])  # --p, not a prefix of --path or --phi
     assert args.p == 0.25 and args.path is None
     with pytest.raises(SystemExit):
         build_parser().parse_args(["study", "step-size", "--h-mi", "1e-3"])
