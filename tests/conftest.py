@@ -38,6 +38,28 @@ def fmu_path(root: Path, model: str, version: int) -> Path:
     return root / f"fmi{version}" / f"{model}.fmu"
 
 
+def missing(reason: str) -> None:
+    """A test needs what this machine lacks: outside CI it skips with the reason; in CI
+    (CI=true), where tests/install-system-packages.sh and the test extra install everything,
+    it fails, so that a green CI never hides a test that did not run."""
+    if os.environ.get("CI") == "true":
+        pytest.fail(f"{reason}; in CI every test dependency is installed, so this fails")
+    pytest.skip(reason)
+
+
+def importer(module: str, package: str):
+    """The optional importer or tool ``module`` (from the PyPI package ``package`` of the test
+    extra), or :func:`missing` with the reason it cannot be imported."""
+    import importlib
+
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        missing(f"{module} is not installed (pip install {package}, or pip install -e '.[test]')")
+    except OSError as e:  # a package whose own library needs a system library
+        missing(f"{module} cannot load its library: {e}")
+
+
 @pytest.fixture(scope="session")
 def rebuilt_from_sources(fmu_dir, tmp_path_factory) -> dict[tuple[str, int], Path]:
     """(model, version) -> the FMU rebuilt by ``fmpy compile``'s own build (fmpy.build, no flags

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from conftest import fmu_path
+from conftest import fmu_path, importer
 from cosim.master import run_closed_loop
 from cosim.metrics import settling_time
 from cosim.scenarios import PAPER_INITIAL_ERRORS, controller_parameters, initial_pose, plant_parameters
@@ -48,9 +48,11 @@ def test_pure_sign_law_converges_and_stays_in_S(fmu_dir, profile, error):
         assert 0 < np.max(np.abs(d1)) <= 0.1 + 1e-15
 
 
+@pytest.mark.libcosim
 def test_libcosim_gives_the_same_trajectory_as_the_jacobi_master(fmu_dir):
     """libcosim's fixed-step algorithm exchanges values after every step, so it matches this
     project's Jacobi ordering (to rounding of the time); the Gauss-Seidel trajectory differs measurably."""
+    importer("libcosimpy", "libcosimpy")
     from cosim.libcosim_runner import run_libcosim
 
     controller, plant = fmu_path(fmu_dir, "IsmController", 2), fmu_path(fmu_dir, "DubinsPlant", 2)
@@ -73,10 +75,12 @@ def test_libcosim_gives_the_same_trajectory_as_the_jacobi_master(fmu_dir):
     assert gap > 1e-4
 
 
+@pytest.mark.libcosim
 @pytest.mark.parametrize("controller_model", ["BalluchiController", "FosmController",
                                               "SosmController", "LqdgController"])
 def test_baseline_controllers_give_the_same_trajectory_in_libcosim(fmu_dir, controller_model):
     """Every controller FMU behaves the same in a second importer (default parameters)."""
+    importer("libcosimpy", "libcosimpy")
     from cosim.libcosim_runner import run_libcosim
 
     controller = fmu_path(fmu_dir, controller_model, 2)

@@ -21,7 +21,7 @@ import pytest
 from fmpy import extract
 from fmpy.validation import validate_fmu
 
-from conftest import FMI_VERSIONS, ROOT
+from conftest import FMI_VERSIONS, ROOT, missing
 
 from fmu_build import platforms
 
@@ -58,9 +58,7 @@ def _unavailable(p: platforms.Platform) -> str | None:
 def _require(p: platforms.Platform) -> None:
     reason = _unavailable(p)
     if reason:
-        if os.environ.get("CI") == "true":
-            pytest.fail(f"{p.name}: {reason} (.ci/run installs it)")
-        pytest.skip(f"{p.name}: {reason}")
+        missing(f"{p.name}: {reason}")
 
 
 @pytest.fixture(scope="module")

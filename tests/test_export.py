@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from lxml import etree
 
-from conftest import fmu_path
+from conftest import fmu_path, importer
 from cosim.cli import main
 from cosim.export import CONTAINER_FILE, PLANT_FILE, SSP_FILE
 from cosim.export.container import container_interface
@@ -29,17 +29,11 @@ SCENARIO = dict(y_tilde0=0.5, theta_tilde0_deg=-30.0, disturbance="telegraph", s
 
 
 def _need_toolbox():
-    pytest.importorskip("fmu_manipulation_toolbox",
-                        reason="fmu-manipulation-toolbox is not installed (pip install -e '.[test]')")
+    importer("fmu_manipulation_toolbox", "fmu-manipulation-toolbox")
 
 
 def _need_ecos():
-    try:
-        import ecospy  # noqa: F401
-    except ImportError:
-        pytest.skip("ecospy is not installed (pip install -e '.[test]')")
-    except OSError as e:  # its library needs libtbb (tests/install-system-packages.sh installs it)
-        pytest.skip(f"ecospy cannot load its library, libtbb is missing (apt-get install libtbb12): {e}")
+    importer("ecospy", "ecospy")  # its library needs libtbb (tests/install-system-packages.sh)
 
 
 @pytest.fixture(scope="module")
@@ -167,11 +161,13 @@ def test_exports_fail_clearly_without_fmus(tmp_path, capsys):
 
 
 # --- libcosim ----------------------------------------------------------------------------------
+@pytest.mark.libcosim
 def test_libcosim_runs_the_archive_as_the_jacobi_master(exports, fmu_dir):
     """libcosim (FMI 1.0 and 2.0 only) loads the archive alone: the step from
     osp:FixedStepAlgorithm, the default parameter set from the first bindings; its trajectory
     is the Jacobi master's."""
     version, out = 2, exports[2]
+    importer("libcosimpy", "libcosimpy")
     from cosim.libcosim_runner import run_libcosim_ssp
 
     lc = run_libcosim_ssp(out / SSP_FILE, N_STEPS)
@@ -209,6 +205,7 @@ def _assert_ecos_is_jacobi(record, ours, version):
                                        err_msg=f"{name} (FMI {version})")
 
 
+@pytest.mark.ecos
 def test_ecos_runs_the_archive_as_the_jacobi_master(exported, fmu_dir):
     _need_ecos()
     from cosim.ecos_runner import run_ecos_ssp
@@ -220,6 +217,7 @@ def test_ecos_runs_the_archive_as_the_jacobi_master(exported, fmu_dir):
     assert abs(fig1b["plant.y"][0] - plant_parameters(initial_pose(*PAPER_INITIAL_ERRORS[1]))["y0"]) < 0.01
 
 
+@pytest.mark.ecos
 @pytest.mark.parametrize("version", [2, 3])
 def test_ecos_runs_the_loose_fmus_as_the_jacobi_master(fmu_dir, version):
     _need_ecos()

@@ -21,7 +21,7 @@ import pytest
 from fmpy.fmi1 import FMICallException
 
 import fuzz_fmi
-from conftest import FMI_VERSIONS, MODELS, ROOT, fmu_path
+from conftest import FMI_VERSIONS, MODELS, ROOT, fmu_path, missing
 from cosim.fmus import Fmu, FmuError
 
 CONTROLLERS = tuple(m for m in MODELS if m != "DubinsPlant")
@@ -536,6 +536,7 @@ def test_a_failing_multi_value_set_applies_nothing(fmu_dir, model, version):
 # ---- the fuzz test ----------------------------------------------------------------------------
 
 @pytest.mark.slow
+@pytest.mark.sanitizer
 def test_fuzz_every_fmu_of_both_versions_also_with_sanitizers(fmu_dir, tmp_path):
     """Random FMI call sequences (tests/fuzz_fmi.py) on all twelve binaries and on ASan/UBSan
     rebuilds from the FMUs' own sources; a crash, hang, leak, non-finite OK output, half-applied
@@ -556,4 +557,4 @@ def test_fuzz_every_fmu_of_both_versions_also_with_sanitizers(fmu_dir, tmp_path)
     print(f"fuzz: {calls} FMI calls on {len(targets)} binaries")
     assert calls >= len(plain) * 2 * 3 * 1500
     if not sanitize:
-        pytest.skip("no ASan runtime: the sanitized half of the fuzz test did not run")
+        missing("no ASan runtime (libasan): the sanitized half of the fuzz test did not run")

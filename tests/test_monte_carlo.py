@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from conftest import KILLABLE_STUDY_HEAD, ROOT, fmu_path, kill_study_after_rows
+from conftest import KILLABLE_STUDY_HEAD, ROOT, fmu_path, importer, kill_study_after_rows
 from cosim.cli import main
 from cosim.studies import mc_report
 from cosim.studies.executor import run_study
@@ -307,8 +307,9 @@ def test_cli_rejects_bad_ranges_before_running(fmu_dir, tmp_path, capsys):
     assert not (tmp_path / "x" / "results.csv").exists()
 
 
+@pytest.mark.dask
 def test_local_pool_and_dask_cluster_give_identical_rows(fmu_dir, tmp_path, monkeypatch):
-    distributed = pytest.importorskip("distributed")
+    distributed = importer("distributed", "distributed")
     monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
     c, p = _fmus(fmu_dir)
     kw = dict(n=8, seed=21, ranges=FAST, plots=False, progress=None)

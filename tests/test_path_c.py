@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import ROOT
+from conftest import ROOT, missing
 from fuzz_fmi import SANITIZE_FLAGS
 from ism_controller.design import R_low as design_R_low
 from ism_controller.paths import PathError, parse_path, plan_dubins, random_path_document
@@ -39,7 +39,7 @@ def _compile(out: Path, flags: list[str]) -> bool:
 @pytest.fixture(scope="session")
 def harness(tmp_path_factory) -> Path:
     if shutil.which("gcc") is None:
-        pytest.skip("gcc is needed to build tests/c/path_harness.c")
+        missing("gcc is needed to build tests/c/path_harness.c")
     out = tmp_path_factory.mktemp("harness") / "path_harness"
     if _compile(out, list(SANITIZE_FLAGS)):
         # LeakSanitizer needs ptrace, which some containers forbid: keep it only if it runs.
@@ -273,6 +273,7 @@ def _mutations(rng, docs, n):
 
 
 @pytest.mark.slow
+@pytest.mark.sanitizer
 def test_fuzzed_documents_never_crash_and_every_refusal_has_a_message(harness):
     """3000 mutated and random documents (fixed seed) through the sanitized C parser in a
     subprocess with a timeout: no crash, no hang, no sanitizer report; every refusal has a

@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from conftest import KILLABLE_STUDY_HEAD, ROOT, fmu_path, kill_study_after_rows
+from conftest import KILLABLE_STUDY_HEAD, ROOT, fmu_path, importer, kill_study_after_rows
 from cosim.cli import main
 from cosim.studies.analysis import Bounds
 from cosim.studies.executor import run_study
@@ -131,8 +131,9 @@ def test_store_tolerates_a_torn_line_dedupes_and_round_trips_floats(tmp_path):
 
 
 # --- scale: local pool vs Dask, interruption ---------------------------------------------
+@pytest.mark.dask
 def test_local_pool_and_dask_cluster_give_identical_rows(fmu_dir, tmp_path, monkeypatch):
-    distributed = pytest.importorskip("distributed")
+    distributed = importer("distributed", "distributed")
     # the workers import this project: the repository on their path
     monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
     c, p = _fmus(fmu_dir)
