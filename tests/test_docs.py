@@ -1,11 +1,15 @@
 """Documentation that must match the code: the README's variable tables and its examples."""
 from __future__ import annotations
 
+import math
 import re
 import subprocess
 import sys
 
-from conftest import ROOT
+import numpy as np
+import pytest
+
+from conftest import ROOT, fmu_path
 
 from fmu_build import package, readme
 
@@ -37,9 +41,25 @@ def test_readme_master_snippet_runs(fmu_dir, capsys, monkeypatch):
     text = (ROOT / "README.md").read_text()
     block = re.search(r"### With this project's master\n\n```python\n(.*?)```", text, re.S).group(1)
     monkeypatch.setattr(locate, "SHIPPED_FMUS", fmu_dir)  # the snippet takes the shipped FMUs
-    exec(block, {})
+    ns: dict = {}
+    exec(block, ns)
     printed = capsys.readouterr().out.split()
-    assert printed[0] == "path_done" and float(printed[1]) > 0.4
+    result, df = ns["result"], ns["df"]
+    # what it prints: the stop reason and the largest |y_tilde|, the initial 0.5 m
+    assert printed == [result.meta["stopped_by"], str(df["controller.y_tilde"].abs().max())]
+    assert printed[0] == "path_done" and float(printed[1]) == pytest.approx(0.5, abs=1e-12)
+    # the paper's Fig. 1 (a): it converges inside S and reaches the path end before t_end
+    assert result.time[-1] < 40.0 and df["controller.in_S"].all()
+    assert abs(df["controller.y_tilde"].iloc[-1]) < 0.02
+    assert abs(df["controller.theta_tilde"].iloc[-1]) < math.radians(2.0)
+    # the same loop as the library's scenario runner, bit for bit (both C, the same steps)
+    from cosim.scenarios import run_scenario
+
+    again = run_scenario(fmu_path(fmu_dir, "IsmController", 3), fmu_path(fmu_dir, "DubinsPlant", 3),
+                         -0.5, 0.5235987755982988, h=1e-3, t_end=40.0, disturbance="telegraph",
+                         seed=1)
+    for key in result.arrays:
+        assert np.array_equal(result[key], again[key]), key
 
 
 def test_ci_runs_exactly_the_readme_test_command():
