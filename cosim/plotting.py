@@ -76,19 +76,13 @@ def plot_fig1(runs: Mapping[str, Sequence], path, out_png, design: DesignParamet
     xs, ys = path.sample(600)
     band = d.y_R_d * d.R
     band_curves = [_offset_curve(path, +band), _offset_curve(path, -band)]
-    s_y, s_th = boundary(d.R, d.p, d.y_R_d, reading="appendix")
-    th_m = np.linspace(-math.pi / 2, math.pi / 2, 401)
-    m_y = sliding_manifold(d.R, d.q, th_m)
-    keep = np.abs(m_y) <= 1.2 * band  # the manifold far outside S only squeezes the axes
 
     for j in range(n):
         ax_a, ax_b, ax_c = axes[0, j], axes[1, j], axes[2, j]
         ax_a.plot(xs, ys, "k--", lw=0.9, label="reference")
         for k, (bx, by) in enumerate(band_curves):
             ax_a.plot(bx, by, color="0.75", lw=0.7, label="S: |ỹ| = (y/R)_d R" if k == 0 else None)
-        ax_b.fill(s_y, np.degrees(s_th), color="0.5", alpha=0.12, label="S")
-        ax_b.plot(s_y, np.degrees(s_th), color="0.5", lw=0.8)
-        ax_b.plot(m_y[keep], np.degrees(th_m[keep]), "k:", lw=0.8, label="σ = 0")
+        _draw_S_and_manifold(ax_b, d)
         for i, label in enumerate(labels):
             res = runs[label][j]
             color = colors.get(label, f"C{i}")
@@ -115,6 +109,18 @@ def plot_fig1(runs: Mapping[str, Sequence], path, out_png, design: DesignParamet
     if title:
         fig.suptitle(title, fontsize=11)
     return _save(fig, out_png, dpi)
+
+
+def _draw_S_and_manifold(ax, d: DesignParameters) -> None:
+    """S (eqs. 11-12, the appendix reading of the FMU's ``in_S``) and sigma = 0 (eq. 9) in the
+    (y_tilde [m], theta_tilde [deg]) plane of ``ax``."""
+    s_y, s_th = boundary(d.R, d.p, d.y_R_d, reading="appendix")
+    th_m = np.linspace(-math.pi / 2, math.pi / 2, 401)
+    m_y = sliding_manifold(d.R, d.q, th_m)
+    keep = np.abs(m_y) <= 1.2 * d.y_R_d * d.R  # the manifold far outside S only squeezes the axes
+    ax.fill(s_y, np.degrees(s_th), color="0.5", alpha=0.12, label="S")
+    ax.plot(s_y, np.degrees(s_th), color="0.5", lw=0.8)
+    ax.plot(m_y[keep], np.degrees(th_m[keep]), "k:", lw=0.8, label="σ = 0")
 
 
 def plot_path(path, out_png, design: DesignParameters | None = None, dpi: int = 120,
@@ -262,13 +268,7 @@ def run_figure(result, scenario, max_points: int = 4000):
     ax_err.set_xlabel("t [s]")
     ax_err.set_ylabel("ỹ [m], θ̃ [rad]")
 
-    s_y, s_th = boundary(d.R, d.p, d.y_R_d, reading="appendix")
-    th_m = np.linspace(-math.pi / 2, math.pi / 2, 401)
-    m_y = sliding_manifold(d.R, d.q, th_m)
-    keep = np.abs(m_y) <= 1.2 * band
-    ax_phase.fill(s_y, np.degrees(s_th), color="0.5", alpha=0.12, label="S")
-    ax_phase.plot(s_y, np.degrees(s_th), color="0.5", lw=0.8)
-    ax_phase.plot(m_y[keep], np.degrees(th_m[keep]), "k:", lw=0.8, label="σ = 0")
+    _draw_S_and_manifold(ax_phase, d)
     ax_phase.plot(y_t[sel], np.degrees(th_t[sel]), color="C0", lw=0.9, label="error")
     ax_phase.set_xlabel("ỹ [m]")
     ax_phase.set_ylabel("θ̃ [deg]")

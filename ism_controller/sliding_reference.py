@@ -34,7 +34,10 @@ from .design import DesignParameters
 from .invariant_set import gamma2, in_S
 
 __all__ = ["SignLawRun", "sign_law_on_a_line", "corner_start", "DISTURBANCE_CORNERS",
-           "counterexample_runs"]
+           "counterexample_runs", "COUNTEREXAMPLE"]
+
+#: the counterexample's design: the paper's vehicle and bounds with p = 0.5 > q = 0.3
+COUNTEREXAMPLE = DesignParameters(p=0.5, q=0.3, allow_q_below_p=True)
 
 RTOL = 1e-11
 ATOL = 1e-13

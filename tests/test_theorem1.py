@@ -16,10 +16,11 @@ from cosim.master import run_closed_loop
 from cosim.scenarios import controller_parameters, initial_pose, plant_parameters
 from ism_controller.design import DesignParameters, check_design, theorem1_corrected_message
 from ism_controller.invariant_set import gamma2, in_S
-from ism_controller.sliding_reference import corner_start, counterexample_runs, sign_law_on_a_line
+from ism_controller.sliding_reference import (COUNTEREXAMPLE, corner_start, counterexample_runs,
+                                              sign_law_on_a_line)
 
-#: the counterexample's design: a straight line (any R_low), p = 0.5, q = 0.3, (y/R)_d = 1
-PAPER_ONLY = DesignParameters(p=0.5, q=0.3, allow_q_below_p=True)
+#: the counterexample's design, run on a straight line (any R_low): p = 0.5, q = 0.3
+PAPER_ONLY = COUNTEREXAMPLE
 PREFIX = "Inadmissible parameters (Theorem 1, corrected): "
 
 

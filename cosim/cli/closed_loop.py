@@ -9,8 +9,8 @@ import sys
 from pathlib import Path
 
 from ..tables import format_value, markdown_table
-from .options import (add_design_options, add_fmu_dir_option, add_scenario_arguments,
-                      command_line, design_from, path_radius, positive_float, scenario_from,
+from .options import (add_fmu_dir_option, add_scenario_arguments,
+                      command_line, path_radius, positive_float, scenario_from,
                       words)
 
 __all__ = ["register"]
@@ -46,8 +46,8 @@ def register(sub) -> None:
     p = sub.add_parser("counterexample",
                        help="Theorem 1 needs q >= p: the sign law in continuous time from the corner "
                             "of S, with q < p and with q = p, and its figure")
-    add_design_options(p)
-    p.set_defaults(p=0.5, q=0.3)
+    add_scenario_arguments(p, phi=False, plant=False, path=False, initial=False, cosim=False,
+                           fmi=False)
     p.add_argument("--t-end", type=positive_float, default=4.0,
                    help="duration of each solution [s] (default: %(default)s)")
     p.add_argument("--out", default="results/counterexample/theorem1_counterexample.png",
@@ -176,11 +176,15 @@ def _cmd_counterexample(args) -> int:
 
     import numpy as np
 
-    from ism_controller.sliding_reference import counterexample_runs
+    from ism_controller.sliding_reference import COUNTEREXAMPLE, counterexample_runs
 
     from ..plotting import plot_theorem1_counterexample
 
-    design = design_from(args)
+    # the paper's vehicle and bounds, and a design with q < p (sliding_reference.COUNTEREXAMPLE)
+    from ..scenario import Scenario
+
+    design = scenario_from(args, check=False, default=Scenario(p=COUNTEREXAMPLE.p,
+                                                               q=COUNTEREXAMPLE.q)).design
     if not design.q < design.p:
         print(f"ism-cosim counterexample: needs q < p (got q = {design.q:g}, p = {design.p:g}); "
               "with q >= p the corrected Theorem 1 holds and there is nothing to show", file=sys.stderr)

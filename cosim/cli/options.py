@@ -8,7 +8,7 @@ from pathlib import Path
 
 __all__ = ["ExactParser", "positive_float", "positive_int", "floats", "words", "ints",
            "path_radius", "disturbance_kinds", "orderings", "add_fmu_options", "add_fmu_dir_option",
-           "add_design_options", "design_from", "add_scenario_arguments", "scenario_from",
+           "add_scenario_arguments", "scenario_from",
            "path_text", "command_line"]
 
 
@@ -95,33 +95,6 @@ def add_fmu_dir_option(p: argparse.ArgumentParser) -> None:
                         "shipped in the package)")
 
 
-def add_design_options(p: argparse.ArgumentParser) -> None:
-    """The iSM design (default: the paper's Sec. 4 values)."""
-    from ism_controller.design import DesignParameters
-
-    d = DesignParameters()
-    p.add_argument("--R", type=float, default=d.R, help="minimum turning radius R [m]")
-    p.add_argument("--v", type=float, default=d.v, help="speed v [m/s]")
-    p.add_argument("--d1-bar", type=float, default=d.d1_bar, help="bound of d1 (speed)")
-    p.add_argument("--d2-bar", type=float, default=d.d2_bar, help="bound of d2 (turn rate)")
-    p.add_argument("--p", type=float, default=d.p, help="shape of S, eq. (13)")
-    p.add_argument("--q", type=float, default=d.q, help="sliding-manifold slope, eq. (18)")
-    p.add_argument("--y-R-d", dest="y_R_d", type=float, default=d.y_R_d,
-                   help="(y/R)_d, intercept of S, eq. (10)")
-    p.add_argument("--allow-q-below-p", action="store_true",
-                   help="admit q < p, the paper's conditions eq. (13) and (18) alone; S is then not "
-                        "invariant (the corrected Theorem 1 needs q >= p)")
-
-
-def design_from(args):
-    """The DesignParameters of add_design_options."""
-    from ism_controller.design import DesignParameters
-
-    return DesignParameters(R=args.R, v=args.v, d1_bar=args.d1_bar, d2_bar=args.d2_bar,
-                            p=args.p, q=args.q, y_R_d=args.y_R_d,
-                            allow_q_below_p=args.allow_q_below_p)
-
-
 def path_text(text: str) -> str:
     """The ``--path`` value as the FMUs' string parameter: a built-in name, an inline document,
     or the contents of a JSON file (parsed later, once, with the command's design)."""
@@ -201,15 +174,16 @@ def add_scenario_arguments(p: argparse.ArgumentParser, *, phi: bool = True, plan
         g.add_argument("--controller", choices=tuple(CONTROLLERS), help="the controller FMU")
 
 
-def scenario_from(args, check: bool = True, skip: tuple[str, ...] = ()):
-    """The cosim.scenario.Scenario of a command: ``--scenario`` (else the defaults), then every
-    option given (but those in ``skip``, which the command uses otherwise); checked once
-    (cosim.scenario.check_scenario) unless ``check`` is false."""
+def scenario_from(args, check: bool = True, skip: tuple[str, ...] = (), default=None):
+    """The cosim.scenario.Scenario of a command: ``--scenario`` (else ``default``, else the
+    defaults), then every option given (but those in ``skip``, which the command uses
+    otherwise); checked once (cosim.scenario.check_scenario) unless ``check`` is false."""
     from dataclasses import replace
 
     from ..scenario import Scenario, checked, read_scenario
 
-    start = read_scenario(args.scenario) if getattr(args, "scenario", None) else Scenario()
+    start = (read_scenario(args.scenario) if getattr(args, "scenario", None)
+             else default if default is not None else Scenario())
     given = {name: getattr(args, name) for name in _OVERRIDES
              if name not in skip and getattr(args, name, None) is not None}
     y0, th0 = getattr(args, "y_tilde0", None), getattr(args, "theta_tilde0_deg", None)
