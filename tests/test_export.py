@@ -328,6 +328,53 @@ def test_container_in_fmpy_equals_the_gauss_seidel_master(exported, fmu_dir):
     assert np.ptp(rows["d1"]) > 0.1  # the telegraph disturbance ran, not the default "none"
 
 
+def test_fmi2_container_carries_the_exported_scenario(exported, fmu_dir):
+    """Without any start value from the importer, the FMI 2.0 container runs the exported
+    scenario (its start values); the FMI 3.0 one keeps the tables' defaults (next test)."""
+    from fmpy import read_model_description, simulate_fmu
+
+    from cosim.export.container import CARRIES_SCENARIO
+
+    version, out = exported
+    starts = {v.name: v.start for v in read_model_description(str(out / CONTAINER_FILE)).modelVariables}
+    plant = load_table("DubinsPlant")
+    if version not in CARRIES_SCENARIO:
+        for name in ("y0", "theta0", "disturbance", "seed"):
+            assert str(starts[name]).lower() == str(plant.by_name(name).start).lower(), name
+        return
+    assert starts["disturbance"] == SCENARIO["disturbance"] and int(starts["seed"]) == SCENARIO["seed"]
+    names = ["x", "y", "theta", "omega", "sigma", "d1"]
+    rows = simulate_fmu(str(out / CONTAINER_FILE), start_time=0.0, stop_time=N_STEPS * H,
+                        step_size=H, output_interval=H, output=names)
+    ours = _master(fmu_dir, version, "gauss-seidel")
+    assert len(rows) == len(ours) == N_STEPS + 1
+    for name in names:
+        key = f"plant.{name}" if f"plant.{name}" in ours else f"controller.{name}"
+        # atol as in the test above: the container adds up its internal step for its clock
+        np.testing.assert_allclose(rows[name], ours[key], rtol=0, atol=1e-9, err_msg=name)
+    assert np.ptp(rows["d1"]) > 0.1  # the exported telegraph disturbance ran
+
+
+def test_fmi3_container_start_values_override_the_importer(fmu_dir, tmp_path):
+    """Why the FMI 3.0 container does not carry the scenario: the toolbox re-applies its start
+    values when the container enters initialization mode, over the importer's (FMI 2.0 keeps
+    the importer's).  Should a toolbox release stop doing so, this test fails: then add 3 to
+    cosim.export.container.CARRIES_SCENARIO."""
+    _need_toolbox()
+    from fmpy import simulate_fmu
+
+    from cosim.export.container import build_container
+
+    seen = {}
+    for version in (2, 3):
+        system = closed_loop_system(fmu_dir, version, disturbance="telegraph", seed=11)
+        fmu = build_container(system, tmp_path / f"c{version}.fmu", start_values=True)
+        rows = simulate_fmu(str(fmu), stop_time=2 * H, step_size=H, output_interval=H,
+                            start_values={"seed": 9}, output=["seed"])
+        seen[version] = int(rows["seed"][-1])
+    assert seen == {2: 9, 3: 11}
+
+
 def test_an_inadmissible_design_is_refused_before_anything_is_written(fmu_dir, tmp_path):
     """The controller FMU would refuse q < p in the importer; export says so first, and with
     allow_q_below_p the default parameter set carries the flag the FMU needs."""

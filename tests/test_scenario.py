@@ -287,6 +287,67 @@ def test_studies_and_export_take_the_scenario(fmu_dir, vehicle_file, tmp_path, c
     assert "disturbance.d2_bar" in capsys.readouterr().err
 
 
+def _mc_specs(argv: list[str], fmu_dir, n: int = 40):
+    """The runs that ``study monte-carlo`` with ``argv`` would sample (no run)."""
+    from cosim.cli.studies import _monte_carlo_ranges
+    from cosim.studies.monte_carlo import sample_runs
+
+    args = build_parser().parse_args(["study", "monte-carlo", *argv])
+    ranges, base = _monte_carlo_ranges(args)
+    return sample_runs(n, 0, *_mc_infos(fmu_dir), ranges), base
+
+
+def test_monte_carlo_takes_the_scenario_as_the_base_its_ranges_vary(fmu_dir, vehicle_file):
+    from cosim.studies.monte_carlo import Ranges, sample_runs
+
+    specs, base = _mc_specs(["--scenario", str(vehicle_file)], fmu_dir)
+    assert base is not None and base.R == 1.5
+    for name, value in (("R", D.R), ("v", D.v), ("d1_bar", D.d1_bar), ("d2_bar", D.d2_bar),
+                        ("p", D.p), ("q", D.q), ("h", 0.02), ("phi", 0.0),
+                        ("ordering", "gauss-seidel"), ("disturbance", "random"), ("d1_freq", 0.5)):
+        assert {getattr(r, name) for r in specs} == {value}, name
+    assert {r.path_min_radius for r in specs} == {2.5}
+    # what a Monte-Carlo run draws whatever the base: population, initial error, seed
+    assert len({r.population for r in specs}) > 1 and len({r.seed for r in specs}) == len(specs)
+    assert len({r.y_tilde0 for r in specs}) == len(specs)
+    # a range option varies its quantity only; an option overrides the file
+    varied, _ = _mc_specs(["--scenario", str(vehicle_file), "--v-range", "1,3", "--h", "0.01"],
+                          fmu_dir)
+    assert len({r.v for r in varied}) == len(varied) and all(1 <= r.v <= 3 for r in varied)
+    assert {r.R for r in varied} == {D.R} and {r.h for r in varied} == {0.01}
+    designs, _ = _mc_specs(["--scenario", str(vehicle_file), "--p-max", "0.5"], fmu_dir)
+    assert len({(r.p, r.q) for r in designs}) == len(designs)
+    # without a scenario nothing is fixed: the documented ranges, as the library draws them
+    free, base = _mc_specs([], fmu_dir, n=8)
+    assert base is None
+    assert free == sample_runs(8, 0, *_mc_infos(fmu_dir), Ranges())
+
+
+def _mc_infos(fmu_dir):
+    from conftest import fmu_path
+
+    from cosim.studies import fmu_info
+
+    return [fmu_info(fmu_path(fmu_dir, m, 2)) for m in ("IsmController", "DubinsPlant")]
+
+
+def test_monte_carlo_runs_the_vehicle_and_refuses_what_it_cannot_vary(fmu_dir, vehicle_file,
+                                                                      tmp_path, capsys):
+    out = tmp_path / "mc"
+    assert main(["study", "monte-carlo", "--fmu-dir", str(fmu_dir), "--scenario", str(vehicle_file),
+                 "--n", "3", "--workers", "1", "--no-plots", "--out", str(out)]) == 0
+    rows = pd.read_csv(out / "results.csv")
+    assert len(rows) == 3 and (rows["R"] == 1.5).all() and (rows["error"].isna()).all()
+    assert read_scenario(out / SCENARIO_FILE).R == 1.5
+    lqdg = tmp_path / "lqdg.toml"
+    lqdg.write_text(_vehicle_toml(extra="[controller]\nmodel = 'lqdg'\n"))
+    for scenario, extra, key in ((vehicle_file, ["--plant-d1-bar", "0.3"], "disturbance.d1_bar"),
+                                 (lqdg, [], "controller.model")):
+        assert main(["study", "monte-carlo", "--fmu-dir", str(fmu_dir), "--scenario",
+                     str(scenario), "--n", "1", *extra, "--out", str(tmp_path / "no")]) == 2
+        assert key in capsys.readouterr().err
+
+
 def test_path_is_judged_with_the_scenarios_design():
     # "radius": "R_low" is the vehicle's R_low, not the paper design's
     s = replace(Scenario(R=D.R, v=D.v, d1_bar=D.d1_bar, d2_bar=D.d2_bar, p=D.p, q=D.q),

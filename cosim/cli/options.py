@@ -8,7 +8,7 @@ from pathlib import Path
 
 __all__ = ["ExactParser", "positive_float", "positive_int", "floats", "words", "ints",
            "path_radius", "disturbance_kinds", "orderings", "add_fmu_options", "add_fmu_dir_option",
-           "add_scenario_arguments", "scenario_from",
+           "add_scenario_arguments", "scenario_from", "scenario_given",
            "path_text", "command_line"]
 
 
@@ -124,12 +124,13 @@ _OVERRIDES = ("R", "v", "d1_bar", "d2_bar", "p", "q", "y_R_d", "phi", "allow_q_b
 
 def add_scenario_arguments(p: argparse.ArgumentParser, *, phi: bool = True, plant: bool = True,
                            initial: bool = True, cosim: bool = True, controller: bool = False,
-                           path: bool = True, fmi: bool = True) -> None:
+                           path: bool = True, fmi: bool = True, omit: tuple[str, ...] = ()) -> None:
     """``--scenario FILE.toml`` (cosim.scenario) and the options that override it, each left
-    None unless given, so that the file, then cosim.scenario.Scenario, gives the rest."""
-    g = p.add_argument_group("scenario", "a scenario file and the values that override it "
-                                         "(defaults: the paper's Sec. 4; README, 'Your vehicle "
-                                         "and your path')")
+    None unless given, so that the file, then cosim.scenario.Scenario, gives the rest.  The
+    options whose dest is in ``omit`` are left out (the command gives the name another meaning)."""
+    g = _OmittingGroup(p.add_argument_group(
+        "scenario", "a scenario file and the values that override it (defaults: the paper's "
+                    "Sec. 4; README, 'Your vehicle and your path')"), omit)
     g.add_argument("--scenario", default=None, metavar="FILE.toml",
                    help="the whole run as one TOML document (ism-cosim scenario init)")
     g.add_argument("--R", type=float, help="vehicle: minimum turning radius R [m] (eq. 2)")
@@ -172,6 +173,28 @@ def add_scenario_arguments(p: argparse.ArgumentParser, *, phi: bool = True, plan
         from ..compare import CONTROLLERS
 
         g.add_argument("--controller", choices=tuple(CONTROLLERS), help="the controller FMU")
+
+
+class _OmittingGroup:
+    """An argument group that drops the options named in ``omit`` (by dest)."""
+
+    def __init__(self, group, omit: tuple[str, ...]):
+        self._group, self._omit = group, set(omit)
+
+    def add_argument(self, *names, **kwargs):
+        dest = kwargs.get("dest") or names[0].lstrip("-").replace("-", "_")
+        if dest not in self._omit:
+            self._group.add_argument(*names, **kwargs)
+
+
+def scenario_given(args, skip: tuple[str, ...] = ()) -> bool:
+    """Whether the command line gives a scenario file or an option that overrides a value of
+    the run (the FMI version and the controller choose FMUs, not values; ``skip``: options the
+    command uses otherwise, as in :func:`scenario_from`)."""
+    values = [n for n in (*_OVERRIDES, "y_tilde0", "theta_tilde0_deg")
+              if n not in ("fmi_version", "controller", *skip)]
+    return bool(getattr(args, "scenario", None)) or any(
+        getattr(args, name, None) is not None for name in values)
 
 
 def scenario_from(args, check: bool = True, skip: tuple[str, ...] = (), default=None):

@@ -5,12 +5,11 @@ from __future__ import annotations
 
 import argparse
 import math
-import shlex
 from pathlib import Path
 
 from ..locate import resolve_fmu
-from .options import (add_fmu_dir_option, add_fmu_options, add_scenario_arguments,
-                      command_line, floats, ints, positive_int, scenario_from, words)
+from .options import (add_fmu_dir_option, add_scenario_arguments,
+                      command_line, floats, ints, positive_int, scenario_from, scenario_given, words)
 
 __all__ = ["register"]
 
@@ -252,6 +251,14 @@ def _populations(text: str) -> tuple[tuple[str, float], ...]:
     return tuple(out)
 
 
+#: range option dest -> what it leaves drawn when the study has a scenario as its base
+#: (cosim.studies.monte_carlo.VARIABLE)
+_MC_VARIED = {"R_range": "R", "v_range": "v", "d1_bar_range": "d1_bar", "d2_bar_max": "d2_bar",
+              "p_max": "design", "eta_range": "eta", "phi_range": "phi", "layer_probability": "phi",
+              "freq_range": "freq", "profiles": "profiles", "orderings": "orderings",
+              "paths": "paths"}
+
+
 def _register_monte_carlo(ssub) -> None:
     from ..studies.monte_carlo import POPULATIONS, Ranges
 
@@ -262,16 +269,22 @@ def _register_monte_carlo(ssub) -> None:
                     "disturbances (at and beyond the bounds), h and orderings from --seed; run them "
                     "resumably on a local pool or Dask; write results.csv, counts.csv, "
                     "phase_portrait.png, max_exit_vs_h.png and report.md. Ranges: "
-                    "cosim/studies/monte_carlo.py.")
+                    "cosim/studies/monte_carlo.py. With --scenario (or any of the scenario's "
+                    "options) the scenario is the base: its vehicle, design, path, disturbance, "
+                    "h, phi and ordering are held fixed, but for those whose range option is "
+                    "given; every run still draws its population, initial error and "
+                    "disturbance seed.")
     p.add_argument("--n", type=positive_int, default=1000, help="number of runs (default: %(default)s)")
     p.add_argument("--seed", type=int, default=0, help="study seed (default: %(default)s)")
-    add_fmu_options(p)
-    p.add_argument("--paths", type=words, default=list(r.paths),
+    add_fmu_dir_option(p)
+    # the study draws the initial errors, the disturbance seeds and the stop time itself
+    add_scenario_arguments(p, initial=False, omit=("seed", "t_end"))
+    p.add_argument("--paths", type=words, default=None,
                    help="comma-separated built-in paths and/or 'random' (the general path "
-                        "generator), drawn with equal probability (default: %(default)s)")
-    p.add_argument("--profiles", type=words, default=list(r.profiles),
+                        f"generator), drawn with equal probability (default: {','.join(r.paths)})")
+    p.add_argument("--profiles", type=words, default=None,
                    help="disturbance profiles drawn with equal probability (default: all)")
-    p.add_argument("--orderings", type=words, default=list(r.orderings),
+    p.add_argument("--orderings", type=words, default=None,
                    help="master orderings drawn with equal probability (default: both)")
     p.add_argument("--populations", type=_populations,
                    default=r.populations, metavar="NAME=W,...",
@@ -281,39 +294,57 @@ def _register_monte_carlo(ssub) -> None:
                              ("eta", "eta", "h v/R, log-uniform"),
                              ("phi", "phi", "log-uniform"), ("freq", "freq", "Hz, log-uniform")):
         lo, hi = getattr(r, attr)
-        p.add_argument(f"--{name}-range", dest=f"{attr}_range", type=_range, default=(lo, hi),
+        p.add_argument(f"--{name}-range", dest=f"{attr}_range", type=_range, default=None,
                        metavar="LOW,HIGH", help=f"range of {attr} ({unit}) (default: {lo:g},{hi:g})"
                        .replace(" ()", ""))
-    p.add_argument("--d2-bar-max", type=float, default=r.d2_bar_max,
-                   help="largest d2_bar (below the eq. (19) limit) (default: %(default)s)")
-    p.add_argument("--p-max", type=float, default=r.p_max, help="largest p (default: %(default)s)")
-    p.add_argument("--layer-probability", type=float, default=r.layer_probability,
-                   help="probability of a boundary layer phi > 0 (default: %(default)s)")
+    p.add_argument("--d2-bar-max", type=float, default=None,
+                   help=f"largest d2_bar (below the eq. (19) limit) (default: {r.d2_bar_max:g})")
+    p.add_argument("--p-max", type=float, default=None,
+                   help=f"largest p; with a scenario, draws the design p, q (default: {r.p_max:g})")
+    p.add_argument("--layer-probability", type=float, default=None,
+                   help=f"probability of a boundary layer phi > 0 (default: {r.layer_probability:g})")
     p.add_argument("--shell", type=float, default=r.shell,
                    help="width of the shell outside S, in exit depth (units of R) (default: %(default)s)")
     _add_execution_options(p, "results/monte-carlo")
     p.set_defaults(handler=_cmd_monte_carlo)
 
 
-def _cmd_monte_carlo(args) -> int:
-    from ..studies.mc_study import run_monte_carlo_study
-    from ..studies.monte_carlo import Ranges
+def _monte_carlo_ranges(args):
+    """The study's ranges from the options, and its base scenario (None without one)."""
+    from ..studies.monte_carlo import Ranges, ranges_from_scenario
 
-    controller = resolve_fmu("IsmController", args.fmi_version, args.fmu_dir)
-    plant = resolve_fmu("DubinsPlant", args.fmi_version, args.fmu_dir)
-    ranges = Ranges(R=args.R_range, v=args.v_range, d1_bar=args.d1_bar_range,
-                    d2_bar_max=args.d2_bar_max, p_max=args.p_max, eta=args.eta_range,
-                    layer_probability=args.layer_probability, phi=args.phi_range,
-                    freq=args.freq_range, shell=args.shell, populations=tuple(args.populations),
-                    paths=tuple(args.paths), profiles=tuple(args.profiles),
-                    orderings=tuple(args.orderings))
+    given = {dest: getattr(args, dest) for dest in _MC_VARIED if getattr(args, dest) is not None}
+    ranges = Ranges(**{dest.removesuffix("_range"): value if not isinstance(value, list) else tuple(value)
+                       for dest, value in given.items()},
+                    shell=args.shell, populations=tuple(args.populations))
+    if not scenario_given(args, skip=("seed",)):  # --seed is the study's seed
+        return ranges, None
+    s = scenario_from(args, skip=("seed",))
+    return ranges_from_scenario(s, ranges, {_MC_VARIED[d] for d in given}), s
+
+
+def _cmd_monte_carlo(args) -> int:
+    from ..scenario import write_scenario
+    from ..studies.mc_study import run_monte_carlo_study
+
+    ranges, base = _monte_carlo_ranges(args)
+    fmi_version = base.fmi_version if base else (args.fmi_version or 2)
+    controller = resolve_fmu("IsmController", fmi_version, args.fmu_dir)
+    plant = resolve_fmu("DubinsPlant", fmi_version, args.fmu_dir)
+    command = command_line(args, ["study", "monte-carlo"])
+    if base is not None:
+        write_scenario(base, args.out, command, (),
+                       what="The base scenario; every run draws its population, initial error and "
+                            "disturbance seed, and the quantities named by range options, for")
+    paths = [ranges.base.path[:40]] if ranges.base.path else list(ranges.paths)
     print(f"Monte-Carlo study: {args.n} runs from seed {args.seed}, {controller.name} + "
-          f"{plant.name} (FMI {args.fmi_version}), paths {', '.join(args.paths)}", flush=True)
+          f"{plant.name} (FMI {fmi_version}), paths {', '.join(paths)}"
+          + (", the scenario as the base" if base else ""), flush=True)
     study = run_monte_carlo_study(
         controller, plant, n=args.n, seed=args.seed, ranges=ranges, out=args.out,
         workers=args.workers, scheduler=args.scheduler, max_runs=args.max_runs,
         plots=not args.no_plots, progress=lambda s: print(s, flush=True), fmu_dir=args.fmu_dir,
-        command="ism-cosim " + shlex.join(getattr(args, "argv", None) or ["study", "monte-carlo"]))
+        command=command)
     run = study.run
     rate = f", {run.ran / run.elapsed:.1f} runs/s" if run.ran and run.elapsed > 0 else ""
     print(f"{run.ran} run(s) in {run.elapsed:.1f} s{rate} ({run.skipped} already done, "

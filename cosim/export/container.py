@@ -19,26 +19,33 @@ What the container is (generated from the variable tables through :mod:`cosim.ex
   (:data:`~cosim.export.system.SHARED_PARAMETERS`: R, v_max, d1_bar, d2_bar); every output of
   both FMUs exposed under its own name.
 
-The container keeps the start values of the embedded FMUs (the variable tables' defaults), not
-the scenario's: the toolbox (2.0) re-applies container start values when an FMI 3.0 container
-enters initialization mode, which silently overrides parameters an importer set before it
-(fmpy's simulate_fmu does); importers set the scenario (x0, y0, theta0, disturbance, ...).
+The FMI 2.0 container carries the scenario (the system's ``default`` parameter set) as its
+start values, so that it runs the exported loop as it is, and an importer's values win over
+them.  The FMI 3.0 container keeps the variable tables' defaults and the scenario is the SSP's
+alone: the toolbox (2.0) re-applies the container's start values when an FMI 3.0 container
+enters initialization mode, which would silently override every parameter an importer set
+before it (fmpy's simulate_fmu does); tests/test_export.py checks that this is still so.
 """
 from __future__ import annotations
 
+import json
 import logging
 import shutil
 import tempfile
+import zipfile
 from contextlib import contextmanager
 from pathlib import Path
 
 from .system import CONTROLLER, PLANT, SHARED_PARAMETERS, ClosedLoopSystem
 
-__all__ = ["CONTAINER_NAME", "container_interface", "build_container", "ContainerBuildError"]
+__all__ = ["CONTAINER_NAME", "CARRIES_SCENARIO", "container_interface", "container_start_values",
+           "build_container", "ContainerBuildError"]
 
 CONTAINER_NAME = "ClosedLoop"
 #: Order of the embedded FMUs in the container: the sequential schedule steps them in this order.
 SCHEDULE = (PLANT, CONTROLLER)
+#: FMI versions whose container carries the scenario as its start values (module docstring)
+CARRIES_SCENARIO = (2,)
 
 
 class ContainerBuildError(RuntimeError):
@@ -78,6 +85,59 @@ def container_interface(system: ClosedLoopSystem) -> tuple[dict[str, list[tuple[
     return inputs, outputs
 
 
+def _start_text(name: str, value) -> str:
+    """A value as the toolbox's start-value text: floats by their repr (read back exactly); a
+    JSON document (a path) without its insignificant white space, since the toolbox's
+    container file separates values by spaces."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return repr(value)
+    text = str(value)
+    if isinstance(value, str) and text.lstrip().startswith("{"):
+        text = json.dumps(json.loads(text), separators=(",", ":"), ensure_ascii=False)
+    if isinstance(value, str) and any(c.isspace() for c in text):
+        raise ContainerBuildError(
+            f"the container cannot carry {name} = {value!r} as its start value: "
+            "fmu-manipulation-toolbox's container file cannot hold white space in a String; "
+            "use a value without spaces, or the SSP archive (export --no-container)")
+    return text
+
+
+def container_start_values(system: ClosedLoopSystem) -> dict[tuple[str, str], str]:
+    """(component, variable) -> start value of the container: the system's ``default``
+    parameter set where it differs from the variable table's default."""
+    out = {}
+    default = system.parameter_sets[0]
+    for comp, values in default.values.items():
+        table = system.component(comp)
+        for name, value in values.items():
+            start = table.variable(name).start
+            if value != start:
+                out[(comp, name)] = _start_text(f"{comp}.{name}", value)
+    return out
+
+
+#: how the toolbox (2.0) writes a String start value in modelDescription.xml: after a line feed
+#: that its container file does not have, so the XML would tell importers that set start
+#: values "\ntelegraph", which the plant refuses, while the container runs "telegraph"
+_STRING_START_LF = (('<String start="&#10;', '<String start="'), ('<Start value="&#10;', '<Start value="'))
+
+
+def _copy_with_string_starts_trimmed(fmu: Path, dest: Path) -> None:
+    """Copy the container FMU, its model description's String start values without the line
+    feed (the values the container runs); every other entry byte for byte."""
+    with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(dest, "w", zipfile.ZIP_DEFLATED) as out:
+        for item in src.infolist():
+            data = src.read(item)
+            if item.filename == "modelDescription.xml":
+                text = data.decode("utf-8")
+                for wrong, right in _STRING_START_LF:
+                    text = text.replace(wrong, right)
+                data = text.encode("utf-8")
+            out.writestr(item, data)
+
+
 @contextmanager
 def _quiet_toolbox():
     """The toolbox logs every step of the build at INFO, and warns that the controller-plant
@@ -91,8 +151,11 @@ def _quiet_toolbox():
         log.setLevel(level)
 
 
-def build_container(system: ClosedLoopSystem, path: str | Path) -> Path:
-    """Write the container FMU to ``path`` (FMI version of the system's FMUs)."""
+def build_container(system: ClosedLoopSystem, path: str | Path, start_values: bool | None = None
+                    ) -> Path:
+    """Write the container FMU to ``path`` (FMI version of the system's FMUs), with the scenario
+    as its start values if ``start_values`` (default: for the versions in
+    :data:`CARRIES_SCENARIO`)."""
     try:
         from fmu_manipulation_toolbox.assembly import AssemblyNode
     except ImportError as e:
@@ -121,6 +184,9 @@ def build_container(system: ClosedLoopSystem, path: str | Path) -> Path:
                 node.add_input(exposed, files[comp], var)
         for exposed, (comp, var) in outputs.items():
             node.add_output(files[comp], var, exposed)
+        if system.fmi_version in CARRIES_SCENARIO if start_values is None else start_values:
+            for (comp, var), text in container_start_values(system).items():
+                node.add_start_value(files[comp], var, text)
         try:
             with _quiet_toolbox():
                 node.make_fmu(work, fmi_version=system.fmi_version)
@@ -130,7 +196,7 @@ def build_container(system: ClosedLoopSystem, path: str | Path) -> Path:
         built = work / f"{CONTAINER_NAME}.fmu"
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_name(path.name + ".tmp")
-        shutil.copy2(built, tmp)
+        _copy_with_string_starts_trimmed(built, tmp)
         tmp.replace(path)
     finally:
         shutil.rmtree(work, ignore_errors=True)

@@ -35,6 +35,11 @@ the documented defaults):
    (docs/boundary-layer-bound.md): d1_freq = k omega_n/(2 pi), k = 1 or 2 equally likely,
    omega_n = (v/R) sqrt((1 - q)/phi) the layer's natural frequency.
 
+A study can hold quantities fixed instead (:class:`Base`, from a scenario with
+:func:`ranges_from_scenario`, ``--scenario`` on the command line): each fixed quantity is still
+drawn (but for a random path, which a fixed path replaces), so that the other draws stay
+those of the study without the base, and then takes the base's value; the population, the initial error and the disturbance seed are always drawn.
+
 For phi > 0 the row holds the rigorous bound of :func:`ism_controller.boundary_layer.layer_bound`
 for the disturbance bounds the plant applies (``layer_bound_holds``: (A1) and (A2) on every
 segment and the initial error in S, the bound's hypotheses; ``y_tilde_ult_bound``,
@@ -63,8 +68,10 @@ controller FMU's ``in_S``); ``in_S_after_entry``: the error entered S and never 
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
+
 import numpy as np
 
 from ism_controller.design import COND_Q_AT_LEAST_P, DesignParameters, check_design, p_min, q_range
@@ -75,7 +82,8 @@ from plant_models.disturbances import ANTIPHASE_KINDS
 from ..scenarios import resolve_path
 from .runs import PROFILES, FmuInfo, SpecIdentity, worst_constant
 
-__all__ = ["Ranges", "MonteCarloSpec", "POPULATIONS", "COLUMNS", "SPEC_COLUMNS", "LATE_COLUMNS",
+__all__ = ["Base", "VARIABLE", "ranges_from_scenario", "Ranges",
+           "MonteCarloSpec", "POPULATIONS", "COLUMNS", "SPEC_COLUMNS", "LATE_COLUMNS",
            "BOUND_COLUMNS", "sample_runs", "layer_bound_of",
            "execute_monte_carlo_run", "spec_from_row", "RANDOM_PATH", "PAPER_ONLY_REASON"]
 
@@ -93,8 +101,43 @@ _T_END_LAPS = 1.5
 
 
 @dataclass(frozen=True)
+class Base:
+    """The values a study holds fixed instead of drawing them (None: drawn from its range of
+    :class:`Ranges`): the user's vehicle, design, path, disturbance and step, from a scenario
+    (:func:`ranges_from_scenario`).  ``p`` and ``q`` are the design and are fixed or drawn
+    together."""
+
+    R: float | None = None
+    v: float | None = None
+    d1_bar: float | None = None
+    d2_bar: float | None = None
+    p: float | None = None
+    q: float | None = None
+    h: float | None = None
+    phi: float | None = None
+    #: a built-in name or a segments document (resolved once, with the scenario's design)
+    path: str | None = None
+    profile: str | None = None
+    d1_freq: float | None = None
+    d2_freq: float | None = None
+    ordering: str | None = None
+
+    def __post_init__(self):
+        if (self.p is None) != (self.q is None):
+            raise ValueError("a Monte-Carlo base fixes the design p and q together, or neither")
+        if (self.d1_freq is None) != (self.d2_freq is None):
+            raise ValueError("a Monte-Carlo base fixes both disturbance frequencies, or neither")
+
+
+#: what :func:`ranges_from_scenario` can leave drawn, each the name of a range of :class:`Ranges`
+VARIABLE = ("R", "v", "d1_bar", "d2_bar", "design", "eta", "phi", "profiles", "freq", "orderings",
+            "paths")
+
+
+@dataclass(frozen=True)
 class Ranges:
-    """The documented sampling ranges (module docstring); every field is a CLI option."""
+    """The documented sampling ranges (module docstring); every field is a CLI option.
+    ``base``: what is held fixed instead (default: nothing, every quantity is drawn)."""
 
     R: tuple[float, float] = (0.3, 1.0)
     v: tuple[float, float] = (0.5, 1.5)
@@ -112,6 +155,7 @@ class Ranges:
     profiles: tuple[str, ...] = PROFILES
     orderings: tuple[str, ...] = ("gauss-seidel", "jacobi")
     y_R_d: float = 1.0
+    base: Base = Base()
 
     def check(self) -> None:
         from ..master import ORDERINGS
@@ -144,6 +188,14 @@ class Ranges:
         for name in self.paths:
             if name != RANDOM_PATH:
                 resolve_path(name)
+        b = self.base
+        if b.profile is not None and b.profile not in PROFILES:
+            raise ValueError(f"disturbance profile {b.profile!r} cannot be sampled by the study; "
+                             f"choose from {', '.join(PROFILES)}")
+        if b.ordering is not None and b.ordering not in ORDERINGS:
+            raise ValueError(f"unknown ordering {b.ordering!r}; choose from {', '.join(ORDERINGS)}")
+        if b.path is not None:
+            resolve_path(b.path)
 
 
 @dataclass(frozen=True)
@@ -329,17 +381,22 @@ def _population(rng: np.random.Generator, ranges: Ranges) -> str:
 
 def sample_run(seed: int, index: int, controller: FmuInfo, plant: FmuInfo,
                ranges: Ranges = Ranges()) -> MonteCarloSpec:
-    """Run ``index`` of the study with ``seed`` (module docstring, draws 1-9 in order)."""
+    """Run ``index`` of the study with ``seed`` (module docstring, draws 1-10 in order; a
+    quantity that ``ranges.base`` fixes is drawn all the same, so the others' draws do not
+    depend on it, and then takes the base's value)."""
     rng = np.random.default_rng([int(seed), int(index)])
-    r = ranges
-    d1 = _uniform(rng, *r.d1_bar)
-    d2 = _uniform(rng, 0.0, min(r.d2_bar_max, 0.5 * (1.0 - d1)))
+    r, b = ranges, ranges.base
+    d1 = _fixed(b.d1_bar, _uniform(rng, *r.d1_bar))
+    d2 = _fixed(b.d2_bar, _uniform(rng, 0.0, min(r.d2_bar_max, 0.5 * (1.0 - d1))))
     pmin = p_min(d1, d2)
     path_choice = r.paths[int(rng.integers(len(r.paths)))]
     y_R_d = r.y_R_d
     k_low = 2.0 / (1.0 - pmin) - y_R_d       # R_low(p_min) = k_low R
-    if path_choice == RANDOM_PATH:
-        R = _uniform(rng, *r.R)
+    if b.path is not None:
+        path_text = b.path
+        path = resolve_path(path_text)
+    elif path_choice == RANDOM_PATH:
+        R = _fixed(b.R, _uniform(rng, *r.R))
         for _ in range(_PATH_TRIES):
             path_text = _random_path(rng, k_low * R * _uniform(rng, 1.0, 1.5))
             path = resolve_path(path_text)
@@ -351,22 +408,24 @@ def sample_run(seed: int, index: int, controller: FmuInfo, plant: FmuInfo,
         path_text = path_choice
         path = resolve_path(path_text)
     r_min = path.min_radius
-    if path_choice != RANDOM_PATH:
-        R = _uniform(rng, r.R[0], min(r.R[1], r_min / k_low))
-    p = _uniform(rng, pmin, min(r.p_max, _p_path(R, r_min, y_R_d)))
+    if b.path is not None or path_choice != RANDOM_PATH:
+        R = _fixed(b.R, _uniform(rng, r.R[0], min(r.R[1], r_min / k_low)))
+    p = _fixed(b.p, _uniform(rng, pmin, min(r.p_max, _p_path(R, r_min, y_R_d))))
     q_lo, q_hi = q_range(d1, d2)
-    q = _uniform(rng, q_lo, q_hi)
-    v = _uniform(rng, *r.v)
-    h = _log_uniform(rng, *r.eta) * R / v
-    ordering = r.orderings[int(rng.integers(len(r.orderings)))]
-    phi = _log_uniform(rng, *r.phi) if rng.uniform() < r.layer_probability else 0.0
-    disturbance = r.profiles[int(rng.integers(len(r.profiles)))]
+    q = _fixed(b.q, _uniform(rng, q_lo, q_hi))
+    v = _fixed(b.v, _uniform(rng, *r.v))
+    h = _fixed(b.h, _log_uniform(rng, *r.eta) * R / v)
+    ordering = _fixed(b.ordering, r.orderings[int(rng.integers(len(r.orderings)))])
+    phi = _fixed(b.phi, _log_uniform(rng, *r.phi) if rng.uniform() < r.layer_probability else 0.0)
+    disturbance = _fixed(b.profile, r.profiles[int(rng.integers(len(r.profiles)))])
     f1, f2 = _log_uniform(rng, *r.freq), _log_uniform(rng, *r.freq)
     dseed = int(rng.integers(0, 2**31 - 1))
     population = _population(rng, r)
     scale, inside = POPULATIONS[population]
     y0, th0 = _initial_error(rng, R, p, y_R_d, inside, r.shell)
-    if phi > 0 and disturbance in ANTIPHASE_KINDS:
+    if b.d1_freq is not None:
+        f1, f2 = b.d1_freq, b.d2_freq
+    elif phi > 0 and disturbance in ANTIPHASE_KINDS:
         f1 = int(rng.integers(1, 3)) * (v / R) * math.sqrt((1.0 - q) / phi) / (2.0 * math.pi)
     return MonteCarloSpec(
         controller=controller.model_name, controller_token=controller.token,
@@ -376,6 +435,46 @@ def sample_run(seed: int, index: int, controller: FmuInfo, plant: FmuInfo,
         path_min_radius=float(r_min), disturbance=disturbance, disturbance_scale=scale,
         d1_freq=f1, d2_freq=f2, seed=dseed, y_tilde0=y0, theta_tilde0_deg=math.degrees(th0),
         t_end=(_T_END_LAPS if path.closed else _T_END_FACTOR) * path.length / v)
+
+
+def _fixed(base, drawn):
+    return drawn if base is None else base
+
+
+def ranges_from_scenario(scenario, ranges: Ranges = Ranges(), varied: Iterable[str] = ()) -> Ranges:
+    """``ranges`` with the scenario (a :class:`cosim.scenario.Scenario`) as the base: its
+    vehicle, design, path, disturbance profile and frequencies, step, boundary layer and
+    ordering are held fixed, but for the quantities named in ``varied`` (:data:`VARIABLE`),
+    which are drawn from ``ranges``.  What every run draws whatever the base: the population,
+    the initial error and the disturbance seed; the plant's disturbance bounds are the
+    design's, scaled by the population.  ValueError for a scenario the study cannot take."""
+    from ism_controller.paths import BUILTIN_DOCUMENTS, path_document
+
+    varied = set(varied)
+    unknown = varied - set(VARIABLE)
+    if unknown:
+        raise ValueError(f"cannot vary {', '.join(sorted(unknown))}; choose from {', '.join(VARIABLE)}")
+    if scenario.controller != "ism":
+        raise ValueError(f"controller.model: the Monte-Carlo study verifies the iSM controller "
+                         f"(Theorems 1-2), got {scenario.controller!r}")
+    for key, value, design in (("disturbance.d1_bar", scenario.plant_d1_bar, scenario.d1_bar),
+                               ("disturbance.d2_bar", scenario.plant_d2_bar, scenario.d2_bar)):
+        if value is not None and value != design:
+            raise ValueError(f"{key}: the study's populations set the plant's bounds from the "
+                             f"design's (1x, 1.2x, 2x); leave {key} out (got {value!r})")
+    s = scenario.resolved()
+    path = (scenario.path if scenario.path in BUILTIN_DOCUMENTS
+            else path_document(scenario.reference_path))
+    keep = {"R": s.R, "v": s.v, "d1_bar": s.d1_bar, "d2_bar": s.d2_bar, "h": s.h,
+            "phi": s.phi, "path": path, "profile": s.disturbance, "ordering": s.ordering}
+    drawn_by = {"R": "R", "v": "v", "d1_bar": "d1_bar", "d2_bar": "d2_bar", "h": "eta",
+                "phi": "phi", "path": "paths", "profile": "profiles", "ordering": "orderings"}
+    fixed = {k: val for k, val in keep.items() if drawn_by[k] not in varied}
+    if "design" not in varied:
+        fixed.update(p=s.p, q=s.q)
+    if "freq" not in varied:
+        fixed.update(d1_freq=s.d1_freq, d2_freq=s.d2_freq)
+    return replace(ranges, y_R_d=s.y_R_d, base=Base(**fixed))
 
 
 def sample_runs(n: int, seed: int, controller: FmuInfo, plant: FmuInfo,
