@@ -36,7 +36,7 @@ def _cmd_fmus(args) -> int:
 
 def _cmd_export(args) -> int:
     from ..export import export
-    from ..export.container import ContainerBuildError
+    from ..export.container import CARRIES_SCENARIO, ContainerBuildError
     from ..scenario import write_scenario
 
     s = scenario_from(args)
@@ -64,4 +64,8 @@ def _cmd_export(args) -> int:
     written["scenario"] = write_scenario(s, args.out, command_line(args, ["export"]), [(y0, th0)])
     for path in written.values():
         print(f"wrote {path}")
+    if "container" in written and s.fmi_version not in CARRIES_SCENARIO:
+        print(f"note: the FMI {s.fmi_version}.0 {written['container'].name} keeps the FMUs' default "
+              "parameters (fmu-manipulation-toolbox would re-apply start values over an importer's); "
+              f"set the scenario's on it, or use {written['ssp'].name}, which carries them")
     return 0

@@ -38,7 +38,8 @@ the documented defaults):
 A study can hold quantities fixed instead (:class:`Base`, from a scenario with
 :func:`ranges_from_scenario`, ``--scenario`` on the command line): each fixed quantity is still
 drawn (but for a random path, which a fixed path replaces), so that the other draws stay
-those of the study without the base, and then takes the base's value; the population, the initial error and the disturbance seed are always drawn.
+those of the study without the base, and then takes the base's value; the population, the
+initial error and the disturbance seed are always drawn.
 
 For phi > 0 the row holds the rigorous bound of :func:`ism_controller.boundary_layer.layer_bound`
 for the disturbance bounds the plant applies (``layer_bound_holds``: (A1) and (A2) on every
