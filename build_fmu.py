@@ -7,12 +7,12 @@
     python build_fmu.py --platforms x86_64-linux aarch64-linux   # only these binaries
     python build_fmu.py --readme        # regenerate the README's variable tables
 
-It also compiles the master's native stepping loop (cosim/native/stepper.c) into
+It also compiles the master's native stepping loop (cosim/engine/native/stepper.c) into
 <out>/../native/ (default cosim/data/native/; ``--native-dir`` elsewhere).  If that fails, it
 says why and the master falls back to its Python loop (``--require-native``: fail instead).
 
 By default everything goes into the package folder cosim/data/, where an installed package
-carries the FMUs and the library it ships (cosim/locate.py): after ``pip install -e .`` and
+carries the FMUs and the library it ships (cosim/engine/locate.py): after ``pip install -e .`` and
 ``python build_fmu.py``, ``ism-cosim`` finds them from any folder, as in a package installed
 from a wheel (whose build runs this script, hatch_build.py).  Staging and CMake files go to
 build/fmu-work/ (``--work``), outside the package.
@@ -32,9 +32,9 @@ import sys
 import time
 from pathlib import Path
 
-from cosim import locate
+from cosim.engine import locate
 from fmu_build import package, platforms
-from fmu_build.variables import TableError
+from cosim.engine.variables import TableError
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -2,7 +2,7 @@
 
 A wheel (``pip install .``, ``python -m build``, ``pip wheel``) runs the developer's command,
 ``python build_fmu.py``, into a temporary folder and ships its output inside the ``cosim``
-package, where :mod:`cosim.locate` looks first::
+package, where :mod:`cosim.engine.locate` looks first::
 
     cosim/data/fmu/fmi2/<Model>.fmu, cosim/data/fmu/fmi3/<Model>.fmu, cosim/data/native/<lib>
 
@@ -26,7 +26,7 @@ from pathlib import Path
 
 from hatchling.builders.hooks.plugin.interface import BuildHookInterface
 
-DATA = "cosim/data"  # the package folder cosim.locate.PACKAGE_DATA, as seen from the wheel's root
+DATA = "cosim/data"  # the package folder cosim.engine.locate.PACKAGE_DATA, as seen from the wheel's root
 
 
 class FmuBuildHook(BuildHookInterface):

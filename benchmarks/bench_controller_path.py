@@ -66,7 +66,7 @@ def build_loop(work: Path) -> Path:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    from cosim.locate import fmu_root
+    from cosim.engine.locate import fmu_root
 
     parser.add_argument("--fmu-dir", type=Path, default=fmu_root(),
                         help="FMU root (default: the package's, where build_fmu.py writes)")

@@ -38,7 +38,7 @@ def main(argv=None) -> int:
                     help="FMU root (default: the package's, where build_fmu.py writes)")
     ap.add_argument("--workers", type=int, default=default_workers())
     args = ap.parse_args(argv)
-    from cosim.locate import fmu_files
+    from cosim.engine.locate import fmu_files
 
     c, p = fmu_files(("IsmController", "DubinsPlant"), 2, args.fmu_dir)
     specs = mc.sample_runs(args.n, args.seed, fmu_info(c), fmu_info(p))

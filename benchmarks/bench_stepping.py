@@ -10,11 +10,11 @@ simulated time, up to the controller's path_done) on
 
 - a plain C program calling the same two FMU binaries in a loop (benchmarks/plain_loop.c,
   compiled here and run as a child process; the practical limit of any master),
-- this project's master with the native stepping loop (cosim/native) and with the Python loop,
+- this project's master with the native stepping loop (cosim/engine/native) and with the Python loop,
 - fmpy's own ``simulate_fmu`` on the plant alone (output_interval = h, the recorded controller
   commands as input signal; no closed loop, so it is a floor for an fmpy-driven loop),
 - libcosim through libcosimpy (FMI 2; ``step(n)`` without per-step Python work, and the
-  observer variant of cosim/libcosim_runner.py that reads every step into Python),
+  observer variant of cosim/importers/libcosim.py that reads every step into Python),
 - ecos (ecospy, a C++ co-simulation engine; skipped if it is not installed),
 
 and prints the median cost per communication step over the repetitions and the ratios.  The
@@ -54,11 +54,12 @@ if str(ROOT) not in sys.path:
 import fmpy  # noqa: E402
 from fmpy import extract, read_model_description  # noqa: E402
 
-from cosim import locate, native  # noqa: E402
+from cosim.engine import locate, native  # noqa: E402
 from fmu_build.platforms import BY_NAME as PLATFORMS  # noqa: E402
 from fmu_build.platforms import Platform  # noqa: E402
-from cosim.master import run_closed_loop  # noqa: E402
-from cosim.scenarios import (  # noqa: E402
+from cosim.engine.master import run_closed_loop  # noqa: E402
+from cosim.engine.wiring import CONNECTIONS  # noqa: E402
+from cosim.experiments.scenarios import (  # noqa: E402
     PAPER_INITIAL_ERRORS,
     controller_parameters,
     default_t_end,
@@ -69,10 +70,6 @@ from cosim.scenarios import (  # noqa: E402
 H = 1e-3
 SEED = 0
 DISTURBANCE = "random"
-CONNECTIONS = ((("plant", "x"), ("controller", "x")), (("plant", "y"), ("controller", "y")),
-               (("plant", "theta"), ("controller", "theta")),
-               (("controller", "omega"), ("plant", "omega")),
-               (("controller", "v_cmd"), ("plant", "v")))
 
 PLAIN = "plain C loop (benchmarks/plain_loop.c)"
 NATIVE = "this master, native loop (engine='native')"
@@ -84,7 +81,7 @@ ECOS = "ecos (ecospy), step(n)"
 NOTES = {PLAIN: "records every step", NATIVE: "records every step",
          PYTHON: "records every step",
          SIMULATE_FMU: "stepping = marginal cost; input table, output_interval = h",
-         LIBCOSIM: "no per-step Python", LIBCOSIM_OBS: "cosim/libcosim_runner.py",
+         LIBCOSIM: "no per-step Python", LIBCOSIM_OBS: "cosim/importers/libcosim.py",
          ECOS: "C++ engine"}
 
 
@@ -261,7 +258,7 @@ def run_simulate_fmu(fmu_dir, n, signal) -> float:
 
 
 def libcosim_execution(fmu_dir):
-    """A libcosim execution of the closed loop (FMI 2), set up as cosim/libcosim_runner.py."""
+    """A libcosim execution of the closed loop (FMI 2), set up as cosim/importers/libcosim.py."""
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     from libcosimpy.CosimSlave import CosimLocalSlave
@@ -303,7 +300,7 @@ def run_libcosim(fmu_dir, n) -> tuple[float, float]:
 
 
 def run_libcosim_observer(fmu_dir, n) -> float:
-    from cosim.libcosim_runner import run_libcosim as runner
+    from cosim.importers.libcosim import run_libcosim as runner
 
     cp, pp = scenario_params()
     c, p = fmus(fmu_dir, 2)

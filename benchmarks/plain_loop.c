@@ -11,7 +11,7 @@
  *                          the plant's then the controller's outputs as the 16 hex digits of
  *                          their bits (exact, and independent of the C library's printf)
  *
- * Per step it makes exactly the FMI calls of cosim/master.py: GetReal(plant),
+ * Per step it makes exactly the FMI calls of cosim/engine/master.py: GetReal(plant),
  * SetReal(controller), GetReal + GetBoolean(controller), record both rows, SetReal(plant),
  * DoStep(controller), DoStep(plant); it stops at path_done or n_end.
  */
@@ -362,7 +362,7 @@ int main(int argc, char **argv) {
         long k;
         instantiate(&controller);
         instantiate(&plant);
-        /* initialisation as cosim/master.py: controller <- plant(t0), plant <- controller */
+        /* initialisation as cosim/engine/master.py: controller <- plant(t0), plant <- controller */
         get_outputs(&plant, p_row);
         set_inputs(&controller, p_row);
         get_outputs(&controller, c_row);

@@ -1,28 +1,23 @@
 """Co-simulation of the iSM controller and the Dubins plant FMUs (docs/design.md, "Master").
 
-One role per module:
+Layers, none of which imports one listed after it (tests/test_architecture.py checks it):
 
-- :mod:`cosim.locate`    -- where the FMUs and the native stepper are (shipped in cosim/data/)
-- :mod:`cosim.fmus`      -- load and talk to one FMU through fmpy (:class:`Fmu`)
-- :mod:`cosim.master`    -- the fixed-step master algorithm (:func:`run_closed_loop`)
-- :mod:`cosim.metrics`   -- chattering and convergence metrics (docs/design.md, "Metrics")
-- :mod:`cosim.chattering` -- the chattering verdict on one result (what sets the switching)
-- :mod:`cosim.reference` -- monolithic continuous-time reference of the loop (python-control)
-- :mod:`cosim.studies`   -- step-size / boundary-layer studies, local pool or Dask
-- :mod:`cosim.scenarios` -- the paper's Sec. 4 experiment (four initial errors), any path
-- :mod:`cosim.plotting`  -- the paper's Fig. 1, the path figure of ``ism-cosim path show``
-- :mod:`cosim.compare`   -- iSM against the baselines (the paper's comparison)
-- :mod:`cosim.export`    -- the closed loop as an SSP archive and a container FMU
-- :mod:`cosim.tables`    -- the one Markdown table writer of every report
-- :mod:`cosim.cli`       -- the ``ism-cosim`` command line: the only place that parses arguments
+- :mod:`cosim.engine`      -- FMU access, the master and its native stepper, the lookup of the
+  shipped FMUs, the loop's connections (:mod:`cosim.engine.wiring`), the variable-table reader
+- :mod:`cosim.experiments` -- scenarios, metrics, the chattering verdict, the continuous-time
+  reference, the comparison with the baselines, figures and Markdown tables
+- :mod:`cosim.studies`     -- sweeps of runs (step size, co-simulation error, Monte-Carlo) on one
+  resumable store and one local-pool / Dask executor
+- :mod:`cosim.importers`   -- the loop in libcosim and ecos, and exported as SSP and container FMU
+- :mod:`cosim.cli`         -- the ``ism-cosim`` command line: the only place that parses arguments
 
 Only the light modules are imported here; plotting (matplotlib) and the command line are
 imported on demand so that ``import cosim`` stays cheap.
 """
 
-from .fmus import Fmu, FmuError
-from .master import CosimResult, run_closed_loop
-from .metrics import (
+from .engine.fmus import Fmu, FmuError
+from .engine.master import CosimResult, run_closed_loop
+from .experiments.metrics import (
     evaluation_mask,
     fit_exponent,
     omega_tv_rate,

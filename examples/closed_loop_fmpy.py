@@ -3,7 +3,7 @@
     ism-cosim fmus --out fmus                          # the FMUs the package ships
     python examples/closed_loop_fmpy.py [FMU_DIR]      # default FMU_DIR: fmus/fmi2
 
-This is what an importer does; `cosim.master.run_closed_loop` is the same loop with both
+This is what an importer does; `cosim.engine.master.run_closed_loop` is the same loop with both
 orderings, FMI 3.0, recording and error reporting.
 """
 import math

@@ -15,11 +15,11 @@ from pathlib import Path
 import numpy as np
 from fmpy import read_model_description, simulate_fmu
 
-from cosim.ecos_runner import run_ecos_ssp, ssp_step_size
-from cosim.export.ssp import parameter_set_path
-from cosim.master import run_closed_loop
-from cosim.locate import fmu_files
-from cosim.scenarios import MODELS
+from cosim.importers.ecos import run_ecos_ssp, ssp_step_size
+from cosim.importers.export.ssp import parameter_set_path
+from cosim.engine.master import run_closed_loop
+from cosim.engine.locate import fmu_files
+from cosim.experiments.scenarios import MODELS
 
 N_STEPS = 3000
 
@@ -73,7 +73,7 @@ def main(out: Path, fmu_dir: Path | None) -> None:
     print(f"FMI {version}, h = {h:g} s, {N_STEPS} steps, the archive's default parameter set")
     print(f"{'importer':<40} {'ordering':<13} max |difference|")
     if version == 2:
-        from cosim.libcosim_runner import run_libcosim_ssp
+        from cosim.importers.libcosim import run_libcosim_ssp
 
         lc = run_libcosim_ssp(ssp, N_STEPS)
         print(f"{'libcosim, ClosedLoop.ssp':<40} {'jacobi':<13} {gap(lc, ours['jacobi']):.2e}")

@@ -5,7 +5,7 @@ values in modelDescription.xml (fmpy's simulate_fmu does not apply XML start val
 """
 from __future__ import annotations
 
-from .variables import Model
+from cosim.engine.variables import Model
 
 _C_TYPES = {"Real": "double", "Integer": "int32_t", "Boolean": "bool"}
 _VT = {"Real": "VT_REAL", "Integer": "VT_INTEGER", "Boolean": "VT_BOOLEAN", "String": "VT_STRING"}

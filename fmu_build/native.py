@@ -1,10 +1,10 @@
-"""Compile the master's native stepping loop (cosim/native/stepper.c) into a shared library.
+"""Compile the master's native stepping loop (cosim/engine/native/stepper.c) into a shared library.
 
 Built by ``python build_fmu.py`` next to the FMUs (default ``cosim/data/native/``), with the same
 strictness as the FMU binaries (all warnings, warnings as errors).  A plain compiler call is
 enough for one C file without dependencies; CMake (what fmpy.build uses for the FMUs) would add
 nothing but start-up time.  The library embeds the digest of its source so that
-:mod:`cosim.native` refuses a stale build.
+:mod:`cosim.engine.native` refuses a stale build.
 """
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ from pathlib import Path
 
 import fmpy
 
-from cosim.native import SOURCE, library_filename, source_digest
+from cosim.engine.native import SOURCE, library_filename, source_digest
 
 __all__ = ["NativeBuildError", "compiler", "build"]
 

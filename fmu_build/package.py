@@ -14,7 +14,7 @@ import fmpy
 from fmpy.build import build_platform_binary
 
 from . import codegen, platforms, xml_writer
-from .variables import Model, load_model
+from cosim.engine.variables import Model, load_model
 
 ROOT = Path(__file__).resolve().parent.parent
 FMU_SRC = ROOT / "fmu_src"

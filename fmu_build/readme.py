@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .variables import Model
+from cosim.engine.variables import Model
 
 BEGIN = "<!-- BEGIN GENERATED VARIABLE TABLES (python build_fmu.py --readme) -->"
 END = "<!-- END GENERATED VARIABLE TABLES -->"

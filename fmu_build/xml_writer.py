@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from xml.sax.saxutils import quoteattr
 
-from .variables import UNITS, Model, Variable
+from cosim.engine.variables import UNITS, Model, Variable
 
 GENERATION_TOOL = "ism-dubins-fmi build_fmu.py"
 

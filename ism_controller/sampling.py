@@ -153,7 +153,7 @@ def sampled_layer_loop(loop: LayerLoop, h: float, ordering: str = "gauss-seidel"
     (``control.c2d``) and the controller sampled at the communication points.
 
     Gauss-Seidel: u_k = -K x_k (no delay).  Jacobi: u_k = -K x_(k-1) (one step of delay,
-    a discrete controller state holding the previous sample), as in :mod:`cosim.master`.
+    a discrete controller state holding the previous sample), as in :mod:`cosim.engine.master`.
     """
     h = float(h)
     if not (math.isfinite(h) and h > 0):

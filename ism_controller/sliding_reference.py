@@ -18,7 +18,7 @@ control, the turn rate that keeps sigma' = 0:
 which reaches the origin in finite time.  This is the reference in which the counterexample
 is shown, so that nobody mistakes an exit from S for a sampling effect.  It is written here
 with scipy's event-locating integrator because no library integrates a Filippov system; the
-boundary-layer law, which has classical solutions, has its reference in cosim.reference.
+boundary-layer law, which has classical solutions, has its reference in cosim.experiments.reference.
 """
 
 from __future__ import annotations

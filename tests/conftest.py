@@ -22,14 +22,14 @@ def fmu_dir(tmp_path_factory) -> Path:
     test never runs against FMUs left over from older sources."""
     import build_fmu
 
-    from cosim import native
+    from cosim.engine import native
 
     out = tmp_path_factory.mktemp("fmu")
     # The host's binaries only: the cross-compiled ones are built and run by tests/test_cross.py.
     assert build_fmu.main(["--out", str(out), "--work", str(out / "work"),
                            "--native-dir", str(out / "native"), "--platforms", "x86_64-linux"]) == 0
     # run_closed_loop (engine "auto") uses the native stepper built just now, not the one in
-    # the package folder (cosim/data/native/, cosim.locate)
+    # the package folder (cosim/data/native/, cosim.engine.locate)
     os.environ[native.ENV_LIBRARY] = str(out / "native" / native.library_filename())
     return out
 

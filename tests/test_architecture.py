@@ -1,5 +1,7 @@
-"""The layout is the architecture: no import cycle among the project's modules, and only the
-command line (cosim/cli/) parses arguments, so no library module imports it."""
+"""The layout is the architecture: no import cycle among the project's modules nor among its
+packages, ``cosim``'s layers import only the layers below them, the build tool (fmu_build) is
+imported by no runtime package, and only the command line (cosim/cli/) parses arguments, so no
+library module imports it."""
 from __future__ import annotations
 
 import ast
@@ -8,6 +10,20 @@ from pathlib import Path
 from conftest import ROOT
 
 PACKAGES = ("cosim", "ism_controller", "plant_models", "fmu_build")
+
+#: cosim's layers and the layers each may import (besides itself); the command line may import
+#: every one.  ``cosim`` itself (its __init__ re-exports the public names) and ``cosim.__main__``
+#: are the package's front door, outside the layers.
+LAYERS = {
+    "cosim.engine": set(),
+    "cosim.experiments": {"cosim.engine"},
+    "cosim.studies": {"cosim.engine", "cosim.experiments"},
+    "cosim.importers": {"cosim.engine", "cosim.experiments"},
+    "cosim.cli": {"cosim.engine", "cosim.experiments", "cosim.studies", "cosim.importers"},
+}
+FRONT_DOOR = ("cosim", "cosim.__main__")
+#: the runtime: what the wheel ships, which must run without the build tool
+RUNTIME = ("cosim", "ism_controller", "plant_models")
 
 
 def _module_name(path: Path) -> str:
@@ -92,3 +108,73 @@ def test_the_cycle_check_sees_a_cycle(tmp_path, monkeypatch):
     monkeypatch.setattr(module, "ROOT", tmp_path)
     monkeypatch.setattr(module, "PACKAGES", ("cosim",))
     assert _cycles(_graph()) == [["cosim.a", "cosim.b", "cosim.a"]]
+
+
+def _package(module: str) -> str:
+    """The unit of the package-level checks: a layer of cosim, else the top-level package."""
+    parts = module.split(".")
+    if parts[0] == "cosim" and module not in FRONT_DOOR:
+        return ".".join(parts[:2])
+    return parts[0]
+
+
+def _package_graph(graph: dict[str, set[str]]) -> dict[str, set[str]]:
+    packages: dict[str, set[str]] = {}
+    for module, deps in graph.items():
+        packages.setdefault(_package(module), set()).update(_package(d) for d in deps)
+    return {p: deps - {p} for p, deps in packages.items()}
+
+
+def _layer_violations(graph: dict[str, set[str]]) -> list[str]:
+    found = []
+    for module, deps in sorted(graph.items()):
+        if not module.startswith("cosim") or module in FRONT_DOOR:
+            continue
+        layer = _package(module)
+        if layer not in LAYERS:
+            found.append(f"{module} is in no layer of cosim ({', '.join(LAYERS)})")
+            continue
+        for d in sorted(deps):
+            target = _package(d)
+            if d.startswith("cosim") and target != layer and target not in LAYERS[layer]:
+                found.append(f"{module} imports {d}")
+    return found
+
+
+def test_every_cosim_module_is_in_a_layer_and_imports_only_the_layers_below():
+    assert _layer_violations(_graph()) == []
+
+
+def test_no_import_cycle_among_the_packages():
+    assert _cycles(_package_graph(_graph())) == []
+
+
+def test_the_runtime_does_not_import_the_build_tool():
+    """fmu_build may use cosim (the table reader, the native stepper's sources), never the
+    other way round: the wheel does not ship fmu_build."""
+    offenders = sorted(f"{m} imports {d}" for m, deps in _graph().items()
+                       if _package(m).split(".")[0] in RUNTIME
+                       for d in deps if d.split(".")[0] == "fmu_build")
+    assert offenders == []
+
+
+def test_the_layer_check_sees_an_upward_import_and_a_module_outside_the_layers(tmp_path,
+                                                                              monkeypatch):
+    """The checker itself, on a small tree: the engine importing an experiment, a package cycle
+    between two layers, and a module beside the layers."""
+    for folder in ("cosim", "cosim/engine", "cosim/experiments"):
+        (tmp_path / folder).mkdir()
+        (tmp_path / folder / "__init__.py").write_text("")
+    (tmp_path / "cosim" / "engine" / "master.py").write_text("from ..experiments import metrics\n")
+    (tmp_path / "cosim" / "experiments" / "metrics.py").write_text("from ..engine import fmus\n")
+    (tmp_path / "cosim" / "engine" / "fmus.py").write_text("")
+    (tmp_path / "cosim" / "stray.py").write_text("")
+    module = __import__(__name__)
+    monkeypatch.setattr(module, "ROOT", tmp_path)
+    monkeypatch.setattr(module, "PACKAGES", ("cosim",))
+    graph = _graph()
+    assert _layer_violations(graph) == [
+        "cosim.engine.master imports cosim.experiments",  # the package's __init__ runs too
+        "cosim.engine.master imports cosim.experiments.metrics",
+        f"cosim.stray is in no layer of cosim ({', '.join(LAYERS)})"]
+    assert _cycles(_package_graph(graph)) == [["cosim.engine", "cosim.experiments", "cosim.engine"]]

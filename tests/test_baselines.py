@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from conftest import FMI_VERSIONS, fmu_path
-from cosim.fmus import Fmu, FmuError
+from cosim.engine.fmus import Fmu, FmuError
 from fmu_build import package
 from ism_controller.baselines import (
     SosmReference,

@@ -12,10 +12,10 @@ import pytest
 
 from conftest import FMI_VERSIONS, fmu_path
 from cosim.cli import main
-from cosim.fmus import Fmu, FmuError
-from cosim.master import run_closed_loop
-from cosim.metrics import late_window_maxima
-from cosim.scenarios import controller_parameters, initial_pose, plant_parameters, resolve_path
+from cosim.engine.fmus import Fmu, FmuError
+from cosim.engine.master import run_closed_loop
+from cosim.experiments.metrics import late_window_maxima
+from cosim.experiments.scenarios import controller_parameters, initial_pose, plant_parameters, resolve_path
 from ism_controller.boundary_layer import R_gamma, layer_bound
 from ism_controller.design import DesignParameters, R_low, p_min
 from ism_controller.sampling import layer_loop, limit_cycle

@@ -1,4 +1,4 @@
-"""The chattering check of one co-simulation result (cosim.chattering) and `ism-cosim run`."""
+"""The chattering check of one co-simulation result (cosim.experiments.chattering) and `ism-cosim run`."""
 from __future__ import annotations
 
 import math
@@ -6,9 +6,9 @@ import math
 import pytest
 
 from conftest import fmu_path
-from cosim.chattering import assess, predicted_onset, verdict
+from cosim.experiments.chattering import assess, predicted_onset, verdict
 from cosim.cli import main
-from cosim.scenarios import PAPER_INITIAL_ERRORS, run_scenario
+from cosim.experiments.scenarios import PAPER_INITIAL_ERRORS, run_scenario
 
 
 def _run(fmu_dir, h, phi, ordering="gauss-seidel"):

@@ -93,7 +93,7 @@ def test_suggested_design_pastes_into_the_commands_and_keeps_the_paper_runs_in_S
 
     from cosim.cli import build_parser
     from cosim.cli.options import scenario_from
-    from cosim.scenarios import run_paper_scenario
+    from cosim.experiments.scenarios import run_paper_scenario
     from ism_controller.design import check_design, suggest_design
 
     assert main(["design", "--suggest"]) == 0  # the paper's vehicle and bounds

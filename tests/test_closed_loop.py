@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from conftest import fmu_path, importer
-from cosim.master import run_closed_loop
-from cosim.metrics import settling_time
-from cosim.scenarios import PAPER_INITIAL_ERRORS, controller_parameters, initial_pose, plant_parameters
+from cosim.engine.master import run_closed_loop
+from cosim.experiments.metrics import settling_time
+from cosim.experiments.scenarios import PAPER_INITIAL_ERRORS, controller_parameters, initial_pose, plant_parameters
 
 #: every profile at the paper's bounds; "constant" is the worst constant case d1 = +d1_bar,
 #: d2 = -d2_bar (docs/design.md, "Disturbances")
@@ -53,7 +53,7 @@ def test_libcosim_gives_the_same_trajectory_as_the_jacobi_master(fmu_dir):
     """libcosim's fixed-step algorithm exchanges values after every step, so it matches this
     project's Jacobi ordering (to rounding of the time); the Gauss-Seidel trajectory differs measurably."""
     importer("libcosimpy", "libcosimpy")
-    from cosim.libcosim_runner import run_libcosim
+    from cosim.importers.libcosim import run_libcosim
 
     controller, plant = fmu_path(fmu_dir, "IsmController", 2), fmu_path(fmu_dir, "DubinsPlant", 2)
     cparams = controller_parameters()
@@ -81,7 +81,7 @@ def test_libcosim_gives_the_same_trajectory_as_the_jacobi_master(fmu_dir):
 def test_baseline_controllers_give_the_same_trajectory_in_libcosim(fmu_dir, controller_model):
     """Every controller FMU behaves the same in a second importer (default parameters)."""
     importer("libcosimpy", "libcosimpy")
-    from cosim.libcosim_runner import run_libcosim
+    from cosim.importers.libcosim import run_libcosim
 
     controller = fmu_path(fmu_dir, controller_model, 2)
     plant = fmu_path(fmu_dir, "DubinsPlant", 2)

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from cosim.cli import main
-from cosim.compare import (
+from cosim.experiments.compare import (
     CONTROLLERS,
     comparison_table,
     controller_summary,
@@ -18,7 +18,7 @@ from cosim.compare import (
     run_comparison,
     run_metrics,
 )
-from cosim.scenarios import PAPER_INITIAL_ERRORS
+from cosim.experiments.scenarios import PAPER_INITIAL_ERRORS
 from ism_controller.paths import paper_path
 
 TOL_Y, TOL_TH = 0.02, math.radians(2.0)  # the settling tolerances of docs/design.md, "Metrics"
@@ -81,7 +81,7 @@ def test_under_a_bang_bang_disturbance_only_fosm_misses_the_tolerance(fmu_dir):
 def test_table_is_recomputed_from_the_recorded_trajectories(comparison):
     path = paper_path()
     table = comparison.table
-    # independently of cosim.metrics: the lateral error from the plant pose, by hand
+    # independently of cosim.experiments.metrics: the lateral error from the plant pose, by hand
     res = comparison.results["fosm"][3]
     row = table[(table["controller"] == "fosm")].iloc[3]
     x, y, th = res["plant.x"], res["plant.y"], res["plant.theta"]
@@ -151,7 +151,7 @@ def test_docs_page_shows_the_default_comparison(comparison):
     bits depend on the BLAS kernel, and that rounding is the tolerance that absorbs them (the
     FMU trajectories themselves are C, the same on every machine for the same gains)."""
     from conftest import ROOT
-    from cosim.tables import markdown_table
+    from cosim.experiments.tables import markdown_table
 
     text = (ROOT / "docs" / "comparison.md").read_text()
     assert markdown_table(comparison.table) in text

@@ -36,7 +36,7 @@ def test_plain_fmpy_example_runs(fmu_dir):
 
 
 def test_readme_master_snippet_runs(fmu_dir, capsys, monkeypatch):
-    from cosim import locate
+    from cosim.engine import locate
 
     text = (ROOT / "README.md").read_text()
     block = re.search(r"### With this project's master\n\n```python\n(.*?)```", text, re.S).group(1)
@@ -53,7 +53,7 @@ def test_readme_master_snippet_runs(fmu_dir, capsys, monkeypatch):
     assert abs(df["controller.y_tilde"].iloc[-1]) < 0.02
     assert abs(df["controller.theta_tilde"].iloc[-1]) < math.radians(2.0)
     # the same loop as the library's scenario runner, bit for bit (both C, the same steps)
-    from cosim.scenarios import run_scenario
+    from cosim.experiments.scenarios import run_scenario
 
     again = run_scenario(fmu_path(fmu_dir, "IsmController", 3), fmu_path(fmu_dir, "DubinsPlant", 3),
                          -0.5, 0.5235987755982988, h=1e-3, t_end=40.0, disturbance="telegraph",

@@ -14,12 +14,14 @@ from lxml import etree
 
 from conftest import fmu_path, importer
 from cosim.cli import main
-from cosim.export import CONTAINER_FILE, PLANT_FILE, SSP_FILE
-from cosim.export.container import container_interface
-from cosim.export.ssp import NS, SspValidationError, parameter_set_path, validate_ssp
-from cosim.export.system import CONTROLLER, PLANT, SHARED_PARAMETERS, closed_loop_system, load_table
-from cosim.master import CONTROLLER_TO_PLANT, PLANT_TO_CONTROLLER, run_closed_loop
-from cosim.scenarios import (PAPER_INITIAL_ERRORS, controller_parameters, initial_pose,
+from cosim.importers.export import CONTAINER_FILE, PLANT_FILE, SSP_FILE
+from cosim.importers.export.container import container_interface
+from cosim.importers.export.ssp import NS, SspValidationError, parameter_set_path, validate_ssp
+from cosim.engine.master import run_closed_loop
+from cosim.engine.variables import load_table
+from cosim.engine.wiring import CONTROLLER_TO_PLANT, PLANT_TO_CONTROLLER
+from cosim.importers.export.system import CONTROLLER, PLANT, SHARED_PARAMETERS, closed_loop_system
+from cosim.experiments.scenarios import (PAPER_INITIAL_ERRORS, controller_parameters, initial_pose,
                              plant_parameters)
 
 H = 1e-3
@@ -168,7 +170,7 @@ def test_libcosim_runs_the_archive_as_the_jacobi_master(exports, fmu_dir):
     is the Jacobi master's."""
     version, out = 2, exports[2]
     importer("libcosimpy", "libcosimpy")
-    from cosim.libcosim_runner import run_libcosim_ssp
+    from cosim.importers.libcosim import run_libcosim_ssp
 
     lc = run_libcosim_ssp(out / SSP_FILE, N_STEPS)
     ours = _master(fmu_dir, version, "jacobi")
@@ -208,7 +210,7 @@ def _assert_ecos_is_jacobi(record, ours, version):
 @pytest.mark.ecos
 def test_ecos_runs_the_archive_as_the_jacobi_master(exported, fmu_dir):
     _need_ecos()
-    from cosim.ecos_runner import run_ecos_ssp
+    from cosim.importers.ecos import run_ecos_ssp
 
     version, out = exported
     record = run_ecos_ssp(out / SSP_FILE, N_STEPS, parameter_set="default")
@@ -221,7 +223,7 @@ def test_ecos_runs_the_archive_as_the_jacobi_master(exported, fmu_dir):
 @pytest.mark.parametrize("version", [2, 3])
 def test_ecos_runs_the_loose_fmus_as_the_jacobi_master(fmu_dir, version):
     _need_ecos()
-    from cosim.ecos_runner import run_ecos
+    from cosim.importers.ecos import run_ecos
 
     cparams, pparams = DEFAULT_PARAMS
     record = run_ecos(fmu_path(fmu_dir, "IsmController", version),
@@ -333,8 +335,8 @@ def test_an_inadmissible_design_is_refused_before_anything_is_written(fmu_dir, t
     allow_q_below_p the default parameter set carries the flag the FMU needs."""
     from dataclasses import replace
 
-    from cosim.export import export
-    from cosim.export.system import CONTROLLER, closed_loop_system
+    from cosim.importers.export import export
+    from cosim.importers.export.system import CONTROLLER, closed_loop_system
     from ism_controller.design import DesignParameters
 
     below = DesignParameters(p=0.5, q=0.3)

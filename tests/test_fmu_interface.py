@@ -16,7 +16,7 @@ from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
 from conftest import FMI_VERSIONS, MODELS, fmu_path
-from cosim.fmus import Fmu, FmuError
+from cosim.engine.fmus import Fmu, FmuError
 
 PAIRS = [(m, v) for m in MODELS for v in FMI_VERSIONS]
 

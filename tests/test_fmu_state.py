@@ -18,7 +18,7 @@ from fmpy.fmi1 import FMICallException
 
 from conftest import FMI_VERSIONS, MODELS, fmu_path
 from fuzz_fmi import fnv1a
-from cosim.fmus import Fmu, FmuError
+from cosim.engine.fmus import Fmu, FmuError
 
 CONTROLLERS = [m for m in MODELS if m != "DubinsPlant"]
 H = 0.01

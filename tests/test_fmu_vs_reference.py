@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from conftest import FMI_VERSIONS, fmu_path
-from cosim.fmus import Fmu
+from cosim.engine.fmus import Fmu
 from ism_controller.control_law import ism_outputs
 from ism_controller.paths import named_path
 from plant_models.disturbances import KINDS, make_disturbance

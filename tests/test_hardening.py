@@ -22,7 +22,7 @@ from fmpy.fmi1 import FMICallException
 
 import fuzz_fmi
 from conftest import FMI_VERSIONS, MODELS, ROOT, fmu_path, missing
-from cosim.fmus import Fmu, FmuError
+from cosim.engine.fmus import Fmu, FmuError
 
 CONTROLLERS = tuple(m for m in MODELS if m != "DubinsPlant")
 PAIRS = [(m, v) for m in MODELS for v in FMI_VERSIONS]
@@ -101,7 +101,7 @@ def _compile_test_model(tmp_path: Path, version: int) -> Path:
     """A one-line model, y = u * u, built with the framework: u = 1e200 makes y overflow, which
     no declared range of the project's FMUs lets happen, so the framework's own check shows."""
     from fmu_build import codegen, package
-    from fmu_build.variables import load_model
+    from cosim.engine.variables import load_model
 
     model_dir = tmp_path / "Square"
     model_dir.mkdir()

@@ -1,4 +1,4 @@
-"""FMU and native-library lookup (cosim/locate.py): an explicit folder wins, else what the
+"""FMU and native-library lookup (cosim/engine/locate.py): an explicit folder wins, else what the
 package ships; a failed lookup names what is missing and how to build it."""
 from __future__ import annotations
 
@@ -7,9 +7,9 @@ from pathlib import Path
 import pytest
 from conftest import FMI_VERSIONS, MODELS, fmu_path
 
-from cosim import locate
+from cosim.engine import locate
 from cosim.cli import main
-from cosim.locate import FmuNotFoundError
+from cosim.engine.locate import FmuNotFoundError
 
 
 @pytest.fixture

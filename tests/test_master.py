@@ -10,9 +10,9 @@ import tempfile
 import numpy as np
 import pytest
 
-from cosim.fmus import Fmu, FmuError, UnknownVariableError
-from cosim.master import run_closed_loop
-from cosim.scenarios import (
+from cosim.engine.fmus import Fmu, FmuError, UnknownVariableError
+from cosim.engine.master import run_closed_loop
+from cosim.experiments.scenarios import (
     PAPER_INITIAL_ERRORS,
     controller_parameters,
     initial_pose,

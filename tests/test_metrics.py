@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from cosim.master import CosimResult
-from cosim.metrics import (
+from cosim.engine.master import CosimResult
+from cosim.experiments.metrics import (
     THETA_TOL,
     Y_TOL,
     evaluation_mask,

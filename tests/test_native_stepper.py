@@ -1,4 +1,4 @@
-"""The native stepping path (cosim/native) against the Python master, its reference.
+"""The native stepping path (cosim/engine/native) against the Python master, its reference.
 
 Both engines run the same FMUs (the session fixture ``fmu_dir`` builds them and the native
 stepper fresh); every recorded array must be bit-identical (np.array_equal, same dtype), for
@@ -11,10 +11,10 @@ import warnings
 import numpy as np
 import pytest
 
-from cosim import native
-from cosim.fmus import FmuError
-from cosim.master import run_closed_loop
-from cosim.scenarios import controller_parameters, initial_pose, plant_parameters
+from cosim.engine import native
+from cosim.engine.fmus import FmuError
+from cosim.engine.master import run_closed_loop
+from cosim.experiments.scenarios import controller_parameters, initial_pose, plant_parameters
 from fmu_build import native as native_build
 
 from conftest import fmu_path

@@ -84,16 +84,18 @@ def test_sdist_carries_the_sources_and_the_wheel_the_built_files(dist, wheel):
     with tarfile.open(sdist) as tf:
         names = {n.split("/", 1)[1] for n in tf.getnames() if "/" in n}
     assert {"build_fmu.py", "hatch_build.py", "fmu_src/framework/fmu_core.c",
-            "fmu_src/models/IsmController/variables.toml", "cosim/native/stepper.c"} <= names
+            "fmu_src/models/IsmController/variables.toml", "cosim/engine/native/stepper.c",
+            "fmu_build/package.py"} <= names
     assert not any(n.startswith("cosim/data/") for n in names)  # built outputs are not sources
     with zipfile.ZipFile(wheel) as zf:
         names = set(zf.namelist())
     assert {n for n in names if n.startswith("cosim/data/fmu/")} == SHIPPED
     assert {n for n in names if n.startswith("cosim/data/native/")} == {
         "cosim/data/native/libism_stepper.so"}
-    assert "cosim/native/stepper.c" in names  # its digest detects a stale library
-    assert not any(n.startswith(("fmu_src/", "build_fmu", "tests/")) for n in names)
-    assert "fmu_build/variables.py" in names  # the table reader of ism-cosim export
+    assert "cosim/engine/native/stepper.c" in names  # its digest detects a stale library
+    # the build tool (fmu_build/, build_fmu.py) stays in the checkout and the sdist
+    assert not any(n.startswith(("fmu_src/", "build_fmu", "fmu_build/", "tests/")) for n in names)
+    assert "cosim/engine/variables.py" in names  # the table reader of ism-cosim export
     # binaries loaded through ctypes, none linked against the Python C API
     platform = sysconfig.get_platform().replace("-", "_").replace(".", "_")
     assert wheel.name.endswith(f"-py3-none-{platform}.whl")
@@ -112,8 +114,8 @@ def test_installed_closed_loop_runs_on_the_shipped_native_stepper(venv, tmp_path
 import json, warnings
 warnings.simplefilter("error", RuntimeWarning)  # a fallback to the Python loop fails the run
 import cosim
-from cosim import locate, native
-from cosim.master import run_closed_loop
+from cosim.engine import locate, native
+from cosim.engine.master import run_closed_loop
 c, p = locate.fmu_files(["IsmController", "DubinsPlant"], 3)
 res = run_closed_loop(c, p, h=0.01, t_end=2.0, engine="auto")
 print(json.dumps({"engine": res.meta["engine"], "steps": res.meta["steps"],

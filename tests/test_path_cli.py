@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 
 from cosim.cli import main
-from cosim.scenarios import controller_parameters, default_t_end, initial_pose, resolve_path
+from cosim.experiments.scenarios import controller_parameters, default_t_end, initial_pose, resolve_path
 from ism_controller.design import DesignParameters, R_low
 from ism_controller.paths import DEG, parse_path, random_path_document, wrap_angle
 

@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 
 from conftest import FMI_VERSIONS, fmu_path
-from cosim.fmus import Fmu, FmuError
-from cosim.master import run_closed_loop
-from cosim.metrics import settling_time
-from cosim.scenarios import PAPER_INITIAL_ERRORS, controller_parameters, initial_pose, plant_parameters
+from cosim.engine.fmus import Fmu, FmuError
+from cosim.engine.master import run_closed_loop
+from cosim.experiments.metrics import settling_time
+from cosim.experiments.scenarios import PAPER_INITIAL_ERRORS, controller_parameters, initial_pose, plant_parameters
 from ism_controller.baselines import SosmReference, balluchi_outputs, fosm_outputs, lqdg_outputs
 from ism_controller.control_law import ism_outputs
 from ism_controller.design import R_low as design_R_low

@@ -151,7 +151,7 @@ def test_references_follow_the_tracker_and_wrap_s_ref():
 
 
 def test_a_vehicle_placed_at_s_0_of_a_closed_path_counts_no_lap_at_its_first_step():
-    from cosim.scenarios import initial_pose
+    from cosim.experiments.scenarios import initial_pose
 
     rng = np.random.default_rng(0)
     at_end = 0

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from conftest import fmu_path
-from cosim.master import run_closed_loop
-from cosim.metrics import fit_exponent
-from cosim.reference import closed_loop_system, cosim_error, simulate_reference
-from cosim.scenarios import PAPER_INITIAL_ERRORS, controller_parameters, initial_pose, plant_parameters
+from cosim.engine.master import run_closed_loop
+from cosim.experiments.metrics import fit_exponent
+from cosim.experiments.reference import closed_loop_system, cosim_error, simulate_reference
+from cosim.experiments.scenarios import PAPER_INITIAL_ERRORS, controller_parameters, initial_pose, plant_parameters
 from ism_controller.paths import paper_path
 
 POSE = initial_pose(*PAPER_INITIAL_ERRORS[0])

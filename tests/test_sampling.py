@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from conftest import fmu_path
-from cosim.chattering import chattering_metrics
-from cosim.master import run_closed_loop
-from cosim.scenarios import PAPER_INITIAL_ERRORS, controller_parameters, initial_pose, plant_parameters
+from cosim.experiments.chattering import chattering_metrics
+from cosim.engine.master import run_closed_loop
+from cosim.experiments.scenarios import PAPER_INITIAL_ERRORS, controller_parameters, initial_pose, plant_parameters
 from ism_controller.design import DesignParameters
 from ism_controller.sampling import (
     discrete_poles,

@@ -1,4 +1,4 @@
-"""One scenario file through every command (cosim.scenario, ism-cosim scenario init|check,
+"""One scenario file through every command (cosim.experiments.scenario, ism-cosim scenario init|check,
 --scenario and the design and plant options): a vehicle that is not the paper's, R = 1.5 m,
 v = 2 m/s, d1_bar = 0.2, d2_bar = 0.05, with Remark 1's design for it."""
 
@@ -12,7 +12,7 @@ import pandas as pd
 import pytest
 
 from cosim.cli import build_parser, main
-from cosim.scenario import (SCENARIO_FILE, Scenario, ScenarioError, check_scenario, read_scenario,
+from cosim.experiments.scenario import (SCENARIO_FILE, Scenario, ScenarioError, check_scenario, read_scenario,
                             run_loop, scenario_from_document, scenario_toml)
 from ism_controller.design import R_low, suggest_design
 
@@ -168,7 +168,7 @@ def test_written_scenario_reproduces_the_run_bit_for_bit(fmu_dir, tmp_path):
 
 
 def test_run_figure_has_the_four_panels(fmu_dir, vehicle_file, tmp_path):
-    from cosim.plotting import RUN_PANELS, run_figure
+    from cosim.experiments.plotting import RUN_PANELS, run_figure
 
     s = replace(read_scenario(vehicle_file), t_end=2.0)
     res = run_loop(s, fmu_dir)
@@ -253,8 +253,8 @@ def test_paper_and_compare_take_the_scenario(fmu_dir, vehicle_file, tmp_path, ca
 def test_studies_and_export_take_the_scenario(fmu_dir, vehicle_file, tmp_path, capsys):
     from test_export import _ssv_values
 
-    from cosim.export import SSP_FILE
-    from cosim.export.system import CONTROLLER, PLANT
+    from cosim.importers.export import SSP_FILE
+    from cosim.importers.export.system import CONTROLLER, PLANT
 
     step = tmp_path / "step"
     assert main(["study", "step-size", "--fmu-dir", str(fmu_dir), "--scenario", str(vehicle_file),

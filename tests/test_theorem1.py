@@ -11,9 +11,9 @@ import pytest
 
 from conftest import FMI_VERSIONS, ROOT, fmu_path
 from cosim.cli import main
-from cosim.fmus import Fmu, FmuError
-from cosim.master import run_closed_loop
-from cosim.scenarios import controller_parameters, initial_pose, plant_parameters
+from cosim.engine.fmus import Fmu, FmuError
+from cosim.engine.master import run_closed_loop
+from cosim.experiments.scenarios import controller_parameters, initial_pose, plant_parameters
 from ism_controller.design import DesignParameters, check_design, theorem1_corrected_message
 from ism_controller.invariant_set import gamma2, in_S
 from ism_controller.sliding_reference import (COUNTEREXAMPLE, corner_start, counterexample_runs,

@@ -6,7 +6,7 @@ Subcommands::
         Theorems 1-2 check (eqs. (10), (13), (18), (19)); exit status 1 if inadmissible.
     ism-cosim run [--scenario FILE.toml] [--y-tilde0 -0.5 --theta-tilde0-deg 30 --h 1e-3 ...]
         One co-simulated closed loop; prints the metrics of docs/design.md, "Metrics" and a
-        chattering verdict (cosim.chattering); writes run.csv, run.png (the four-panel figure)
+        chattering verdict (cosim.experiments.chattering); writes run.csv, run.png (the four-panel figure)
         and scenario.toml to --out (default results/run).
     ism-cosim run --from-results DIR/results.csv --run-id ID
         Replays one row of a Monte-Carlo study and compares its outcomes with the table.
@@ -28,14 +28,14 @@ Subcommands::
     ism-cosim scenario init --out FILE.toml
     ism-cosim scenario check FILE.toml
         The commented template of a scenario file (the paper's values); every inadmissible
-        value of one, each named by its key (cosim.scenario).
+        value of one, each named by its key (cosim.experiments.scenario).
     ism-cosim fmus --out DIR
         Copy the FMUs shipped in the package to DIR/fmi2/<Model>.fmu and DIR/fmi3/<Model>.fmu.
     ism-cosim export [--out results/export --fmi-version 2 --h 1e-3 --disturbance random ...]
         The closed loop for other tools: ClosedLoop.ssp (SSP 1.0) and ClosedLoop.fmu (container).
 
 ``run``, ``paper``, ``compare``, ``study step-size``, ``study cosim-error``, ``export``,
-``design`` and ``path plan|show`` take ``--scenario FILE.toml`` (cosim.scenario) and the design
+``design`` and ``path plan|show`` take ``--scenario FILE.toml`` (cosim.experiments.scenario) and the design
 and plant options that override it (options.add_scenario_arguments), among them
 ``--path NAME|FILE.json``: a built-in path or a JSON path document (passed inline to the
 controller FMU). Every output folder gets the scenario that ran, scenario.toml. Options are
@@ -43,7 +43,7 @@ taken only as spelled (no prefix matching).
 
 One module per group of subcommands (closed_loop, studies, paths, tools), the shared options in
 options.py; library modules never import this package.
-The FMUs are those shipped in the package unless ``--fmu-dir DIR`` is given (cosim.locate).
+The FMUs are those shipped in the package unless ``--fmu-dir DIR`` is given (cosim.engine.locate).
 Exit status: 0 ok, 1 inadmissible design or an FMU error, 2 FMUs not found or bad usage.
 """
 
@@ -73,9 +73,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``ism-cosim`` (returns the exit status)."""
-    from ..fmus import FmuError
-    from ..locate import FmuNotFoundError
-    from ..scenario import ScenarioError
+    from ..engine.fmus import FmuError
+    from ..engine.locate import FmuNotFoundError
+    from ..experiments.scenario import ScenarioError
 
     import matplotlib
 

@@ -8,7 +8,7 @@ import math
 import sys
 from pathlib import Path
 
-from ..tables import format_value, markdown_table
+from ..experiments.tables import format_value, markdown_table
 from .options import (add_fmu_dir_option, add_scenario_arguments,
                       command_line, path_radius, positive_float, scenario_from,
                       words)
@@ -69,7 +69,7 @@ def register(sub) -> None:
     p.add_argument("--run-id", default=None, help="the run id of the row to replay")
     p.set_defaults(handler=_cmd_run)
 
-    from ..compare import CONTROLLERS, DEFAULT_CONTROLLERS
+    from ..experiments.compare import CONTROLLERS, DEFAULT_CONTROLLERS
 
     p = sub.add_parser("compare", help="iSM against the Balluchi, FOSM, SOSM and LQDG baselines "
                                        "(the paper's Fig. 1 comparison)")
@@ -97,7 +97,7 @@ def _design_radii(args, scenario, params) -> list[float] | None:
     this design can build (the report says why)."""
     if hasattr(args, "path_radius"):
         return None if args.path_radius is None else [args.path_radius, math.inf]
-    from ..scenarios import resolve_path
+    from ..experiments.scenarios import resolve_path
 
     try:
         return [seg.radius for seg in resolve_path(scenario.path, params).segments]
@@ -178,10 +178,10 @@ def _cmd_counterexample(args) -> int:
 
     from ism_controller.sliding_reference import COUNTEREXAMPLE, counterexample_runs
 
-    from ..plotting import plot_theorem1_counterexample
+    from ..experiments.plotting import plot_theorem1_counterexample
 
     # the paper's vehicle and bounds, and a design with q < p (sliding_reference.COUNTEREXAMPLE)
-    from ..scenario import Scenario
+    from ..experiments.scenario import Scenario
 
     design = scenario_from(args, check=False, default=Scenario(p=COUNTEREXAMPLE.p,
                                                                q=COUNTEREXAMPLE.q)).design
@@ -214,9 +214,9 @@ def _cmd_run(args) -> int:
     if args.from_results:
         return _cmd_replay(args)
 
-    from ..chattering import assess, predicted_onset
-    from ..compare import run_metrics
-    from ..scenario import run_loop, write_scenario
+    from ..experiments.chattering import assess, predicted_onset
+    from ..experiments.compare import run_metrics
+    from ..experiments.scenario import run_loop, write_scenario
 
     s = scenario_from(args)
     if s.initial_errors is not None and len(s.initial_errors) != 1:
@@ -242,7 +242,7 @@ def _cmd_run(args) -> int:
     res.to_dataframe().to_csv(csv, index=False)
     written = [csv, write_scenario(s, csv.parent, command_line(args, ["run"]), [(y0, th0)])]
     if not args.no_plot:
-        from ..plotting import plot_run
+        from ..experiments.plotting import plot_run
 
         written.append(plot_run(res, s, csv.with_suffix(".png"), dpi=args.dpi))
     print("wrote " + ", ".join(map(str, written)))
@@ -250,7 +250,7 @@ def _cmd_run(args) -> int:
 
 
 def _paper_errors_deg() -> list[tuple[float, float]]:
-    from ..scenarios import PAPER_INITIAL_ERRORS
+    from ..experiments.scenarios import PAPER_INITIAL_ERRORS
 
     return [(y, round(math.degrees(th), 9)) for y, th in PAPER_INITIAL_ERRORS]  # 30, not 29.999...
 
@@ -259,11 +259,11 @@ def _cmd_paper(args) -> int:
     import numpy as np
     import pandas as pd
 
-    from ..locate import fmu_files
-    from ..metrics import summarize
-    from ..plotting import plot_fig1
-    from ..scenario import run_loop, write_scenario
-    from ..scenarios import MODELS
+    from ..engine.locate import fmu_files
+    from ..experiments.metrics import summarize
+    from ..experiments.plotting import plot_fig1
+    from ..experiments.scenario import run_loop, write_scenario
+    from ..experiments.scenarios import MODELS
 
     s = scenario_from(args)
     if s.controller != "ism":
@@ -310,9 +310,9 @@ def _path_words(path: str) -> str:
 
 def _cmd_compare(args) -> int:
     """``ism-cosim compare``: run, print the table, write comparison.png/.csv/.md to --out."""
-    from ..compare import CONTROLLERS, ordering_report, plot_comparison, run_comparison
-    from ..locate import fmu_files
-    from ..scenario import write_scenario
+    from ..experiments.compare import CONTROLLERS, ordering_report, plot_comparison, run_comparison
+    from ..engine.locate import fmu_files
+    from ..experiments.scenario import write_scenario
 
     s = scenario_from(args)
     keys = words(args.controllers)

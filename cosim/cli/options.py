@@ -77,13 +77,13 @@ def disturbance_kinds() -> tuple[str, ...]:
 
 
 def orderings() -> tuple[str, ...]:
-    from ..master import ORDERINGS
+    from ..engine.master import ORDERINGS
 
     return ORDERINGS
 
 
 def add_fmu_options(p: argparse.ArgumentParser) -> None:
-    """Where the FMUs come from (cosim.locate): --fmu-dir, else those shipped in the package."""
+    """Where the FMUs come from (cosim.engine.locate): --fmu-dir, else those shipped in the package."""
     add_fmu_dir_option(p)
     p.add_argument("--fmi-version", type=int, choices=(2, 3), default=2,
                    help="FMI version of the FMUs (default: %(default)s)")
@@ -125,8 +125,8 @@ _OVERRIDES = ("R", "v", "d1_bar", "d2_bar", "p", "q", "y_R_d", "phi", "allow_q_b
 def add_scenario_arguments(p: argparse.ArgumentParser, *, phi: bool = True, plant: bool = True,
                            initial: bool = True, cosim: bool = True, controller: bool = False,
                            path: bool = True, fmi: bool = True) -> None:
-    """``--scenario FILE.toml`` (cosim.scenario) and the options that override it, each left
-    None unless given, so that the file, then cosim.scenario.Scenario, gives the rest."""
+    """``--scenario FILE.toml`` (cosim.experiments.scenario) and the options that override it, each left
+    None unless given, so that the file, then cosim.experiments.scenario.Scenario, gives the rest."""
     g = p.add_argument_group("scenario", "a scenario file and the values that override it "
                                          "(defaults: the paper's Sec. 4; README, 'Your vehicle "
                                          "and your path')")
@@ -169,18 +169,18 @@ def add_scenario_arguments(p: argparse.ArgumentParser, *, phi: bool = True, plan
     if fmi:
         g.add_argument("--fmi-version", type=int, choices=(2, 3), help="FMI version of the FMUs")
     if controller:
-        from ..compare import CONTROLLERS
+        from ..experiments.compare import CONTROLLERS
 
         g.add_argument("--controller", choices=tuple(CONTROLLERS), help="the controller FMU")
 
 
 def scenario_from(args, check: bool = True, skip: tuple[str, ...] = (), default=None):
-    """The cosim.scenario.Scenario of a command: ``--scenario`` (else ``default``, else the
+    """The cosim.experiments.scenario.Scenario of a command: ``--scenario`` (else ``default``, else the
     defaults), then every option given (but those in ``skip``, which the command uses
-    otherwise); checked once (cosim.scenario.check_scenario) unless ``check`` is false."""
+    otherwise); checked once (cosim.experiments.scenario.check_scenario) unless ``check`` is false."""
     from dataclasses import replace
 
-    from ..scenario import Scenario, checked, read_scenario
+    from ..experiments.scenario import Scenario, checked, read_scenario
 
     start = (read_scenario(args.scenario) if getattr(args, "scenario", None)
              else default if default is not None else Scenario())

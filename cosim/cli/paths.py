@@ -101,7 +101,7 @@ def _cmd_show(args) -> int:
 
     from ism_controller.design import path_radius_violation
 
-    from ..plotting import plot_path
+    from ..experiments.plotting import plot_path
 
     scenario = scenario_from(args, check=False)  # the figure shows where eq. (10) fails
     if args.file is not None:

@@ -1,5 +1,5 @@
 """``ism-cosim scenario init`` and ``scenario check``: the commented template of a scenario file
-(cosim.scenario), and every inadmissible value of one, at once.
+(cosim.experiments.scenario), and every inadmissible value of one, at once.
 
     ism-cosim scenario init --out FILE.toml
         The paper's Sec. 4 values, each key with its meaning and equation.
@@ -35,7 +35,7 @@ def register(sub) -> None:
 
 
 def _cmd_init(args) -> int:
-    from ..scenario import template_toml
+    from ..experiments.scenario import template_toml
 
     out = Path(args.out)
     if out.exists() and not args.force:
@@ -48,7 +48,7 @@ def _cmd_init(args) -> int:
 
 
 def _cmd_check(args) -> int:
-    from ..scenario import ScenarioError, check_scenario
+    from ..experiments.scenario import ScenarioError, check_scenario
 
     args.scenario = args.file
     try:

@@ -8,7 +8,7 @@ import math
 import shlex
 from pathlib import Path
 
-from ..locate import resolve_fmu
+from ..engine.locate import resolve_fmu
 from .options import (add_fmu_dir_option, add_fmu_options, add_scenario_arguments,
                       command_line, floats, ints, positive_int, scenario_from, words)
 
@@ -54,7 +54,7 @@ def _add_execution_options(p: argparse.ArgumentParser, default_out: str) -> None
 
 
 def register(sub) -> None:
-    from ..master import ORDERINGS
+    from ..engine.master import ORDERINGS
     from ..studies.runs import PROFILES
 
     study = sub.add_parser("study", help="step-size / boundary-layer studies")
@@ -122,7 +122,7 @@ def register(sub) -> None:
 
 
 def _initial_errors(args, scenario) -> list[tuple[float, float]]:
-    from ..scenarios import PAPER_INITIAL_ERRORS
+    from ..experiments.scenarios import PAPER_INITIAL_ERRORS
 
     paper = [(y, round(math.degrees(th), 9)) for y, th in PAPER_INITIAL_ERRORS]
     if (scenario.initial_errors is not None and args.initial_error is None
@@ -151,7 +151,7 @@ def _cmd_step_size(args) -> int:
     from ..studies.runs import log_spaced
     from ..studies.step_size import run_step_size_study
 
-    from ..scenario import write_scenario
+    from ..experiments.scenario import write_scenario
 
     s = _study_scenario(args, skip=("phi",))  # --phi here is the swept list
     controller = resolve_fmu(args.controller_fmu, s.fmi_version, args.fmu_dir)
@@ -200,7 +200,7 @@ def _cmd_cosim_error(args) -> int:
 
     from dataclasses import replace
 
-    from ..scenario import write_scenario
+    from ..experiments.scenario import write_scenario
 
     s = _study_scenario(args, skip=("phi", "t_end"))
     phi = args.phi if args.phi is not None else (s.phi if s.phi > 0 else 0.01)

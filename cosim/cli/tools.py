@@ -27,7 +27,7 @@ def register(sub) -> None:
 
 
 def _cmd_fmus(args) -> int:
-    from ..locate import export_fmus
+    from ..engine.locate import export_fmus
 
     for path in export_fmus(args.out):
         print(f"wrote {path}")
@@ -35,9 +35,9 @@ def _cmd_fmus(args) -> int:
 
 
 def _cmd_export(args) -> int:
-    from ..export import export
-    from ..export.container import ContainerBuildError
-    from ..scenario import write_scenario
+    from ..importers.export import export
+    from ..importers.export.container import ContainerBuildError
+    from ..experiments.scenario import write_scenario
 
     s = scenario_from(args)
     if s.controller != "ism":

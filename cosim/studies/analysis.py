@@ -8,7 +8,7 @@ a pandas DataFrame and return DataFrames; plotting and Markdown are in
   phi and ordering.  ``worst_case`` takes, for every curve and h, the worst metric over the
   cases (the largest bound or rate): what a user must design for;
 - exponents are least-squares slopes of log(metric) against log(h)
-  (:func:`cosim.metrics.fit_exponent`, docs/design.md, "Metrics") over the h values where the metric
+  (:func:`cosim.experiments.metrics.fit_exponent`, docs/design.md, "Metrics") over the h values where the metric
   is positive;
 - the measured **onset** of sampling-induced chattering for a phi > 0 is the smallest h at
   which a run leaves the boundary layer (some sample with |sigma| > phi in the evaluation
@@ -27,7 +27,7 @@ import pandas as pd
 from ism_controller.design import DesignParameters
 from ism_controller.sampling import predicted_onset_step
 
-from ..metrics import fit_exponent
+from ..experiments.metrics import fit_exponent
 
 __all__ = [
     "EXPONENT_METRICS",
@@ -182,7 +182,7 @@ def predicted_onsets(phi: float, ordering: str, kind: str, design: DesignParamet
     """(nominal, worst-case) predicted onset step for a disturbance profile: the profile's own
     constant value for 'none' and 'constant'; for time-varying profiles the band between no
     disturbance and the worst constant case."""
-    from ..scenarios import resolve_path
+    from ..experiments.scenarios import resolve_path
 
     r_hat = resolve_path(path, design).min_radius
     c = disturbance_cases(kind, design)

@@ -3,7 +3,7 @@
 
 For each h and ordering, the FMU co-simulation of the boundary-layer loop (eq. 15-16) runs to a
 fixed time (no stop at the path end, so every h covers the same interval) and is compared at
-its communication points with :func:`cosim.reference.simulate_reference` (python-control
+its communication points with :func:`cosim.experiments.reference.simulate_reference` (python-control
 ``nlsys``, DOP853, rtol 1e-10).  The order is the fitted exponent of the largest position
 error against h; a zero-order-held Lipschitz law gives order 1 for both orderings.
 """
@@ -18,9 +18,9 @@ import pandas as pd
 
 from ism_controller.design import DesignParameters
 
-from ..master import run_closed_loop
-from ..metrics import fit_exponent
-from ..reference import cosim_error, simulate_reference
+from ..engine.master import run_closed_loop
+from ..experiments.metrics import fit_exponent
+from ..experiments.reference import cosim_error, simulate_reference
 from .runs import RunSpec, controller_parameters_for, plant_parameters_for, fmu_info
 
 __all__ = ["ERROR_COLUMNS", "run_cosim_error_study", "orders", "plot_cosim_error"]

@@ -13,8 +13,8 @@ from scipy.stats import binomtest
 
 from ism_controller.invariant_set import boundary
 
-from ..metrics import fit_exponent
-from ..tables import format_value, markdown_table
+from ..experiments.metrics import fit_exponent
+from ..experiments.tables import format_value, markdown_table
 from .monte_carlo import PAPER_ONLY_REASON
 
 __all__ = ["clopper_pearson_upper", "clopper_pearson_interval", "groups", "paper_only", "exit_vs_h",

@@ -26,7 +26,7 @@ from .monte_carlo import COLUMNS, Ranges, execute_monte_carlo_run, sample_runs
 from .runs import fmu_info
 from .store import ResultsStore
 
-from ..locate import resolve_fmu
+from ..engine.locate import resolve_fmu
 
 __all__ = ["MonteCarloStudy", "run_monte_carlo_study"]
 
@@ -109,7 +109,7 @@ def _same(stored: str, value) -> bool:
 
 def replay_run(results_csv: str | Path, run_id: str, fmu_dir: str | Path | None = None) -> Replay:
     """Rerun one row of a Monte-Carlo results.csv with the FMUs in ``fmu_dir`` (default: those
-    shipped in the package, cosim.locate; the ones of the row's model names and FMI version);
+    shipped in the package, cosim.engine.locate; the ones of the row's model names and FMI version);
     ValueError if the row is missing or the FMUs were built from other sources than the row's
     (their instantiation tokens differ)."""
     import csv

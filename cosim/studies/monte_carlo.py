@@ -41,7 +41,7 @@ segment and the initial error in S, the bound's hypotheses; ``y_tilde_ult_bound`
 ``theta_tilde_ult_bound``, ``sigma_ult_bound``: the largest of |liminf|, limsup; ``layer_Y0``:
 the half-width Y0 of the invariant set) and the measured maxima
 of |y_tilde|, |theta_tilde|, |sigma| over the three late windows of
-:data:`cosim.metrics.LATE_WINDOWS` (``y_tilde_late1`` .. ``_late3`` and so on).
+:data:`cosim.experiments.metrics.LATE_WINDOWS` (``y_tilde_late1`` .. ``_late3`` and so on).
 
 A run is **inside the guarantees** when the design satisfies eq. (10), (13), (18), (19) and
 the corrected Theorem 1's q >= p (docs/design.md, "Theorem 1: the missing condition q >= p"),
@@ -57,7 +57,7 @@ samples, 0 if the error never left S: the lateral distance, in units of R, from 
 the boundary of S at the same heading error.  ``in_S_always``: every sample in S (the
 controller FMU's ``in_S``); ``in_S_after_entry``: the error entered S and never left it again
 (equal to ``in_S_always`` when it starts in S; the meaningful one for the shell outside S).
-``converged``: the settling time of :func:`cosim.metrics.settling_time` exists.
+``converged``: the settling time of :func:`cosim.experiments.metrics.settling_time` exists.
 """
 
 from __future__ import annotations
@@ -72,7 +72,7 @@ from ism_controller.invariant_set import exit_depth, in_S
 
 from plant_models.disturbances import ANTIPHASE_KINDS
 
-from ..scenarios import resolve_path
+from ..experiments.scenarios import resolve_path
 from .runs import PROFILES, FmuInfo, SpecIdentity, worst_constant
 
 __all__ = ["Ranges", "MonteCarloSpec", "POPULATIONS", "COLUMNS", "SPEC_COLUMNS", "LATE_COLUMNS",
@@ -86,7 +86,7 @@ RANDOM_PATH = "random"
 #: the ``outside_reasons`` of a run whose design has q < p and meets every other condition
 PAPER_ONLY_REASON = "q < p: the paper's conditions alone (the corrected Theorem 1 needs q >= p)"
 
-# Same rule as cosim.scenarios.default_t_end: a safety stop at 3x the path's travel time (an
+# Same rule as cosim.experiments.scenarios.default_t_end: a safety stop at 3x the path's travel time (an
 # open path's run ends at path_done).  A closed path has no end: its run lasts 1.5 laps.
 _T_END_FACTOR = 3.0
 _T_END_LAPS = 1.5
@@ -114,7 +114,7 @@ class Ranges:
     y_R_d: float = 1.0
 
     def check(self) -> None:
-        from ..master import ORDERINGS
+        from ..engine.master import ORDERINGS
 
         for name in ("R", "v", "eta", "phi", "freq"):
             lo, hi = getattr(self, name)
@@ -221,7 +221,7 @@ SPEC_COLUMNS = tuple(f.name for f in fields(MonteCarloSpec))
 _LEAD = ("run_id", "inside_guarantees", "in_S_always", "max_exit", "converged", "settling_time",
          "y_tilde_bound", "theta_tilde_bound", "y_tilde0", "theta_tilde0_deg", "p", "q", "phi",
          "h", "ordering", "path", "disturbance", "d1_bar", "d2_bar", "d1_freq", "d2_freq", "seed")
-#: the late windows' maxima (cosim.metrics.LATE_WINDOWS) of a boundary-layer run
+#: the late windows' maxima (cosim.experiments.metrics.LATE_WINDOWS) of a boundary-layer run
 LATE_COLUMNS = tuple(f"{x}_late{k}" for x in ("y_tilde", "theta_tilde", "sigma") for k in (1, 2, 3))
 #: the rigorous bound of a boundary-layer run (ism_controller.boundary_layer.layer_bound)
 BOUND_COLUMNS = ("layer_bound_holds", "y_tilde_ult_bound", "theta_tilde_ult_bound",
@@ -420,9 +420,9 @@ def _failed_row(spec: MonteCarloSpec, reasons: list[str], message: str) -> dict:
 
 
 def run_spec(spec: MonteCarloSpec, controller_fmu, plant_fmu, engine: str = "auto"):
-    """The co-simulation of one spec; returns the :class:`cosim.master.CosimResult`."""
-    from ..master import run_closed_loop
-    from ..scenarios import controller_parameters, initial_pose, plant_parameters
+    """The co-simulation of one spec; returns the :class:`cosim.engine.master.CosimResult`."""
+    from ..engine.master import run_closed_loop
+    from ..experiments.scenarios import controller_parameters, initial_pose, plant_parameters
 
     pose = initial_pose(spec.y_tilde0, math.radians(spec.theta_tilde0_deg), spec.path,
                         design=spec.design)
@@ -459,10 +459,10 @@ def _bound_columns(b) -> dict:
 
 
 def run_and_row(spec: MonteCarloSpec, controller_fmu, plant_fmu):
-    """(the :class:`cosim.master.CosimResult` or None on error, the results.csv row)."""
-    from ..chattering import chattering_metrics, verdict
-    from ..fmus import FmuError
-    from ..metrics import late_window_maxima, summarize
+    """(the :class:`cosim.engine.master.CosimResult` or None on error, the results.csv row)."""
+    from ..experiments.chattering import chattering_metrics, verdict
+    from ..engine.fmus import FmuError
+    from ..experiments.metrics import late_window_maxima, summarize
 
     reasons = spec.outside_reasons()
     try:

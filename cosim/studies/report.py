@@ -10,7 +10,7 @@ import pandas as pd
 
 from ism_controller.sampling import predicted_onset_step
 
-from ..tables import markdown_table
+from ..experiments.tables import markdown_table
 from .analysis import CURVE_COLUMNS, EXPONENT_METRICS, Bounds, disturbance_cases
 
 __all__ = ["plot_metrics_vs_h", "plot_onset", "markdown_report", "ordering_label"]
@@ -78,7 +78,7 @@ def plot_onset(onset: pd.DataFrame, design, path_name: str, out: str | Path,
     beside the measured brackets (h_inside, h_outside] of each disturbance profile."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(8, 6))
-    from ..scenarios import resolve_path
+    from ..experiments.scenarios import resolve_path
 
     r_hat = resolve_path(path_name, design).min_radius
     phis = onset["phi"].to_numpy(float)

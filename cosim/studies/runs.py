@@ -26,7 +26,7 @@ import numpy as np
 from ism_controller.design import DesignParameters
 from plant_models.disturbances import KINDS
 
-from ..metrics import frenet_trajectory
+from ..experiments.metrics import frenet_trajectory
 
 __all__ = [
     "SpecIdentity",
@@ -50,7 +50,7 @@ __all__ = [
 PROFILES = tuple(k for k in KINDS if k != "input")
 _SEEDED = ("random", "telegraph")  # profiles that depend on the seed
 
-#: metric columns of the results table (docs/design.md, "Metrics" and cosim.chattering)
+#: metric columns of the results table (docs/design.md, "Metrics" and cosim.experiments.chattering)
 METRIC_COLUMNS = (
     "settling_time", "y_tilde_bound", "theta_tilde_bound", "switching_rate", "omega_tv_rate",
     "t_final", "path_done", "in_S_always", "switches_per_step", "sigma_bound",
@@ -166,8 +166,8 @@ def step_size_grid(controller: FmuInfo, plant: FmuInfo, h_values: Sequence[float
     seeded profiles (random, telegraph); the others run once with seed 0.  Raises ValueError
     for a bad value (with the admissible ones) before any run starts.
     """
-    from cosim.master import ORDERINGS
-    from cosim.scenarios import default_t_end, resolve_path
+    from cosim.engine.master import ORDERINGS
+    from cosim.experiments.scenarios import default_t_end, resolve_path
 
     d = design or DesignParameters()
     resolve_path(path, d)  # PathError (a ValueError) saying what is wrong with the path
@@ -214,7 +214,7 @@ def step_size_grid(controller: FmuInfo, plant: FmuInfo, h_values: Sequence[float
 
 # --- worker side --------------------------------------------------------------------------
 def plant_parameters_for(spec: RunSpec) -> dict:
-    from cosim.scenarios import initial_pose, plant_parameters
+    from cosim.experiments.scenarios import initial_pose, plant_parameters
 
     pose = initial_pose(spec.y_tilde0, math.radians(spec.theta_tilde0_deg), spec.path,
                         design=spec.design)
@@ -232,9 +232,9 @@ def worst_constant(plant_params: dict) -> dict:
 
 
 def controller_parameters_for(spec: RunSpec, accepted: Sequence[str]) -> dict:
-    """The iSM parameters (cosim.scenarios.controller_parameters) that this controller FMU
+    """The iSM parameters (cosim.experiments.scenarios.controller_parameters) that this controller FMU
     declares; another controller gets only those it has (e.g. R, v, path)."""
-    from cosim.scenarios import controller_parameters
+    from cosim.experiments.scenarios import controller_parameters
 
     wanted = controller_parameters(spec.design, spec.phi, spec.path)
     return {k: v for k, v in wanted.items() if k in accepted}
@@ -243,7 +243,7 @@ def controller_parameters_for(spec: RunSpec, accepted: Sequence[str]) -> dict:
 def _add_frenet_signals(result, path_name: str, design: DesignParameters) -> None:
     """For a controller FMU without the iSM outputs: y_tilde, theta_tilde, in_S and path_done
     from the plant's pose through the Python reference geometry (eq. 4-5, 11-12)."""
-    from cosim.scenarios import resolve_path
+    from cosim.experiments.scenarios import resolve_path
     from ism_controller.invariant_set import in_S
 
     path = resolve_path(path_name, design)
@@ -271,10 +271,10 @@ def _failed_row(spec: RunSpec, message: str) -> dict:
 
 def execute_run(spec: RunSpec, controller_fmu: str | Path, plant_fmu: str | Path) -> dict:
     """Run one co-simulation and return its table row (:data:`COLUMNS`)."""
-    from cosim.chattering import chattering_metrics, verdict
-    from cosim.fmus import FmuError
-    from cosim.master import run_closed_loop
-    from cosim.metrics import summarize
+    from cosim.experiments.chattering import chattering_metrics, verdict
+    from cosim.engine.fmus import FmuError
+    from cosim.engine.master import run_closed_loop
+    from cosim.experiments.metrics import summarize
 
     try:
         info = fmu_info(controller_fmu)

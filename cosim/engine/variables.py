@@ -1,7 +1,10 @@
 """Read and check a model's declarative variable table (``fmu_src/models/<Model>/variables.toml``).
 
 The table is the single source of truth for an FMU's interface: value references, the C
-defaults and both modelDescription.xml versions are all derived from it.
+defaults and both modelDescription.xml versions are all derived from it (by the build,
+``fmu_build``, which imports this reader).  At run time the scenario checks and
+``ism-cosim export`` read it from the copy every FMU of this project carries in
+``sources/variables.toml`` (:func:`load_table`).
 """
 from __future__ import annotations
 
@@ -186,3 +189,26 @@ def load_model(directory: Path, extra_digest: bytes = b"") -> Model:
     return Model(name=name, description=meta.get("description", ""), directory=directory,
                  sources=tuple(meta.get("sources", ())), step_size=float(meta.get("step_size", 1e-3)),
                  variables=tuple(variables), digest=digest, derivative_depends=derivative_depends)
+
+
+def load_table(model: str | Path) -> Model:
+    """The variable table (the source of the modelDescription.xml) of an FMU built by this
+    project, read from the copy it carries in ``sources/variables.toml``, or of a model name,
+    read from the checkout's fmu_src/models/ (:data:`cosim.engine.locate.CHECKOUT_MODELS`)."""
+    if Path(model).suffix != ".fmu":
+        from .locate import CHECKOUT_MODELS
+
+        return load_model(CHECKOUT_MODELS / str(model))
+    import tempfile
+    import zipfile
+
+    with zipfile.ZipFile(model) as z, tempfile.TemporaryDirectory() as tmp:
+        try:
+            text = z.read("sources/variables.toml")
+        except KeyError:
+            raise ValueError(f"{model} carries no sources/variables.toml: it was not built by this "
+                             "project's build_fmu.py, or by an older one; rebuild it") from None
+        folder = Path(tmp) / Path(model).stem  # load_model checks the folder names the model
+        folder.mkdir()
+        (folder / "variables.toml").write_bytes(text)
+        return load_model(folder)

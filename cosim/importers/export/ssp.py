@@ -26,7 +26,7 @@ from pathlib import Path
 
 from lxml import etree
 
-from fmu_build.variables import UNITS
+from ...engine.variables import UNITS
 
 from .system import ClosedLoopSystem, Component, ParameterSet
 

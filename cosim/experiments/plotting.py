@@ -14,7 +14,7 @@ error, three rows
     sigma = 0 (eq. (9)) of the iSM design,
 (c) y_tilde against time.
 
-The errors are computed from the recorded plant pose (:func:`cosim.metrics.frenet_trajectory`),
+The errors are computed from the recorded plant pose (:func:`cosim.experiments.metrics.frenet_trajectory`),
 so every controller is drawn by the same rule, whatever errors its own FMU reports.
 """
 
@@ -237,7 +237,7 @@ RUN_PANELS = ("path and trajectory", "errors", "phase plane", "turn rate")
 
 
 def run_figure(result, scenario, max_points: int = 4000):
-    """The figure of one run of ``ism-cosim run`` (a :class:`cosim.scenario.Scenario`): the path
+    """The figure of one run of ``ism-cosim run`` (a :class:`cosim.experiments.scenario.Scenario`): the path
     with the tube |y_tilde| <= (y/R)_d R of S and the vehicle's trajectory; y_tilde and
     theta_tilde against time; the phase plane with S (eqs. 11-12) and sigma = 0 (eq. 9); the
     applied turn rate with the limits |omega| <= v/R (eq. 2).  The errors are those of the

@@ -1,11 +1,10 @@
 """The closed loop as a system: components, connectors, connections and parameter sets.
 
-This is what the SSP archive (:mod:`cosim.export.ssp`) and the container FMU
-(:mod:`cosim.export.container`) are written from.  Connectors come from the variable tables
-(``fmu_src/models/<Model>/variables.toml``, read by :mod:`fmu_build.variables`), the five
-connections from the master's (:data:`cosim.master.PLANT_TO_CONTROLLER`,
-:data:`cosim.master.CONTROLLER_TO_PLANT`), and the parameter values from the scenario
-functions the master's runs use (:mod:`cosim.scenarios`), so an exported system cannot drift
+This is what the SSP archive (:mod:`cosim.importers.export.ssp`) and the container FMU
+(:mod:`cosim.importers.export.container`) are written from.  Connectors come from the variable tables
+(``fmu_src/models/<Model>/variables.toml``, read by :mod:`cosim.engine.variables`), the five
+connections from :mod:`cosim.engine.wiring` (the master's), and the parameter values from the scenario
+functions the master's runs use (:mod:`cosim.experiments.scenarios`), so an exported system cannot drift
 from the co-simulation it reproduces.
 """
 from __future__ import annotations
@@ -15,47 +14,23 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
-from fmu_build.variables import Model, Variable, load_model
-
-from ..master import CONTROLLER_TO_PLANT, PLANT_TO_CONTROLLER
-from ..locate import fmu_files
-from ..scenarios import (MODELS, PAPER_INITIAL_ERRORS, controller_parameters, default_t_end,
+from ...engine.locate import fmu_files
+from ...engine.variables import Model, Variable, load_table
+from ...engine.wiring import CONTROLLER_TO_PLANT, PLANT_TO_CONTROLLER
+from ...experiments.scenarios import (MODELS, PAPER_INITIAL_ERRORS, controller_parameters, default_t_end,
                          initial_pose, plant_parameters)
 
 __all__ = ["CONTROLLER", "PLANT", "SHARED_PARAMETERS", "Component", "Connection", "ParameterSet",
-           "ClosedLoopSystem", "closed_loop_system", "load_table"]
+           "ClosedLoopSystem", "closed_loop_system"]
 
 #: Component names in the exported system.
 CONTROLLER = "Controller"
 PLANT = "Plant"
 
 #: Controller design parameter -> the plant parameter that takes the same value in every
-#: scenario (cosim.scenarios.plant_parameters: the plant's limits and disturbance bounds are
+#: scenario (cosim.experiments.scenarios.plant_parameters: the plant's limits and disturbance bounds are
 #: the design's).  The container exposes each pair as one parameter.
 SHARED_PARAMETERS = {"R": "R", "v": "v_max", "d1_bar": "d1_bar", "d2_bar": "d2_bar"}
-
-
-def load_table(model: str | Path) -> Model:
-    """The variable table (the source of the modelDescription.xml) of an FMU built by this
-    project, read from the copy it carries in ``sources/variables.toml``, or of a model name,
-    read from the checkout's fmu_src/models/."""
-    if Path(model).suffix != ".fmu":
-        from fmu_build.package import MODELS
-
-        return load_model(MODELS / str(model))
-    import tempfile
-    import zipfile
-
-    with zipfile.ZipFile(model) as z, tempfile.TemporaryDirectory() as tmp:
-        try:
-            text = z.read("sources/variables.toml")
-        except KeyError:
-            raise ValueError(f"{model} carries no sources/variables.toml: it was not built by this "
-                             "project's build_fmu.py, or by an older one; rebuild it") from None
-        folder = Path(tmp) / Path(model).stem  # load_model checks the folder names the model
-        folder.mkdir()
-        (folder / "variables.toml").write_bytes(text)
-        return load_model(folder)
 
 
 @dataclass(frozen=True)
@@ -150,7 +125,7 @@ def _check_design(design, path_name, phi: float) -> None:
     allows q < p) and eq. (10) on the path."""
     from ism_controller.design import DesignParameters, check_design
 
-    from ..scenarios import resolve_path
+    from ...experiments.scenarios import resolve_path
 
     d = design or DesignParameters()
     report = check_design(d, resolve_path(path_name, d).min_radius, phi)
@@ -163,9 +138,9 @@ def scenario_parameter_set(name: str, description: str, y_tilde0: float, theta_t
                            phi: float, disturbance: str, seed: int, path_name: str,
                            design=None, plant_overrides: Mapping[str, object] | None = None
                            ) -> ParameterSet:
-    """The parameters :func:`cosim.scenarios.run_scenario` sets, as a named set;
+    """The parameters :func:`cosim.experiments.scenarios.run_scenario` sets, as a named set;
     ``plant_overrides``: the plant's parameters beyond the design's
-    (:meth:`cosim.scenario.Scenario.plant_overrides`)."""
+    (:meth:`cosim.experiments.scenario.Scenario.plant_overrides`)."""
     pose = initial_pose(y_tilde0, theta_tilde0, path_name, design=design)
     return ParameterSet(name, description, {
         CONTROLLER: controller_parameters(design, phi, path_name),
@@ -180,7 +155,7 @@ def closed_loop_system(fmu_dir: str | Path | None, fmi_version: int = 2, *, h: f
                        design=None, plant_overrides: Mapping[str, object] | None = None
                        ) -> ClosedLoopSystem:
     """The iSM closed loop of the FMUs in ``fmu_dir`` (None: those shipped in the package;
-    cosim.locate).
+    cosim.engine.locate).
 
     Parameter sets: ``default`` (the given scenario) first, then ``fig1a`` ... ``fig1d``, the
     paper's four initial errors (Fig. 1 columns) with the same phi, disturbance, seed and path.

@@ -1,9 +1,9 @@
 """The closed loop for other tools (``ism-cosim export``): an SSP archive and a container FMU.
 
-- :mod:`cosim.export.system`: the closed loop as components, connectors, connections and
+- :mod:`cosim.importers.export.system`: the closed loop as components, connectors, connections and
   parameter sets, from the variable tables, the master's connections and the scenarios;
-- :mod:`cosim.export.ssp`: ``ClosedLoop.ssp`` (SSP 1.0), validated against the SSP schema;
-- :mod:`cosim.export.container`: ``ClosedLoop.fmu``, one co-simulation FMU built with
+- :mod:`cosim.importers.export.ssp`: ``ClosedLoop.ssp`` (SSP 1.0), validated against the SSP schema;
+- :mod:`cosim.importers.export.container`: ``ClosedLoop.fmu``, one co-simulation FMU built with
   fmu-manipulation-toolbox (Gauss-Seidel);
 - next to them, a copy of ``DubinsPlant.fmu``: the plant alone, for Model Exchange (an
   importer's own solver) as well as co-simulation.
@@ -24,8 +24,8 @@ def export(out_dir: str | Path, fmu_dir: str | Path | None = None, fmi_version: 
            container: bool = True, **scenario) -> dict[str, Path]:
     """Write ``out_dir/ClosedLoop.ssp``, (if ``container``) ``out_dir/ClosedLoop.fmu`` and
     ``out_dir/DubinsPlant.fmu`` from the FMUs in ``fmu_dir`` (default: those shipped in the
-    package, cosim.locate).  ``scenario`` takes the keyword
-    arguments of :func:`cosim.export.system.closed_loop_system` (h, y_tilde0, theta_tilde0, phi,
+    package, cosim.engine.locate).  ``scenario`` takes the keyword
+    arguments of :func:`cosim.importers.export.system.closed_loop_system` (h, y_tilde0, theta_tilde0, phi,
     disturbance, seed, path_name, t_end).  Returns the written paths by kind ("ssp",
     "container", "plant")."""
     from .ssp import write_ssp

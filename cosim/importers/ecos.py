@@ -2,7 +2,7 @@
 
 ecos is a third importer (after fmpy and libcosim) whose trajectory must match this project's
 master in the ordering ecos uses.  Its fixed-step algorithm steps every model from the values
-exchanged at the end of the previous step: the Jacobi ordering of :mod:`cosim.master`, so the
+exchanged at the end of the previous step: the Jacobi ordering of :mod:`cosim.engine.master`, so the
 plant's trajectory equals the Jacobi master's.  After each step ecos delivers the exchanged
 values and reads every model's outputs once more; the controller's outputs (direct
 feedthrough of x, y, theta) it reports at t_k+1 are therefore those for the plant at t_k+1,
@@ -21,8 +21,8 @@ import numpy as np
 from fmpy import read_model_description
 from lxml import etree
 
+from ..engine.wiring import CONNECTIONS
 from .export.ssp import NS, SSD_NAME
-from .libcosim_runner import CONNECTIONS
 
 __all__ = ["run_ecos", "run_ecos_ssp", "ssp_step_size"]
 

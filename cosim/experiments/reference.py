@@ -5,7 +5,7 @@ the boundary-layer law eq. (15)-(16) acts continuously on the disturbed plant eq
 as one python-control nonlinear system (``control.nlsys``) and integrated with scipy's DOP853
 at tight tolerances (``control.input_output_response``).  The difference between a
 co-simulation at step h and this reference is the co-simulation error; its order in h is the
-slope of :func:`cosim.metrics.fit_exponent` (1 for a zero-order-held, Lipschitz law).
+slope of :func:`cosim.experiments.metrics.fit_exponent` (1 for a zero-order-held, Lipschitz law).
 
 Only the boundary-layer law (phi > 0) has a classical solution; the sign law eq. (8) needs a
 Filippov solution and has no reference here.  The equations are the Python references of

@@ -6,17 +6,17 @@ components it fails ("unknown variant `Real`") and the String start values it wr
 rejected by its own schema, so the toolbox is used.  It is a build tool, installed with the
 optional extra ``pip install ism-dubins-fmi[export]``.
 
-What the container is (generated from the variable tables through :mod:`cosim.export.system`):
+What the container is (generated from the variable tables through :mod:`cosim.importers.export.system`):
 
 - the plant and the controller (instances ``Plant`` and ``Controller``), linked by the five
   connections of the loop, stepped at the internal step h;
 - ``sequential`` scheduling with the plant first: the plant steps over [t_k, t_k+1) with the
   controller output of t_k, then the controller reads the plant at t_k+1 and computes its output
-  for the next step.  That is the Gauss-Seidel ordering of :mod:`cosim.master` (no delay), and
+  for the next step.  That is the Gauss-Seidel ordering of :mod:`cosim.engine.master` (no delay), and
   at initialisation the controller sees the plant's initial pose;
 - every parameter of both FMUs exposed under its own name, the controller's R, v, d1_bar and
   d2_bar each feeding the plant parameter that takes the same value in every scenario
-  (:data:`~cosim.export.system.SHARED_PARAMETERS`: R, v_max, d1_bar, d2_bar); every output of
+  (:data:`~cosim.importers.export.system.SHARED_PARAMETERS`: R, v_max, d1_bar, d2_bar); every output of
   both FMUs exposed under its own name.
 
 The container keeps the start values of the embedded FMUs (the variable tables' defaults), not

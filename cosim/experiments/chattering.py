@@ -1,6 +1,6 @@
 """A chattering check on one co-simulation result: extra metrics and a plain-language verdict.
 
-The metrics of docs/design.md, "Metrics" (:func:`cosim.metrics.summarize`) say how large the errors
+The metrics of docs/design.md, "Metrics" (:func:`cosim.experiments.metrics.summarize`) say how large the errors
 and the switching are; this module says what sets them.  Three facts from the sampled-relay theory
 and from :mod:`ism_controller.sampling` decide the verdict:
 
@@ -67,7 +67,7 @@ class Verdict:
 def chattering_metrics(result, window: tuple[float, float] | None = None,
                        phi: float | None = None) -> dict:
     """switches_per_step, sigma_bound and layer_exit_fraction of a
-    :class:`cosim.master.CosimResult` (module docstring).  ``phi`` defaults to the controller
+    :class:`cosim.engine.master.CosimResult` (module docstring).  ``phi`` defaults to the controller
     parameter recorded in the result's meta (0 if it has none)."""
     if phi is None:
         phi = float(result.meta.get("controller_params", {}).get("phi", 0.0))

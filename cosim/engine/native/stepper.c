@@ -6,7 +6,7 @@
  * communication steps between two points where Python is needed (progress, end of run).  It
  * calls the FMUs' own FMI functions through the pointers fmpy resolved and records the outputs
  * into the master's preallocated numpy arrays.  It is the same algorithm, call for call, as the
- * loop in cosim/master.py (the readable reference), so results are bit-identical:
+ * loop in cosim/engine/master.py (the readable reference), so results are bit-identical:
  *
  *   step k, t_k = t0 + k*h (integer counter, never accumulated):
  *     plant outputs(t_k)                                  GetReal / GetFloat64
@@ -38,7 +38,7 @@
 #define ISM_STEPPER_SOURCE_DIGEST "unknown"
 #endif
 
-/* Layout version of the structs below; cosim/native/__init__.py checks it. */
+/* Layout version of the structs below; cosim/engine/native/__init__.py checks it. */
 #define ISM_STEPPER_ABI 2
 
 /* Bound so that every buffer can live on the stack. */

@@ -16,14 +16,7 @@ from pathlib import Path
 import numpy as np
 from fmpy import read_model_description
 
-#: Connections of the closed loop: (from slave, output) -> (to slave, input).
-CONNECTIONS = (
-    (("plant", "x"), ("controller", "x")),
-    (("plant", "y"), ("controller", "y")),
-    (("plant", "theta"), ("controller", "theta")),
-    (("controller", "omega"), ("plant", "omega")),
-    (("controller", "v_cmd"), ("plant", "v")),
-)
+from ..engine.wiring import CONNECTIONS
 
 NANOSECONDS = 1_000_000_000
 
@@ -43,7 +36,7 @@ def run_libcosim(controller_fmu: str | Path, plant_fmu: str | Path, h: float, n_
                  controller_params: Mapping[str, object] | None = None,
                  plant_params: Mapping[str, object] | None = None) -> dict[str, np.ndarray]:
     """Step the closed loop ``n_steps`` times at ``h`` and return the real outputs of both slaves
-    after each step, keyed like :class:`cosim.master.CosimResult` ("plant.x", "controller.omega",
+    after each step, keyed like :class:`cosim.engine.master.CosimResult` ("plant.x", "controller.omega",
     "time"). Samples are at t = (k+1) h, k = 0..n_steps-1."""
     CosimExecution, CosimLogLevel, log_output_level, CosimObserver, CosimLocalSlave = _import_libcosim()
     step_ns = round(h * NANOSECONDS)
@@ -91,7 +84,7 @@ def run_libcosim_ssp(ssp_path: str | Path, n_steps: int) -> dict[str, np.ndarray
     libcosim reads the step from the archive's ``osp:FixedStepAlgorithm`` annotation and applies
     the first parameter binding of every component.  Returns the real outputs of every
     component after each of the ``n_steps`` steps, keyed ``"<component in lower case>.<name>"``
-    (``"plant.x"`` for the component ``Plant``, as in :class:`cosim.master.CosimResult`), and
+    (``"plant.x"`` for the component ``Plant``, as in :class:`cosim.engine.master.CosimResult`), and
     ``"time"``."""
     CosimExecution, CosimLogLevel, log_output_level, CosimObserver, _ = _import_libcosim()
     from libcosimpy.CosimEnums import CosimVariableCausality, CosimVariableType

@@ -5,11 +5,8 @@ held by the plant over ``[t_k, t_k+1)``.  Time is ``t_k = t0 + k*h`` from an int
 never accumulated, so that FMI 2.0 and FMI 3.0 runs (and runs with different ``record_every``)
 see bit-identical communication points.
 
-Connections (fixed by the FMU interfaces,
-docs/design.md, "Master: connections and initialisation")::
-
-    plant.x, plant.y, plant.theta  ->  controller.x, controller.y, controller.theta
-    controller.omega, controller.v_cmd  ->  plant.omega, plant.v
+Connections: :mod:`cosim.engine.wiring` (the plant's pose to the controller, the controller's
+commands to the plant).
 
 Orderings:
 
@@ -32,18 +29,14 @@ import numpy as np
 
 from . import native
 from .fmus import Fmu
+from .wiring import CONTROLLER_TO_PLANT, PLANT_TO_CONTROLLER
 
-__all__ = ["CosimResult", "run_closed_loop", "ORDERINGS", "ENGINES", "PLANT_TO_CONTROLLER",
-           "CONTROLLER_TO_PLANT"]
+__all__ = ["CosimResult", "run_closed_loop", "ORDERINGS", "ENGINES"]
 
 ORDERINGS = ("gauss-seidel", "jacobi")
 # Who runs the stepping loop: "python" is the loop below (the reference), "native" the same loop
-# in C (cosim/native, bit-identical), "auto" native where it can run, else Python with a message.
+# in C (cosim/engine/native, bit-identical), "auto" native where it can run, else Python with a message.
 ENGINES = ("auto", "native", "python")
-
-# (source output, destination input) pairs.
-PLANT_TO_CONTROLLER = (("x", "x"), ("y", "y"), ("theta", "theta"))
-CONTROLLER_TO_PLANT = (("omega", "omega"), ("v_cmd", "v"))
 
 # Stop test on the integer counter: k >= n_end with n_end = ceil((t_end - t0)/h - _EPS).
 # The tolerance keeps e.g. t_end = 0.3, h = 0.1 at 3 steps, not 4, despite 0.3/0.1 = 2.9999...
@@ -148,13 +141,13 @@ def run_closed_loop(
     ``record_every=1`` (docs/design.md, "Metrics").
 
     Parameters are set by name and type-checked (:meth:`Fmu.set_values`); the FMUs validate
-    their values and report violations (e.g. of eq. (13)) as an :class:`~cosim.fmus.FmuError`
+    their values and report violations (e.g. of eq. (13)) as an :class:`~cosim.engine.fmus.FmuError`
     carrying their log.  ``progress(t_k, t_end)`` is called about 100 times per run.  The FMUs
     are always terminated and freed, also on error.
 
     ``engine`` chooses who runs the stepping loop (initialisation and termination are always
     fmpy's): ``"python"`` the loop in this module, ``"native"`` the same FMI calls in C
-    (:mod:`cosim.native`, bit-identical results, built by ``python build_fmu.py``; raises if it
+    (:mod:`cosim.engine.native`, bit-identical results, built by ``python build_fmu.py``; raises if it
     cannot run), ``"auto"`` native where possible, else Python with a one-time warning saying
     why.  ``meta["engine"]`` tells which ran, ``meta["stepping_seconds"]`` the loop's wall time.
     """
@@ -310,7 +303,7 @@ def _initialise(controller: Fmu, plant: Fmu, wiring: _Wiring, t0: float,
 
 def _step_python(controller: Fmu, plant: Fmu, wiring: _Wiring, settings: LoopSettings,
                  rec: _Records) -> tuple[int, str]:
-    """The reference stepping loop (cosim.native runs the same FMI calls in C); returns the
+    """The reference stepping loop (cosim.engine.native runs the same FMI calls in C); returns the
     last step k and why the run stopped."""
     h, t0, n_end = settings.h, settings.t0, settings.n_end
     gauss_seidel = settings.gauss_seidel

@@ -6,7 +6,7 @@ by ``python build_fmu.py``::
 
     cosim/data/fmu/fmi2/<Model>.fmu     FMI 2.0 co-simulation FMUs
     cosim/data/fmu/fmi3/<Model>.fmu     FMI 3.0 co-simulation FMUs
-    cosim/data/native/<library>         the master's native stepping loop (cosim/native/)
+    cosim/data/native/<library>         the master's native stepping loop (cosim/engine/native/)
 
 An explicit FMU folder (``--fmu-dir DIR``, ``fmu_dir=DIR``: ``DIR/fmi<version>/<Model>.fmu``,
 as ``python build_fmu.py --out DIR`` lays it out) wins over the shipped FMUs; the environment
@@ -22,15 +22,18 @@ import sys
 from collections.abc import Iterable
 from pathlib import Path
 
-__all__ = ["PACKAGE_DATA", "SHIPPED_FMUS", "SHIPPED_NATIVE", "ENV_LIBRARY", "FMI_VERSIONS",
+__all__ = ["PACKAGE_DATA", "SHIPPED_FMUS", "CHECKOUT_MODELS", "SHIPPED_NATIVE", "ENV_LIBRARY", "FMI_VERSIONS",
            "FmuNotFoundError", "fmu_root", "fmu_file", "fmu_files", "resolve_fmu", "export_fmus",
            "library_filename", "native_library", "NATIVE_BUILD_HINT"]
 
-PACKAGE_DATA = Path(__file__).resolve().parent / "data"
+PACKAGE_DATA = Path(__file__).resolve().parent.parent / "data"
 SHIPPED_FMUS = PACKAGE_DATA / "fmu"
 SHIPPED_NATIVE = PACKAGE_DATA / "native"
 ENV_LIBRARY = "ISM_COSIM_NATIVE_LIB"
 FMI_VERSIONS = (2, 3)
+#: the model sources (variable tables) of a checkout; an installed package has none and reads
+#: the table each FMU carries (cosim.engine.variables.load_table)
+CHECKOUT_MODELS = Path(__file__).resolve().parents[2] / "fmu_src" / "models"
 
 _BUILD_HINT = ("reinstall the package (`pip install .` or a wheel compiles and ships them), or "
                "in a checkout run `python build_fmu.py`")

@@ -10,10 +10,10 @@ the recorded trajectories and judged the same way for every controller:
   are computed from the recorded *plant pose* with :mod:`ism_controller.paths` (not read from
   the controllers, whose own error outputs differ: FOSM/SOSM track a moving point);
 - settling time, ultimate bounds (last half of the run), switching rate and omega total-variation
-  rate are :mod:`cosim.metrics` (docs/design.md, "Metrics"), the rates of the turn rate the vehicle
+  rate are :mod:`cosim.experiments.metrics` (docs/design.md, "Metrics"), the rates of the turn rate the vehicle
   applied (``plant.omega_applied``);
 - mean forward speed is the time average of ``plant.v_applied`` (each sample holds the speed
-  applied over the step that ends there, see :mod:`cosim.master`);
+  applied over the step that ends there, see :mod:`cosim.engine.master`);
 - time to the path end is the first sample time with ``s_hat >= path length``.
 
 The figure has the paper's three rows (paths with the lateral band of the invariant set S,
@@ -35,8 +35,8 @@ from ism_controller.design import DesignParameters
 from ism_controller.lqdg import design_lqdg
 from ism_controller.paths import Path
 
-from .locate import fmu_files
-from .master import CosimResult, run_closed_loop
+from ..engine.locate import fmu_files
+from ..engine.master import CosimResult, run_closed_loop
 from .metrics import frenet_trajectory, omega_tv_rate, settling_time, switching_rate, ultimate_bounds
 from .scenarios import (
     PAPER_INITIAL_ERRORS,
@@ -234,7 +234,7 @@ def run_comparison(fmu_dir: str | FsPath | None = None, fmi_version: int = 2,
     FMU parameters of one controller, ``plant_params`` those of the plant (for example
     ``{"d2_bar": -0.1}`` with ``disturbance="constant"`` for the worst constant case d1 = +d1_bar,
     d2 = -d2_bar).  ``progress(key, i, n, result)`` is called after each run.  The FMUs are
-    ``<fmu_dir>/fmi<version>/`` (default: those shipped in the package, :mod:`cosim.locate`).
+    ``<fmu_dir>/fmi<version>/`` (default: those shipped in the package, :mod:`cosim.engine.locate`).
     """
     keys = list(controllers)
     unknown = [k for k in keys if k not in CONTROLLERS]
@@ -280,7 +280,7 @@ def run_comparison(fmu_dir: str | FsPath | None = None, fmi_version: int = 2,
 # --- figure ------------------------------------------------------------------------------------
 def plot_comparison(comparison: Comparison, out_png, title: str | None = None, dpi: int = 110,
                     max_points: int = 4000):
-    """The paper's Fig. 1 with every controller of ``comparison`` (:func:`cosim.plotting.plot_fig1`:
+    """The paper's Fig. 1 with every controller of ``comparison`` (:func:`cosim.experiments.plotting.plot_fig1`:
     paths with the band of iSM's S, phase portraits with S and iSM's sigma = 0, y_tilde against
     time; errors from the plant pose). Returns the path."""
     from .plotting import plot_fig1

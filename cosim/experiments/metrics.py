@@ -10,7 +10,7 @@
 
 All functions take sampled signals (numpy arrays on a common time grid).  The switching
 metrics count what the samples show, so they need every communication step recorded
-(``record_every=1`` in :func:`cosim.master.run_closed_loop`).
+(``record_every=1`` in :func:`cosim.engine.master.run_closed_loop`).
 """
 
 from __future__ import annotations
@@ -191,7 +191,7 @@ def fit_exponent(h_values: Sequence[float], metric_values: Sequence[float]) -> f
 
 def summarize(result, window: tuple[float, float] | None = None,
               y_tol: float = Y_TOL, theta_tol: float = THETA_TOL) -> dict:
-    """The metrics of docs/design.md, "Metrics" of one :class:`cosim.master.CosimResult`.
+    """The metrics of docs/design.md, "Metrics" of one :class:`cosim.engine.master.CosimResult`.
 
     Keys: settling_time [s], y_tilde_bound [m], theta_tilde_bound [rad], switching_rate [1/s],
     omega_tv_rate [rad/s^2], t_final [s], path_done (at the last sample), in_S_always (every

@@ -1,13 +1,13 @@
-"""Native stepping path of the master: the loop of :func:`cosim.master.run_closed_loop` in C.
+"""Native stepping path of the master: the loop of :func:`cosim.engine.master.run_closed_loop` in C.
 
-fmpy still loads, instantiates, initialises and terminates the FMUs (:class:`cosim.fmus.Fmu`);
+fmpy still loads, instantiates, initialises and terminates the FMUs (:class:`cosim.engine.fmus.Fmu`);
 only the communication steps run in ``stepper.c``, which calls the FMUs' own FMI functions
 through the addresses fmpy resolved and records into the master's preallocated numpy arrays.
-It performs the same FMI calls in the same order as the Python loop in ``cosim/master.py`` (the
+It performs the same FMI calls in the same order as the Python loop in ``cosim/engine/master.py`` (the
 readable reference), so the results are bit-identical (``tests/test_native_stepper.py``).
 
 The shared library is compiled (``fmu_build/native.py``) when the package is built, or in a
-checkout by ``python build_fmu.py``, and ships in the package; :mod:`cosim.locate` finds it
+checkout by ``python build_fmu.py``, and ships in the package; :mod:`cosim.engine.locate` finds it
 (the environment variable ``ISM_COSIM_NATIVE_LIB`` points to another copy; the tests use a
 freshly built one).  A library built from other sources than the ``stepper.c``
 beside this file is refused, so a stale build never runs.
@@ -127,7 +127,7 @@ def _open(path: Path) -> ctypes.CDLL:
     expected = (ctypes.sizeof(_Fmu), ctypes.sizeof(_Loop), ctypes.sizeof(_State))
     if lib.ism_stepper_abi() != ABI or sizes != expected:
         raise NativeUnavailable(f"the native stepper library {path} does not match this version of "
-                                f"cosim.native (ABI/struct sizes differ); "
+                                f"cosim.engine.native (ABI/struct sizes differ); "
                                 f"{NATIVE_BUILD_HINT}")
     return lib
 
@@ -224,7 +224,7 @@ def run_steps(controller, plant, *, c_names: Sequence[str], p_names: Sequence[st
     ``c_inputs[i]`` (and vice versa); ``done_col`` the controller column of ``path_done`` (-1:
     no stop on it).  The loop runs in chunks of ``progress_every`` steps; between chunks Python
     calls ``progress`` exactly where the Python loop would, and can handle Ctrl-C.
-    An FMI error raises the same :class:`~cosim.fmus.FmuError` as the Python loop.
+    An FMI error raises the same :class:`~cosim.engine.fmus.FmuError` as the Python loop.
     """
     lib = _load()
     for a, dtype in ((steps, np.int64), (c_rec, np.float64), (p_rec, np.float64)):
@@ -257,7 +257,7 @@ def run_steps(controller, plant, *, c_names: Sequence[str], p_names: Sequence[st
 
 
 def _fmi_error(fmu, state: _State, outputs, inputs, h):
-    """The FmuError the Python loop raises for the same failing call (cosim/fmus.py)."""
+    """The FmuError the Python loop raises for the same failing call (cosim/engine/fmus.py)."""
     from fmpy.fmi1 import FMICallException
 
     status = state.error_status

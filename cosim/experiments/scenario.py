@@ -118,7 +118,7 @@ class Scenario:
     ``plant_d1_bar``, ``plant_d2_bar`` None: the design's bounds; ``d1_freq``, ``d2_freq`` None:
     the plant FMU's defaults; ``initial_errors`` None: the command's own (one run from the
     paper's first error, or the paper's four); ``t_end`` None: 3 L/v
-    (:func:`cosim.scenarios.default_t_end`).  :meth:`resolved` fills all of them in."""
+    (:func:`cosim.experiments.scenarios.default_t_end`).  :meth:`resolved` fills all of them in."""
 
     R: float = DesignParameters.R
     v: float = DesignParameters.v
@@ -163,14 +163,14 @@ class Scenario:
         return tuple(default) if self.initial_errors is None else self.initial_errors
 
     def controller_parameters(self) -> dict:
-        """The controller FMU's parameters (:func:`cosim.compare.default_controller_parameters`:
+        """The controller FMU's parameters (:func:`cosim.experiments.compare.default_controller_parameters`:
         iSM the whole design, a baseline R, v and its own gains)."""
         from .compare import default_controller_parameters
 
         return default_controller_parameters(self.controller, self.design, self.path, self.phi)
 
     def plant_overrides(self) -> dict:
-        """What the plant takes beyond :func:`cosim.scenarios.plant_parameters` of the design:
+        """What the plant takes beyond :func:`cosim.experiments.scenarios.plant_parameters` of the design:
         its own bounds and the frequencies, where given."""
         out = {}
         for name, value in (("d1_bar", self.plant_d1_bar), ("d2_bar", self.plant_d2_bar),
@@ -341,10 +341,10 @@ _PLANT_KEYS = {"R": "vehicle.R", "v_max": "vehicle.v", "d1_bar": "disturbance.d1
 
 def fmu_tables(fmu_dir: str | Path | None = None, fmi_version: int = 2,
                models: Sequence[str] = ("DubinsPlant",)) -> dict:
-    """The variable tables (:func:`cosim.export.system.load_table`) of the FMUs a scenario
-    runs, read from the FMUs found by :mod:`cosim.locate`, else from the checkout's sources."""
-    from .export.system import load_table
-    from .locate import FmuNotFoundError, fmu_file
+    """The variable tables (:func:`cosim.engine.variables.load_table`) of the FMUs a scenario
+    runs, read from the FMUs found by :mod:`cosim.engine.locate`, else from the checkout's sources."""
+    from ..engine.variables import load_table
+    from ..engine.locate import FmuNotFoundError, fmu_file
 
     tables = {}
     for model in models:
@@ -380,7 +380,7 @@ def check_scenario(s: Scenario, fmu_dir: str | Path | None = None) -> list[str]:
     from plant_models.disturbances import KINDS
 
     from .compare import CONTROLLERS
-    from .master import ORDERINGS
+    from ..engine.master import ORDERINGS
     from .scenarios import plant_parameters
 
     problems: list[str] = []
@@ -525,10 +525,10 @@ def run_loop(s: Scenario, fmu_dir: str | Path | None = None,
              error: tuple[float, float] | None = None):
     """One closed loop of ``s`` from ``error`` (y_tilde0 [m], theta_tilde0 [deg]) at s = 0 of
     its path (default: its first initial error, else the paper's first); the same FMU
-    parameters as :func:`cosim.scenarios.run_scenario` for the same values."""
+    parameters as :func:`cosim.experiments.scenarios.run_scenario` for the same values."""
     from .compare import CONTROLLERS
-    from .locate import fmu_files
-    from .master import run_closed_loop
+    from ..engine.locate import fmu_files
+    from ..engine.master import run_closed_loop
 
     controller, plant = fmu_files([CONTROLLERS[s.controller].model, "DubinsPlant"],
                                   s.fmi_version, fmu_dir)

@@ -25,8 +25,8 @@ from ism_controller.design import DesignParameters, R_low
 from ism_controller.paths import Path as RefPath
 from ism_controller.paths import load_path, path_document
 
-from .locate import fmu_files
-from .master import CosimResult, run_closed_loop
+from ..engine.locate import fmu_files
+from ..engine.master import CosimResult, run_closed_loop
 from .metrics import summarize
 
 __all__ = [
@@ -166,8 +166,8 @@ def run_paper_scenario(fmu_dir: str | Path | None = None, fmi_version: int = 2, 
     built-in name, JSON document or Path; the paper's path by default).
 
     The FMUs are ``<fmu_dir>/fmi<version>/`` (default: those shipped in the package,
-    :mod:`cosim.locate`).  Returns ``(results, summary)``; ``summary`` has one row per initial
-    error with the metrics of docs/design.md, "Metrics" (:func:`cosim.metrics.summarize`).
+    :mod:`cosim.engine.locate`).  Returns ``(results, summary)``; ``summary`` has one row per initial
+    error with the metrics of docs/design.md, "Metrics" (:func:`cosim.experiments.metrics.summarize`).
     ``progress(i, n, result)`` is called after run i (1-based) of n.
     """
     controller_fmu, plant_fmu = fmu_files(MODELS, fmi_version, fmu_dir)
