@@ -26,9 +26,9 @@ sys.path.insert(0, str(ROOT))
 
 
 def main(argv=None) -> int:
-    from cosim.studies import monte_carlo as mc
+    from cosim.studies.monte_carlo import spec as mc
     from cosim.studies.executor import default_workers, run_study
-    from cosim.studies.runs import fmu_info
+    from cosim.studies.spec import fmu_info
     from cosim.studies.store import ResultsStore
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])

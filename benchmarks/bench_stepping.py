@@ -494,8 +494,8 @@ def print_table(summary) -> None:
 # --- step-size study -------------------------------------------------------------------------
 def study_wall_time(fmu_dir, workers: int):
     """Wall time of the full default `ism-cosim study step-size` grid (FMI 2, no plots)."""
-    from cosim.studies.runs import log_spaced
-    from cosim.studies.step_size import run_step_size_study
+    from cosim.studies.step_size.spec import log_spaced
+    from cosim.studies.step_size.study import run_step_size_study
 
     errors = [(y, round(math.degrees(th), 9)) for y, th in PAPER_INITIAL_ERRORS]
     c, p = fmus(fmu_dir, 2)
@@ -628,7 +628,7 @@ def main(argv=None) -> int:
     if study:
         workers, t1, tp, runs, steps, same_rows = study
         print(f"\n## Full step-size study: local pool ({workers} workers) against one worker\n")
-        print(f"cosim.studies.step_size.run_step_size_study with the defaults of `ism-cosim study "
+        print(f"cosim.studies.step_size.study.run_step_size_study with the defaults of `ism-cosim study "
               f"step-size` (10 log-spaced h in 5e-4..0.2 s, phi 0, 1e-4, 1e-3, 1e-2, the four "
               f"initial errors, both orderings, random disturbance; FMI 2; no plots): {runs} runs, "
               f"{steps} steps.\n")

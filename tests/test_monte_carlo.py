@@ -1,4 +1,4 @@
-"""Monte-Carlo study of Theorems 1-2 (cosim.studies.monte_carlo, mc_study, mc_report): sampling,
+"""Monte-Carlo study of Theorems 1-2 (cosim.studies.monte_carlo: spec, study, report): sampling,
 a complete table, convergence inside the guarantees, replay, detection outside them, the
 Clopper-Pearson bounds, the exit depth of S and resumption after a kill."""
 from __future__ import annotations
@@ -15,12 +15,12 @@ import pytest
 
 from conftest import KILLABLE_STUDY_HEAD, ROOT, fmu_path, importer, kill_study_after_rows
 from cosim.cli import main
-from cosim.studies import mc_report
+from cosim.studies.monte_carlo import report as mc_report
 from cosim.studies.executor import run_study
-from cosim.studies.mc_study import replay_run, run_monte_carlo_study
-from cosim.studies.monte_carlo import (COLUMNS, LATE_COLUMNS, Ranges, execute_monte_carlo_run,
+from cosim.studies.monte_carlo.study import replay_run, run_monte_carlo_study
+from cosim.studies.monte_carlo.spec import (COLUMNS, LATE_COLUMNS, Ranges, execute_monte_carlo_run,
                                       sample_runs)
-from cosim.studies.runs import fmu_info
+from cosim.studies.spec import fmu_info
 from cosim.studies.store import ResultsStore, read_results
 from ism_controller.design import check_design, p_min
 from ism_controller.invariant_set import exit_depth, gamma1, in_S
@@ -146,7 +146,7 @@ def test_the_paper_only_designs_are_a_population_of_their_own_and_the_only_exits
     """On Gamma2 = 0 at y_tilde = (y/R)_d R, sigma = (q-p)(y/R)_d, so the sign law turns the error
     out of S only when q < p: the runs inside the guarantees (q >= p) stay in S, the paper-only
     runs (q < p, every other condition met) are counted apart, with their exits."""
-    from cosim.studies.monte_carlo import PAPER_ONLY_REASON
+    from cosim.studies.monte_carlo.spec import PAPER_ONLY_REASON
 
     rows = study.rows
     inside = rows[rows["inside_guarantees"]]
@@ -263,8 +263,8 @@ def test_clopper_pearson_against_known_values():
 
 # --- resumption ---------------------------------------------------------------------------
 _KILLABLE = KILLABLE_STUDY_HEAD + textwrap.dedent("""
-    from cosim.studies.mc_study import run_monte_carlo_study
-    from cosim.studies.monte_carlo import Ranges
+    from cosim.studies.monte_carlo.study import run_monte_carlo_study
+    from cosim.studies.monte_carlo.spec import Ranges
 
     if __name__ == "__main__":           # the spawned pool workers import this file too
         controller, plant, out, k = sys.argv[1], sys.argv[2], sys.argv[3], int(sys.argv[4])

@@ -12,10 +12,11 @@ import pytest
 
 from conftest import KILLABLE_STUDY_HEAD, ROOT, fmu_path, importer, kill_study_after_rows
 from cosim.cli import main
-from cosim.studies.analysis import Bounds
+from cosim.studies.step_size.analysis import Bounds
 from cosim.studies.executor import run_study
-from cosim.studies.runs import COLUMNS, METRIC_COLUMNS, fmu_info, step_size_grid
-from cosim.studies.step_size import run_step_size_study
+from cosim.studies.spec import fmu_info
+from cosim.studies.step_size.spec import COLUMNS, METRIC_COLUMNS, step_size_grid
+from cosim.studies.step_size.study import run_step_size_study
 from cosim.studies.store import ResultsStore, StoreLockedError, read_results
 
 PAPER_DEG = [(-0.5, 30.0), (0.5, -30.0)]  # the paper's first two initial errors (m, deg)
@@ -151,7 +152,7 @@ def test_local_pool_and_dask_cluster_give_identical_rows(fmu_dir, tmp_path, monk
 
 
 _KILLABLE = KILLABLE_STUDY_HEAD + textwrap.dedent("""
-    from cosim.studies.step_size import run_step_size_study
+    from cosim.studies.step_size.study import run_step_size_study
 
     if __name__ == "__main__":           # the spawned pool workers import this file too
         controller, plant, out, k = sys.argv[1], sys.argv[2], sys.argv[3], int(sys.argv[4])

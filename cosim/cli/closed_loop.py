@@ -145,7 +145,7 @@ def _cmd_design(args) -> int:
 
 
 def _cmd_replay(args) -> int:
-    from ..studies.mc_study import REPLAY_COLUMNS, replay_run
+    from ..studies.monte_carlo.study import REPLAY_COLUMNS, replay_run
 
     if not args.run_id:
         raise ValueError("--from-results needs --run-id ID (a run_id of the table)")

@@ -28,7 +28,7 @@ def _study_fmu_options(p: argparse.ArgumentParser, **scenario_groups) -> None:
 
 def _study_scenario(args, skip: tuple[str, ...] = ()):
     """The study's base scenario (--scenario and the options), with what its runs cannot vary
-    refused: a study run (cosim.studies.runs.RunSpec) gives the plant the design's bounds and
+    refused: a study run (cosim.studies.step_size.spec.RunSpec) gives the plant the design's bounds and
     the FMU's frequencies."""
     s = scenario_from(args, skip=skip)
     for key, value, default in (("disturbance.d1_bar", s.plant_d1_bar, s.d1_bar),
@@ -55,7 +55,7 @@ def _add_execution_options(p: argparse.ArgumentParser, default_out: str) -> None
 
 def register(sub) -> None:
     from ..engine.master import ORDERINGS
-    from ..studies.runs import PROFILES
+    from ..studies.spec import PROFILES
 
     study = sub.add_parser("study", help="step-size / boundary-layer studies")
     ssub = study.add_subparsers(dest="study", required=True, metavar="{step-size,cosim-error,monte-carlo}")
@@ -147,9 +147,9 @@ def _initial_errors(args, scenario) -> list[tuple[float, float]]:
 
 
 def _cmd_step_size(args) -> int:
-    from ..studies.analysis import Bounds
-    from ..studies.runs import log_spaced
-    from ..studies.step_size import run_step_size_study
+    from ..studies.step_size.analysis import Bounds
+    from ..studies.step_size.spec import log_spaced
+    from ..studies.step_size.study import run_step_size_study
 
     from ..experiments.scenario import write_scenario
 
@@ -196,7 +196,8 @@ def _cmd_step_size(args) -> int:
 
 
 def _cmd_cosim_error(args) -> int:
-    from ..studies.cosim_error import orders, plot_cosim_error, run_cosim_error_study
+    from ..studies.cosim_error.report import orders, plot_cosim_error
+    from ..studies.cosim_error.study import run_cosim_error_study
 
     from dataclasses import replace
 
@@ -253,7 +254,7 @@ def _populations(text: str) -> tuple[tuple[str, float], ...]:
 
 
 def _register_monte_carlo(ssub) -> None:
-    from ..studies.monte_carlo import POPULATIONS, Ranges
+    from ..studies.monte_carlo.spec import POPULATIONS, Ranges
 
     r = Ranges()
     p = ssub.add_parser(
@@ -262,7 +263,7 @@ def _register_monte_carlo(ssub) -> None:
                     "disturbances (at and beyond the bounds), h and orderings from --seed; run them "
                     "resumably on a local pool or Dask; write results.csv, counts.csv, "
                     "phase_portrait.png, max_exit_vs_h.png and report.md. Ranges: "
-                    "cosim/studies/monte_carlo.py.")
+                    "cosim/studies/monte_carlo/spec/spec.py.")
     p.add_argument("--n", type=positive_int, default=1000, help="number of runs (default: %(default)s)")
     p.add_argument("--seed", type=int, default=0, help="study seed (default: %(default)s)")
     add_fmu_options(p)
@@ -296,8 +297,8 @@ def _register_monte_carlo(ssub) -> None:
 
 
 def _cmd_monte_carlo(args) -> int:
-    from ..studies.mc_study import run_monte_carlo_study
-    from ..studies.monte_carlo import Ranges
+    from ..studies.monte_carlo.study import run_monte_carlo_study
+    from ..studies.monte_carlo.spec import Ranges
 
     controller = resolve_fmu("IsmController", args.fmi_version, args.fmu_dir)
     plant = resolve_fmu("DubinsPlant", args.fmi_version, args.fmu_dir)

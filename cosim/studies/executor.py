@@ -30,7 +30,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 
-from .runs import RunSpec, execute_run
+from .step_size.spec import RunSpec, execute_run
 from .store import ResultsStore
 
 __all__ = ["run_study", "StudyProgress", "StudyRun", "default_workers"]

@@ -9,7 +9,7 @@ Rules that make an interrupted study resumable without lost or duplicated rows:
 - a line counts only when it ends with a newline and has exactly the header's number of
   fields, so a line torn by a kill mid-write is ignored on load and cut off before the next
   append;
-- rows are keyed by their deterministic run id (:attr:`cosim.studies.runs.RunSpec.run_id`);
+- rows are keyed by their deterministic run id (:attr:`cosim.studies.step_size.spec.RunSpec.run_id`);
   loading keeps the first row of each id, and a resumed study skips the ids it finds.
 
 Floats are written with ``repr`` (shortest round-trip), so a row reads back bit-identical.

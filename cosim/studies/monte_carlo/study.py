@@ -2,7 +2,7 @@
 
 Files written to ``out``:
 
-- ``results.csv``: one row per run (:data:`cosim.studies.monte_carlo.COLUMNS`), appended as
+- ``results.csv``: one row per run (:data:`cosim.studies.monte_carlo.spec.COLUMNS`), appended as
   each run finishes, resumable (:mod:`cosim.studies.store`, the same store and the same local
   pool / Dask execution as ``study step-size``);
 - ``counts.csv``: the report's counts with their Clopper-Pearson bounds;
@@ -20,13 +20,13 @@ from collections.abc import Callable
 
 import pandas as pd
 
-from . import mc_report
-from .executor import StudyRun, default_workers, run_study
-from .monte_carlo import COLUMNS, Ranges, execute_monte_carlo_run, sample_runs
-from .runs import fmu_info
-from .store import ResultsStore
+from . import report
+from ..executor import StudyRun, default_workers, run_study
+from .spec import COLUMNS, Ranges, execute_monte_carlo_run, sample_runs
+from ..spec import fmu_info
+from ..store import ResultsStore
 
-from ..engine.locate import resolve_fmu
+from ...engine.locate import resolve_fmu
 
 __all__ = ["MonteCarloStudy", "run_monte_carlo_study"]
 
@@ -63,18 +63,18 @@ def run_monte_carlo_study(controller_fmu: str | Path, plant_fmu: str | Path, *, 
         table = store.load()
     ids = {s.run_id for s in specs}
     rows = table[table["run_id"].isin(ids)].reset_index(drop=True)
-    counts = mc_report.count_table(rows)
+    counts = report.count_table(rows)
     files = [results]
     counts.to_csv(out / "counts.csv", index=False)
     files.append(out / "counts.csv")
     figures = []
     if plots and not rows.empty:
-        figures.append(mc_report.plot_phase_portrait(rows, out / "phase_portrait.png"))
-        figures.append(mc_report.plot_exit_vs_h(rows, out / "max_exit_vs_h.png"))
+        figures.append(report.plot_phase_portrait(rows, out / "phase_portrait.png"))
+        figures.append(report.plot_exit_vs_h(rows, out / "max_exit_vs_h.png"))
     files += figures
     where = f"Dask scheduler {scheduler}" if scheduler else \
         f"{workers or default_workers()} local worker process(es)"
-    text = mc_report.markdown_report(
+    text = report.markdown_report(
         rows, command=command, n_runs=len(specs), results_csv=results, fmu_dir=fmu_dir,
         speed={"ran": done.ran, "elapsed": done.elapsed, "where": where},
         figures=[f.name for f in figures])
@@ -102,7 +102,7 @@ class Replay:
 
 def _same(stored: str, value) -> bool:
     # the stored cell is the exact text the store wrote (repr of floats)
-    from .store import _cell
+    from ..store import _cell
 
     return stored == _cell(value)
 
@@ -114,7 +114,7 @@ def replay_run(results_csv: str | Path, run_id: str, fmu_dir: str | Path | None 
     (their instantiation tokens differ)."""
     import csv
 
-    from .monte_carlo import run_and_row, spec_from_row
+    from .spec import run_and_row, spec_from_row
 
     path = Path(results_csv)
     if not path.is_file():

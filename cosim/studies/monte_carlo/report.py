@@ -13,9 +13,10 @@ from scipy.stats import binomtest
 
 from ism_controller.invariant_set import boundary
 
-from ..experiments.metrics import fit_exponent
-from ..experiments.tables import format_value, markdown_table
-from .monte_carlo import PAPER_ONLY_REASON
+from ...experiments.metrics import fit_exponent
+from ...experiments.tables import format_value, markdown_table
+from ..plotting import pyplot, save
+from .spec import PAPER_ONLY_REASON
 
 __all__ = ["clopper_pearson_upper", "clopper_pearson_interval", "groups", "paper_only", "exit_vs_h",
            "layer_bound_test", "replay_command", "plot_phase_portrait", "plot_exit_vs_h",
@@ -166,12 +167,6 @@ def replay_command(results_csv: str | Path, run_id: str, fmu_dir: str | None = N
 
 
 # --- figures ------------------------------------------------------------------------------
-def _pyplot():
-    import matplotlib.pyplot as plt  # the backend is the command line's choice (cosim.cli)
-
-    return plt
-
-
 _OUTCOME_STYLE = (("stayed in S (from outside: entered, stayed), converged", "tab:green"),
                   ("left S, converged", "tab:orange"),
                   ("did not converge", "tab:red"))
@@ -188,7 +183,7 @@ def plot_phase_portrait(rows: pd.DataFrame, out: str | Path) -> Path:
     """S (its boundary for the smallest and largest sampled p, in y_tilde/R) and the sampled
     initial errors of the sign-law runs (phi = 0, the law of Theorems 1-2) coloured by outcome;
     at the bounds (left) and beyond them (right)."""
-    plt = _pyplot()
+    plt = pyplot()
     ok = _ok(rows)
     ok = ok[ok["phi"] == 0]
     fig, axes = plt.subplots(1, 2, figsize=(13, 5.5), sharey=True)
@@ -213,16 +208,13 @@ def plot_phase_portrait(rows: pd.DataFrame, out: str | Path) -> Path:
     axes[0].set_ylabel("theta_tilde0 [deg]")
     fig.suptitle("Monte-Carlo initial errors of the sign law (phi = 0) by outcome "
                  "(S of Theorem 1, eq. 11-12)")
-    fig.tight_layout()
-    fig.savefig(out, dpi=120)
-    plt.close(fig)
-    return Path(out)
+    return save(fig, out)
 
 
 def plot_exit_vs_h(rows: pd.DataFrame, out: str | Path) -> Path:
     """max_exit against h for the runs that left S, inside the guarantees (q >= p) and
     paper-only (q < p)."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 5))
     any_exit = False
     for (label, sub), colour in zip(_by_condition(rows), ("tab:blue", "tab:red")):
@@ -238,10 +230,7 @@ def plot_exit_vs_h(rows: pd.DataFrame, out: str | Path) -> Path:
     ax.set_title("Depth of the exits from S, sign law in S at the bounds")
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(out, dpi=120)
-    plt.close(fig)
-    return Path(out)
+    return save(fig, out)
 
 
 # --- report -------------------------------------------------------------------------------
@@ -265,7 +254,7 @@ def _run_list(df: pd.DataFrame, results_csv, fmu_dir, extra: list[str]) -> str:
 
 def markdown_report(rows: pd.DataFrame, *, command: str, n_runs: int, results_csv: str | Path,
                     fmu_dir: str | None, speed: dict, figures: list[str]) -> str:
-    """report.md of a Monte-Carlo study (module docstring of cosim.studies.monte_carlo)."""
+    """report.md of a Monte-Carlo study (module docstring of cosim.studies.monte_carlo.spec)."""
     ok = _ok(rows)
     errors = rows[rows["error"].fillna("") != ""]
     counts = count_table(rows)

@@ -10,7 +10,8 @@ import pandas as pd
 
 from ism_controller.sampling import predicted_onset_step
 
-from ..experiments.tables import markdown_table
+from ...experiments.tables import markdown_table
+from ..plotting import pyplot, save
 from .analysis import CURVE_COLUMNS, EXPONENT_METRICS, Bounds, disturbance_cases
 
 __all__ = ["plot_metrics_vs_h", "plot_onset", "markdown_report", "ordering_label"]
@@ -28,12 +29,6 @@ def ordering_label(o: str) -> str:
     return _SHORT.get(o, o)
 
 
-def _pyplot():
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
 def _curve_label(controller, phi, ordering, many_controllers) -> str:
     base = f"phi={phi:g} {ordering_label(ordering)}"
     return f"{controller} {base}" if many_controllers else base
@@ -43,7 +38,7 @@ def plot_metrics_vs_h(curves: pd.DataFrame, curve_exponents: pd.DataFrame, path:
                       title: str = "") -> Path:
     """One log-log panel per metric against h: the worst case over the cases for every
     (controller, phi, ordering), the fitted exponent in the legend."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(2, 2, figsize=(12, 9))
     many = curves["controller"].nunique() > 1
     exps = curve_exponents.set_index(list(CURVE_COLUMNS)) if not curve_exponents.empty else None
@@ -65,20 +60,16 @@ def plot_metrics_vs_h(curves: pd.DataFrame, curve_exponents: pd.DataFrame, path:
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=7)
     fig.suptitle(title or "Worst case over initial errors and disturbances, against h")
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save(fig, path)
 
 
 def plot_onset(onset: pd.DataFrame, design, path_name: str, out: str | Path,
                phi_range: tuple[float, float] | None = None) -> Path:
     """Predicted onset step against phi (worst case solid, nominal dashed, per ordering)
     beside the measured brackets (h_inside, h_outside] of each disturbance profile."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(8, 6))
-    from ..experiments.scenarios import resolve_path
+    from ...experiments.scenarios import resolve_path
 
     r_hat = resolve_path(path_name, design).min_radius
     phis = onset["phi"].to_numpy(float)
@@ -117,11 +108,7 @@ def plot_onset(onset: pd.DataFrame, design, path_name: str, out: str | Path,
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7)
     ax.set_title("Onset of sampling-induced chattering: ZOH layer analysis vs co-simulation")
-    fig.tight_layout()
-    out = Path(out)
-    fig.savefig(out, dpi=120)
-    plt.close(fig)
-    return out
+    return save(fig, out)
 
 
 def markdown_report(*, command: str, n_runs: int, n_rows: int, judged: pd.DataFrame,

@@ -24,9 +24,10 @@ import pandas as pd
 from ism_controller.design import DesignParameters
 
 from . import analysis, report
-from .executor import StudyRun, run_study
-from .runs import COLUMNS, fmu_info, step_size_grid
-from .store import ResultsStore
+from ..executor import StudyRun, run_study
+from ..spec import fmu_info
+from .spec import COLUMNS, step_size_grid
+from ..store import ResultsStore
 
 __all__ = ["StepSizeStudy", "run_step_size_study", "analyse"]
 

@@ -10,7 +10,6 @@ error against h; a zero-order-held Lipschitz law gives order 1 for both ordering
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -18,14 +17,12 @@ import pandas as pd
 
 from ism_controller.design import DesignParameters
 
-from ..engine.master import run_closed_loop
-from ..experiments.metrics import fit_exponent
-from ..experiments.reference import cosim_error, simulate_reference
-from .runs import RunSpec, controller_parameters_for, plant_parameters_for, fmu_info
+from ...engine.master import run_closed_loop
+from ...experiments.reference import cosim_error, simulate_reference
+from ..spec import fmu_info
+from ..step_size.spec import RunSpec, controller_parameters_for, plant_parameters_for
 
-__all__ = ["ERROR_COLUMNS", "run_cosim_error_study", "orders", "plot_cosim_error"]
-
-ERROR_COLUMNS = ("position_error", "heading_error", "y_tilde_error")
+__all__ = ["run_cosim_error_study"]
 
 
 def run_cosim_error_study(controller_fmu: str | Path, plant_fmu: str | Path, *,
@@ -66,36 +63,3 @@ def run_cosim_error_study(controller_fmu: str | Path, plant_fmu: str | Path, *,
                 progress(f"  {ordering} h={h:g}: position error {row['position_error']:.3g} m, "
                          f"heading error {row['heading_error']:.3g} rad")
     return pd.DataFrame(rows)
-
-
-def orders(errors: pd.DataFrame) -> pd.DataFrame:
-    """Fitted order (exponent against h) of each error, per ordering."""
-    out = []
-    for ordering, grp in errors.groupby("ordering", sort=True):
-        row = {"ordering": ordering, "h_min": grp["h"].min(), "h_max": grp["h"].max()}
-        for c in ERROR_COLUMNS:
-            row[f"{c}_order"] = (fit_exponent(grp["h"], grp[c]) if grp["h"].nunique() > 1
-                                 else math.nan)
-        out.append(row)
-    return pd.DataFrame(out)
-
-
-def plot_cosim_error(errors: pd.DataFrame, fitted: pd.DataFrame, out: str | Path) -> Path:
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, len(ERROR_COLUMNS), figsize=(14, 4.5))
-    f = fitted.set_index("ordering")
-    for ax, c in zip(axes, ERROR_COLUMNS):
-        for ordering, grp in errors.groupby("ordering", sort=True):
-            ax.loglog(grp["h"], grp[c], "o-", label=f"{ordering} (order {f.loc[ordering, c + '_order']:.2f})")
-        ax.set_xlabel("communication step h [s]")
-        ax.set_ylabel(c.replace("_", " ") + (" [rad]" if c == "heading_error" else " [m]"))
-        ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=8)
-    fig.suptitle("Co-simulation vs monolithic continuous-time reference (python-control nlsys, "
-                 f"DOP853), phi = {errors['phi'].iloc[0]:g}")
-    fig.tight_layout()
-    out = Path(out)
-    fig.savefig(out, dpi=120)
-    plt.close(fig)
-    return out

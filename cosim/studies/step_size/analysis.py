@@ -1,8 +1,8 @@
 """What a step-size study's table says: exponents, worst cases, user bounds, chattering onset.
 
-All functions take the results table (one row per run, :data:`cosim.studies.runs.COLUMNS`) as
+All functions take the results table (one row per run, :data:`cosim.studies.step_size.spec.COLUMNS`) as
 a pandas DataFrame and return DataFrames; plotting and Markdown are in
-:mod:`cosim.studies.report`.
+:mod:`cosim.studies.step_size.report`.
 
 - a **case** is one initial error, disturbance profile and seed; a **curve** is one controller,
   phi and ordering.  ``worst_case`` takes, for every curve and h, the worst metric over the
@@ -27,7 +27,7 @@ import pandas as pd
 from ism_controller.design import DesignParameters
 from ism_controller.sampling import predicted_onset_step
 
-from ..experiments.metrics import fit_exponent
+from ...experiments.metrics import fit_exponent
 
 __all__ = [
     "EXPONENT_METRICS",
@@ -182,7 +182,7 @@ def predicted_onsets(phi: float, ordering: str, kind: str, design: DesignParamet
     """(nominal, worst-case) predicted onset step for a disturbance profile: the profile's own
     constant value for 'none' and 'constant'; for time-varying profiles the band between no
     disturbance and the worst constant case."""
-    from ..experiments.scenarios import resolve_path
+    from ...experiments.scenarios import resolve_path
 
     r_hat = resolve_path(path, design).min_radius
     c = disturbance_cases(kind, design)

@@ -1,10 +1,12 @@
-"""One run of a study: its parameters, its deterministic id, and the code a worker executes.
+"""One run of the step-size study: its parameters, the grid of runs, and the code a worker
+executes.
 
 A :class:`RunSpec` holds every parameter that changes a run's result, including the
 instantiation tokens of the two FMUs (a digest of their variable tables and C sources, so a
 rebuild of unchanged sources keeps the ids and a changed model gets new ones).  The run id is a
-hash of those parameters only: the same run has the same id on every machine, which is what
-lets an interrupted study resume and a Dask cluster return rows identical to a local pool.
+hash of those parameters only (:class:`cosim.studies.spec.SpecIdentity`): the same run has the
+same id on every machine, which is what lets an interrupted study resume and a Dask cluster
+return rows identical to a local pool.
 
 :func:`execute_run` is the worker side.  It is a module-level function of picklable arguments
 (a spec and two FMU paths), returns one table row (a dict) and never raises for a failed
@@ -14,40 +16,28 @@ co-simulation: an FMU or parameter error becomes a row with NaN metrics and the 
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
 from collections.abc import Iterable, Sequence
-from dataclasses import asdict, dataclass, fields
+from dataclasses import dataclass, fields
 from pathlib import Path
 
 import numpy as np
 
 from ism_controller.design import DesignParameters
-from plant_models.disturbances import KINDS
 
-from ..experiments.metrics import frenet_trajectory
+from ...experiments.metrics import frenet_trajectory
+from ..spec import PROFILES, FmuInfo, SpecIdentity, failed_row, fmu_info, worst_constant
 
 __all__ = [
-    "SpecIdentity",
     "RunSpec",
-    "PROFILES",
     "PARAMETER_COLUMNS",
     "METRIC_COLUMNS",
     "COLUMNS",
-    "FmuInfo",
-    "fmu_info",
     "step_size_grid",
     "log_spaced",
     "execute_run",
-    "worst_constant",
 ]
 
-#: disturbance profiles of a study.  'constant' is the worst constant case of Theorem 1,
-#: d1 = +d1_bar, d2 = -d2_bar (docs/design.md, "Disturbances"); the others use the design's bounds.
-# 'input' needs a master that drives the plant's d1_in, d2_in; the studies do not, so there it
-# would be 'none' under another name.
-PROFILES = tuple(k for k in KINDS if k != "input")
 _SEEDED = ("random", "telegraph")  # profiles that depend on the seed
 
 #: metric columns of the results table (docs/design.md, "Metrics" and cosim.experiments.chattering)
@@ -56,32 +46,6 @@ METRIC_COLUMNS = (
     "t_final", "path_done", "in_S_always", "switches_per_step", "sigma_bound",
     "layer_exit_fraction", "verdict", "stopped_by", "steps", "error",
 )
-
-
-class SpecIdentity:
-    """What every study's run specification (a frozen dataclass with the design fields R, v, q,
-    p, d1_bar, d2_bar, y_R_d and h, t_end) derives from its fields: the run id that keys the
-    results store, the design, and the work for load balancing."""
-
-    def row(self) -> dict:
-        """The run id and every field: the parameter columns of the results table."""
-        return {"run_id": self.run_id, **asdict(self)}
-
-    @property
-    def run_id(self) -> str:
-        """16 hex digits of the SHA-256 of the parameters (floats by their exact repr)."""
-        text = json.dumps(asdict(self), sort_keys=True, separators=(",", ":"))
-        return hashlib.sha256(text.encode()).hexdigest()[:16]
-
-    @property
-    def design(self) -> DesignParameters:
-        return DesignParameters(R=self.R, v=self.v, d1_bar=self.d1_bar, d2_bar=self.d2_bar,
-                                p=self.p, q=self.q, y_R_d=self.y_R_d)
-
-    @property
-    def cost(self) -> float:
-        """Expected work in communication steps (for load balancing and the ETA)."""
-        return self.t_end / self.h
 
 
 @dataclass(frozen=True)
@@ -115,34 +79,6 @@ PARAMETER_COLUMNS = ("run_id",) + tuple(f.name for f in fields(RunSpec))
 COLUMNS = PARAMETER_COLUMNS + METRIC_COLUMNS
 
 
-@dataclass(frozen=True)
-class FmuInfo:
-    """What a study needs to know about an FMU before running it."""
-
-    path: Path
-    model_name: str
-    token: str
-    fmi_version: int
-    parameters: tuple[str, ...]
-    outputs: tuple[str, ...]
-
-
-def fmu_info(path: str | Path) -> FmuInfo:
-    """Model name, instantiation token (FMI 3) / guid (FMI 2), version, parameter and output
-    names of an FMU, from its model description."""
-    from fmpy import read_model_description
-
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"FMU not found: {path}")
-    md = read_model_description(str(path))
-    token = getattr(md, "instantiationToken", None) or md.guid or ""
-    return FmuInfo(path=path.resolve(), model_name=md.modelName, token=str(token),
-                   fmi_version=int(md.fmiVersion.split(".")[0]),
-                   parameters=tuple(v.name for v in md.modelVariables if v.causality == "parameter"),
-                   outputs=tuple(v.name for v in md.modelVariables if v.causality == "output"))
-
-
 def log_spaced(h_min: float, h_max: float, n: int) -> list[float]:
     """n log-spaced steps from h_min to h_max, rounded to 4 significant digits so that the run
     ids (and the table) carry readable, reproducible values."""
@@ -166,8 +102,8 @@ def step_size_grid(controller: FmuInfo, plant: FmuInfo, h_values: Sequence[float
     seeded profiles (random, telegraph); the others run once with seed 0.  Raises ValueError
     for a bad value (with the admissible ones) before any run starts.
     """
-    from cosim.engine.master import ORDERINGS
-    from cosim.experiments.scenarios import default_t_end, resolve_path
+    from ...engine.master import ORDERINGS
+    from ...experiments.scenarios import default_t_end, resolve_path
 
     d = design or DesignParameters()
     resolve_path(path, d)  # PathError (a ValueError) saying what is wrong with the path
@@ -214,27 +150,17 @@ def step_size_grid(controller: FmuInfo, plant: FmuInfo, h_values: Sequence[float
 
 # --- worker side --------------------------------------------------------------------------
 def plant_parameters_for(spec: RunSpec) -> dict:
-    from cosim.experiments.scenarios import initial_pose, plant_parameters
+    from ...experiments.scenarios import initial_pose, plant_parameters
 
     pose = initial_pose(spec.y_tilde0, math.radians(spec.theta_tilde0_deg), spec.path,
                         design=spec.design)
     return worst_constant(plant_parameters(pose, spec.design, spec.disturbance, spec.seed))
 
 
-def worst_constant(plant_params: dict) -> dict:
-    """For the 'constant' profile, the worst constant case of Theorem 1 (PROFILES):
-    d1 = +|d1_bar|, d2 = -|d2_bar| (the plant takes the signed values); other profiles are
-    returned unchanged."""
-    if plant_params.get("disturbance") == "constant":
-        plant_params["d1_bar"] = abs(plant_params["d1_bar"])
-        plant_params["d2_bar"] = -abs(plant_params["d2_bar"])
-    return plant_params
-
-
 def controller_parameters_for(spec: RunSpec, accepted: Sequence[str]) -> dict:
     """The iSM parameters (cosim.experiments.scenarios.controller_parameters) that this controller FMU
     declares; another controller gets only those it has (e.g. R, v, path)."""
-    from cosim.experiments.scenarios import controller_parameters
+    from ...experiments.scenarios import controller_parameters
 
     wanted = controller_parameters(spec.design, spec.phi, spec.path)
     return {k: v for k, v in wanted.items() if k in accepted}
@@ -243,7 +169,7 @@ def controller_parameters_for(spec: RunSpec, accepted: Sequence[str]) -> dict:
 def _add_frenet_signals(result, path_name: str, design: DesignParameters) -> None:
     """For a controller FMU without the iSM outputs: y_tilde, theta_tilde, in_S and path_done
     from the plant's pose through the Python reference geometry (eq. 4-5, 11-12)."""
-    from cosim.experiments.scenarios import resolve_path
+    from ...experiments.scenarios import resolve_path
     from ism_controller.invariant_set import in_S
 
     path = resolve_path(path_name, design)
@@ -262,19 +188,12 @@ def _add_frenet_signals(result, path_name: str, design: DesignParameters) -> Non
         result.arrays[f"controller.{n}"] = computed[n]
 
 
-def _failed_row(spec: RunSpec, message: str) -> dict:
-    row = {**spec.row(), **{c: math.nan for c in METRIC_COLUMNS}}
-    row.update(path_done=False, in_S_always=False, verdict="error", stopped_by="error", steps=0,
-               error=message.replace("\n", " ").strip() or "error")
-    return row
-
-
 def execute_run(spec: RunSpec, controller_fmu: str | Path, plant_fmu: str | Path) -> dict:
     """Run one co-simulation and return its table row (:data:`COLUMNS`)."""
-    from cosim.experiments.chattering import chattering_metrics, verdict
-    from cosim.engine.fmus import FmuError
-    from cosim.engine.master import run_closed_loop
-    from cosim.experiments.metrics import summarize
+    from ...experiments.chattering import chattering_metrics, verdict
+    from ...engine.fmus import FmuError
+    from ...engine.master import run_closed_loop
+    from ...experiments.metrics import summarize
 
     try:
         info = fmu_info(controller_fmu)
@@ -287,7 +206,7 @@ def execute_run(spec: RunSpec, controller_fmu: str | Path, plant_fmu: str | Path
         metrics = summarize(result)
         metrics.update(chattering_metrics(result, phi=spec.phi))
     except (FmuError, ValueError, FileNotFoundError) as e:
-        return _failed_row(spec, f"{type(e).__name__}: {e}")
+        return failed_row(spec, METRIC_COLUMNS, f"{type(e).__name__}: {e}")
     row = {**spec.row(), **metrics}
     row.update(verdict=verdict(metrics, spec.h, spec.phi).code,
                stopped_by=result.meta["stopped_by"], steps=int(result.meta["steps"]), error="")

@@ -23,7 +23,7 @@ the documented defaults):
    chattering: about 2.3 eta in theta_tilde for Gauss-Seidel, 5 eta for Jacobi, so the
    largest eta keeps it under the 2 deg settling tolerance); ordering: either, equally likely;
 6. phi = 0 (the sign law, eq. 8) or, with probability 0.3, phi ~ log-U[2e-3, 5e-2] (eq. 15-16);
-7. a disturbance profile (every one of :data:`cosim.studies.runs.PROFILES`, equally likely),
+7. a disturbance profile (every one of :data:`cosim.studies.spec.PROFILES`, equally likely),
    frequencies d1_freq, d2_freq ~ log-U[0.1, 2] Hz and a seed;
 8. the population: ``inside`` (60 %: initial error uniform in S, disturbance at the bounds),
    ``outside-S`` (20 %: initial error uniform in the shell 0 < exit depth <= 0.25 outside S),
@@ -72,8 +72,8 @@ from ism_controller.invariant_set import exit_depth, in_S
 
 from plant_models.disturbances import ANTIPHASE_KINDS
 
-from ..experiments.scenarios import resolve_path
-from .runs import PROFILES, FmuInfo, SpecIdentity, worst_constant
+from ...experiments.scenarios import resolve_path
+from ..spec import PROFILES, FmuInfo, SpecIdentity, failed_row, worst_constant
 
 __all__ = ["Ranges", "MonteCarloSpec", "POPULATIONS", "COLUMNS", "SPEC_COLUMNS", "LATE_COLUMNS",
            "BOUND_COLUMNS", "sample_runs", "layer_bound_of",
@@ -114,7 +114,7 @@ class Ranges:
     y_R_d: float = 1.0
 
     def check(self) -> None:
-        from ..engine.master import ORDERINGS
+        from ...engine.master import ORDERINGS
 
         for name in ("R", "v", "eta", "phi", "freq"):
             lo, hi = getattr(self, name)
@@ -409,20 +409,18 @@ def spec_from_row(row: dict) -> MonteCarloSpec:
 
 # --- worker side -------------------------------------------------------------------------
 def _failed_row(spec: MonteCarloSpec, reasons: list[str], message: str) -> dict:
-    row = {**spec.row(), **{c: math.nan for c in _OUTCOMES}}
-    row.update(inside_guarantees=not reasons, outside_reasons="; ".join(reasons),
-               exit0=spec.exit0, eta=spec.eta, in_S_always=False,
-               in_S_after_entry=False, max_exit=math.nan, converged=False, settling_time=math.nan,
-               y_tilde_bound=math.nan, theta_tilde_bound=math.nan, verdict="error",
-               layer_bound_holds=False, path_done=False, stopped_by="error", steps=0,
-               engine="", error=message.replace("\n", " ").strip() or "error")
+    row = failed_row(spec, _OUTCOMES, message, inside_guarantees=not reasons,
+                     outside_reasons="; ".join(reasons), exit0=spec.exit0, eta=spec.eta,
+                     in_S_after_entry=False, max_exit=math.nan, converged=False,
+                     settling_time=math.nan, y_tilde_bound=math.nan, theta_tilde_bound=math.nan,
+                     layer_bound_holds=False, engine="")
     return {c: row[c] for c in COLUMNS}
 
 
 def run_spec(spec: MonteCarloSpec, controller_fmu, plant_fmu, engine: str = "auto"):
     """The co-simulation of one spec; returns the :class:`cosim.engine.master.CosimResult`."""
-    from ..engine.master import run_closed_loop
-    from ..experiments.scenarios import controller_parameters, initial_pose, plant_parameters
+    from ...engine.master import run_closed_loop
+    from ...experiments.scenarios import controller_parameters, initial_pose, plant_parameters
 
     pose = initial_pose(spec.y_tilde0, math.radians(spec.theta_tilde0_deg), spec.path,
                         design=spec.design)
@@ -460,9 +458,9 @@ def _bound_columns(b) -> dict:
 
 def run_and_row(spec: MonteCarloSpec, controller_fmu, plant_fmu):
     """(the :class:`cosim.engine.master.CosimResult` or None on error, the results.csv row)."""
-    from ..experiments.chattering import chattering_metrics, verdict
-    from ..engine.fmus import FmuError
-    from ..experiments.metrics import late_window_maxima, summarize
+    from ...experiments.chattering import chattering_metrics, verdict
+    from ...engine.fmus import FmuError
+    from ...experiments.metrics import late_window_maxima, summarize
 
     reasons = spec.outside_reasons()
     try:
