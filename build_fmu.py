@@ -33,8 +33,8 @@ import time
 from pathlib import Path
 
 from cosim.engine import locate
-from fmu_build import package, platforms
 from cosim.engine.variables import TableError
+from fmu_build import package, platforms
 
 
 def main(argv: list[str] | None = None) -> int:

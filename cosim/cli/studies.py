@@ -263,7 +263,7 @@ def _register_monte_carlo(ssub) -> None:
                     "disturbances (at and beyond the bounds), h and orderings from --seed; run them "
                     "resumably on a local pool or Dask; write results.csv, counts.csv, "
                     "phase_portrait.png, max_exit_vs_h.png and report.md. Ranges: "
-                    "cosim/studies/monte_carlo/spec/spec.py.")
+                    "cosim/studies/monte_carlo/spec.py.")
     p.add_argument("--n", type=positive_int, default=1000, help="number of runs (default: %(default)s)")
     p.add_argument("--seed", type=int, default=0, help="study seed (default: %(default)s)")
     add_fmu_options(p)
