@@ -196,7 +196,6 @@ def _cmd_step_size(args) -> int:
 
 
 def _cmd_cosim_error(args) -> int:
-    from ..studies.cosim_error.report import orders, plot_cosim_error
     from ..studies.cosim_error.study import run_cosim_error_study
 
     from dataclasses import replace
@@ -215,22 +214,17 @@ def _cmd_cosim_error(args) -> int:
     plant = resolve_fmu(args.plant_fmu, s.fmi_version, args.fmu_dir)
     print(f"co-simulation error vs the continuous-time reference: R = {s.R:g} m, v = {s.v:g} m/s, "
           f"phi = {phi:g}, {s.disturbance} disturbance, t in [0, {t_end:g}] s", flush=True)
-    errors = run_cosim_error_study(
-        controller, plant, h_values=args.h_list, phi=phi, orderings=args.orderings,
+    out = Path(args.out)
+    study = run_cosim_error_study(
+        controller, plant, out=out, h_values=args.h_list, phi=phi, orderings=args.orderings,
         y_tilde0=y0, theta_tilde0_deg=th0, disturbance=s.disturbance, seed=s.seed,
         design=s.design, path=s.path, t_end=t_end, progress=lambda text: print(text, flush=True))
-    fitted = orders(errors)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     write_scenario(s, out, command_line(args, ["study", "cosim-error"]), [(y0, th0)],
                    what="The base scenario; the study sweeps h and the orderings of")
-    errors.to_csv(out / "cosim_error.csv", index=False)
-    fitted.to_csv(out / "cosim_error_orders.csv", index=False)
-    fig = plot_cosim_error(errors, fitted, out / "cosim_error.png")
-    for _, r in fitted.iterrows():
+    for _, r in study.orders.iterrows():
         print(f"  {r['ordering']}: order {r['position_error_order']:.2f} (position), "
               f"{r['heading_error_order']:.2f} (heading), {r['y_tilde_error_order']:.2f} (y_tilde)")
-    print(f"wrote {out / 'cosim_error.csv'}, {out / 'cosim_error_orders.csv'}, {fig}")
+    print("wrote " + ", ".join(str(f) for f in study.files))
     return 0
 
 

@@ -5,12 +5,18 @@ For each h and ordering, the FMU co-simulation of the boundary-layer loop (eq. 1
 fixed time (no stop at the path end, so every h covers the same interval) and is compared at
 its communication points with :func:`cosim.experiments.reference.simulate_reference` (python-control
 ``nlsys``, DOP853, rtol 1e-10).  The order is the fitted exponent of the largest position
-error against h; a zero-order-held Lipschitz law gives order 1 for both orderings.
+error against h; a zero-order-held Lipschitz law gives order 1 for both orderings.  Files
+written to ``out``:
+
+- ``cosim_error.csv``: one row per (ordering, h), the largest errors over [0, t_end];
+- ``cosim_error_orders.csv``: the fitted order of each error per ordering;
+- ``cosim_error.png``: the errors against h.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import pandas as pd
@@ -21,18 +27,45 @@ from ...engine.master import run_closed_loop
 from ...experiments.reference import cosim_error, simulate_reference
 from ..spec import fmu_info
 from ..step_size.spec import RunSpec, controller_parameters_for, plant_parameters_for
+from . import report
 
-__all__ = ["run_cosim_error_study"]
+__all__ = ["CosimErrorStudy", "run_cosim_error_study", "cosim_errors"]
+
+
+@dataclass
+class CosimErrorStudy:
+    """Everything a co-simulation error study produced (tables as DataFrames, written files)."""
+
+    errors: pd.DataFrame
+    orders: pd.DataFrame
+    files: list[Path] = field(default_factory=list)
 
 
 def run_cosim_error_study(controller_fmu: str | Path, plant_fmu: str | Path, *,
-                          h_values: Sequence[float], phi: float,
-                          orderings: Sequence[str] = ("gauss-seidel", "jacobi"),
-                          y_tilde0: float = -0.5, theta_tilde0_deg: float = 30.0,
-                          disturbance: str = "random", seed: int = 0,
-                          design: DesignParameters | None = None, path: str = "paper",
-                          t_end: float = 15.0,
-                          progress: Callable[[str], None] | None = print) -> pd.DataFrame:
+                          out: str | Path = "results/cosim-error", plots: bool = True,
+                          **options) -> CosimErrorStudy:
+    """Run the loops of :func:`cosim_errors` (``options``), fit the orders and write the files
+    of the module docstring."""
+    errors = cosim_errors(controller_fmu, plant_fmu, **options)
+    fitted = report.orders(errors)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    files = [out / "cosim_error.csv", out / "cosim_error_orders.csv"]
+    errors.to_csv(files[0], index=False)
+    fitted.to_csv(files[1], index=False)
+    if plots:
+        files.append(report.plot_cosim_error(errors, fitted, out / "cosim_error.png"))
+    return CosimErrorStudy(errors=errors, orders=fitted, files=files)
+
+
+def cosim_errors(controller_fmu: str | Path, plant_fmu: str | Path, *,
+                 h_values: Sequence[float], phi: float,
+                 orderings: Sequence[str] = ("gauss-seidel", "jacobi"),
+                 y_tilde0: float = -0.5, theta_tilde0_deg: float = 30.0,
+                 disturbance: str = "random", seed: int = 0,
+                 design: DesignParameters | None = None, path: str = "paper",
+                 t_end: float = 15.0,
+                 progress: Callable[[str], None] | None = print) -> pd.DataFrame:
     """One row per (ordering, h): the largest position, heading and y_tilde differences to the
     reference over [0, t_end]."""
     d = design or DesignParameters()
