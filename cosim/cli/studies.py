@@ -7,7 +7,7 @@ import argparse
 import math
 from pathlib import Path
 
-from ..locate import resolve_fmu
+from ..engine.locate import resolve_fmu
 from .options import (add_fmu_dir_option, add_scenario_arguments,
                       command_line, floats, ints, positive_int, scenario_from, scenario_given, words)
 
@@ -27,7 +27,7 @@ def _study_fmu_options(p: argparse.ArgumentParser, **scenario_groups) -> None:
 
 def _study_scenario(args, skip: tuple[str, ...] = ()):
     """The study's base scenario (--scenario and the options), with what its runs cannot vary
-    refused: a study run (cosim.studies.runs.RunSpec) gives the plant the design's bounds and
+    refused: a study run (cosim.studies.step_size.spec.RunSpec) gives the plant the design's bounds and
     the FMU's frequencies."""
     s = scenario_from(args, skip=skip)
     for key, value, default in (("disturbance.d1_bar", s.plant_d1_bar, s.d1_bar),
@@ -53,8 +53,8 @@ def _add_execution_options(p: argparse.ArgumentParser, default_out: str) -> None
 
 
 def register(sub) -> None:
-    from ..master import ORDERINGS
-    from ..studies.runs import PROFILES
+    from ..engine.master import ORDERINGS
+    from ..studies.spec import PROFILES
 
     study = sub.add_parser("study", help="step-size / boundary-layer studies")
     ssub = study.add_subparsers(dest="study", required=True, metavar="{step-size,cosim-error,monte-carlo}")
@@ -121,7 +121,7 @@ def register(sub) -> None:
 
 
 def _initial_errors(args, scenario) -> list[tuple[float, float]]:
-    from ..scenarios import PAPER_INITIAL_ERRORS
+    from ..experiments.scenarios import PAPER_INITIAL_ERRORS
 
     paper = [(y, round(math.degrees(th), 9)) for y, th in PAPER_INITIAL_ERRORS]
     if (scenario.initial_errors is not None and args.initial_error is None
@@ -146,11 +146,11 @@ def _initial_errors(args, scenario) -> list[tuple[float, float]]:
 
 
 def _cmd_step_size(args) -> int:
-    from ..studies.analysis import Bounds
-    from ..studies.runs import log_spaced
-    from ..studies.step_size import run_step_size_study
+    from ..studies.step_size.analysis import Bounds
+    from ..studies.step_size.spec import log_spaced
+    from ..studies.step_size.study import run_step_size_study
 
-    from ..scenario import write_scenario
+    from ..experiments.scenario import write_scenario
 
     s = _study_scenario(args, skip=("phi",))  # --phi here is the swept list
     controller = resolve_fmu(args.controller_fmu, s.fmi_version, args.fmu_dir)
@@ -195,11 +195,11 @@ def _cmd_step_size(args) -> int:
 
 
 def _cmd_cosim_error(args) -> int:
-    from ..studies.cosim_error import orders, plot_cosim_error, run_cosim_error_study
+    from ..studies.cosim_error.study import run_cosim_error_study
 
     from dataclasses import replace
 
-    from ..scenario import write_scenario
+    from ..experiments.scenario import write_scenario
 
     s = _study_scenario(args, skip=("phi", "t_end"))
     phi = args.phi if args.phi is not None else (s.phi if s.phi > 0 else 0.01)
@@ -213,22 +213,17 @@ def _cmd_cosim_error(args) -> int:
     plant = resolve_fmu(args.plant_fmu, s.fmi_version, args.fmu_dir)
     print(f"co-simulation error vs the continuous-time reference: R = {s.R:g} m, v = {s.v:g} m/s, "
           f"phi = {phi:g}, {s.disturbance} disturbance, t in [0, {t_end:g}] s", flush=True)
-    errors = run_cosim_error_study(
-        controller, plant, h_values=args.h_list, phi=phi, orderings=args.orderings,
+    out = Path(args.out)
+    study = run_cosim_error_study(
+        controller, plant, out=out, h_values=args.h_list, phi=phi, orderings=args.orderings,
         y_tilde0=y0, theta_tilde0_deg=th0, disturbance=s.disturbance, seed=s.seed,
         design=s.design, path=s.path, t_end=t_end, progress=lambda text: print(text, flush=True))
-    fitted = orders(errors)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     write_scenario(s, out, command_line(args, ["study", "cosim-error"]), [(y0, th0)],
                    what="The base scenario; the study sweeps h and the orderings of")
-    errors.to_csv(out / "cosim_error.csv", index=False)
-    fitted.to_csv(out / "cosim_error_orders.csv", index=False)
-    fig = plot_cosim_error(errors, fitted, out / "cosim_error.png")
-    for _, r in fitted.iterrows():
+    for _, r in study.orders.iterrows():
         print(f"  {r['ordering']}: order {r['position_error_order']:.2f} (position), "
               f"{r['heading_error_order']:.2f} (heading), {r['y_tilde_error_order']:.2f} (y_tilde)")
-    print(f"wrote {out / 'cosim_error.csv'}, {out / 'cosim_error_orders.csv'}, {fig}")
+    print("wrote " + ", ".join(str(f) for f in study.files))
     return 0
 
 
@@ -252,7 +247,7 @@ def _populations(text: str) -> tuple[tuple[str, float], ...]:
 
 
 #: range option dest -> what it leaves drawn when the study has a scenario as its base
-#: (cosim.studies.monte_carlo.VARIABLE)
+#: (cosim.studies.monte_carlo.spec.VARIABLE)
 _MC_VARIED = {"R_range": "R", "v_range": "v", "d1_bar_range": "d1_bar", "d2_bar_max": "d2_bar",
               "p_max": "design", "eta_range": "eta", "phi_range": "phi", "layer_probability": "phi",
               "freq_range": "freq", "profiles": "profiles", "orderings": "orderings",
@@ -260,7 +255,7 @@ _MC_VARIED = {"R_range": "R", "v_range": "v", "d1_bar_range": "d1_bar", "d2_bar_
 
 
 def _register_monte_carlo(ssub) -> None:
-    from ..studies.monte_carlo import POPULATIONS, Ranges
+    from ..studies.monte_carlo.spec import POPULATIONS, Ranges
 
     r = Ranges()
     p = ssub.add_parser(
@@ -269,7 +264,7 @@ def _register_monte_carlo(ssub) -> None:
                     "disturbances (at and beyond the bounds), h and orderings from --seed; run them "
                     "resumably on a local pool or Dask; write results.csv, counts.csv, "
                     "phase_portrait.png, max_exit_vs_h.png and report.md. Ranges: "
-                    "cosim/studies/monte_carlo.py. With --scenario (or any of the scenario's "
+                    "cosim/studies/monte_carlo/spec.py. With --scenario (or any of the scenario's "
                     "options) the scenario is the base: its vehicle, design, path, disturbance, "
                     "h, phi and ordering are held fixed, but for those whose range option is "
                     "given; every run still draws its population, initial error and "
@@ -311,7 +306,7 @@ def _register_monte_carlo(ssub) -> None:
 
 def _monte_carlo_ranges(args):
     """The study's ranges from the options, and its base scenario (None without one)."""
-    from ..studies.monte_carlo import Ranges, ranges_from_scenario
+    from ..studies.monte_carlo.spec import Ranges, ranges_from_scenario
 
     given = {dest: getattr(args, dest) for dest in _MC_VARIED if getattr(args, dest) is not None}
     ranges = Ranges(**{dest.removesuffix("_range"): value if not isinstance(value, list) else tuple(value)
@@ -324,8 +319,8 @@ def _monte_carlo_ranges(args):
 
 
 def _cmd_monte_carlo(args) -> int:
-    from ..scenario import write_scenario
-    from ..studies.mc_study import run_monte_carlo_study
+    from ..experiments.scenario import write_scenario
+    from ..studies.monte_carlo.study import run_monte_carlo_study
 
     ranges, base = _monte_carlo_ranges(args)
     fmi_version = base.fmi_version if base else (args.fmi_version or 2)
