@@ -5,7 +5,7 @@
     python build_fmu.py --out DIR       # another output root: DIR/fmi2/<Model>.fmu, DIR/fmi3/<Model>.fmu
     python build_fmu.py --model IsmController --fmi-version 3
     python build_fmu.py --platforms x86_64-linux aarch64-linux   # only these binaries
-    python build_fmu.py --readme        # regenerate the README's variable tables
+    python build_fmu.py --tables        # regenerate the manual's variable tables
 
 It also compiles the master's native stepping loop (cosim/native/stepper.c) into
 <out>/../native/ (default cosim/data/native/; ``--native-dir`` elsewhere).  If that fails, it
@@ -55,8 +55,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--require-native", action="store_true",
                         help="fail (exit status 1) if the native stepper cannot be built")
     parser.add_argument("--verbose", action="store_true", help="show the CMake output")
-    parser.add_argument("--readme", action="store_true",
-                        help="only rewrite the variable tables in README.md from the variable tables")
+    parser.add_argument("--tables", action="store_true",
+                        help="only rewrite the variable tables of the manual (docs/manual/fmus.md) "
+                             "from the variable tables")
     args = parser.parse_args(argv)
     try:
         return _run(args)
@@ -66,12 +67,13 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
-    if args.readme:
-        from fmu_build import readme
+    if args.tables:
+        from fmu_build import manual_tables
 
         models = [package.load(name) for name in package.model_names()]
-        changed = readme.write_readme(package.ROOT / "README.md", models)
-        print("README.md updated" if changed else "README.md already up to date")
+        page = package.ROOT / manual_tables.PAGE
+        changed = manual_tables.write_page(page, models)
+        print(f"{manual_tables.PAGE} updated" if changed else f"{manual_tables.PAGE} already up to date")
         return 0
     out = args.out.resolve()
     work = args.work.resolve()

@@ -1,7 +1,7 @@
 """One scenario: the vehicle, the iSM design, the plant's disturbance, the path, the initial
 errors, the co-simulation settings and the controller of a closed loop, as one frozen dataclass
 (:class:`Scenario`, the one place where their defaults live) and one TOML document
-(docs/design.md, "Master: scenarios"; README, "Your vehicle and your path").
+(docs/design.md, "Master: scenarios"; docs/manual/your-vehicle.md).
 
 Sections and keys of the document (every key optional; a missing key keeps its default)::
 
@@ -504,7 +504,7 @@ def template_toml() -> str:
     s = replace(s, d1_freq=float(plant.by_name("d1_freq").start),
                 d2_freq=float(plant.by_name("d2_freq").start))
     return scenario_toml(s, comments=True, header=(
-        "A whole closed-loop run of ism-cosim (README, \"Your vehicle and your path\"): the\n"
+        "A whole closed-loop run of ism-cosim (the manual, \"Your vehicle and your path\"): the\n"
         "paper's Sec. 4 values. Every key is optional; a command option (--R, --q, ...) wins\n"
         "over the file. Check it with: ism-cosim scenario check FILE.toml"))
 

@@ -42,8 +42,8 @@ _REQUIRED = {"segments": "start", "waypoints": "radius", "poses": "radius"}
 
 
 class PathError(ValueError):
-    """An invalid path string; the message is the one the FMUs log after
-    ``Invalid path parameter: ``."""
+    """An invalid path string; the message is the one the FMUs log after the prefix
+    ``Invalid path parameter:``."""
 
 
 def format_number(v: float) -> str:

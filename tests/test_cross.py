@@ -3,7 +3,7 @@ a bare C importer (benchmarks/plain_loop.c, the benchmark's plain C master) on e
 Windows x86-64 under wine, Linux aarch64 under qemu-user, Linux x86-64 natively, each loading
 that platform's binaries.
 
-The toolchains and emulators are Debian packages (README, "Use in other tools"); without them
+The toolchains and emulators are Debian packages (docs/manual/getting-started.md, "Requirements"); without them
 these tests skip with the reason, and in CI (CI=true, where .ci/run installs them) they fail.
 """
 from __future__ import annotations

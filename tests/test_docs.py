@@ -1,4 +1,4 @@
-"""Documentation that must match the code: the README's variable tables and its examples."""
+"""Documentation that must match the code: the manual's variable tables and the README's examples."""
 from __future__ import annotations
 
 import math
@@ -11,17 +11,17 @@ import pytest
 
 from conftest import ROOT, fmu_path
 
-from fmu_build import package, readme
+from fmu_build import manual_tables, package
 
 
-def test_readme_variable_tables_are_generated_from_the_variable_tables():
+def test_manual_variable_tables_are_generated_from_the_variable_tables():
     models = [package.load(name) for name in package.model_names()]
-    text = (ROOT / "README.md").read_text()
-    assert readme.updated_readme(text, models) == text, "run: python build_fmu.py --readme"
+    text = (ROOT / manual_tables.PAGE).read_text()
+    assert manual_tables.updated_page(text, models) == text, "run: python build_fmu.py --tables"
 
 
-def test_readme_tables_list_every_contract_variable():
-    text = (ROOT / "README.md").read_text()
+def test_manual_tables_list_every_contract_variable():
+    text = (ROOT / manual_tables.PAGE).read_text()
     for name in ("x", "y", "theta", "R", "v", "q", "phi", "p", "d1_bar", "d2_bar", "path", "omega",
                  "v_cmd", "sigma", "y_tilde", "theta_tilde", "s", "in_S", "path_done", "x0", "y0",
                  "theta0", "v_max", "disturbance", "d1_freq", "d2_freq", "seed", "max_step", "d1",

@@ -231,7 +231,7 @@ def test_ecos_runs_the_loose_fmus_as_the_jacobi_master(fmu_dir, version):
 
 # --- fmpy's SSP reader ---------------------------------------------------------------------------
 def test_fmpy_simulate_ssp_ignores_the_parameter_sets(exported, fmu_dir):
-    """What fmpy.ssp.simulate_ssp does with the archive (README, Use in other tools): it applies
+    """What fmpy.ssp.simulate_ssp does with the archive (docs/manual/other-tools.md): it applies
     no ParameterBinding, so the FMUs run with their defaults; its connectors start at 0.0 and
     every row, labelled with the time at the start of a step, holds the values at its end.  For
     the defaults (plant at the origin, no disturbance) that is exactly the Jacobi master with

@@ -1,4 +1,4 @@
-"""``ism-cosim path plan|show`` and ``--path NAME|FILE.json`` (README, "Your own path")."""
+"""``ism-cosim path plan|show`` and ``--path NAME|FILE.json`` (docs/manual/your-vehicle.md, "Your own path")."""
 
 import json
 
@@ -136,17 +136,17 @@ def test_run_with_a_path_file(fmu_dir, tmp_path, capsys):
     assert abs(df["controller.y_tilde"].iloc[-1]) < 0.05
 
 
-def test_readme_your_own_path_examples(fmu_dir):
+def test_manual_your_own_path_examples(fmu_dir):
     import re
 
     from conftest import ROOT
 
-    text = (ROOT / "README.md").read_text()
+    text = (ROOT / "docs" / "manual" / "your-vehicle.md").read_text()
     section = text.split("## Your own path", 1)[1].split("\n## ", 1)[0]
     blocks = re.findall(r"```json\n(.*?)```", section, re.S)
     assert len(blocks) == 3
     files = {f.name: f.read_text() for f in (ROOT / "examples" / "paths").glob("*.json")}
-    for block in blocks:   # each README example is an example file, and a valid path
+    for block in blocks:   # each example of the page is an example file, and a valid path
         assert any(json.loads(block) == json.loads(t) for t in files.values()), block
         parse_path(block, R_low=R_low(0.8, 0.182, 1.0))
     snippet = re.search(r"\*\*In fmpy\*\*.*?```python\n(.*?)```", section, re.S).group(1)

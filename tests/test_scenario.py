@@ -295,13 +295,13 @@ def test_path_is_judged_with_the_scenarios_design():
     assert check_scenario(s) == []
 
 
-def test_readme_scenario_is_the_example_file_and_admissible():
+def test_manual_scenario_is_the_example_file_and_admissible():
     import re
 
     from conftest import ROOT
 
-    text = (ROOT / "README.md").read_text()
-    section = text.split("## Your vehicle and your path", 1)[1].split("\n## ", 1)[0]
+    text = (ROOT / "docs" / "manual" / "your-vehicle.md").read_text()
+    section = text.split("# Your vehicle and your path", 1)[1].split("\n## ", 1)[0]
     (block,) = re.findall(r"```toml\n(.*?)```", section, re.S)
     example = read_scenario(ROOT / "examples" / "scenarios" / "my_vehicle.toml")
     assert scenario_from_document(tomllib.loads(block)) == example

@@ -128,7 +128,7 @@ def add_scenario_arguments(p: argparse.ArgumentParser, *, phi: bool = True, plan
     """``--scenario FILE.toml`` (cosim.scenario) and the options that override it, each left
     None unless given, so that the file, then cosim.scenario.Scenario, gives the rest."""
     g = p.add_argument_group("scenario", "a scenario file and the values that override it "
-                                         "(defaults: the paper's Sec. 4; README, 'Your vehicle "
+                                         "(defaults: the paper's Sec. 4; the manual, 'Your vehicle "
                                          "and your path')")
     g.add_argument("--scenario", default=None, metavar="FILE.toml",
                    help="the whole run as one TOML document (ism-cosim scenario init)")

@@ -32,8 +32,8 @@ the documented defaults):
 9. the initial error (y_tilde0, theta_tilde0) at s = 0, by rejection sampling over a box:
    [-(y/R)_d R, (y/R)_d R] x [-pi/2, pi/2] for S, widened by the shell for the shell;
 10. for a boundary layer and an antiphase profile, the resonance the profile is meant to hit
-   (docs/boundary-layer-bound.md): d1_freq = k omega_n/(2 pi), k = 1 or 2 equally likely,
-   omega_n = (v/R) sqrt((1 - q)/phi) the layer's natural frequency.
+    (docs/boundary-layer-bound.md): d1_freq = k omega_n/(2 pi), k = 1 or 2 equally likely,
+    omega_n = (v/R) sqrt((1 - q)/phi) the layer's natural frequency.
 
 For phi > 0 the row holds the rigorous bound of :func:`ism_controller.boundary_layer.layer_bound`
 for the disturbance bounds the plant applies (``layer_bound_holds``: (A1) and (A2) on every

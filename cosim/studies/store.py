@@ -106,7 +106,9 @@ def read_results(path: str | Path, columns: Sequence[str] | None = None) -> pd.D
 
 
 class ResultsStore:
-    """Append-only results table; use as a context manager around a study::
+    """Append-only results table, used as a context manager around a study.
+
+    ::
 
         with ResultsStore(path, COLUMNS) as store:
             done = store.done_ids

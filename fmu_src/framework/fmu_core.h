@@ -47,7 +47,7 @@ typedef enum { CAUS_INDEPENDENT, CAUS_PARAMETER, CAUS_INPUT, CAUS_OUTPUT, CAUS_L
 
 /* The time horizon: start time, communication points and t + h must lie in
  * [-TIME_HORIZON, TIME_HORIZON] seconds (about 32 years). Within it every law and profile is
- * evaluated with a finite, bounded cost and finite results (README, "What the FMUs refuse");
+ * evaluated with a finite, bounded cost and finite results (docs/manual/fmus.md, "What the FMUs refuse");
  * beyond it a double no longer resolves a millisecond step (ulp(1e9) = 1.2e-7 s). */
 #define TIME_HORIZON 1e9
 

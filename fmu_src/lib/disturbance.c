@@ -88,7 +88,7 @@ void disturbance_init(DisturbanceChannel *ch, DisturbanceKind kind, double bound
     ch->half_period = 0.5 / frequency;
 }
 
-/* The telegraph profile (README, "Disturbance profiles"): time is cut into windows
+/* The telegraph profile (docs/design.md, "Disturbances"): time is cut into windows
  * [k W, (k+1) W), W = (M + 1/2)/f, M = TELEGRAPH_SWITCHES. Window k draws, from a splitmix64
  * generator with state mix64(mix64(2 seed + channel) + k), its start sign (first draw < 1/2
  * gives +1) and M switch instants k W + u W (the next M draws), where the sign flips. At a window

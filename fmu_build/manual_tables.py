@@ -1,15 +1,18 @@
-"""The README's variable tables, generated from the variable tables so they cannot drift.
+"""The manual's variable tables, generated from the variable tables so they cannot drift.
 
-``python build_fmu.py --readme`` rewrites the part of README.md between the markers below;
-a test fails when the README and the tables disagree.
+``python build_fmu.py --tables`` rewrites the part of the manual's FMU reference
+(docs/manual/fmus.md, :data:`PAGE`) between the markers below; a test fails when the page and
+the tables disagree.
 """
 from __future__ import annotations
 
 from pathlib import Path
 
+PAGE = Path("docs") / "manual" / "fmus.md"   # relative to the checkout
+
 from .variables import Model
 
-BEGIN = "<!-- BEGIN GENERATED VARIABLE TABLES (python build_fmu.py --readme) -->"
+BEGIN = "<!-- BEGIN GENERATED VARIABLE TABLES (python build_fmu.py --tables) -->"
 END = "<!-- END GENERATED VARIABLE TABLES -->"
 
 
@@ -30,7 +33,7 @@ def _start(v) -> str:
 
 
 def model_table(model: Model) -> str:
-    lines = [f"#### {model.name}", "", model.description, "",
+    lines = [f"### {model.name}", "", model.description, "",
              "| name | causality | type | start | unit | range | description |",
              "|---|---|---|---|---|---|---|"]
     for v in model.variables:
@@ -43,18 +46,18 @@ def tables(models: list[Model]) -> str:
     return "\n\n".join(model_table(m) for m in models)
 
 
-def updated_readme(text: str, models: list[Model]) -> str:
+def updated_page(text: str, models: list[Model]) -> str:
     if BEGIN not in text or END not in text:
-        raise ValueError(f"README.md lacks the markers {BEGIN!r} ... {END!r}")
+        raise ValueError(f"{PAGE} lacks the markers {BEGIN!r} ... {END!r}")
     head, rest = text.split(BEGIN, 1)
     _, tail = rest.split(END, 1)
     return f"{head}{BEGIN}\n{tables(models)}\n{END}{tail}"
 
 
-def write_readme(path: Path, models: list[Model]) -> bool:
+def write_page(path: Path, models: list[Model]) -> bool:
     """Rewrite the generated part of ``path``; returns True if it changed."""
     old = path.read_text()
-    new = updated_readme(old, models)
+    new = updated_page(old, models)
     if new != old:
         path.write_text(new)
     return new != old

@@ -1,0 +1,47 @@
+"""The manual (docs/, Sphinx with MyST Markdown and numpydoc) builds with warnings as errors, so a
+broken link, a page left out of every toctree or a docstring that does not parse fails here."""
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+
+from conftest import ROOT
+
+PAGES = ["getting-started", "your-vehicle", "fmus", "other-tools", "studies", "monte-carlo",
+         "theory", "speed", "api"]
+
+
+def sphinx_build(src, out) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "sphinx", "-W", "--keep-going", "-q", "-b", "html",
+                           str(src), str(out)], capture_output=True, text=True, cwd=ROOT)
+
+
+def test_manual_builds_without_a_warning(tmp_path):
+    built = sphinx_build(ROOT / "docs", tmp_path)
+    assert built.returncode == 0, built.stderr
+    for page in PAGES:
+        assert (tmp_path / "manual" / f"{page}.html").is_file(), page
+    for document in ("design", "boundary-layer-bound", "comparison"):
+        assert (tmp_path / f"{document}.html").is_file(), document
+    # the API reference walks the packages: a page per module, numpydoc sections rendered
+    generated = tmp_path / "manual" / "generated"
+    for module in ("cosim.master", "cosim.scenarios", "ism_controller.design", "plant_models.dubins"):
+        assert (generated / f"{module}.html").is_file(), module
+    master = (generated / "cosim.master.html").read_text()
+    assert "run_closed_loop" in master and "Parameters" in master and "Returns" in master
+
+
+def test_a_broken_link_fails_the_build(tmp_path):
+    """The configuration turns a link to a missing page or heading into an error (a synthetic site
+    with the manual's conf.py, so that no option of it silences these warnings)."""
+    src = tmp_path / "src"
+    src.mkdir()
+    shutil.copy(ROOT / "docs" / "conf.py", src / "conf.py")
+    (src / "index.md").write_text("# Index\n\n```{toctree}\npage\n```\n")
+    (src / "page.md").write_text("# Page\n\n## A heading\n\n[ok](#a-heading), [ok](index.md)\n")
+    assert sphinx_build(src, tmp_path / "ok").returncode == 0
+    for broken in ("[gone](gone.md)", "[gone](#no-such-heading)", "[gone](index.md#nowhere)"):
+        (src / "page.md").write_text(f"# Page\n\n## A heading\n\n{broken}\n")
+        built = sphinx_build(src, tmp_path / "broken")
+        assert built.returncode != 0 and "WARNING" in built.stderr, broken
