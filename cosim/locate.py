@@ -76,7 +76,22 @@ def fmu_files(models: Iterable[str], fmi_version: int = 2,
 
 
 def fmu_file(model: str, fmi_version: int = 2, fmu_dir: str | Path | None = None) -> Path:
-    """One FMU, ``<root>/fmi<version>/<model>.fmu``; see :func:`fmu_files`."""
+    """One FMU, ``<root>/fmi<version>/<model>.fmu``; see :func:`fmu_files`.
+
+    Parameters
+    ----------
+    model : str
+        Model name, for example ``"IsmController"``.
+    fmi_version : {2, 3}
+        FMI version.
+    fmu_dir : str or Path, optional
+        Root of the FMUs (default: the FMUs the package ships).
+
+    Returns
+    -------
+    Path
+        The FMU file.
+    """
     return fmu_files([model], fmi_version, fmu_dir)[0]
 
 

@@ -157,6 +157,40 @@ def run_closed_loop(
     (:mod:`cosim.native`, bit-identical results, built by ``python build_fmu.py``; raises if it
     cannot run), ``"auto"`` native where possible, else Python with a one-time warning saying
     why.  ``meta["engine"]`` tells which ran, ``meta["stepping_seconds"]`` the loop's wall time.
+
+    Parameters
+    ----------
+    controller_fmu, plant_fmu : str or Path
+        The controller FMU (IsmController or a baseline) and the DubinsPlant FMU, FMI 2.0 or 3.0.
+    h : float
+        Communication step [s].
+    t_end : float
+        Time at which the run stops if ``path_done`` has not stopped it before [s].
+    ordering : {"gauss-seidel", "jacobi"}
+        Gauss-Seidel (no delay, the paper's sampled controller) or Jacobi (one step of delay).
+    controller_params, plant_params : mapping of str to value, optional
+        Parameter values by variable name (for example :func:`cosim.scenarios.controller_parameters`
+        and :func:`cosim.scenarios.plant_parameters`).
+    stop_on_path_done : bool
+        Stop at the first sample whose ``controller.path_done`` is true.
+    record_every : int
+        Record every ``record_every``-th step (and the final one).
+    t0 : float
+        Start time [s].
+    progress : callable, optional
+        ``progress(t_k, t_end)``, called about 100 times per run.
+    engine : {"auto", "native", "python"}
+        Who runs the stepping loop.
+
+    Returns
+    -------
+    CosimResult
+        The recorded samples and the run's ``meta``.
+
+    Raises
+    ------
+    cosim.fmus.FmuError
+        When an FMU refuses a value or a call; it carries the FMU's log.
     """
     if ordering not in ORDERINGS:
         raise ValueError(f"unknown ordering {ordering!r}; choose one of {', '.join(ORDERINGS)}")

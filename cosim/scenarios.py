@@ -78,7 +78,26 @@ def initial_pose(y_tilde0: float, theta_tilde0: float, path="paper", s: float = 
     """Plant pose (x0, y0, theta0) whose Frenet errors (eq. (4)) at arc length ``s`` of ``path``
     (a Path, built-in name or JSON document) are (y_tilde0, theta_tilde0): position
     g(s) + sgn*y_tilde0*n(s), heading th_h(s) + sgn*theta_tilde0
-    (docs/design.md, "The paper scenario"; the paper places its initial errors at s = 0)."""
+    (docs/design.md, "The paper scenario"; the paper places its initial errors at s = 0).
+
+    Parameters
+    ----------
+    y_tilde0 : float
+        Lateral Frenet error [m].
+    theta_tilde0 : float
+        Heading Frenet error [rad].
+    path : str or Path
+        A built-in name, a JSON path document or a :class:`ism_controller.paths.Path`.
+    s : float
+        Arc length of the path point the errors refer to [m].
+    design : DesignParameters, optional
+        The design whose R_low resolves ``"radius": "R_low"`` (default: the paper's).
+
+    Returns
+    -------
+    tuple of float
+        The plant's initial pose (x0, y0, theta0).
+    """
     return resolve_path(path, design).pose_from_error(s, y_tilde0, theta_tilde0)
 
 
@@ -88,7 +107,22 @@ def controller_parameters(design: DesignParameters | None = None, phi: float = 0
     path (name, document or Path; passed inline as the string parameter ``path``).
 
     ``allow_q_below_p`` is set only where the design asks for it, so that every other loop
-    sets the parameters it always did and the FMU keeps its default (false)."""
+    sets the parameters it always did and the FMU keeps its default (false).
+
+    Parameters
+    ----------
+    design : DesignParameters, optional
+        R, v, p, q, (y/R)_d and the disturbance bounds (default: the paper's Sec. 4 values).
+    phi : float
+        Boundary-layer width of eq. (15)-(16); 0 is the sign law (8).
+    path_name : str or Path
+        A built-in name, a JSON path document or a :class:`ism_controller.paths.Path`.
+
+    Returns
+    -------
+    dict
+        Parameter values by IsmController variable name.
+    """
     d = design or DesignParameters()
     params = {"R": d.R, "v": d.v, "q": d.q, "phi": float(phi), "p": d.p, "d1_bar": d.d1_bar,
               "d2_bar": d.d2_bar, "y_R_d": d.y_R_d, "path": path_parameter(path_name)}
@@ -101,7 +135,28 @@ def plant_parameters(pose: Sequence[float], design: DesignParameters | None = No
                      disturbance: str = "random", seed: int = 0, v_max: float | None = None,
                      d1_freq: float | None = None, d2_freq: float | None = None) -> dict:
     """DubinsPlant FMU parameters: initial pose, the design's R and disturbance bounds, v_max = v;
-    the frequencies only where given (else the plant's defaults)."""
+    the frequencies only where given (else the plant's defaults).
+
+    Parameters
+    ----------
+    pose : sequence of float
+        Initial pose (x0, y0, theta0), for example from :func:`initial_pose`.
+    design : DesignParameters, optional
+        R and the disturbance bounds (default: the paper's Sec. 4 values).
+    disturbance : str
+        The disturbance profile (``plant_models.disturbances.KINDS``).
+    seed : int
+        Seed of the disturbance.
+    v_max : float, optional
+        Speed limit [m/s] (default: the design's v).
+    d1_freq, d2_freq : float, optional
+        Disturbance frequencies [Hz] (default: the plant's).
+
+    Returns
+    -------
+    dict
+        Parameter values by DubinsPlant variable name.
+    """
     d = design or DesignParameters()
     x0, y0, th0 = pose
     params = {"x0": float(x0), "y0": float(y0), "theta0": float(th0), "R": d.R,
@@ -129,7 +184,31 @@ def run_scenario(controller_fmu, plant_fmu, y_tilde0: float, theta_tilde0: float
                  d1_freq: float | None = None, d2_freq: float | None = None) -> CosimResult:
     """One closed loop from the initial error (y_tilde0, theta_tilde0) at s = 0 of
     ``path_name`` (a built-in name, a JSON document or a Path); ``d1_freq``, ``d2_freq`` set the
-    plant's disturbance frequencies where given."""
+    plant's disturbance frequencies where given.
+
+    Parameters
+    ----------
+    controller_fmu, plant_fmu : str or Path
+        The controller and the DubinsPlant FMU.
+    y_tilde0 : float
+        Initial lateral error [m].
+    theta_tilde0 : float
+        Initial heading error [rad].
+    h, phi, disturbance, seed, ordering, design, path_name
+        As in :func:`cosim.master.run_closed_loop`, :func:`controller_parameters` and
+        :func:`plant_parameters`.
+    t_end : float, optional
+        Stop time [s] (default: :func:`default_t_end` of the path and design).
+    record_every, stop_on_path_done
+        As in :func:`cosim.master.run_closed_loop`.
+    d1_freq, d2_freq : float, optional
+        Disturbance frequencies [Hz].
+
+    Returns
+    -------
+    CosimResult
+        The recorded run.
+    """
     path = resolve_path(path_name, design)  # parsed once; the FMU gets the string as given
     pose = initial_pose(y_tilde0, theta_tilde0, path, design=design)
     result = run_closed_loop(

@@ -38,7 +38,9 @@ API_PAGES = DOCS / "manual" / "generated"
 shutil.rmtree(API_PAGES, ignore_errors=True)
 autosummary_generate = True
 autosummary_imported_members = False
-autodoc_default_options = {"members": True, "member-order": "bysource"}
+# Each object is documented once, in the module that defines it: a package's __all__ re-exports
+# it under a second name, which would document it twice (and make cross-references ambiguous).
+autodoc_default_options = {"members": True, "member-order": "bysource", "ignore-module-all": True}
 autodoc_typehints = "none"          # numpydoc's Parameters sections carry the types
 numpydoc_show_class_members = False
 numpydoc_class_members_toctree = False

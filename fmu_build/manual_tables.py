@@ -8,9 +8,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-PAGE = Path("docs") / "manual" / "fmus.md"   # relative to the checkout
-
 from .variables import Model
+
+PAGE = Path("docs") / "manual" / "fmus.md"   # relative to the checkout
 
 BEGIN = "<!-- BEGIN GENERATED VARIABLE TABLES (python build_fmu.py --tables) -->"
 END = "<!-- END GENERATED VARIABLE TABLES -->"

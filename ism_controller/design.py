@@ -172,7 +172,22 @@ def disturbances_admissible(d1_bar: float, d2_bar: float) -> bool:
 
 
 def R_low(R: float, p: float, y_R_d: float = 1.0) -> float:
-    """Minimum admissible path radius of eq. (10): R_low = 2R/(1-p) - (y/R)_d R."""
+    """Minimum admissible path radius of eq. (10): R_low = 2R/(1-p) - (y/R)_d R.
+
+    Parameters
+    ----------
+    R : float
+        Minimum turning radius of the vehicle [m].
+    p : float
+        Shape of S, eq. (13).
+    y_R_d : float
+        (y/R)_d, the intercept of S.
+
+    Returns
+    -------
+    float
+        R_low [m].
+    """
     if not R > 0.0:
         raise ValueError(f"R = {R!r} must be > 0 (minimum turning radius, eq. 2)")
     if not p < 1.0:
@@ -234,7 +249,27 @@ def suggest_design(R: float, v: float, d1_bar: float, d2_bar: float) -> Suggeste
     (q - p)(y/R)_d (docs/design.md, "Theorem 1: the missing condition q >= p"), and Boundary 3
     mirrors it: q = (1 + p)/2 makes the smaller end, min(q - p, 1 - q)(y/R)_d, as large as it
     can be, the widest margin by which the sign law points into S on its boundary.  Raises
-    ValueError when the bounds admit no design (eq. 1, 19) or R, v are not positive."""
+    ValueError when the bounds admit no design (eq. 1, 19) or R, v are not positive.
+
+    Parameters
+    ----------
+    R : float
+        Minimum turning radius [m].
+    v : float
+        Speed [m/s].
+    d1_bar, d2_bar : float
+        Disturbance bounds of eq. (1).
+
+    Returns
+    -------
+    SuggestedDesign
+        The design and its R_low.
+
+    Raises
+    ------
+    ValueError
+        When the bounds admit no design or R, v are not positive.
+    """
     if not (R > 0.0 and v > 0.0 and math.isfinite(R) and math.isfinite(v)):
         raise ValueError(f"R = {R!r} and v = {v!r} must both be finite and > 0")
     pmin = p_min(d1_bar, d2_bar)
@@ -271,6 +306,20 @@ def check_design(
     when given, eq. (10) is checked.  ``phi`` is the boundary-layer width of
     eq. (15)-(16) (0 = pure sign law, eq. 8).  All failed conditions are
     collected rather than stopping at the first, so a user sees every fix needed.
+
+    Parameters
+    ----------
+    params : DesignParameters
+        The design.
+    path_min_radius : float, optional
+        min |R_hat(s)| of the path [m].
+    phi : float
+        Boundary-layer width; 0 is the sign law.
+
+    Returns
+    -------
+    DesignReport
+        The conditions of Theorems 1-2 and the violated ones (``violations``).
     """
     P = params
     violations: list[Violation] = []

@@ -66,6 +66,24 @@ def in_S(y_tilde, theta_tilde, R, p, y_R_d=1.0, reading="appendix"):
 
     Returns a numpy bool (array); see the module docstring for ``reading``.
     Comparisons are exact (no tolerance) to match the C FMU output ``in_S``.
+
+    Parameters
+    ----------
+    y_tilde, theta_tilde : float or array_like
+        Frenet errors [m], [rad].
+    R : float
+        Minimum turning radius [m].
+    p : float
+        Shape of S, eq. (13).
+    y_R_d : float
+        (y/R)_d.
+    reading : {"appendix", "all"}
+        Which reading of eq. (11)-(12).
+
+    Returns
+    -------
+    bool or numpy.ndarray of bool
+        True where the error is in S.
     """
     _check_reading(reading)
     y = np.asarray(y_tilde, dtype=float)

@@ -372,6 +372,23 @@ def parse_path(text: str, R_low: float | None = None) -> Path:
 
     ``R_low`` is the value of ``"radius": "R_low"`` (eq. 10 for IsmController, R for the other
     controllers).  Raises :class:`PathError` with the FMUs' message otherwise.
+
+    Parameters
+    ----------
+    text : str
+        A built-in name (``paper``, ``straight``, ``circle``) or a JSON path document.
+    R_low : float, optional
+        The radius ``"radius": "R_low"`` stands for [m].
+
+    Returns
+    -------
+    Path
+        The path, with its segments and arc-length geometry.
+
+    Raises
+    ------
+    PathError
+        For a document the FMUs refuse, with their message.
     """
     if not isinstance(text, str):
         raise PathError(f"path: expected a string, got {type(text).__name__}")

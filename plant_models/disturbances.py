@@ -288,6 +288,22 @@ def make_disturbance(kind: str, d1_bar: float, d2_bar: float, d1_freq: float = 0
     ``antiphase_sine`` is d1 = |d1_bar| sin(2 pi f1 t), d2 = -|d2_bar| sin(2 pi f1 t);
     ``antiphase_square`` the same with a square wave of frequency f1 (d2_freq unused);
     ``input`` holds the values of :meth:`Disturbance.set_input`, limited to the bounds.
+
+    Parameters
+    ----------
+    kind : str
+        One of :data:`KINDS`.
+    d1_bar, d2_bar : float
+        Bounds (signed values for ``constant``).
+    d1_freq, d2_freq : float
+        Frequencies [Hz].
+    seed : int
+        Seed, >= 0.
+
+    Returns
+    -------
+    Disturbance
+        The profile.
     """
     if kind not in KINDS:
         raise ValueError(f"unknown disturbance kind {kind!r}; valid kinds: {', '.join(KINDS)}")

@@ -31,7 +31,24 @@ def saturate(omega: float, v: float, R: float, v_max: float) -> tuple[float, flo
 
 def rhs(t: float, state: Sequence[float], omega_a: float, v_a: float, disturbance) -> np.ndarray:
     """Right-hand side of eq. (1) for state (x, y, theta) with applied inputs;
-    ``disturbance`` has ``value(t) -> (d1, d2)`` or is None (d = 0)."""
+    ``disturbance`` has ``value(t) -> (d1, d2)`` or is None (d = 0).
+
+    Parameters
+    ----------
+    t : float
+        Time [s].
+    state : sequence of float
+        (x, y, theta).
+    omega_a, v_a : float
+        Applied turn rate [rad/s] and speed [m/s].
+    disturbance : Disturbance or None
+        The disturbance profile.
+
+    Returns
+    -------
+    numpy.ndarray
+        d(x, y, theta)/dt.
+    """
     d1, d2 = (0.0, 0.0) if disturbance is None else disturbance.value(t)
     th = state[2]
     speed = (1.0 + d1) * v_a
@@ -59,6 +76,26 @@ def step_reference(state: Sequence[float], t: float, h: float, omega: float, v: 
     at each piece's midpoint, so a DOP853 stage evaluated exactly on a switch
     instant cannot pick up the next level; this matches the FMU's rule.
     Returns the new state as a float array (x, y, theta).
+
+    Parameters
+    ----------
+    state : sequence of float
+        (x, y, theta) at ``t``.
+    t, h : float
+        Start time and communication step [s].
+    omega, v : float
+        Commanded turn rate [rad/s] and speed [m/s], held over the step.
+    R, v_max : float
+        The actuator limits of eq. (2).
+    disturbance : Disturbance, optional
+        The disturbance profile (None: d = 0).
+    rtol, atol : float
+        DOP853 tolerances.
+
+    Returns
+    -------
+    numpy.ndarray
+        (x, y, theta) at ``t + h``.
     """
     if h < 0:
         raise ValueError(f"step h = {h!r} must be >= 0")
