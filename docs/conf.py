@@ -47,6 +47,8 @@ numpydoc_class_members_toctree = False
 
 html_theme = "alabaster"
 html_title = "ism-dubins-fmi manual"
+# the variable tables and the result tables are wide: a wider page than alabaster's 940 px
+html_theme_options = {"page_width": "1280px", "body_max_width": "none"}
 
 
 # Docstrings write absolute values as in the paper, |y_tilde|, which reStructuredText would read
