@@ -130,7 +130,7 @@ def add_scenario_arguments(p: argparse.ArgumentParser, *, phi: bool = True, plan
     options whose dest is in ``omit`` are left out (the command gives the name another meaning)."""
     g = _OmittingGroup(p.add_argument_group(
         "scenario", "a scenario file and the values that override it (defaults: the paper's "
-                    "Sec. 4; README, 'Your vehicle and your path')"), omit)
+                    "Sec. 4; the manual, 'Your vehicle and your path')"), omit)
     g.add_argument("--scenario", default=None, metavar="FILE.toml",
                    help="the whole run as one TOML document (ism-cosim scenario init)")
     g.add_argument("--R", type=float, help="vehicle: minimum turning radius R [m] (eq. 2)")
