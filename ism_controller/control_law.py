@@ -1,8 +1,9 @@
 """The invariant sliding-mode (iSM) path-tracking law, eq. (8)-(9), with the
 optional boundary layer of eq. (15)-(16).
 
-This is the reference the IsmController FMU is tested against: the operation
-order of each formula follows docs/design.md, "Sliding variable and law".  Balluchi et al. (1996) is
+This is the Python reference of fmu_src/lib/control_law.c, which the IsmController and
+BalluchiController FMUs run: the operation order of each formula follows docs/design.md,
+"Sliding variable and law".  Balluchi et al. (1996) is
 the special case q = 0.
 """
 

@@ -20,6 +20,9 @@ missing condition q >= p"):
 ``DesignParameters.allow_q_below_p`` admits q < p, the paper's conditions alone (as the
 IsmController FMU's parameter of the same name does); S is then not invariant.
 
+This is the Python reference of fmu_src/lib/design.c (with :mod:`ism_controller.invariant_set`
+for the membership in S), which the IsmController FMU checks its parameters with.
+
 Inequality comparisons allow a slack of ``TOL`` in favour of the user, so that
 a p or q typed as the rounded bound (or computed in a slightly different order,
 e.g. in C) is not rejected for a last-bit difference.

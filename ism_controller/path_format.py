@@ -3,9 +3,10 @@
 paths"): the built-in names, the segments, waypoints and poses forms, their refusals, and the
 way back from a :class:`Path` to a segments document.
 
-This is the Python reference of the C parser (fmu_src/lib/path_json.c); both build the same
+This is the Python reference of the C parser (fmu_src/lib/path_format.c); both build the same
 segments with the same operations in the same order.  JSON itself is read by the standard
-library's ``json`` (numbers correctly rounded by ``float``); everything after that is here.
+library's ``json`` (numbers correctly rounded by ``float``), where the C has its own reader
+(fmu_src/lib/json_reader.c); everything after that is here.
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 The paper does not publish its disturbance signals, so several are offered; all
 satisfy |d_i(t)| <= |d_i_bar| (the bound of eq. 1) and are reproducible from an
-integer seed.  The DubinsPlant FMU generates the same signals in C, so the
+integer seed.  The DubinsPlant FMU generates the same signals in C (fmu_src/lib/disturbances.c), so the
 random-number generator (splitmix64), the per-channel stream seeding
 (state = 2 seed + i) and the order of draws follow docs/design.md, "Disturbances" exactly.
 
@@ -33,7 +33,7 @@ PIECEWISE_KINDS = ("none", "constant", "telegraph", "antiphase_square", "input")
 # Number of sinusoidal terms of the smooth random profile.
 RANDOM_TERMS = 8
 
-# Switch instants per window of the telegraph profile (M; TELEGRAPH_SWITCHES in disturbance.h).
+# Switch instants per window of the telegraph profile (M; TELEGRAPH_SWITCHES in disturbances.h).
 TELEGRAPH_SWITCHES = 8
 
 
@@ -65,7 +65,7 @@ class SplitMix64:
 def _settled_index(t: float, w: float) -> int:
     """Index k of the interval [k w, (k+1) w) holding t, settled against the bounds as computed
     (floor(t / w) may be off by one at a bound after rounding), as ``settled_index`` in
-    fmu_src/lib/disturbance.c: the telegraph's windows and the square wave's half periods."""
+    fmu_src/lib/disturbances.c: the telegraph's windows and the square wave's half periods."""
     k = int(math.floor(t / w))
     if t < float(k) * w:
         k -= 1
@@ -178,7 +178,7 @@ class _Random(_Channel):
 class _Telegraph(_Channel):
     """Random telegraph (bang-bang) signal +-amp with mean switching rate f, right-continuous at
     the switch instants, whose state at any t costs TELEGRAPH_SWITCHES + 1 draws however large
-    t or f (a counter-based stream, as fmu_src/lib/disturbance.c):
+    t or f (a counter-based stream, as fmu_src/lib/disturbances.c):
 
     time is cut into windows [k W, (k+1) W) with W = (M + 1/2)/f, M = TELEGRAPH_SWITCHES.
     Window k seeds splitmix64 with state mix64(mix64(2 seed + channel) + k); its first draw gives

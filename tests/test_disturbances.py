@@ -76,7 +76,7 @@ def test_random_profile_follows_draw_order():
 
 def test_telegraph_follows_draw_order():
     """Window k of channel c draws from splitmix64 seeded with mix64(mix64(2 seed + c) + k): the
-    start sign, then M = 8 switch instants k W + u W, W = (M + 1/2)/f (fmu_src/lib/disturbance.c)."""
+    start sign, then M = 8 switch instants k W + u W, W = (M + 1/2)/f (fmu_src/lib/disturbances.c)."""
     seed, f1 = 11, 0.5
     W = (TELEGRAPH_SWITCHES + 0.5) / f1
     d = make_disturbance("telegraph", 0.1, 0.1, d1_freq=f1, seed=seed)

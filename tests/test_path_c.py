@@ -1,6 +1,7 @@
-"""The C path modules (fmu_src/lib/path.c, path_json.c, dubins.c) outside an FMU, through the
-driver tests/c/path_harness.c: the C parser against the Python reference (ism_controller.paths)
-segment by segment, the Dubins words against their goals, and a fuzz run of the parser.
+"""The C path modules (fmu_src/lib/path_geometry.c, json_reader.c, path_format.c, dubins.c)
+outside an FMU, through the driver tests/c/path_harness.c: the C parser against the Python
+reference (ism_controller.paths) segment by segment, the Dubins words against their goals, and a
+fuzz run of the parser.
 
 The driver is compiled with AddressSanitizer and UBSan where gcc has them, so an out-of-bounds
 read or an uninitialised use in the parser fails the test instead of passing by luck.
@@ -23,8 +24,8 @@ from ism_controller.design import R_low as design_R_low
 from ism_controller.paths import PathError, parse_path, plan_dubins, random_path_document
 
 LIB = ROOT / "fmu_src" / "lib"
-SOURCES = [ROOT / "tests" / "c" / "path_harness.c", LIB / "path.c", LIB / "path_json.c",
-           LIB / "dubins.c"]
+SOURCES = [ROOT / "tests" / "c" / "path_harness.c", LIB / "path_geometry.c", LIB / "json_reader.c",
+           LIB / "path_format.c", LIB / "dubins.c"]
 R_LOW = design_R_low(0.8, 0.182, 1.0)  # the paper's design
 SANITIZER_ENV = {"ASAN_OPTIONS": "detect_leaks=1:abort_on_error=0:exitcode=86",
                  "UBSAN_OPTIONS": "halt_on_error=1:print_stacktrace=1:exitcode=87"}

@@ -1,4 +1,4 @@
-#include "disturbance.h"
+#include "disturbances.h"
 
 #include <math.h>
 #include <stdio.h>

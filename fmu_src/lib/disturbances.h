@@ -14,7 +14,7 @@
 #endif
 
 #define DISTURBANCE_TERMS 8
-/* Switch instants per window of the telegraph profile (M, even or odd; see disturbance.c). */
+/* Switch instants per window of the telegraph profile (M, even or odd; see disturbances.c). */
 #define TELEGRAPH_SWITCHES 8
 
 typedef enum {

@@ -1,5 +1,6 @@
 /* Shortest Dubins paths (Dubins 1957) between two poses for a turning radius r: the six words
- * LSL, RSR, LSR, RSL, RLR, LRL in normalised coordinates (docs/design.md, Paths: Dubins). */
+ * LSL, RSR, LSR, RSL, RLR, LRL in normalised coordinates (docs/design.md, Paths: Dubins). Python
+ * reference: ism_controller/dubins.py. */
 #ifndef DUBINS_H
 #define DUBINS_H
 

@@ -1,7 +1,8 @@
 /* What every path-following controller does with its path (IsmController, BalluchiController,
  * FosmController, SosmController, LqdgController): build it from the `path` parameter, project
  * the vehicle with the committed hint (docs/design.md, Paths: projection), commit at doStep, and
- * write the path outputs s, path_length, laps, path_done, y_tilde, theta_tilde. */
+ * write the path outputs s, path_length, laps, path_done, y_tilde, theta_tilde. Python reference:
+ * ism_controller/path_follower.py. */
 #ifndef PATH_FOLLOWER_H
 #define PATH_FOLLOWER_H
 
@@ -9,8 +10,8 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "path.h"
-#include "path_json.h"
+#include "path_geometry.h"
+#include "path_format.h"
 
 /* Internal to the FMU binary: see the visibility note in fmu_core.h. */
 #if defined(__GNUC__)

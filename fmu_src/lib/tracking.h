@@ -1,11 +1,12 @@
 /* Trajectory tracking of a reference point that moves along a path (the FOSM and SOSM
  * baselines, docs/design.md, "Baselines: FOSM", after Mera, Rios and Martinez 2020): the reference
  * pose and turn rate at arc length s_ref, the tracking errors e1, e2, e3 in the vehicle frame, and
- * the sliding variables s1 = e1, s2 = e3 - asin(f(e2)). */
+ * the sliding variables s1 = e1, s2 = e3 - asin(f(e2)). Python reference:
+ * ism_controller/tracking.py. */
 #ifndef TRACKING_H
 #define TRACKING_H
 
-#include "path.h"
+#include "path_geometry.h"
 
 /* Internal to the FMU binary: see the visibility note in fmu_core.h. */
 #if defined(__GNUC__)

@@ -18,8 +18,8 @@
 #include <string.h>
 
 #include "dubins.h"
-#include "path.h"
-#include "path_json.h"
+#include "path_geometry.h"
+#include "path_format.h"
 
 static int parse_mode(double R_low, int full) {
     size_t n;

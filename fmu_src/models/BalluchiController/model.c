@@ -1,4 +1,4 @@
-/* Balluchi et al. (1996) path tracking: the iSM law (lib/ism_law.c) with q = 0. Its only design
+/* Balluchi et al. (1996) path tracking: the iSM law (lib/control_law.c) with q = 0. Its only design
  * condition is the path assumption |Rhat| >= R, which is eq. (10) with p = 0 and (y/R)_d = 1
  * (paper, after Theorem 1); the disturbance conditions (13), (18), (19) do not apply to a law
  * designed without disturbances. */

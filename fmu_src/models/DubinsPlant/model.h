@@ -1,7 +1,7 @@
 #ifndef MODEL_H
 #define MODEL_H
 
-#include "disturbance.h"
+#include "disturbances.h"
 
 /* The most RK4 steps one doStep may take: its sub-steps of at most max_step plus the splits at
  * telegraph switches (disturbance_max_splits). Each costs at most 48 sines (the random profile

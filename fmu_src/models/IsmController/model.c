@@ -1,5 +1,5 @@
 /* iSM path-tracking control law: sigma of eq. (9), omega of eq. (8) or, with a boundary
- * layer phi > 0, eq. (15-16); the law itself is lib/ism_law.c, shared with
+ * layer phi > 0, eq. (15-16); the law itself is lib/control_law.c, shared with
  * BalluchiController. This model adds the design checks of Theorems 1-2 (with the corrected
  * Theorem 1's q >= p unless allow_q_below_p) and in_S. */
 #include "fmu_core.h"

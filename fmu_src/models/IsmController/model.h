@@ -1,8 +1,8 @@
 #ifndef MODEL_H
 #define MODEL_H
 
-#include "ism_design.h"
-#include "ism_law.h"
+#include "design.h"
+#include "control_law.h"
 
 /* A path-following controller (the framework holds the path) with a memoryless law; what it
  * derives from the parameters at set-up is the design the checks and in_S use. */

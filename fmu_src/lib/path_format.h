@@ -1,13 +1,14 @@
 /* The string parameter `path`: a built-in name or a JSON document in one of three forms
  * (segments, waypoints, poses), read into a Path (docs/design.md, Paths: the string parameter
- * `path`). ism_controller/paths.py reads the same documents in Python. */
-#ifndef PATH_JSON_H
-#define PATH_JSON_H
+ * `path`). The JSON itself is read by json_reader.c; ism_controller/path_format.py reads the
+ * same documents in Python. */
+#ifndef PATH_FORMAT_H
+#define PATH_FORMAT_H
 
 #include <stdbool.h>
 #include <stddef.h>
 
-#include "path.h"
+#include "path_geometry.h"
 
 /* Internal to the FMU binary: see the visibility note in fmu_core.h. */
 #if defined(__GNUC__)
@@ -26,7 +27,6 @@
  * document "path: <where>: <what>" as the design lists, for an unknown name the name and the
  * built-in names. */
 bool path_parse(const char *text, double R_low, Path *path, char *message, size_t size);
-
 
 #if defined(__GNUC__)
 #pragma GCC visibility pop

@@ -2,9 +2,10 @@
  * from a start pose (docs/design.md, Paths: segments and chaining), and the nearest-point
  * (Frenet) projection of eq. (4), global or in a window around a committed hint
  * (docs/design.md, Paths: projection). The documents that describe a path are read by
- * path_json.c; this module knows only segments. */
-#ifndef PATH_H
-#define PATH_H
+ * path_format.c; this module knows only segments. Python reference:
+ * ism_controller/path_geometry.py. */
+#ifndef PATH_GEOMETRY_H
+#define PATH_GEOMETRY_H
 
 #include <stdbool.h>
 #include <stddef.h>

@@ -1,4 +1,4 @@
-#include "ism_law.h"
+#include "control_law.h"
 #include "scalar.h"
 
 #include <math.h>

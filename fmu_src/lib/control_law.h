@@ -1,11 +1,12 @@
 /* The sliding-mode path-tracking law shared by IsmController and BalluchiController:
  * sigma of eq. (9) and omega of eq. (8) or, with a boundary layer phi > 0, eq. (15-16).
  * Balluchi et al. (1996) is the same law with q = 0 (paper, after eq. 9), so both FMUs run
- * this one function and differ only in their parameters and design checks. */
-#ifndef ISM_LAW_H
-#define ISM_LAW_H
+ * this one function and differ only in their parameters and design checks. Python reference:
+ * ism_controller/control_law.py. */
+#ifndef CONTROL_LAW_H
+#define CONTROL_LAW_H
 
-#include "path.h"
+#include "path_geometry.h"
 
 /* Internal to the FMU binary: see the visibility note in fmu_core.h. */
 #if defined(__GNUC__)

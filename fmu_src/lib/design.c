@@ -1,4 +1,4 @@
-#include "ism_design.h"
+#include "design.h"
 
 #include <math.h>
 #include <stdio.h>

@@ -1,8 +1,8 @@
 /* Theorems 1-2 of the paper: admissible disturbances, p and q ranges, minimum path radius,
  * and membership in the invariant set S. Mirrored by ism_controller/design.py and
  * ism_controller/invariant_set.py. */
-#ifndef ISM_DESIGN_H
-#define ISM_DESIGN_H
+#ifndef DESIGN_H
+#define DESIGN_H
 
 #include <stdbool.h>
 #include <stddef.h>

@@ -1,4 +1,4 @@
-#include "path.h"
+#include "path_geometry.h"
 #include "scalar.h"
 
 #include <math.h>
