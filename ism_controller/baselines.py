@@ -10,7 +10,8 @@ follows the C so the two agree to rounding.
   e1 = cos(th)(xd-x) + sin(th)(yd-y), e2 = -sin(th)(xd-x) + cos(th)(yd-y), e3 = wrap(thd-th);
   s1 = e1, s2 = e3 - asin(f(e2)), f(e2) = -min(delta1/|e2|, delta2) e2;
   v = vd cos e3 + rho1 sign(s1), omega = wd + rho2 sign(s2), wd = vd/Rhat(s_ref)
-  (:func:`fosm_outputs`).  Why the surfaces work: with the error kinematics
+  (:func:`fosm_outputs`; the reference point and the errors: :mod:`ism_controller.tracking`).
+  Why the surfaces work: with the error kinematics
   e1' = w e2 + vd cos e3 - v, e2' = -w e1 + vd sin e3, e3' = wd - w, on s1 = s2 = 0 one has
   sin e3 = f(e2) and e2' = vd f(e2) = -vd min(delta1, delta2 |e2|) sign(e2): e2 decays, at
   most at the approach angle asin(delta1), exponentially (rate vd delta2) near 0.
@@ -34,14 +35,11 @@ from plant_models.dubins import saturate
 
 from .control_law import omega as _ism_omega
 from .control_law import sigma as _ism_sigma
-from .paths import Path, PathTracker, frenet_state, wrap_angle
+from .paths import Path, PathTracker, frenet_state
+from .tracking import reference_arc_length, tracking_errors, tracking_reference
 
 __all__ = [
     "balluchi_outputs",
-    "reference_arc_length",
-    "tracking_reference",
-    "tracking_f",
-    "tracking_errors",
     "fosm_outputs",
     "fosm_gain_bounds",
     "SosmReference",
@@ -78,44 +76,7 @@ def balluchi_outputs(x, y, theta, path: Path, R, v, phi=0.0) -> dict:
             **_path_outputs(f)}
 
 
-# --- trajectory tracking (FOSM, SOSM) --------------------------------------------------------
-def reference_arc_length(path: Path, t: float, vd: float) -> float:
-    """s_ref = vd t, on a closed path wrapped as s - L floor(s/L) (docs/design.md, "Paths:
-    closed paths"), as fmu_src/lib/tracking.c does."""
-    return path.wrap_s(vd * t)
-
-
-def tracking_reference(path: Path, s_ref: float, vd: float) -> tuple[float, float, float, float, float]:
-    """Reference point (x_d, y_d, theta_d, kappa, w_d) at arc length s_ref, moving at vd;
-    w_d = vd kappa = vd/Rhat(s_ref).  Beyond the end of an open path it runs on along the end
-    tangent (kappa = 0), so that a vehicle lagging behind still reaches the end, where runs
-    stop; on a closed path s_ref wraps modulo the length (in Path.evaluate)."""
-    if path.closed or s_ref <= path.length:
-        xd, yd, thd, k = path.evaluate(s_ref)
-    else:
-        xe, ye, the, _ = path.evaluate(path.length)
-        run = s_ref - path.length
-        xd, yd, thd, k = xe + run * math.cos(the), ye + run * math.sin(the), the, 0.0
-    return xd, yd, thd, k, vd * k
-
-
-def tracking_f(e2: float, delta1: float, delta2: float) -> float:
-    """f(e2) = -min(delta1/|e2|, delta2) e2, computed as the equal -clamp(delta2 e2, -delta1,
-    delta1) (no division, f(0) = 0); |f| <= delta1 < 1 keeps asin(f) defined."""
-    return -_clamp(delta2 * e2, -delta1, delta1)
-
-
-def tracking_errors(ref, x, y, theta, delta1, delta2) -> dict:
-    """e1, e2, e3 of the reference seen from the vehicle and s1 = e1, s2 = e3 - asin(f(e2))."""
-    xd, yd, thd = ref[0], ref[1], ref[2]
-    dx, dy = xd - x, yd - y
-    c, sn = math.cos(theta), math.sin(theta)
-    e1 = c * dx + sn * dy
-    e2 = -sn * dx + c * dy
-    e3 = wrap_angle(thd - theta)
-    return {"e1": e1, "e2": e2, "e3": e3, "s1": e1, "s2": e3 - math.asin(tracking_f(e2, delta1, delta2))}
-
-
+# --- trajectory tracking (FOSM, SOSM; the reference point and errors in .tracking) ----------
 def _tracking_outputs(path, x, y, theta, s_ref, ref, err, v_law, omega_law, R, v_max) -> dict:
     omega, v_cmd = saturate(omega_law, v_law, R, v_max)
     f = frenet_state(path, x, y, theta)

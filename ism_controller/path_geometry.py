@@ -3,9 +3,13 @@
 A path is a chain of arc-length parametrised line and circular-arc segments, which is what
 Dubins paths are made of and what the paper's Sec. 4 path is.  Everything here follows
 docs/design.md, "Paths: segments and chaining" and "Paths: projection", to the operation,
-because the controller FMUs implement the same formulas in C (fmu_src/lib/path.c) and the
+because the controller FMUs implement the same formulas in C (fmu_src/lib/path_geometry.c) and the
 two must agree to ~1e-12: same segment formulas, same clamped nearest-point search, ties going
 to the earlier segment, sgn = +1 on lines, and the same angle wrap.
+
+:class:`PathTracker` is the C's committed ``PathHint`` with what the C does with it in the same
+file (the windowed ``path_project`` and ``path_laps``); what a controller FMU derives from the
+projection, its path outputs, is :mod:`ism_controller.path_follower`.
 
 Scalar geometry uses the ``math`` module (libm, as the C code) rather than numpy, whose
 vectorised transcendental functions may differ by an ulp.
@@ -21,8 +25,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["TWO_PI", "wrap_angle", "Segment", "Projection", "Path", "PathTracker", "FrenetState",
-           "frenet_state"]
+__all__ = ["TWO_PI", "wrap_angle", "Segment", "Projection", "Path", "PathTracker"]
 
 TWO_PI = 2.0 * math.pi
 CLOSE_SNAP = 1e-9  # m: on a closed path, s >= length - CLOSE_SNAP is s = 0
@@ -412,35 +415,3 @@ class PathTracker:
         self.index = int(pr.index)
         self.u = float(pr.u)
         self.s = float(pr.s)
-
-
-class FrenetState(NamedTuple):
-    """What every path-following controller FMU derives from the pose: the path, the nearest
-    point, the Frenet errors of eq. (4) and the lap count (outputs ``laps``, ``path_length``,
-    ``path_done``)."""
-
-    path: Path
-    projection: Projection
-    y_tilde: float
-    theta_tilde: float
-    s: float
-    sgn: float
-    laps: int
-
-    @property
-    def path_done(self) -> bool:
-        """The projection reached the end of an open path (never on a closed one)."""
-        return bool(not self.path.closed and self.s >= self.path.length)
-
-
-def frenet_state(target, x: float, y: float, theta: float) -> FrenetState:
-    """The FMU's view of pose (x, y, theta) on ``target``: a :class:`Path` (the global search,
-    as in Initialization Mode, lap count 0) or a :class:`PathTracker` (its projection and lap
-    count from its committed state; the caller commits)."""
-    if isinstance(target, PathTracker):
-        path, pr = target.path, target.project(x, y)
-        laps = target.laps_for(pr)
-    else:
-        path, pr, laps = target, target.project(x, y), 0
-    y_t, th_t, s, sgn = Path.errors_at(pr, x, y, theta)
-    return FrenetState(path, pr, y_t, th_t, s, sgn, laps)

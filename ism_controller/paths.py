@@ -4,6 +4,8 @@ The roles live in sibling modules, re-exported here:
 
 - :mod:`ism_controller.path_geometry`: :class:`Segment`, :class:`Path` (nearest point of
   eq. 5, Frenet errors of eq. 4) and :class:`PathTracker` (the FMUs' windowed projection);
+- :mod:`ism_controller.path_follower`: :func:`frenet_state`, what a controller FMU derives from
+  its path at a pose (nearest point, Frenet errors, laps, path outputs);
 - :mod:`ism_controller.path_format`: :func:`parse_path` for the ``path`` parameter string
   (built-in names and the segments, waypoints and poses JSON forms) and :func:`path_document`;
 - :mod:`ism_controller.dubins`: the shortest Dubins path between two poses;
@@ -18,8 +20,8 @@ from __future__ import annotations
 from .dubins import DubinsWord, dubins_segments, dubins_words, plan_dubins
 from .path_format import (BUILTIN_DOCUMENTS, DEG, DubinsLeg, PathError, format_number,
                           parse_path, path_document, plan_poses)
-from .path_geometry import (TWO_PI, FrenetState, Path, PathTracker, Projection, Segment,
-                            frenet_state, wrap_angle)
+from .path_follower import FrenetState, frenet_state
+from .path_geometry import TWO_PI, Path, PathTracker, Projection, Segment, wrap_angle
 from .path_random import random_path_document
 
 __all__ = [

@@ -125,7 +125,8 @@ def test_open_paths_have_no_laps():
 
 
 def test_references_follow_the_tracker_and_wrap_s_ref():
-    from ism_controller.baselines import fosm_outputs, reference_arc_length, tracking_reference
+    from ism_controller.baselines import fosm_outputs
+    from ism_controller.tracking import reference_arc_length, tracking_reference
     from ism_controller.control_law import ism_outputs
 
     p = parse_path('{"waypoints": [[0, 0], [8, 0], [8, 6], [0, 6]], "radius": 1.5, "closed": true}')
