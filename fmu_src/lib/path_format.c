@@ -23,27 +23,19 @@ typedef struct {
     bool failed;
 } Reader;
 
-static void fail(Reader *r, const char *format, ...) {
-    if (r->failed) return;
-    r->failed = true;
-    va_list args;
-    va_start(args, format);
-    vsnprintf(r->message, r->size, format, args);
-    va_end(args);
-}
-
-/* "path: <place>: <what>", or "path: <what>" for the top level. */
+/* "path: <place>: <what>", or "path: <what>" for the top level; only the first failure counts. */
 static void fail_at(Reader *r, const char *place, const char *format, ...) {
     if (r->failed) return;
+    r->failed = true;
     char what[PATH_MESSAGE_SIZE];
     va_list args;
     va_start(args, format);
     vsnprintf(what, sizeof what, format, args);
     va_end(args);
     if (*place)
-        fail(r, "path: %s: %s", place, what);
+        snprintf(r->message, r->size, "path: %s: %s", place, what);
     else
-        fail(r, "path: %s", what);
+        snprintf(r->message, r->size, "path: %s", what);
 }
 
 /* A string for a message: printable ASCII, long ones shortened with "...". */
@@ -66,7 +58,7 @@ static bool check_keys(Reader *r, const JsonNode *obj, const char *place, const 
                        int n_allowed) {
     const JsonNode *dup;
     if (!json_first_duplicate(r->json, obj, &dup)) {
-        fail(r, "path: out of memory reading the document");
+        fail_at(r, "", "out of memory reading the document");
         return false;
     }
     char key[256];
@@ -249,7 +241,7 @@ static bool build_waypoints(Reader *r, const JsonNode *list, double rad, bool cl
     double *l = malloc((size_t)n * sizeof *l), *delta = malloc((size_t)n * sizeof *delta);
     double *t = malloc((size_t)n * sizeof *t);
     bool ok = P && h && l && delta && t;
-    if (!ok) fail(r, "path: out of memory for %d waypoints", n);
+    if (!ok) fail_at(r, "", "out of memory for %d waypoints", n);
     ok = ok && read_distinct(r, list, "waypoints", 2, point, same_point, P);
     int i;
     if (ok && closed) {
@@ -323,7 +315,7 @@ static bool build_poses(Reader *r, const JsonNode *list, double rad, bool closed
     int n = list->count;
     double *poses = malloc((size_t)n * 3 * sizeof *poses);
     if (!poses) {
-        fail(r, "path: out of memory for %d poses", n);
+        fail_at(r, "", "out of memory for %d poses", n);
         return false;
     }
     bool ok = read_distinct(r, list, "poses", 3, pose, same_pose, poses);
@@ -340,7 +332,9 @@ static bool build_poses(Reader *r, const JsonNode *list, double rad, bool closed
             path_end_pose(path, &from[0], &from[1], &from[2]);
             DubinsPlan plan;
             if (!dubins_shortest(from, goal, rad, &plan)) {
-                fail(r, "path: poses[%d]: no Dubins path found", i <= last ? i : 0);
+                char place[64];
+                snprintf(place, sizeof place, "poses[%d]", i <= last ? i : 0);
+                fail_at(r, place, "no Dubins path found");
                 ok = false;
                 break;
             }
