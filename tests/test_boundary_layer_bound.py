@@ -1,6 +1,6 @@
 """The boundary layer's ultimate bound (docs/boundary-layer-bound.md): its conditions for a
 design, the adversarial disturbance profiles of the plant, the bound against adversarial runs
-through the FMUs, and the retracted candidate against its counterexample."""
+through the FMUs, and the false candidate against its counterexample."""
 from __future__ import annotations
 
 import json
@@ -214,9 +214,9 @@ def test_a_state_feedback_adversary_through_the_input_profile_stays_inside(fmu_d
     assert np.abs(y[t >= 20.0]).max() > 10 * cycle.y_amplitude
 
 
-# --- the retracted candidate ------------------------------------------------------------------
+# --- the false candidate ------------------------------------------------------------------
 def test_the_documented_counterexample_command_reproduces_it(fmu_dir, capsys):
-    """The command of docs/boundary-layer-bound.md, "Retracted": its y_tilde_bound (the last
+    """The command of docs/boundary-layer-bound.md, "A false candidate": its y_tilde_bound (the last
     half of the run, [100, 200] s) is far above the candidate of a straight line."""
     args = ["run", "--fmu-dir", str(fmu_dir), "--path", LINE, "--phi", "0.05",
             "--disturbance", "antiphase_sine", "--d1-freq", "0.9115", "--y-tilde0", "0.1",
@@ -230,8 +230,8 @@ def test_the_documented_counterexample_command_reproduces_it(fmu_dir, capsys):
     assert json.loads(capsys.readouterr().out)["theorems_1_2"]["ok"]
 
 
-def test_the_counterexample_exceeds_the_retracted_candidate(fmu_dir):
-    """On a straight line the retracted candidate was the sampled limit cycle alone (no arc
+def test_the_counterexample_exceeds_the_false_candidate(fmu_dir):
+    """On a straight line the false candidate was the sampled limit cycle alone (no arc
     offset, no curvature jump). d2 in antiphase to d1 at twice the layer's natural frequency
     keeps an oscillation over 50 times larger in every late window (stationary, not a decaying
     transient), and still inside the proved bound."""
