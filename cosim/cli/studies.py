@@ -26,11 +26,11 @@ def _study_fmu_options(p: argparse.ArgumentParser, **scenario_groups) -> None:
                         "(default: %(default)s)")
 
 
-def _study_scenario(args, skip: tuple[str, ...] = ()):
-    """The study's base scenario (--scenario and the options), with what its runs cannot vary
-    refused: a study run (cosim.studies.runs.RunSpec) gives the plant the design's bounds and
-    the FMU's frequencies."""
-    s = scenario_from(args, skip=skip)
+def _study_scenario(args, skip: tuple[str, ...] = (), default=None):
+    """The study's base scenario (--scenario, else ``default``, and the options), with what its
+    runs cannot vary refused: a study run (cosim.studies.runs.RunSpec) gives the plant the
+    design's bounds and the FMU's frequencies."""
+    s = scenario_from(args, skip=skip, default=default)
     for key, value, default in (("disturbance.d1_bar", s.plant_d1_bar, s.d1_bar),
                                 ("disturbance.d2_bar", s.plant_d2_bar, s.d2_bar),
                                 ("disturbance.d1_freq", s.d1_freq, None),
@@ -58,7 +58,8 @@ def register(sub) -> None:
     from ..studies.runs import PROFILES
 
     study = sub.add_parser("study", help="step-size / boundary-layer studies")
-    ssub = study.add_subparsers(dest="study", required=True, metavar="{step-size,cosim-error,monte-carlo}")
+    ssub = study.add_subparsers(dest="study", required=True,
+                                metavar="{step-size,cosim-error,monte-carlo,chattering}")
 
     p = ssub.add_parser(
         "step-size", help="sweep h and phi; exponents, user bounds, chattering onset",
@@ -119,6 +120,7 @@ def register(sub) -> None:
     p.set_defaults(handler=_cmd_cosim_error)
 
     _register_monte_carlo(ssub)
+    _register_chattering(ssub)
 
 
 def _initial_errors(args, scenario) -> list[tuple[float, float]]:
@@ -322,5 +324,93 @@ def _cmd_monte_carlo(args) -> int:
         print(f"  {r['group']}: {r['runs']} runs, left S {r['left_S']} (upper95 "
               f"{r['left_S_upper95']:.3g}), not converged {r['not_converged']} (upper95 "
               f"{r['not_converged_upper95']:.3g})")
+    print("wrote " + ", ".join(str(f) for f in study.files))
+    return 0
+
+
+# --- study chattering ----------------------------------------------------------------------
+def _chattering_default():
+    """The base scenario of the chattering study when no --scenario is given: the setting of
+    the limit-cycle prediction, the loop near sigma = 0 on a line without disturbance, reached
+    from a small initial error."""
+    from ..scenario import Scenario
+
+    return Scenario(path="straight", disturbance="none", initial_errors=((0.1, 0.0),))
+
+
+def _register_chattering(ssub) -> None:
+    from ..master import ORDERINGS
+    from ..studies.chattering import DEFAULT_T_END, DEFAULT_TOLERANCE
+
+    p = ssub.add_parser(
+        "chattering", help="limit cycle from actuator lag, delay and h: predicted vs measured",
+        description="Sweep the plant's actuator lag tau_omega, its delay delay_omega, h and the "
+                    "orderings for the sign law near sigma = 0 (by default on a straight path "
+                    "without disturbance); measure the switching rate and the amplitudes of "
+                    "theta_tilde, y_tilde and sigma on the FMUs next to their prediction. Writes "
+                    "results.csv (one row per run; an interrupted study resumes), regimes.csv, "
+                    "chattering_vs_tau_h.png and report.md (docs/study-chattering.md).")
+    _study_fmu_options(p, phi=False, cosim=False)
+    p.add_argument("--tau-omega", type=floats, default=[0.0, 0.01, 0.03],
+                   help="comma-separated actuator lags [s], >= 0 (default: 0,0.01,0.03)")
+    p.add_argument("--delay-omega", type=floats, default=[0.0, 0.01],
+                   help="comma-separated actuator delays [s], >= 0 (default: 0,0.01)")
+    p.add_argument("--h", dest="h_list", type=floats, default=[1e-3, 2e-3, 4e-3, 8e-3],
+                   help="comma-separated h values [s] (default: 1e-3,2e-3,4e-3,8e-3)")
+    p.add_argument("--orderings", type=words, default=list(ORDERINGS),
+                   help="comma-separated master orderings (default: gauss-seidel,jacobi)")
+    p.add_argument("--t-end", type=float, default=None,
+                   help=f"length of each run [s]; the cycle is measured over its last half "
+                        f"(default: the scenario's t_end, else {DEFAULT_T_END:g})")
+    p.add_argument("--tolerance", type=float, default=DEFAULT_TOLERANCE,
+                   help="relative error up to which the prediction holds at a grid point, for "
+                        "the regime table (default: %(default)s)")
+    _add_execution_options(p, "results/chattering")
+    p.set_defaults(handler=_cmd_chattering)
+
+
+def _cmd_chattering(args) -> int:
+    from dataclasses import replace
+
+    from ..scenario import write_scenario
+    from ..studies.chattering import DEFAULT_T_END, run_chattering_study
+    from ..studies.chattering_report import describe_point
+
+    s = _study_scenario(args, skip=("t_end",), default=_chattering_default())
+    t_end = args.t_end if args.t_end is not None else (DEFAULT_T_END if s.t_end is None
+                                                       else s.t_end)
+    s = replace(s, t_end=t_end)
+    if s.initial_errors is not None and len(s.initial_errors) != 1:
+        raise ValueError(f"initial.errors: the chattering study takes one initial error, the "
+                         f"scenario has {len(s.initial_errors)}")
+    (y0, th0), = s.errors()
+    controller = resolve_fmu(args.controller_fmu, s.fmi_version, args.fmu_dir)
+    plant = resolve_fmu(args.plant_fmu, s.fmi_version, args.fmu_dir)
+    hs = sorted(set(args.h_list))
+    print(f"chattering study: {controller.name} + {plant.name} (FMI {s.fmi_version}), "
+          f"R = {s.R:g} m, v = {s.v:g} m/s, q = {s.q:g}, path {s.path[:40]}, {s.disturbance} "
+          f"disturbance, tau_omega = {', '.join(f'{x:g}' for x in args.tau_omega)} s, "
+          f"delay_omega = {', '.join(f'{x:g}' for x in args.delay_omega)} s, "
+          f"h = {', '.join(f'{h:g}' for h in hs)} s, orderings {', '.join(args.orderings)}",
+          flush=True)
+    command = command_line(args, ["study", "chattering"])
+    write_scenario(s, args.out, command, [(y0, th0)],
+                   what="The base scenario; the study sweeps tau_omega, delay_omega, h and the "
+                        "orderings of")
+    study = run_chattering_study(
+        controller, plant, tau_omegas=sorted(set(args.tau_omega)),
+        delay_omegas=sorted(set(args.delay_omega)), h_values=hs, orderings=args.orderings,
+        design=s.design, path=s.path, disturbance=s.disturbance, seed=s.seed,
+        initial_error=(y0, th0), t_end=t_end, tolerance=args.tolerance, out=args.out,
+        workers=args.workers, scheduler=args.scheduler, max_runs=args.max_runs,
+        plots=not args.no_plots, progress=lambda text: print(text, flush=True), command=command)
+    run = study.run
+    print(f"{run.ran} run(s) in {run.elapsed:.1f} s ({run.skipped} already done, "
+          f"{run.failed} failed); {len(study.rows)} of {run.total} rows in {args.out}/results.csv")
+    for name, what in (("valid", "inside the prediction's validity range"),
+                       ("all", "over the whole grid")):
+        point = study.worst.get(name)
+        print(f"worst relative error {what}: "
+              + (describe_point(point) if point else "no grid point"))
     print("wrote " + ", ".join(str(f) for f in study.files))
     return 0

@@ -13,6 +13,9 @@ One role per module:
 - :mod:`cosim.studies.monte_carlo` -- Monte-Carlo runs: sampling from a seed, the worker
 - :mod:`cosim.studies.mc_report`   -- Monte-Carlo counts, Clopper-Pearson bounds, figures, report
 - :mod:`cosim.studies.mc_study`    -- ``ism-cosim study monte-carlo`` and the replay of a row
+- :mod:`cosim.studies.chattering`  -- ``ism-cosim study chattering``: actuator lag, delay and h,
+  the limit cycle predicted and measured (grid, run id, worker, the study)
+- :mod:`cosim.studies.chattering_report` -- its statuses, regime boundaries, figure, report
 """
 
 from .runs import COLUMNS, RunSpec, execute_run, fmu_info, log_spaced, step_size_grid

@@ -93,10 +93,8 @@ class StudyProgress:
             return
         self.last = now
         status = row["verdict"] if not row.get("error") else f"ERROR {row['error'][:80]}"
-        self.out(f"  [{self.n_done}/{self.n_total}] h={spec.h:g} phi={spec.phi:g} "
-                 f"{spec.ordering} {spec.disturbance} ({spec.y_tilde0:g} m, "
-                 f"{spec.theta_tilde0_deg:g} deg): {status}; elapsed {_hms(now - self.start)}, "
-                 f"ETA {_hms(self.eta())}")
+        self.out(f"  [{self.n_done}/{self.n_total}] {spec.label()}: {status}; "
+                 f"elapsed {_hms(now - self.start)}, ETA {_hms(self.eta())}")
 
 
 def _cost(spec: RunSpec) -> float:
@@ -150,8 +148,8 @@ def run_study(specs: Sequence[RunSpec], store: ResultsStore, controller_fmu: str
 
     ``worker(spec, controller_fmu, plant_fmu) -> row`` runs one spec (a module-level function,
     so that the pool and Dask can pickle it): :func:`execute_run` for a :class:`RunSpec`,
-    another study's own for its specs (which need ``run_id``, ``cost``, ``h``, ``phi``,
-    ``ordering``, ``disturbance``, ``y_tilde0``, ``theta_tilde0_deg``; rows a ``verdict``)."""
+    another study's own for its specs (which need ``run_id``, ``cost`` and ``label()``, as
+    :class:`~cosim.studies.runs.SpecIdentity` gives them; rows a ``verdict``)."""
     t0 = time.monotonic()
     unique = {s.run_id: s for s in specs}
     pending = [s for rid, s in unique.items() if rid not in store.done_ids]

@@ -83,6 +83,12 @@ class SpecIdentity:
         """Expected work in communication steps (for load balancing and the ETA)."""
         return self.t_end / self.h
 
+    def label(self) -> str:
+        """What a progress line says about the run: the parameters its study sweeps (a
+        study whose specs have other fields says its own)."""
+        return (f"h={self.h:g} phi={self.phi:g} {self.ordering} {self.disturbance} "
+                f"({self.y_tilde0:g} m, {self.theta_tilde0_deg:g} deg)")
+
 
 @dataclass(frozen=True)
 class RunSpec(SpecIdentity):

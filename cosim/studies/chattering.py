@@ -1,0 +1,322 @@
+"""The chattering study (``ism-cosim study chattering``): the limit cycle that the actuator's
+lag ``tau_omega``, its transport delay ``delay_omega`` and the sampling step h give the sign law
+(8)-(9), measured on the FMUs next to its prediction (docs/study-chattering.md).
+
+A grid over tau_omega x delay_omega x h x ordering, every run a closed loop of the sign law from
+one small initial error of the base scenario (by default a straight path without disturbance,
+the setting of the prediction: the loop near the sliding surface sigma = 0).  The prediction
+and the measurement are the functions of :mod:`ism_controller.chattering_prediction`
+(``predict_limit_cycle``, ``measure_limit_cycle``; their derivation and validity ranges are in
+the theory documentation), so that the study compares the one prediction the project makes with
+the one measurement definition it has.  The measurement sees the last half of each run
+(:func:`cosim.metrics.evaluation_mask`), after the reaching phase.
+
+Runs go through the same store and executor as the other studies (resumable, local pool or
+Dask, :mod:`cosim.studies.store`, :mod:`cosim.studies.executor`).  Files written to ``out``:
+
+- ``results.csv``: one row per run (:data:`COLUMNS`): the parameters, the predicted and the
+  measured switching rate and amplitudes, their relative errors;
+- ``regimes.csv``: per ordering, delay and lag, the h at which the prediction holds and the
+  first at which it fails (:func:`cosim.studies.chattering_report.regimes`);
+- ``chattering_vs_tau_h.png``: measured and predicted switching rate and sigma amplitude
+  against tau_omega and against h, the points outside the prediction's validity marked;
+- ``report.md``: the worst relative error and its grid point, the regime table, the figure.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ism_controller.design import DesignParameters
+
+from .executor import StudyRun, run_study
+from .runs import FmuInfo, SpecIdentity, fmu_info, plant_parameters_for
+from .store import ResultsStore
+
+__all__ = ["ChatteringSpec", "QUANTITIES", "COLUMNS", "ACTUATOR_PARAMETERS", "chattering_grid",
+           "execute_chattering_run", "ChatteringStudy", "run_chattering_study",
+           "DEFAULT_T_END", "DEFAULT_TOLERANCE"]
+
+#: the plant parameters the study sweeps: first-order lag on the applied turn rate [s] and
+#: transport delay on the omega command [s]
+ACTUATOR_PARAMETERS = ("tau_omega", "delay_omega")
+
+#: what is compared, prediction against measurement (the fields of both cycles)
+QUANTITIES = ("switching_rate", "amplitude_theta_tilde", "amplitude_y_tilde", "amplitude_sigma")
+
+#: run length when the scenario gives none [s]: the reaching phase from a small initial error
+#: takes well under a second at the paper's v/R, so the measured last half is the limit cycle
+DEFAULT_T_END = 10.0
+
+#: relative error up to which the prediction counts as holding at a grid point, unless the
+#: command gives another (the regime table and the figure use it)
+DEFAULT_TOLERANCE = 0.2
+
+
+@dataclass(frozen=True)
+class ChatteringSpec(SpecIdentity):
+    """Every parameter of one run of the chattering study; the run id hashes them all."""
+
+    controller: str
+    controller_token: str
+    plant: str
+    plant_token: str
+    fmi_version: int
+    tau_omega: float
+    delay_omega: float
+    h: float
+    ordering: str
+    y_tilde0: float
+    theta_tilde0_deg: float
+    disturbance: str
+    seed: int
+    path: str
+    t_end: float
+    R: float
+    v: float
+    q: float
+    p: float
+    d1_bar: float
+    d2_bar: float
+    y_R_d: float
+
+    @property
+    def phi(self) -> float:
+        """The sign law (8): the limit cycle the study predicts is the relay's, phi = 0."""
+        return 0.0
+
+    def label(self) -> str:
+        return (f"tau_omega={self.tau_omega:g} delay_omega={self.delay_omega:g} h={self.h:g} "
+                f"{self.ordering}")
+
+
+_SPEC_FIELDS = tuple(ChatteringSpec.__dataclass_fields__)
+_PREDICTION = ("predicted_period", *(f"predicted_{q}" for q in QUANTITIES), "prediction_method",
+               "prediction_exact", "prediction_valid", "prediction_reason")
+_MEASURED = ("measured_period", *(f"measured_{q}" for q in QUANTITIES))
+_ERRORS = (*(f"rel_error_{q}" for q in QUANTITIES), "worst_rel_error", "worst_quantity")
+#: columns of results.csv
+COLUMNS = ("run_id", *_SPEC_FIELDS, *_PREDICTION, *_MEASURED, *_ERRORS, "verdict", "steps",
+           "error")
+
+#: verdict codes of a row (the tolerance is the report's, so it is not in the row)
+VERDICTS = ("predicted", "outside-validity", "error")
+
+
+def _check_values(name: str, values: Sequence[float], *, positive: bool) -> None:
+    if not len(values):
+        raise ValueError(f"give at least one {name} value")
+    for x in values:
+        ok = math.isfinite(x) and (x > 0 if positive else x >= 0)
+        if not ok:
+            raise ValueError(f"{name} values must be finite and {'> 0' if positive else '>= 0'}, "
+                             f"got {x!r}")
+
+
+def chattering_grid(controller: FmuInfo, plant: FmuInfo, *, tau_omegas: Sequence[float],
+                    delay_omegas: Sequence[float], h_values: Sequence[float],
+                    orderings: Sequence[str], design: DesignParameters | None = None,
+                    path: str = "straight", disturbance: str = "none", seed: int = 0,
+                    initial_error: tuple[float, float] = (0.1, 0.0),
+                    t_end: float = DEFAULT_T_END) -> list[ChatteringSpec]:
+    """The full factorial grid (one spec per tau_omega, delay_omega, h, ordering).
+    ``initial_error`` is (y_tilde0 [m], theta_tilde0 [deg]).  Raises ValueError, with the
+    admissible values, for a bad value or a plant without the actuator parameters, before any
+    run starts."""
+    from cosim.master import ORDERINGS
+    from cosim.scenarios import resolve_path
+
+    from .runs import PROFILES
+
+    d = design or DesignParameters()
+    resolve_path(path, d)
+    if controller.fmi_version != plant.fmi_version:
+        raise ValueError(f"controller is FMI {controller.fmi_version}, plant FMI "
+                         f"{plant.fmi_version}: use FMUs of one FMI version")
+    for name, values in (("tau_omega", tau_omegas), ("delay_omega", delay_omegas)):
+        _check_values(name, values, positive=False)
+        if any(x != 0 for x in values) and name not in plant.parameters:
+            raise ValueError(f"plant {plant.model_name} has no parameter {name!r}: build the "
+                             f"DubinsPlant with actuator dynamics (python build_fmu.py), or "
+                             f"give --{name.replace('_', '-')} 0")
+    _check_values("h", h_values, positive=True)
+    if not orderings:
+        raise ValueError(f"give at least one ordering from {', '.join(ORDERINGS)}")
+    for o in orderings:
+        if o not in ORDERINGS:
+            raise ValueError(f"unknown ordering {o!r}; choose from {', '.join(ORDERINGS)}")
+    if disturbance not in PROFILES:
+        raise ValueError(f"unknown disturbance profile {disturbance!r}; choose from "
+                         f"{', '.join(PROFILES)}")
+    if not (math.isfinite(t_end) and t_end > 0):
+        raise ValueError(f"t_end must be finite and > 0, got {t_end!r}")
+    y0, th0_deg = (float(x) for x in initial_error)
+    specs: dict[str, ChatteringSpec] = {}
+    for o in orderings:
+        for delay in delay_omegas:
+            for tau in tau_omegas:
+                for h in h_values:
+                    spec = ChatteringSpec(
+                        controller=controller.model_name, controller_token=controller.token,
+                        plant=plant.model_name, plant_token=plant.token,
+                        fmi_version=controller.fmi_version, tau_omega=float(tau),
+                        delay_omega=float(delay), h=float(h), ordering=o, y_tilde0=y0,
+                        theta_tilde0_deg=th0_deg, disturbance=disturbance, seed=int(seed),
+                        path=path, t_end=float(t_end), R=d.R, v=d.v, q=d.q, p=d.p,
+                        d1_bar=d.d1_bar, d2_bar=d.d2_bar, y_R_d=d.y_R_d)
+                    specs.setdefault(spec.run_id, spec)
+    return list(specs.values())
+
+
+# --- worker side --------------------------------------------------------------------------
+def _failed_row(spec: ChatteringSpec, message: str, prediction: dict | None = None) -> dict:
+    row = {**spec.row(), **dict.fromkeys(COLUMNS[len(_SPEC_FIELDS) + 1:], math.nan)}
+    row.update(prediction_method="", prediction_exact=False, prediction_valid=False,
+               prediction_reason="", worst_quantity="", verdict="error", steps=0)
+    row.update(prediction or {})
+    row["error"] = message.replace("\n", " ").strip() or "error"
+    return {c: row[c] for c in COLUMNS}
+
+
+def _prediction_columns(cycle) -> dict:
+    out = {"predicted_period": float(cycle.period),
+           "prediction_method": str(cycle.method), "prediction_exact": bool(cycle.exact),
+           "prediction_valid": bool(cycle.valid), "prediction_reason": str(cycle.reason or "")}
+    out.update({f"predicted_{q}": float(getattr(cycle, q)) for q in QUANTITIES})
+    return out
+
+
+def relative_error(predicted: float, measured: float) -> float:
+    """|predicted - measured| / |measured|; NaN where either is not a finite number or the
+    measurement is 0 (no cycle to compare with)."""
+    if not (math.isfinite(predicted) and math.isfinite(measured)) or measured == 0:
+        return math.nan
+    return abs(predicted - measured) / abs(measured)
+
+
+def _error_columns(row: dict) -> dict:
+    errors = {q: relative_error(row[f"predicted_{q}"], row[f"measured_{q}"]) for q in QUANTITIES}
+    out = {f"rel_error_{q}": e for q, e in errors.items()}
+    finite = {q: e for q, e in errors.items() if math.isfinite(e)}
+    worst = max(finite, key=finite.get) if finite else ""
+    out.update(worst_rel_error=finite[worst] if worst else math.nan, worst_quantity=worst)
+    return out
+
+
+def actuator_plant_parameters(spec: ChatteringSpec) -> dict:
+    """The plant's parameters of a run: the studies' pose and disturbance
+    (:func:`cosim.studies.runs.plant_parameters_for`) and the actuator's lag and delay, where
+    not 0 (0 is the plant's default, the paper's instantaneous actuator)."""
+    params = plant_parameters_for(spec)
+    for name in ACTUATOR_PARAMETERS:
+        if getattr(spec, name) != 0:
+            params[name] = getattr(spec, name)
+    return params
+
+
+def execute_chattering_run(spec: ChatteringSpec, controller_fmu: str | Path,
+                           plant_fmu: str | Path) -> dict:
+    """Predict the limit cycle of one grid point, run its co-simulation, measure the cycle on
+    the last half of the run and return the row (:data:`COLUMNS`).  An FMU or parameter error
+    becomes a row with the message in ``error`` (never raises for those)."""
+    from ism_controller.chattering_prediction import measure_limit_cycle, predict_limit_cycle
+
+    from ..fmus import FmuError
+    from ..master import run_closed_loop
+    from ..metrics import evaluation_mask
+    from ..scenarios import controller_parameters
+
+    try:
+        cycle = predict_limit_cycle(spec.design, v=spec.v, R=spec.R, tau_omega=spec.tau_omega,
+                                    delay_omega=spec.delay_omega, h=spec.h,
+                                    ordering=spec.ordering)
+    except ValueError as e:
+        return _failed_row(spec, f"prediction: {e}")
+    prediction = _prediction_columns(cycle)
+    try:
+        result = run_closed_loop(
+            controller_fmu, plant_fmu, h=spec.h, t_end=spec.t_end, ordering=spec.ordering,
+            controller_params=controller_parameters(spec.design, 0.0, spec.path),
+            plant_params=actuator_plant_parameters(spec), stop_on_path_done=True)
+        t = result["time"]
+        m = evaluation_mask(t)
+        measured = measure_limit_cycle(t[m], result["controller.theta_tilde"][m],
+                                       result["controller.y_tilde"][m],
+                                       result["controller.sigma"][m],
+                                       result["controller.omega"][m])
+    except (FmuError, ValueError, FileNotFoundError) as e:
+        return _failed_row(spec, f"{type(e).__name__}: {e}", prediction)
+    row = {**spec.row(), **prediction,
+           "measured_period": float(measured.period),
+           **{f"measured_{q}": float(getattr(measured, q)) for q in QUANTITIES}}
+    row.update(_error_columns(row))
+    row.update(verdict="predicted" if cycle.valid else "outside-validity",
+               steps=int(result.meta["steps"]), error="")
+    return {c: row[c] for c in COLUMNS}
+
+
+# --- the study ----------------------------------------------------------------------------
+@dataclass
+class ChatteringStudy:
+    """Everything a chattering study produced (tables as DataFrames, written files)."""
+
+    run: StudyRun
+    rows: pd.DataFrame
+    regimes: pd.DataFrame
+    worst: dict
+    files: list[Path] = field(default_factory=list)
+
+
+def run_chattering_study(controller_fmu: str | Path, plant_fmu: str | Path, *,
+                         tau_omegas: Sequence[float], delay_omegas: Sequence[float],
+                         h_values: Sequence[float],
+                         orderings: Sequence[str] = ("gauss-seidel", "jacobi"),
+                         design: DesignParameters | None = None, path: str = "straight",
+                         disturbance: str = "none", seed: int = 0,
+                         initial_error: tuple[float, float] = (0.1, 0.0),
+                         t_end: float = DEFAULT_T_END, tolerance: float = DEFAULT_TOLERANCE,
+                         out: str | Path = "results/chattering", workers: int | None = None,
+                         scheduler: str | None = None, max_runs: int | None = None,
+                         plots: bool = True, progress: Callable[[str], None] | None = print,
+                         progress_interval: float = 1.0, command: str = "") -> ChatteringStudy:
+    """Build the grid, run what is not yet in ``out/results.csv``, compare and write the files
+    of the module docstring."""
+    from . import chattering_report as report
+
+    if not (math.isfinite(tolerance) and tolerance > 0):
+        raise ValueError(f"the tolerance must be a finite number > 0, got {tolerance!r}")
+    controller = fmu_info(controller_fmu)
+    plant = fmu_info(plant_fmu)
+    specs = chattering_grid(controller, plant, tau_omegas=tau_omegas, delay_omegas=delay_omegas,
+                            h_values=h_values, orderings=orderings, design=design, path=path,
+                            disturbance=disturbance, seed=seed, initial_error=initial_error,
+                            t_end=t_end)
+    out = Path(out)
+    with ResultsStore(out / "results.csv", COLUMNS) as store:
+        done = run_study(specs, store, controller.path, plant.path, workers=workers,
+                         scheduler=scheduler, max_runs=max_runs, progress=progress,
+                         progress_interval=progress_interval, worker=execute_chattering_run)
+        table = store.load()
+    ids = {s.run_id for s in specs}
+    rows = table[table["run_id"].isin(ids)].reset_index(drop=True)
+    judged = report.judge(rows, tolerance)
+    regimes = report.regimes(judged)
+    worst = report.worst_errors(judged)
+    files = [out / "results.csv"]
+    regimes.to_csv(out / "regimes.csv", index=False)
+    files.append(out / "regimes.csv")
+    figures = []
+    if plots and not judged.empty and np.isfinite(judged["measured_switching_rate"]).any():
+        figures.append(report.plot_chattering(judged, out / "chattering_vs_tau_h.png"))
+    files += figures
+    text = report.markdown_report(judged, regimes, worst, command=command, n_runs=len(specs),
+                                  tolerance=tolerance, figures=[f.name for f in figures])
+    (out / "report.md").write_text(text)
+    files.append(out / "report.md")
+    return ChatteringStudy(run=done, rows=rows, regimes=regimes, worst=worst, files=files)

@@ -1,0 +1,285 @@
+"""What a chattering study's table says, its figure and its Markdown report
+(:mod:`cosim.studies.chattering`; matplotlib, no display needed).
+
+A grid point's **status** (:func:`judge`):
+
+- ``holds``: the prediction claims validity there and every compared quantity
+  (:func:`compared_quantities`) is within the tolerance of the measurement;
+- ``fails``: the prediction claims validity, but some quantity is off by more than the
+  tolerance (or no cycle was measured to compare with);
+- ``invalid``: outside the prediction's own validity range (its ``reason`` says why);
+- ``error``: the run failed (its ``error`` says why).
+
+The **regime boundary** of a curve (one ordering, delay and lag) is the bracket of h between
+the largest h up to which the prediction holds at every smaller h of the grid and the
+smallest h at which it does not (:func:`regimes`).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ..tables import markdown_table
+
+__all__ = ["STATUSES", "compared_quantities", "judge", "regimes", "worst_errors",
+           "describe_point", "chattering_figure", "plot_chattering", "markdown_report"]
+
+STATUSES = ("holds", "fails", "invalid", "error")
+_CURVE = ["ordering", "delay_omega", "tau_omega"]
+_POINT = ["tau_omega", "delay_omega", "h", "ordering"]
+
+
+def compared_quantities(rows: pd.DataFrame) -> list[str]:
+    """The quantities the table compares: those with a ``rel_error_`` column
+    (:data:`cosim.studies.chattering.QUANTITIES`)."""
+    return [c.removeprefix("rel_error_") for c in rows.columns if c.startswith("rel_error_")]
+
+
+def judge(rows: pd.DataFrame, tolerance: float) -> pd.DataFrame:
+    """``rows`` with the column ``status`` (module docstring) for the given tolerance."""
+    out = rows.copy()
+    failed = out["error"].fillna("").astype(str).ne("")
+    valid = out["prediction_valid"].astype(bool)
+    worst = out["worst_rel_error"].to_numpy(float)
+    within = np.isfinite(worst) & (worst <= tolerance)
+    out["status"] = np.select([failed, ~valid, within], ["error", "invalid", "holds"], "fails")
+    return out
+
+
+def regimes(judged: pd.DataFrame) -> pd.DataFrame:
+    """Per ordering, delay_omega and tau_omega: ``h_holds_max``, the largest h of the grid up
+    to which the prediction holds at every h (NaN if it fails at the smallest), and
+    ``h_fails_min``, the smallest h at which it does not (NaN if it holds at all), with that
+    point's status and why (the validity reason or the worst error)."""
+    cols = [*_CURVE, "h_holds_max", "h_fails_min", "status_there", "why"]
+    rows = []
+    for key, grp in judged.groupby(_CURVE, sort=True):
+        grp = grp.sort_values("h")
+        holds = grp["status"].eq("holds").to_numpy()
+        n = len(holds) if holds.all() else int(np.argmin(holds))
+        first = grp.iloc[n] if n < len(grp) else None
+        rows.append({**dict(zip(_CURVE, key)),
+                     "h_holds_max": float(grp["h"].iloc[n - 1]) if n else math.nan,
+                     "h_fails_min": math.nan if first is None else float(first["h"]),
+                     "status_there": "" if first is None else first["status"],
+                     "why": "" if first is None else _why(first)})
+    return pd.DataFrame(rows, columns=cols)
+
+
+def _why(r) -> str:
+    if r["status"] == "error":
+        return str(r["error"])
+    if r["status"] == "invalid":
+        return str(r["prediction_reason"])
+    if not math.isfinite(r["worst_rel_error"]):
+        return "no cycle measured to compare with"
+    return f"{r['worst_quantity']} off by {r['worst_rel_error']:.1%}"
+
+
+def _point(r) -> dict:
+    return {"worst_rel_error": float(r["worst_rel_error"]), "quantity": r["worst_quantity"],
+            **{c: r[c] for c in _POINT}, "method": r["prediction_method"],
+            "run_id": r["run_id"]}
+
+
+def worst_errors(judged: pd.DataFrame) -> dict:
+    """The worst relative error between prediction and measurement and its grid point:
+    ``"valid"`` over the points inside the prediction's validity range (what the prediction
+    claims), ``"all"`` over every point with a measured cycle; None where there is none."""
+    ok = judged[judged["status"].ne("error")]
+    ok = ok[np.isfinite(ok["worst_rel_error"].to_numpy(float))]
+    out = {}
+    for name, sel in (("valid", ok[ok["prediction_valid"].astype(bool)]), ("all", ok)):
+        out[name] = None if sel.empty else _point(sel.loc[sel["worst_rel_error"].idxmax()])
+    return out
+
+
+def describe_point(p: dict) -> str:
+    return (f"{p['worst_rel_error']:.1%} in {p['quantity']} at tau_omega = {p['tau_omega']:g} s, "
+            f"delay_omega = {p['delay_omega']:g} s, h = {p['h']:g} s, {p['ordering']} "
+            f"({p['method']}; run {p['run_id']})")
+
+
+# --- the figure -----------------------------------------------------------------------------
+_PANELS = (("switching_rate", "switching rate [1/s]"), ("amplitude_sigma", "sigma amplitude"))
+_DELAY_STYLES = ("-", "--", ":", "-.")
+_DELAY_MARKERS = "osD^v<>p*"
+
+
+def _shade_invalid(ax, xs: np.ndarray, invalid: np.ndarray, log: bool) -> None:
+    """Shade the x of the grid at which no curve of the panel has a valid prediction: a band
+    reaching half-way (geometrically on a log axis) to the neighbouring grid values."""
+    if not invalid.any():
+        return
+    u = np.log(xs) if log else xs
+    half = np.diff(u) / 2 if len(u) > 1 else np.array([0.25 if log else 0.5 * max(abs(u[0]), 1e-3)])
+    lo = np.concatenate([[u[0] - half[0]], u[1:] - half])
+    hi = np.concatenate([u[:-1] + half, [u[-1] + half[-1]]])
+    for i in np.flatnonzero(invalid):
+        a, b = (math.exp(lo[i]), math.exp(hi[i])) if log else (lo[i], hi[i])
+        ax.axvspan(a, b, color="0.88", zorder=0, lw=0)
+
+
+def _panel(ax, points: pd.DataFrame, quantity: str, x: str, colour_by: str, log_x: bool,
+           colours: dict, styles: dict) -> None:
+    for (c_value, delay), grp in points.groupby([colour_by, "delay_omega"], sort=True):
+        grp = grp.sort_values(x)
+        xs = grp[x].to_numpy(float)
+        colour = colours[c_value]
+        line, marker = styles[delay]
+        valid = grp["prediction_valid"].astype(bool).to_numpy()
+        predicted = np.where(valid, grp[f"predicted_{quantity}"].to_numpy(float), np.nan)
+        ax.plot(xs, predicted, line, color=colour, lw=1.2)
+        measured = grp[f"measured_{quantity}"].to_numpy(float)
+        ax.plot(xs[valid], measured[valid], marker, color=colour, ms=5, ls="none")
+        ax.plot(xs[~valid], measured[~valid], marker, color=colour, mfc="none", ms=5, ls="none")
+    grid = np.array(sorted(points[x].unique()), dtype=float)
+    invalid = np.array([not points.loc[points[x] == g, "prediction_valid"].astype(bool).any()
+                        for g in grid])
+    _shade_invalid(ax, grid, invalid, log_x)
+    if log_x:
+        ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.grid(True, which="both", alpha=0.3)
+
+
+def chattering_figure(judged: pd.DataFrame):
+    """The matplotlib Figure: rows switching rate and sigma amplitude; per ordering a column
+    against tau_omega (a colour per h) and one against h (a colour per tau_omega).  Lines
+    predicted, markers measured (hollow where the prediction is outside its validity range;
+    grey bands where it is for every curve of the panel); line style and marker the delay."""
+    import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
+
+    points = judged[judged["status"] != "error"]
+    orderings = sorted(points["ordering"].unique())
+    fig, axes = plt.subplots(2, 2 * len(orderings), figsize=(6.5 * len(orderings), 9),
+                             squeeze=False)
+    hs = sorted(points["h"].unique())
+    taus = sorted(points["tau_omega"].unique())
+    delays = sorted(points["delay_omega"].unique())
+    h_colours = {h: plt.get_cmap("viridis")(0.9 * i / max(1, len(hs) - 1))
+                 for i, h in enumerate(hs)}
+    tau_colours = {t: plt.get_cmap("plasma")(0.85 * i / max(1, len(taus) - 1))
+                   for i, t in enumerate(taus)}
+    styles = {d: (_DELAY_STYLES[i % len(_DELAY_STYLES)], _DELAY_MARKERS[i % len(_DELAY_MARKERS)])
+              for i, d in enumerate(delays)}
+    for k, o in enumerate(orderings):
+        sel = points[points["ordering"] == o]
+        for row, (quantity, label) in enumerate(_PANELS):
+            vs_tau, vs_h = axes[row, 2 * k], axes[row, 2 * k + 1]
+            _panel(vs_tau, sel, quantity, "tau_omega", "h", False, h_colours, styles)
+            _panel(vs_h, sel, quantity, "h", "tau_omega", True, tau_colours, styles)
+            vs_tau.set_xlabel("actuator lag tau_omega [s]")
+            vs_h.set_xlabel("communication step h [s]")
+            for ax in (vs_tau, vs_h):
+                ax.set_ylabel(label)
+                ax.set_title(o, fontsize=10)
+    kinds = [Line2D([], [], color="k", ls="-", label="predicted"),
+             Line2D([], [], color="k", marker="o", ls="none", label="measured"),
+             Line2D([], [], color="k", marker="o", mfc="none", ls="none",
+                    label="measured; prediction outside its validity")]
+    kinds += [Line2D([], [], color="k", ls=styles[d][0], marker=styles[d][1],
+                     label=f"delay_omega = {d:g} s") for d in delays]
+    axes[0, 0].legend(handles=kinds + [Line2D([], [], color=c, label=f"h = {h:g} s")
+                                       for h, c in h_colours.items()], fontsize=7)
+    axes[0, 1].legend(handles=[Line2D([], [], color=c, label=f"tau_omega = {t:g} s")
+                               for t, c in tau_colours.items()], fontsize=7)
+    fig.suptitle("Chattering of the sign law with actuator lag and delay: predicted (lines) "
+                 "and measured on the FMUs (markers)")
+    fig.tight_layout()
+    return fig
+
+
+def plot_chattering(judged: pd.DataFrame, path: str | Path) -> Path:
+    import matplotlib.pyplot as plt
+
+    fig = chattering_figure(judged)
+    path = Path(path)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+# --- the report -----------------------------------------------------------------------------
+def _cell(r) -> str:
+    if r["status"] == "error":
+        return "error"
+    if r["status"] == "invalid":
+        return "invalid"
+    e = r["worst_rel_error"]
+    text = f"{e:.0%}" if math.isfinite(e) else "no cycle"
+    return text if r["status"] == "holds" else f"**{text}**"
+
+
+def _grid_tables(judged: pd.DataFrame) -> list[str]:
+    out = []
+    hs = sorted(judged["h"].unique())
+    for (o, delay), grp in judged.groupby(["ordering", "delay_omega"], sort=True):
+        out += [f"### {o}, delay_omega = {delay:g} s", "",
+                "| tau_omega \\ h | " + " | ".join(f"{h:g}" for h in hs) + " |",
+                "|---|" + "---|" * len(hs)]
+        for tau, g in grp.groupby("tau_omega", sort=True):
+            cell = {r["h"]: _cell(r) for _, r in g.iterrows()}
+            out.append(f"| {tau:g} | " + " | ".join(cell.get(h, "") for h in hs) + " |")
+        out.append("")
+    return out
+
+
+def markdown_report(judged: pd.DataFrame, regime_table: pd.DataFrame, worst: dict, *,
+                    command: str, n_runs: int, tolerance: float, figures: list[str]) -> str:
+    """The report: the worst relative error and its grid point, the comparison at every point,
+    where the prediction holds, fails or does not apply, and the figures."""
+    n_rows = len(judged)
+    out = ["# Chattering study: actuator lag and delay, predicted and measured", "",
+           f"Command: `{command}`", "",
+           f"{n_rows} of {n_runs} runs in the table" + ("" if n_rows >= n_runs else
+                                                          " (incomplete: rerun the command to resume)") + ".",
+           "The sign law (8)-(9) near sigma = 0; prediction and measurement are "
+           "`ism_controller.chattering_prediction` (`predict_limit_cycle`, `measure_limit_cycle`), "
+           "the measurement over the last half of each run. Relative error: "
+           "|predicted - measured| / |measured| of the switching rate and of the amplitudes of "
+           "theta_tilde, y_tilde and sigma; a point's error is the worst of the four.", ""]
+    out += ["## Worst relative error", ""]
+    if worst.get("valid"):
+        out.append(f"- inside the prediction's validity range: {describe_point(worst['valid'])}")
+    else:
+        out.append("- inside the prediction's validity range: no grid point")
+    if worst.get("all") and worst["all"] != worst.get("valid"):
+        out.append(f"- over the whole grid (also where the prediction does not claim validity): "
+                   f"{describe_point(worst['all'])}")
+    counts = judged["status"].value_counts()
+    out += ["", f"Tolerance {tolerance:.0%}: " + ", ".join(
+        f"{int(counts.get(s, 0))} {s}" for s in STATUSES) + " (holds: valid and within the "
+        "tolerance; fails: valid and beyond it; invalid: outside the validity range).", ""]
+    out += ["## Where the prediction holds", "",
+            "Worst relative error at each grid point; **bold**: beyond the tolerance; invalid: "
+            "outside the prediction's validity range.", ""]
+    out += _grid_tables(judged)
+    if not regime_table.empty:
+        out += ["## Regime boundaries", "",
+                "Per curve: the largest h up to which the prediction holds at every smaller h of "
+                "the grid, the smallest h at which it does not, and why.", "",
+                markdown_table(regime_table, ".3g"), ""]
+    compared = (f"{w}_{q}" for q in compared_quantities(judged) for w in ("predicted", "measured"))
+    cols = ["tau_omega", "delay_omega", "h", "ordering", "prediction_method", "prediction_exact",
+            "prediction_valid", *compared,
+            "worst_rel_error", "status"]
+    out += ["## Prediction and measurement", "", markdown_table(judged[cols], ".3g"), ""]
+    invalid = judged[judged["status"] == "invalid"]
+    if not invalid.empty:
+        reasons = invalid["prediction_reason"].value_counts()
+        out += ["## Why the prediction does not apply", ""]
+        out += [f"- {reason} ({n} point(s))" for reason, n in reasons.items()] + [""]
+    errors = judged[judged["status"] == "error"]
+    if not errors.empty:
+        out += ["## Failed runs", ""] + [
+            f"- tau_omega = {r['tau_omega']:g}, delay_omega = {r['delay_omega']:g}, h = {r['h']:g}, "
+            f"{r['ordering']}: {r['error']}" for _, r in errors.iterrows()] + [""]
+    if figures:
+        out += ["## Figures", ""] + [f"- `{f}`" for f in figures] + [""]
+    return "\n".join(out)
