@@ -15,7 +15,7 @@ from conftest import ROOT, fmu_path, importer
 from cosim.cli import main
 from cosim.studies.chattering import (COLUMNS, QUANTITIES, chattering_grid,
                                       execute_chattering_run, relative_error,
-                                      run_chattering_study)
+                                      replay_chattering_run, run_chattering_study)
 from cosim.studies.chattering_report import (chattering_figure, describe_point, judge, regimes,
                                              worst_errors)
 from cosim.studies.runs import fmu_info
@@ -95,6 +95,18 @@ def test_a_failed_run_is_a_row_with_its_error(fmu_dir):
     row = execute_chattering_run(spec, c, fmu_path(fmu_dir, "NoSuchPlant", 2))
     assert row["verdict"] == "error" and "NoSuchPlant" in row["error"]
     assert set(row) == set(COLUMNS) and math.isnan(row["measured_switching_rate"])
+
+
+def test_a_replayed_row_is_identical_to_the_stored_one(study, fmu_dir, tmp_path, capsys):
+    results = study.files[0]
+    r = study.rows[(study.rows["tau_omega"] > 0) & (study.rows["delay_omega"] > 0)].iloc[0]
+    rep = replay_chattering_run(results, r["run_id"], fmu_dir)
+    assert rep.identical and rep.spec.run_id == r["run_id"]
+    assert main(["run", "--from-results", str(results), "--run-id", r["run_id"],
+                 "--fmu-dir", str(fmu_dir), "--out", str(tmp_path / "replay.csv")]) == 0
+    out = capsys.readouterr().out
+    assert "replay of chattering run" in out and "identical to the table" in out
+    assert "measured_switching_rate" in out and (tmp_path / "replay.csv").is_file()
 
 
 # --- resumption ----------------------------------------------------------------------------

@@ -4,6 +4,7 @@ the paper's Sec. 4 runs (Fig. 1) and the comparison with the baselines."""
 from __future__ import annotations
 
 import argparse
+import csv
 import math
 import sys
 from pathlib import Path
@@ -64,7 +65,8 @@ def register(sub) -> None:
     p.add_argument("--no-plot", action="store_true", help="skip the figure")
     p.add_argument("--dpi", type=int, default=110, help="resolution of the figure (default: %(default)s)")
     p.add_argument("--from-results", default=None, metavar="FILE",
-                   help="replay one row of a Monte-Carlo results.csv (with --run-id): every other "
+                   help="replay one row of a Monte-Carlo or chattering results.csv (with "
+                        "--run-id): every other "
                         "parameter comes from the row; exit status 1 if the outcomes differ")
     p.add_argument("--run-id", default=None, help="the run id of the row to replay")
     p.set_defaults(handler=_cmd_run)
@@ -144,19 +146,37 @@ def _cmd_design(args) -> int:
     return 0 if ok else 1
 
 
-def _cmd_replay(args) -> int:
-    from ..studies.mc_study import REPLAY_COLUMNS, replay_run
+def _replay(results_csv: str, run_id: str, fmu_dir):
+    """The replay of a Monte-Carlo or a chattering study's row (told apart by the table's
+    columns) and the line that says which run it is."""
+    from ..studies.chattering import ACTUATOR_PARAMETERS, replay_chattering_run
+    from ..studies.mc_study import replay_run
 
+    with open(results_csv, newline="") as f:
+        header = next(csv.reader(f), [])
+    if set(ACTUATOR_PARAMETERS) <= set(header):
+        rep = replay_chattering_run(results_csv, run_id, fmu_dir)
+        s = rep.spec
+        return rep, (f"replay of chattering run {run_id}: {s.label()}, path {s.path[:60]}, "
+                     f"{s.disturbance} (seed {s.seed}), y_tilde0 = {s.y_tilde0:.6g} m, "
+                     f"theta_tilde0 = {s.theta_tilde0_deg:.6g} deg")
+    rep = replay_run(results_csv, run_id, fmu_dir)
+    s = rep.spec
+    return rep, (f"replay of run {run_id} ({s.population}): path {s.path[:60]}, h = {s.h:.6g} s, "
+                 f"{s.ordering}, phi = {s.phi:g}, {s.disturbance} x {s.disturbance_scale:g} "
+                 f"(seed {s.seed}), y_tilde0 = {s.y_tilde0:.6g} m, theta_tilde0 = "
+                 f"{s.theta_tilde0_deg:.6g} deg, p = {s.p:.6g}, q = {s.q:.6g}")
+
+
+def _cmd_replay(args) -> int:
     if not args.run_id:
         raise ValueError("--from-results needs --run-id ID (a run_id of the table)")
-    rep = replay_run(args.from_results, args.run_id, args.fmu_dir)
-    s = rep.spec
-    print(f"replay of run {args.run_id} ({s.population}): path {s.path[:60]}, h = {s.h:.6g} s, "
-          f"{s.ordering}, phi = {s.phi:g}, {s.disturbance} x {s.disturbance_scale:g} "
-          f"(seed {s.seed}), y_tilde0 = {s.y_tilde0:.6g} m, theta_tilde0 = "
-          f"{s.theta_tilde0_deg:.6g} deg, p = {s.p:.6g}, q = {s.q:.6g}")
-    width = max(map(len, REPLAY_COLUMNS))
-    for c in REPLAY_COLUMNS:
+    if not Path(args.from_results).is_file():
+        raise ValueError(f"--from-results: results table not found: {args.from_results}")
+    rep, what = _replay(args.from_results, args.run_id, args.fmu_dir)
+    print(what)
+    width = max(map(len, rep.columns))
+    for c in rep.columns:
         print(f"  {c:<{width}}  stored {rep.stored[c]:<24} replayed {rep.replayed[c]}")
     if rep.replayed.get("error"):
         print(f"  error: {rep.replayed['error']}")

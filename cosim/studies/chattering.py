@@ -36,11 +36,13 @@ import pandas as pd
 from ism_controller.design import DesignParameters
 
 from .executor import StudyRun, run_study
-from .runs import FmuInfo, SpecIdentity, fmu_info, plant_parameters_for
+from .runs import (FmuInfo, Replay, SpecIdentity, fmu_info, plant_parameters_for, replay_fmus,
+                   spec_from_row, stored_row)
 from .store import ResultsStore
 
 __all__ = ["ChatteringSpec", "QUANTITIES", "COLUMNS", "ACTUATOR_PARAMETERS", "chattering_grid",
-           "execute_chattering_run", "ChatteringStudy", "run_chattering_study",
+           "execute_chattering_run", "run_and_row", "replay_chattering_run", "REPLAY_COLUMNS",
+           "ChatteringStudy", "run_chattering_study",
            "DEFAULT_T_END", "DEFAULT_TOLERANCE"]
 
 #: the plant parameters the study sweeps: first-order lag on the applied turn rate [s] and
@@ -225,6 +227,12 @@ def execute_chattering_run(spec: ChatteringSpec, controller_fmu: str | Path,
     """Predict the limit cycle of one grid point, run its co-simulation, measure the cycle on
     the last half of the run and return the row (:data:`COLUMNS`).  An FMU or parameter error
     becomes a row with the message in ``error`` (never raises for those)."""
+    return run_and_row(spec, controller_fmu, plant_fmu)[1]
+
+
+def run_and_row(spec: ChatteringSpec, controller_fmu, plant_fmu):
+    """(the :class:`cosim.master.CosimResult` or None on error, the results.csv row) of
+    :func:`execute_chattering_run`."""
     from ism_controller.chattering_prediction import measure_limit_cycle, predict_limit_cycle
 
     from ..fmus import FmuError
@@ -237,7 +245,7 @@ def execute_chattering_run(spec: ChatteringSpec, controller_fmu: str | Path,
                                     delay_omega=spec.delay_omega, h=spec.h,
                                     ordering=spec.ordering)
     except ValueError as e:
-        return _failed_row(spec, f"prediction: {e}")
+        return None, _failed_row(spec, f"prediction: {e}")
     prediction = _prediction_columns(cycle)
     try:
         result = run_closed_loop(
@@ -251,14 +259,29 @@ def execute_chattering_run(spec: ChatteringSpec, controller_fmu: str | Path,
                                        result["controller.sigma"][m],
                                        result["controller.omega"][m])
     except (FmuError, ValueError, FileNotFoundError) as e:
-        return _failed_row(spec, f"{type(e).__name__}: {e}", prediction)
+        return None, _failed_row(spec, f"{type(e).__name__}: {e}", prediction)
     row = {**spec.row(), **prediction,
            "measured_period": float(measured.period),
            **{f"measured_{q}": float(getattr(measured, q)) for q in QUANTITIES}}
     row.update(_error_columns(row))
     row.update(verdict="predicted" if cycle.valid else "outside-validity",
                steps=int(result.meta["steps"]), error="")
-    return {c: row[c] for c in COLUMNS}
+    return result, {c: row[c] for c in COLUMNS}
+
+
+#: outcomes a replay compares with the stored row
+REPLAY_COLUMNS = (*_PREDICTION, *_MEASURED, "verdict", "steps")
+
+
+def replay_chattering_run(results_csv: str | Path, run_id: str,
+                          fmu_dir: str | Path | None = None) -> Replay:
+    """Rerun one row of a chattering results.csv with the FMUs in ``fmu_dir``
+    (:func:`cosim.studies.runs.replay_fmus`); ValueError if the row is missing or the FMUs
+    were built from other sources than the row's."""
+    stored = stored_row(results_csv, run_id)
+    spec = spec_from_row(ChatteringSpec, stored, "chattering")
+    result, row = run_and_row(spec, *replay_fmus(spec, run_id, fmu_dir))
+    return Replay(spec=spec, stored=stored, replayed=row, result=result, columns=REPLAY_COLUMNS)
 
 
 # --- the study ----------------------------------------------------------------------------

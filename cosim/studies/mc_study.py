@@ -23,12 +23,10 @@ import pandas as pd
 from . import mc_report
 from .executor import StudyRun, default_workers, run_study
 from .monte_carlo import COLUMNS, Ranges, execute_monte_carlo_run, sample_runs
-from .runs import fmu_info
+from .runs import Replay, fmu_info, replay_fmus, stored_row
 from .store import ResultsStore
 
-from ..locate import resolve_fmu
-
-__all__ = ["MonteCarloStudy", "run_monte_carlo_study"]
+__all__ = ["MonteCarloStudy", "run_monte_carlo_study", "replay_run", "REPLAY_COLUMNS"]
 
 
 @dataclass
@@ -88,49 +86,13 @@ REPLAY_COLUMNS = ("inside_guarantees", "in_S_always", "max_exit", "converged", "
                   "y_tilde_bound", "theta_tilde_bound", "steps")
 
 
-@dataclass
-class Replay:
-    spec: object
-    stored: dict
-    replayed: dict
-    result: object  # CosimResult (None if the run failed)
-
-    @property
-    def identical(self) -> bool:
-        return all(_same(self.stored[c], self.replayed[c]) for c in REPLAY_COLUMNS)
-
-
-def _same(stored: str, value) -> bool:
-    # the stored cell is the exact text the store wrote (repr of floats)
-    from .store import _cell
-
-    return stored == _cell(value)
-
-
 def replay_run(results_csv: str | Path, run_id: str, fmu_dir: str | Path | None = None) -> Replay:
-    """Rerun one row of a Monte-Carlo results.csv with the FMUs in ``fmu_dir`` (default: those
-    shipped in the package, cosim.locate; the ones of the row's model names and FMI version);
-    ValueError if the row is missing or the FMUs were built from other sources than the row's
-    (their instantiation tokens differ)."""
-    import csv
-
+    """Rerun one row of a Monte-Carlo results.csv with the FMUs in ``fmu_dir``
+    (:func:`cosim.studies.runs.replay_fmus`); ValueError if the row is missing or the FMUs were
+    built from other sources than the row's."""
     from .monte_carlo import run_and_row, spec_from_row
 
-    path = Path(results_csv)
-    if not path.is_file():
-        raise FileNotFoundError(f"results table not found: {path}")
-    with open(path, newline="") as f:
-        stored = next((r for r in csv.DictReader(f) if r.get("run_id") == run_id), None)
-    if stored is None:
-        raise ValueError(f"run id {run_id!r} is not in {path}")
+    stored = stored_row(results_csv, run_id)
     spec = spec_from_row(stored)
-    fmus = []
-    for model, token in ((spec.controller, spec.controller_token), (spec.plant, spec.plant_token)):
-        fmu = resolve_fmu(model, spec.fmi_version, fmu_dir)
-        info = fmu_info(fmu)
-        if info.token != token:
-            raise ValueError(f"{fmu} was built from other sources than the FMU of run {run_id} "
-                             f"(token {info.token} != {token}): rebuild the FMUs of that run")
-        fmus.append(fmu)
-    result, row = run_and_row(spec, *fmus)
-    return Replay(spec=spec, stored=stored, replayed=row, result=result)
+    result, row = run_and_row(spec, *replay_fmus(spec, run_id, fmu_dir))
+    return Replay(spec=spec, stored=stored, replayed=row, result=result, columns=REPLAY_COLUMNS)

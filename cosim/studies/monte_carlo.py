@@ -74,6 +74,7 @@ from plant_models.disturbances import ANTIPHASE_KINDS
 
 from ..scenarios import resolve_path
 from .runs import PROFILES, FmuInfo, SpecIdentity, worst_constant
+from .runs import spec_from_row as spec_of_row
 
 __all__ = ["Ranges", "MonteCarloSpec", "POPULATIONS", "COLUMNS", "SPEC_COLUMNS", "LATE_COLUMNS",
            "BOUND_COLUMNS", "sample_runs", "layer_bound_of",
@@ -396,15 +397,8 @@ def sample_runs(n: int, seed: int, controller: FmuInfo, plant: FmuInfo,
 
 
 def spec_from_row(row: dict) -> MonteCarloSpec:
-    """The spec of a results.csv row (a dict of strings, as csv.DictReader gives it); the
-    floats were written by their repr, so they read back bit-identical."""
-    kinds = {f.name: f.type for f in fields(MonteCarloSpec)}
-    missing = [c for c in kinds if c not in row]
-    if missing:
-        raise ValueError(f"the row lacks the columns {', '.join(missing)}: not a Monte-Carlo "
-                         "results table")
-    conv = {"int": int, "float": float, "str": str}
-    return MonteCarloSpec(**{k: conv[t](row[k]) for k, t in kinds.items()})
+    """The spec of a results.csv row (:func:`cosim.studies.runs.spec_from_row`)."""
+    return spec_of_row(MonteCarloSpec, row, "Monte-Carlo")
 
 
 # --- worker side -------------------------------------------------------------------------
