@@ -1,0 +1,373 @@
+"""The limit cycle of the sign law (eq. 8-9) with actuator lag, transport delay and sampling,
+predicted (:func:`predict_limit_cycle`) and measured (:func:`measure_limit_cycle`).
+
+The derivation, its formulas (each labelled exact or approximate) and their ranges of validity
+are in docs/chattering.md; this module computes them.
+
+Interface
+---------
+``predict_limit_cycle(design, *, v, R, tau_omega, delay_omega, h, ordering) -> LimitCycle``
+
+- ``design``: :class:`ism_controller.design.DesignParameters`; the prediction uses its q
+  (eq. 9) and checks the cycle against S through its (y/R)_d.
+- ``v`` [m/s], ``R`` [m]: the vehicle's speed and minimum turning radius as the loop runs them
+  (the relay amplitude v/R of eq. 8 and the R of eq. 9); ``design.v``, ``design.R`` are not
+  used, so one design can be predicted on several vehicles.
+- ``tau_omega`` [s]: the plant's first-order lag on the applied turn rate (0: none).
+- ``delay_omega`` [s]: the plant's transport delay on the held turn-rate command (0: none).
+- ``h`` [s]: the communication step, the controller's sampling period (0: continuous time).
+- ``ordering``: ``"gauss-seidel"`` or ``"jacobi"`` (:data:`ORDERINGS`, the spelling of
+  :mod:`cosim.master`), the master's ordering (Jacobi adds one step of delay).
+
+The prediction is for a straight segment with d1 = d2 = 0 (the plant's ``disturbance = none``),
+the regime of docs/chattering.md, "Validity".  :class:`LimitCycle` fields:
+
+- ``period`` [s]: the period T of the cycle of sigma (and of theta_tilde, y_tilde, u);
+- ``switching_rate`` [1/s]: sign changes of the applied control per second, 2/T (two per
+  period: the cycle is symmetric);
+- ``amplitude_theta_tilde`` [rad], ``amplitude_y_tilde`` [m], ``amplitude_sigma`` [1]: half the
+  peak-to-peak of theta_tilde, y_tilde (eq. 4) and sigma (eq. 9) over a period;
+- ``method``: how they were computed (``"exact (Tsypkin)"``: the exact periodic solution of
+  the relay loop; ``"exact (Tsypkin), sampling delay h/2"``: the same with the sampling's
+  mean switching delay; ``"ideal sliding"``: tau = Delta = h = 0, no cycle);
+- ``exact``: True when the numbers are the exact periodic solution of the loop (continuous
+  time, h = 0), False when they are an approximation (h > 0: the sampling delay is replaced
+  by its mean);
+- ``valid``: True inside the stated validity range; ``reason``: why not, when not valid
+  (empty when valid);
+- ``tolerance``: the relative error the derivation claims for period, switching rate and the
+  three amplitudes against a measurement by :func:`measure_limit_cycle` (docs/chattering.md,
+  "Sampling"); ``period_range`` [s]: the periods of the exact bracket that the sampling leaves;
+  ``effective_delay`` [s]: the total switching delay the prediction used.
+
+``measure_limit_cycle(t, theta_tilde, y_tilde, sigma, u, window=None) -> MeasuredCycle``
+measures the same quantities on recorded samples, by the definitions the study and the tests
+share: over the window (default: the last half of the record, ``cosim.metrics``'s evaluation
+window), the switching rate is the number of sign changes of ``u`` per second (exact zeros
+skipped, as ``cosim.metrics.sign_changes``), counted between the first and the last sign change
+in the window, (n - 1)/(t_n - t_1), so that a window holding a fraction of a cycle more or less
+does not bias it (n/duration with n < 2); the period is 2/switching rate, and each amplitude is
+half of (max - min) of the signal over the window.  ``u`` is the controller's omega output
+(the command whose sign the relay sets).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+
+from .design import DesignParameters
+from .sampling import ORDERINGS
+
+__all__ = ["LimitCycle", "MeasuredCycle", "ContinuousCycle", "predict_limit_cycle",
+           "predict_limit_cycle_df", "measure_limit_cycle", "measure_result", "relay_cycle",
+           "describing_function_cycle", "sampling_delay_range", "ORDERINGS",
+           "EXACT", "EXACT_SAMPLED", "IDEAL", "DESCRIBING_FUNCTION"]
+
+EXACT = "exact (Tsypkin)"
+EXACT_SAMPLED = "exact (Tsypkin), sampling delay h/2"
+IDEAL = "ideal sliding"
+DESCRIBING_FUNCTION = "describing function"
+
+#: sampled predictions whose exact bracket is wider than this (relative) are reported as
+#: outside the validity range: the sampling, not the actuator, sets the cycle there
+MAX_SAMPLING_TOLERANCE = 0.25
+
+#: the accuracy the cycle is solved to (the half period by brentq, the amplitudes on the
+#: dense grid): far below every tolerance the derivation claims
+_SOLVE_RTOL = 1e-10
+_GRID = 2001
+_GAUSS = np.polynomial.legendre.leggauss(12)
+
+
+@dataclass(frozen=True)
+class LimitCycle:
+    """The predicted cycle (module docstring, "Interface"): units s, 1/s, rad, m, 1."""
+
+    period: float
+    switching_rate: float
+    amplitude_theta_tilde: float
+    amplitude_y_tilde: float
+    amplitude_sigma: float
+    method: str
+    exact: bool
+    valid: bool
+    reason: str = ""
+    tolerance: float = 0.0
+    period_range: tuple[float, float] = (math.nan, math.nan)
+    effective_delay: float = 0.0
+
+
+@dataclass(frozen=True)
+class MeasuredCycle:
+    """A cycle measured on samples (:func:`measure_limit_cycle`): ``switches`` sign changes of
+    u over ``window`` = (t_first, t_last) of the samples in it."""
+
+    period: float
+    switching_rate: float
+    amplitude_theta_tilde: float
+    amplitude_y_tilde: float
+    amplitude_sigma: float
+    switches: int
+    window: tuple[float, float]
+
+
+def measure_limit_cycle(t, theta_tilde, y_tilde, sigma, u,
+                        window: tuple[float, float] | None = None) -> MeasuredCycle:
+    """Switching rate, period and half peak-to-peak amplitudes over ``window`` (default: the
+    last half of the record), by the definitions of the module docstring."""
+    from cosim.metrics import evaluation_mask, sign_changes
+
+    t = np.asarray(t, dtype=float)
+    m = evaluation_mask(t, window)
+    tw = t[m]
+    duration = float(tw[-1] - tw[0]) if tw.size else 0.0
+    if not duration > 0:
+        raise ValueError("the window holds fewer than two distinct sample times")
+    uw = np.asarray(u, dtype=float)[m]
+    n = sign_changes(uw)
+    nz = np.flatnonzero(uw)
+    at = tw[nz[1:][np.sign(uw[nz[1:]]) != np.sign(uw[nz[:-1]])]]  # first sample of each new sign
+    # between the first and the last switch the window holds n - 1 whole switching intervals:
+    # n/duration would be off by up to one switch per window
+    rate = (n - 1) / float(at[-1] - at[0]) if n >= 2 and at[-1] > at[0] else n / duration
+
+    def half_ptp(x) -> float:
+        x = np.asarray(x, dtype=float)[m]
+        return 0.5 * float(np.max(x) - np.min(x))
+
+    return MeasuredCycle(period=2.0 / rate if n else math.inf, switching_rate=rate,
+                         amplitude_theta_tilde=half_ptp(theta_tilde),
+                         amplitude_y_tilde=half_ptp(y_tilde), amplitude_sigma=half_ptp(sigma),
+                         switches=n, window=(float(tw[0]), float(tw[-1])))
+
+
+def sampling_delay_range(h: float, ordering: str) -> tuple[float, float]:
+    """The delay [s] from sigma's zero crossing to the sampled relay's switch: in [0, h) for
+    Gauss-Seidel (the first sample after the crossing), [h, 2h) for Jacobi (one more step)."""
+    if ordering not in ORDERINGS:
+        raise ValueError(f"unknown ordering {ordering!r}; choose one of {', '.join(ORDERINGS)}")
+    return (0.0, h) if ordering == "gauss-seidel" else (h, 2.0 * h)
+
+
+# --- the exact periodic solution (docs/chattering.md, "The exact cycle") ----------------------
+class _Cycle:
+    """The symmetric cycle of half period P under the lag input u = +M on [0, P), -M on
+    [P, 2P): theta, y and sigma on [0, P] (docs/chattering.md, eq. C1-C4); antiperiodic."""
+
+    def __init__(self, P, tau, M, k, v, b1, b2):
+        self.P, self.tau, self.M, self.k, self.v, self.b1, self.b2 = P, tau, M, k, v, b1, b2
+        if tau > 0:
+            self.A = M * math.tanh(P / (2.0 * tau))
+            self.theta0 = -0.5 * b2 * (M * P - (M + self.A) * tau * -math.expm1(-P / tau))
+        else:
+            self.A = M
+            self.theta0 = -0.5 * b2 * M * P
+        self.y0 = -0.5 * self._int_sin(0.0, P)
+
+    def theta(self, t):
+        t = np.asarray(t, dtype=float)
+        if self.tau > 0:
+            return self.theta0 + self.b2 * (self.M * t - (self.M + self.A) * self.tau
+                                            * -np.expm1(-t / self.tau))
+        return self.theta0 + self.b2 * self.M * t
+
+    def _int_sin(self, a, b) -> float:
+        # b1 v times the integral of sin(theta) over [a, b]: Gauss-Legendre, exact to rounding
+        # for this analytic integrand over a half period
+        x, w = _GAUSS
+        s = 0.5 * (b - a) * x + 0.5 * (a + b)
+        return self.b1 * self.v * 0.5 * (b - a) * float(np.dot(w, np.sin(self.theta(s))))
+
+    def y(self, t: float) -> float:
+        return self.y0 + self._int_sin(0.0, t)
+
+    def sigma(self, t: float) -> float:
+        th = float(self.theta(t))
+        return -self.k * self.y(t) - math.copysign(1.0, th) * (1.0 - math.cos(th)) if th else \
+            -self.k * self.y(t)
+
+    def dense(self, n: int = _GRID):
+        """theta, y, sigma on n points of [0, P] (y by Gauss-Legendre per sub-interval)."""
+        t = np.linspace(0.0, self.P, n)
+        x, w = _GAUSS
+        a, b = t[:-1, None], t[1:, None]
+        s = 0.5 * (b - a) * x[None, :] + 0.5 * (a + b)
+        pieces = self.b1 * self.v * 0.5 * (b[:, 0] - a[:, 0]) * (np.sin(self.theta(s)) @ w)
+        y = self.y0 + np.concatenate(([0.0], np.cumsum(pieces)))
+        th = self.theta(t)
+        sig = -self.k * y - np.sign(th) * (1.0 - np.cos(th))
+        return t, th, y, sig
+
+
+@dataclass(frozen=True)
+class ContinuousCycle:
+    """One periodic solution of the continuous-time loop: period [s] and the half
+    peak-to-peak amplitudes of theta_tilde [rad], y_tilde [m] and sigma."""
+
+    period: float
+    theta: float
+    y: float
+    sigma: float
+
+
+def relay_cycle(q: float, v: float, R: float, tau: float, delay: float, b1: float = 1.0,
+                b2: float = 1.0) -> ContinuousCycle | None:
+    """The exact symmetric periodic solution of the continuous-time sign law (eq. 8-9) on a
+    line, with lag ``tau`` and total switching delay ``delay`` (docs/chattering.md, "The exact
+    cycle"), under constant disturbances b1 = 1 + d1, b2 = 1 + d2; None if there is none.
+
+    The half period P solves sigma(P - delay) = 0 (the relay switched at -delay, the lag input
+    at 0); a root counts when the relay is consistent with it, sigma > 0 on [0, P - delay) and
+    sigma < 0 on (P - delay, P).  Of several, the longest is returned (the others, if any, were
+    never seen consistent in docs/chattering.md's checks)."""
+    M, k = v / R, (1.0 - q) / R
+    scale = tau + delay
+    if not scale > 0:
+        return None
+
+    def F(P):
+        return _Cycle(P, tau, M, k, v, b1, b2).sigma(P - delay)
+
+    # the cycle scales with tau + delay (docs/chattering.md, "Scaling"): T/(tau + delay) lies
+    # between 6 and 9 where the angles are small; the scan covers far more
+    grid = np.geomspace(max(delay, 1e-3 * scale) * (1 + 1e-9), 60.0 * scale, 240)
+    vals = [F(P) for P in grid]
+    found = None
+    for i in range(len(grid) - 2, -1, -1):
+        if not (vals[i] < 0) == (vals[i + 1] < 0):
+            P = brentq(F, grid[i], grid[i + 1], xtol=1e-15, rtol=_SOLVE_RTOL)
+            c = _Cycle(P, tau, M, k, v, b1, b2)
+            t, th, y, sig = c.dense()
+            ts = P - delay
+            # the zeros of sigma at ts and at ts - P (= 0 when delay = 0) are left out
+            away = (np.abs(t - ts) > 1e-6 * P) & (np.abs(t - ts + P) > 1e-6 * P)
+            before, after = sig[away & (t < ts)], sig[away & (t > ts)]
+            consistent = bool(np.all(before > 0) and np.all(after < 0))
+            if consistent:
+                found = ContinuousCycle(2 * P, float(np.max(np.abs(th))), float(np.max(np.abs(y))),
+                                float(np.max(np.abs(sig))))
+                break
+    return found
+
+
+def describing_function_cycle(q: float, v: float, R: float, tau: float, delay: float,
+                              b1: float = 1.0, b2: float = 1.0) -> ContinuousCycle | None:
+    """The describing-function estimate of the same cycle (docs/chattering.md, "Describing
+    function"): harmonic balance with the (1 - cos) term of eq. (9) replaced by its
+    describing function (4/(3 pi)) Theta theta.  Approximate; None when tau = delay = 0."""
+    if not tau + delay > 0:
+        return None
+    M = v / R
+    a = (1.0 - q) * (b1 / b2) * 3.0 * math.pi ** 2 / 16.0
+
+    def phase(w):
+        return delay * w + math.atan(tau * w) + math.atan(a * math.hypot(1.0, tau * w)) \
+            - 0.5 * math.pi
+
+    hi = 1.0 / (tau + delay)
+    while phase(hi) < 0:
+        hi *= 2.0
+    w = brentq(phase, 1e-12, hi, xtol=1e-14, rtol=_SOLVE_RTOL)
+    theta = 4.0 * b2 * M / (math.pi * w * math.hypot(1.0, tau * w))
+    y = b1 * v * theta / w
+    c = 4.0 / (3.0 * math.pi)
+    sigma = theta * math.hypot((1.0 - q) * b1 * v / (R * w), c * theta)
+    return ContinuousCycle(2.0 * math.pi / w, theta, y, sigma)
+
+
+def _checked_inputs(design, v, R, tau_omega, delay_omega, h, ordering):
+    if not isinstance(design, DesignParameters):
+        raise TypeError(f"design must be a DesignParameters, got {type(design).__name__}")
+    for name, x, positive in (("v", v, True), ("R", R, True), ("tau_omega", tau_omega, False),
+                              ("delay_omega", delay_omega, False), ("h", h, False)):
+        x = float(x)
+        if not (math.isfinite(x) and (x > 0 if positive else x >= 0)):
+            raise ValueError(f"{name} = {x!r} must be a finite number "
+                             + ("> 0" if positive else ">= 0"))
+    if ordering not in ORDERINGS:
+        raise ValueError(f"unknown ordering {ordering!r}; choose one of {', '.join(ORDERINGS)}")
+    if not 0.0 <= design.q < 1.0:
+        raise ValueError(f"q = {design.q!r} must lie in [0, 1) for eq. (9)'s y_tilde term")
+
+
+def _invalid(reason: str, method: str = EXACT, exact: bool = False) -> LimitCycle:
+    nan = math.nan
+    return LimitCycle(nan, nan, nan, nan, nan, method, exact, False, reason, nan, (nan, nan), nan)
+
+
+def predict_limit_cycle(design: DesignParameters, *, v: float, R: float, tau_omega: float,
+                        delay_omega: float, h: float, ordering: str) -> LimitCycle:
+    """The limit cycle of the sign law (eq. 8-9) on a line with the plant's lag ``tau_omega``,
+    delay ``delay_omega`` and the sampling step ``h`` under ``ordering`` (module docstring,
+    "Interface"; docs/chattering.md)."""
+    _checked_inputs(design, v, R, tau_omega, delay_omega, h, ordering)
+    tau, delay, h = float(tau_omega), float(delay_omega), float(h)
+    q = design.q
+    if tau == 0.0 and delay == 0.0 and h == 0.0:
+        return LimitCycle(0.0, math.inf, 0.0, 0.0, 0.0, IDEAL, True, True, "", 0.0, (0.0, 0.0),
+                          0.0)
+    lo, hi = sampling_delay_range(h, ordering) if h > 0 else (0.0, 0.0)
+    mid = delay + 0.5 * (lo + hi)
+    point = relay_cycle(q, v, R, tau, mid)
+    method, exact = (EXACT, True) if h == 0.0 else (EXACT_SAMPLED, False)
+    if point is None:
+        return _invalid("no symmetric cycle of the relay loop found (docs/chattering.md, "
+                        "\"Validity\")", method, exact)
+    tol = 0.0
+    prange = (point.period, point.period)
+    if h > 0:
+        ends = [relay_cycle(q, v, R, tau, delay + d) if delay + d > 0 or tau > 0 else None
+                for d in (lo, hi)]
+        lower = ends[0] or ContinuousCycle(0.0, 0.0, 0.0, 0.0)
+        upper = ends[1]
+        if upper is None:
+            return _invalid("no symmetric cycle at the largest sampling delay", method, exact)
+        prange = (lower.period, upper.period)
+        tol = max(max(abs(getattr(e, f) - getattr(point, f)) for e in (lower, upper))
+                  / getattr(point, f) for f in ("period", "theta", "y", "sigma"))
+    reasons = []
+    if point.theta >= 0.5 * math.pi:
+        reasons.append(f"the heading amplitude {point.theta:.3g} rad reaches pi/2: the cycle "
+                       "leaves the invariant set S")
+    if point.y > design.y_R_d * R:
+        reasons.append(f"the lateral amplitude {point.y:.3g} m exceeds (y/R)_d R = "
+                       f"{design.y_R_d * R:.3g} m: the cycle leaves S")
+    if tol > MAX_SAMPLING_TOLERANCE:
+        reasons.append(f"sampling-dominated: the sampled relay's period is only bracketed in "
+                       f"[{prange[0]:.3g}, {prange[1]:.3g}] s (relative width {tol:.2g} > "
+                       f"{MAX_SAMPLING_TOLERANCE:g}); the sampling, not the actuator, sets the "
+                       "cycle")
+    return LimitCycle(period=point.period, switching_rate=2.0 / point.period,
+                      amplitude_theta_tilde=point.theta, amplitude_y_tilde=point.y,
+                      amplitude_sigma=point.sigma, method=method, exact=exact,
+                      valid=not reasons, reason="; ".join(reasons), tolerance=tol,
+                      period_range=prange, effective_delay=mid)
+
+
+def predict_limit_cycle_df(design: DesignParameters, *, v: float, R: float, tau_omega: float,
+                           delay_omega: float, h: float, ordering: str) -> LimitCycle:
+    """The describing-function estimate of :func:`predict_limit_cycle`'s cycle (same
+    arguments), with the sampling's mean delay (h/2, Jacobi 3h/2) added to the transport delay;
+    approximate, for comparison (docs/chattering.md, "Describing function")."""
+    _checked_inputs(design, v, R, tau_omega, delay_omega, h, ordering)
+    lo, hi = sampling_delay_range(float(h), ordering) if h > 0 else (0.0, 0.0)
+    mid = float(delay_omega) + 0.5 * (lo + hi)
+    c = describing_function_cycle(design.q, float(v), float(R), float(tau_omega), mid)
+    if c is None:
+        return LimitCycle(0.0, math.inf, 0.0, 0.0, 0.0, IDEAL, True, True, "", 0.0, (0.0, 0.0),
+                          0.0)
+    return LimitCycle(c.period, 2.0 / c.period, c.theta, c.y, c.sigma, DESCRIBING_FUNCTION,
+                      False, True, "", math.nan, (c.period, c.period), mid)
+
+
+def measure_result(result, window: tuple[float, float] | None = None) -> MeasuredCycle:
+    """:func:`measure_limit_cycle` on a :class:`cosim.master.CosimResult` of the iSM
+    controller: its ``theta_tilde``, ``y_tilde``, ``sigma`` and ``omega`` outputs (record every
+    step, ``record_every = 1``, or the switches between records are lost)."""
+    return measure_limit_cycle(result["time"], result["controller.theta_tilde"],
+                               result["controller.y_tilde"], result["controller.sigma"],
+                               result["controller.omega"], window)
