@@ -198,11 +198,15 @@ def test_statuses_and_regime_boundary_of_a_curve():
     assert list(judged["status"]) == ["holds", "holds", "fails", "invalid"]
     (r,) = regimes(judged).to_dict("records")
     assert (r["h_holds_max"], r["h_fails_min"], r["status_there"]) == (2e-3, 4e-3, "fails")
-    assert r["why"] == "amplitude_sigma off by 30.0%"
+    assert r["why"] == "amplitude_sigma off by 30.0% (tolerance 20.0%)"
     worst = worst_errors(judged)
     assert worst["valid"]["h"] == 4e-3 and worst["all"]["h"] == 8e-3
     strict = regimes(judge(_table({1e-3: (True, 0.05)}), 0.01)).iloc[0]
     assert math.isnan(strict["h_holds_max"]) and strict["h_fails_min"] == 1e-3
+    # without a tolerance of the user's: the one the derivation claims at each point
+    claimed = _table({1e-3: (True, 0.05), 2e-3: (True, 0.05)})
+    claimed["prediction_tolerance"] = [0.1, 0.01]
+    assert list(judge(claimed)["status"]) == ["holds", "fails"]
 
 
 def test_figure_shades_the_h_at_which_no_prediction_is_valid():

@@ -340,7 +340,7 @@ def _chattering_default():
 
 def _register_chattering(ssub) -> None:
     from ..master import ORDERINGS
-    from ..studies.chattering import DEFAULT_T_END, DEFAULT_TOLERANCE
+    from ..studies.chattering import DEFAULT_T_END
 
     p = ssub.add_parser(
         "chattering", help="limit cycle from actuator lag, delay and h: predicted vs measured",
@@ -362,9 +362,10 @@ def _register_chattering(ssub) -> None:
     p.add_argument("--t-end", type=float, default=None,
                    help=f"length of each run [s]; the cycle is measured over its last half "
                         f"(default: the scenario's t_end, else {DEFAULT_T_END:g})")
-    p.add_argument("--tolerance", type=float, default=DEFAULT_TOLERANCE,
+    p.add_argument("--tolerance", type=float, default=None,
                    help="relative error up to which the prediction holds at a grid point, for "
-                        "the regime table (default: %(default)s)")
+                        "the regime table (default: the tolerance the derivation claims at "
+                        "each point)")
     _add_execution_options(p, "results/chattering")
     p.set_defaults(handler=_cmd_chattering)
 

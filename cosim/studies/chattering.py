@@ -43,7 +43,7 @@ from .store import ResultsStore
 __all__ = ["ChatteringSpec", "QUANTITIES", "COLUMNS", "ACTUATOR_PARAMETERS", "chattering_grid",
            "execute_chattering_run", "run_and_row", "replay_chattering_run", "REPLAY_COLUMNS",
            "ChatteringStudy", "run_chattering_study",
-           "DEFAULT_T_END", "DEFAULT_TOLERANCE"]
+           "DEFAULT_T_END"]
 
 #: the plant parameters the study sweeps: first-order lag on the applied turn rate [s] and
 #: transport delay on the omega command [s]
@@ -55,10 +55,6 @@ QUANTITIES = ("switching_rate", "amplitude_theta_tilde", "amplitude_y_tilde", "a
 #: run length when the scenario gives none [s]: the reaching phase from a small initial error
 #: takes well under a second at the paper's v/R, so the measured last half is the limit cycle
 DEFAULT_T_END = 10.0
-
-#: relative error up to which the prediction counts as holding at a grid point, unless the
-#: command gives another (the regime table and the figure use it)
-DEFAULT_TOLERANCE = 0.2
 
 
 @dataclass(frozen=True)
@@ -100,8 +96,10 @@ class ChatteringSpec(SpecIdentity):
 
 _SPEC_FIELDS = tuple(ChatteringSpec.__dataclass_fields__)
 _PREDICTION = ("predicted_period", *(f"predicted_{q}" for q in QUANTITIES), "prediction_method",
-               "prediction_exact", "prediction_valid", "prediction_reason")
-_MEASURED = ("measured_period", *(f"measured_{q}" for q in QUANTITIES))
+               "prediction_exact", "prediction_valid", "prediction_reason",
+               "prediction_tolerance", "predicted_period_min", "predicted_period_max",
+               "prediction_effective_delay")
+_MEASURED = ("measured_period", *(f"measured_{q}" for q in QUANTITIES), "measured_switches")
 _ERRORS = (*(f"rel_error_{q}" for q in QUANTITIES), "worst_rel_error", "worst_quantity")
 #: columns of results.csv
 COLUMNS = ("run_id", *_SPEC_FIELDS, *_PREDICTION, *_MEASURED, *_ERRORS, "verdict", "steps",
@@ -180,16 +178,21 @@ def chattering_grid(controller: FmuInfo, plant: FmuInfo, *, tau_omegas: Sequence
 def _failed_row(spec: ChatteringSpec, message: str, prediction: dict | None = None) -> dict:
     row = {**spec.row(), **dict.fromkeys(COLUMNS[len(_SPEC_FIELDS) + 1:], math.nan)}
     row.update(prediction_method="", prediction_exact=False, prediction_valid=False,
-               prediction_reason="", worst_quantity="", verdict="error", steps=0)
+               prediction_reason="", measured_switches=0, worst_quantity="", verdict="error",
+               steps=0)
     row.update(prediction or {})
     row["error"] = message.replace("\n", " ").strip() or "error"
     return {c: row[c] for c in COLUMNS}
 
 
 def _prediction_columns(cycle) -> dict:
+    low, high = cycle.period_range
     out = {"predicted_period": float(cycle.period),
            "prediction_method": str(cycle.method), "prediction_exact": bool(cycle.exact),
-           "prediction_valid": bool(cycle.valid), "prediction_reason": str(cycle.reason or "")}
+           "prediction_valid": bool(cycle.valid), "prediction_reason": str(cycle.reason or ""),
+           "prediction_tolerance": float(cycle.tolerance), "predicted_period_min": float(low),
+           "predicted_period_max": float(high),
+           "prediction_effective_delay": float(cycle.effective_delay)}
     out.update({f"predicted_{q}": float(getattr(cycle, q)) for q in QUANTITIES})
     return out
 
@@ -233,11 +236,10 @@ def execute_chattering_run(spec: ChatteringSpec, controller_fmu: str | Path,
 def run_and_row(spec: ChatteringSpec, controller_fmu, plant_fmu):
     """(the :class:`cosim.master.CosimResult` or None on error, the results.csv row) of
     :func:`execute_chattering_run`."""
-    from ism_controller.chattering_prediction import measure_limit_cycle, predict_limit_cycle
+    from ism_controller.chattering_prediction import measure_result, predict_limit_cycle
 
     from ..fmus import FmuError
     from ..master import run_closed_loop
-    from ..metrics import evaluation_mask
     from ..scenarios import controller_parameters
 
     try:
@@ -252,16 +254,11 @@ def run_and_row(spec: ChatteringSpec, controller_fmu, plant_fmu):
             controller_fmu, plant_fmu, h=spec.h, t_end=spec.t_end, ordering=spec.ordering,
             controller_params=controller_parameters(spec.design, 0.0, spec.path),
             plant_params=actuator_plant_parameters(spec), stop_on_path_done=True)
-        t = result["time"]
-        m = evaluation_mask(t)
-        measured = measure_limit_cycle(t[m], result["controller.theta_tilde"][m],
-                                       result["controller.y_tilde"][m],
-                                       result["controller.sigma"][m],
-                                       result["controller.omega"][m])
+        measured = measure_result(result)  # its default window: the last half of the run
     except (FmuError, ValueError, FileNotFoundError) as e:
         return None, _failed_row(spec, f"{type(e).__name__}: {e}", prediction)
     row = {**spec.row(), **prediction,
-           "measured_period": float(measured.period),
+           "measured_period": float(measured.period), "measured_switches": int(measured.switches),
            **{f"measured_{q}": float(getattr(measured, q)) for q in QUANTITIES}}
     row.update(_error_columns(row))
     row.update(verdict="predicted" if cycle.valid else "outside-validity",
@@ -303,16 +300,17 @@ def run_chattering_study(controller_fmu: str | Path, plant_fmu: str | Path, *,
                          design: DesignParameters | None = None, path: str = "straight",
                          disturbance: str = "none", seed: int = 0,
                          initial_error: tuple[float, float] = (0.1, 0.0),
-                         t_end: float = DEFAULT_T_END, tolerance: float = DEFAULT_TOLERANCE,
+                         t_end: float = DEFAULT_T_END, tolerance: float | None = None,
                          out: str | Path = "results/chattering", workers: int | None = None,
                          scheduler: str | None = None, max_runs: int | None = None,
                          plots: bool = True, progress: Callable[[str], None] | None = print,
                          progress_interval: float = 1.0, command: str = "") -> ChatteringStudy:
     """Build the grid, run what is not yet in ``out/results.csv``, compare and write the files
-    of the module docstring."""
+    of the module docstring.  ``tolerance`` (relative) judges every point; None: the one the
+    derivation claims at each point (:func:`cosim.studies.chattering_report.judge`)."""
     from . import chattering_report as report
 
-    if not (math.isfinite(tolerance) and tolerance > 0):
+    if tolerance is not None and not (math.isfinite(tolerance) and tolerance > 0):
         raise ValueError(f"the tolerance must be a finite number > 0, got {tolerance!r}")
     controller = fmu_info(controller_fmu)
     plant = fmu_info(plant_fmu)

@@ -1,7 +1,8 @@
 """What a chattering study's table says, its figure and its Markdown report
 (:mod:`cosim.studies.chattering`; matplotlib, no display needed).
 
-A grid point's **status** (:func:`judge`):
+A grid point's **status** (:func:`judge`), for the tolerance the derivation claims at that point
+(the prediction's ``tolerance``, column ``prediction_tolerance``) or one the user gives:
 
 - ``holds``: the prediction claims validity there and every compared quantity
   (:func:`compared_quantities`) is within the tolerance of the measurement;
@@ -39,13 +40,16 @@ def compared_quantities(rows: pd.DataFrame) -> list[str]:
     return [c.removeprefix("rel_error_") for c in rows.columns if c.startswith("rel_error_")]
 
 
-def judge(rows: pd.DataFrame, tolerance: float) -> pd.DataFrame:
-    """``rows`` with the column ``status`` (module docstring) for the given tolerance."""
+def judge(rows: pd.DataFrame, tolerance: float | None = None) -> pd.DataFrame:
+    """``rows`` with the columns ``tolerance`` (``tolerance``, else the one the derivation
+    claims at each point) and ``status`` (module docstring)."""
     out = rows.copy()
     failed = out["error"].fillna("").astype(str).ne("")
     valid = out["prediction_valid"].astype(bool)
     worst = out["worst_rel_error"].to_numpy(float)
-    within = np.isfinite(worst) & (worst <= tolerance)
+    out["tolerance"] = (out["prediction_tolerance"].astype(float) if tolerance is None
+                        else float(tolerance))
+    within = np.isfinite(worst) & (worst <= out["tolerance"].to_numpy(float))
     out["status"] = np.select([failed, ~valid, within], ["error", "invalid", "holds"], "fails")
     return out
 
@@ -77,7 +81,8 @@ def _why(r) -> str:
         return str(r["prediction_reason"])
     if not math.isfinite(r["worst_rel_error"]):
         return "no cycle measured to compare with"
-    return f"{r['worst_quantity']} off by {r['worst_rel_error']:.1%}"
+    return (f"{r['worst_quantity']} off by {r['worst_rel_error']:.1%} (tolerance "
+            f"{r['tolerance']:.1%})")
 
 
 def _point(r) -> dict:
@@ -231,7 +236,8 @@ def _grid_tables(judged: pd.DataFrame) -> list[str]:
 
 
 def markdown_report(judged: pd.DataFrame, regime_table: pd.DataFrame, worst: dict, *,
-                    command: str, n_runs: int, tolerance: float, figures: list[str]) -> str:
+                    command: str, n_runs: int, tolerance: float | None,
+                    figures: list[str]) -> str:
     """The report: the worst relative error and its grid point, the comparison at every point,
     where the prediction holds, fails or does not apply, and the figures."""
     n_rows = len(judged)
@@ -253,7 +259,10 @@ def markdown_report(judged: pd.DataFrame, regime_table: pd.DataFrame, worst: dic
         out.append(f"- over the whole grid (also where the prediction does not claim validity): "
                    f"{describe_point(worst['all'])}")
     counts = judged["status"].value_counts()
-    out += ["", f"Tolerance {tolerance:.0%}: " + ", ".join(
+    which = ("the tolerance the derivation claims at each point (`prediction_tolerance`: the "
+             "relative width of the exact bracket the sampling leaves)" if tolerance is None
+             else f"a tolerance of {tolerance:.0%} (--tolerance)")
+    out += ["", f"Judged with {which}: " + ", ".join(
         f"{int(counts.get(s, 0))} {s}" for s in STATUSES) + " (holds: valid and within the "
         "tolerance; fails: valid and beyond it; invalid: outside the validity range).", ""]
     out += ["## Where the prediction holds", "",
@@ -268,7 +277,7 @@ def markdown_report(judged: pd.DataFrame, regime_table: pd.DataFrame, worst: dic
     compared = (f"{w}_{q}" for q in compared_quantities(judged) for w in ("predicted", "measured"))
     cols = ["tau_omega", "delay_omega", "h", "ordering", "prediction_method", "prediction_exact",
             "prediction_valid", *compared,
-            "worst_rel_error", "status"]
+            "worst_rel_error", "tolerance", "status"]
     out += ["## Prediction and measurement", "", markdown_table(judged[cols], ".3g"), ""]
     invalid = judged[judged["status"] == "invalid"]
     if not invalid.empty:
