@@ -196,13 +196,21 @@ def test_statuses_and_regime_boundary_of_a_curve():
     judged = judge(_table({1e-3: (True, 0.05), 2e-3: (True, 0.1), 4e-3: (True, 0.3),
                            8e-3: (False, 0.9)}), 0.2)
     assert list(judged["status"]) == ["holds", "holds", "fails", "invalid"]
-    (r,) = regimes(judged).to_dict("records")
-    assert (r["h_holds_max"], r["h_fails_min"], r["status_there"]) == (2e-3, 4e-3, "fails")
-    assert r["why"] == "amplitude_sigma off by 30.0% (tolerance 20.0%)"
+    first, second = regimes(judged).to_dict("records")   # one lag: no boundary along tau
+    assert (first["along"], first["below"], first["above"]) == ("h", 2e-3, 4e-3)
+    assert (first["below_status"], first["above_status"]) == ("holds", "fails")
+    assert first["why"] == "amplitude_sigma off by 30.0% (tolerance 20.0%)"
+    assert (second["below"], second["above"], second["above_status"]) == (4e-3, 8e-3, "invalid")
+    assert second["why"].endswith("h beyond the lag") and first["fixed"] == "tau_omega = 0 s"
     worst = worst_errors(judged)
     assert worst["valid"]["h"] == 4e-3 and worst["all"]["h"] == 8e-3
-    strict = regimes(judge(_table({1e-3: (True, 0.05)}), 0.01)).iloc[0]
-    assert math.isnan(strict["h_holds_max"]) and strict["h_fails_min"] == 1e-3
+    assert regimes(judge(_table({1e-3: (True, 0.05), 2e-3: (True, 0.1)}), 0.2)).empty
+    # along the lag at one h: invalid without it, holding with it
+    both = pd.concat([_table({4e-3: (False, 0.9)}),
+                      _table({4e-3: (True, 0.05)}).assign(tau_omega=0.02)], ignore_index=True)
+    (r,) = regimes(judge(both, 0.2)).to_dict("records")
+    assert (r["along"], r["fixed"], r["below"], r["above"]) == ("tau_omega", "h = 0.004 s", 0.0, 0.02)
+    assert (r["below_status"], r["above_status"]) == ("invalid", "holds")
     # without a tolerance of the user's: the one the derivation claims at each point
     claimed = _table({1e-3: (True, 0.05), 2e-3: (True, 0.05)})
     claimed["prediction_tolerance"] = [0.1, 0.01]

@@ -16,8 +16,9 @@ Dask, :mod:`cosim.studies.store`, :mod:`cosim.studies.executor`).  Files written
 
 - ``results.csv``: one row per run (:data:`COLUMNS`): the parameters, the predicted and the
   measured switching rate and amplitudes, their relative errors;
-- ``regimes.csv``: per ordering, delay and lag, the h at which the prediction holds and the
-  first at which it fails (:func:`cosim.studies.chattering_report.regimes`);
+- ``regimes.csv``: the regime boundaries, neighbouring grid values of h or of tau_omega
+  between which the prediction starts or stops holding, and why
+  (:func:`cosim.studies.chattering_report.regimes`);
 - ``chattering_vs_tau_h.png``: measured and predicted switching rate and sigma amplitude
   against tau_omega and against h, the points outside the prediction's validity marked;
 - ``report.md``: the worst relative error and its grid point, the regime table, the figure.

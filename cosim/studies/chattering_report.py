@@ -11,9 +11,10 @@ A grid point's **status** (:func:`judge`), for the tolerance the derivation clai
 - ``invalid``: outside the prediction's own validity range (its ``reason`` says why);
 - ``error``: the run failed (its ``error`` says why).
 
-The **regime boundary** of a curve (one ordering, delay and lag) is the bracket of h between
-the largest h up to which the prediction holds at every smaller h of the grid and the
-smallest h at which it does not (:func:`regimes`).
+A **regime boundary** lies between two neighbouring grid values of h (at one ordering, delay
+and lag) or of tau_omega (at one ordering, delay and h) whose statuses differ, e.g. where
+the prediction stops holding as h grows and the sampling starts to set the cycle
+(:func:`regimes`).
 """
 
 from __future__ import annotations
@@ -55,22 +56,26 @@ def judge(rows: pd.DataFrame, tolerance: float | None = None) -> pd.DataFrame:
 
 
 def regimes(judged: pd.DataFrame) -> pd.DataFrame:
-    """Per ordering, delay_omega and tau_omega: ``h_holds_max``, the largest h of the grid up
-    to which the prediction holds at every h (NaN if it fails at the smallest), and
-    ``h_fails_min``, the smallest h at which it does not (NaN if it holds at all), with that
-    point's status and why (the validity reason or the worst error)."""
-    cols = [*_CURVE, "h_holds_max", "h_fails_min", "status_there", "why"]
+    """The regime boundaries (module docstring): for every curve along h (one ordering, delay
+    and lag) and along tau_omega (one ordering, delay and h), each pair of neighbouring grid
+    values between which the status changes: ``below`` and ``above`` (the two values of
+    ``along``), their statuses, and why the side that does not hold does not (the validity
+    reason, the worst error or the run's error)."""
+    cols = ["along", "ordering", "delay_omega", "fixed", "below", "below_status", "above",
+            "above_status", "why"]
     rows = []
-    for key, grp in judged.groupby(_CURVE, sort=True):
-        grp = grp.sort_values("h")
-        holds = grp["status"].eq("holds").to_numpy()
-        n = len(holds) if holds.all() else int(np.argmin(holds))
-        first = grp.iloc[n] if n < len(grp) else None
-        rows.append({**dict(zip(_CURVE, key)),
-                     "h_holds_max": float(grp["h"].iloc[n - 1]) if n else math.nan,
-                     "h_fails_min": math.nan if first is None else float(first["h"]),
-                     "status_there": "" if first is None else first["status"],
-                     "why": "" if first is None else _why(first)})
+    for along, other in (("h", "tau_omega"), ("tau_omega", "h")):
+        for (o, delay, fixed), grp in judged.groupby(["ordering", "delay_omega", other],
+                                                    sort=True):
+            grp = grp.sort_values(along)
+            for (_, lo), (_, hi) in zip(grp.iloc[:-1].iterrows(), grp.iloc[1:].iterrows()):
+                if lo["status"] == hi["status"]:
+                    continue
+                why = "; ".join(_why(r) for r in (lo, hi) if r["status"] != "holds")
+                rows.append({"along": along, "ordering": o, "delay_omega": delay,
+                             "fixed": f"{other} = {fixed:g} s", "below": float(lo[along]),
+                             "below_status": lo["status"], "above": float(hi[along]),
+                             "above_status": hi["status"], "why": why})
     return pd.DataFrame(rows, columns=cols)
 
 
@@ -269,10 +274,13 @@ def markdown_report(judged: pd.DataFrame, regime_table: pd.DataFrame, worst: dic
             "Worst relative error at each grid point; **bold**: beyond the tolerance; invalid: "
             "outside the prediction's validity range.", ""]
     out += _grid_tables(judged)
-    if not regime_table.empty:
-        out += ["## Regime boundaries", "",
-                "Per curve: the largest h up to which the prediction holds at every smaller h of "
-                "the grid, the smallest h at which it does not, and why.", "",
+    out += ["## Regime boundaries", ""]
+    if regime_table.empty:
+        out += ["No boundary on this grid: the status is the same at neighbouring grid values "
+                "of h and of tau_omega everywhere.", ""]
+    else:
+        out += ["Neighbouring grid values of h (at a lag) or of tau_omega (at an h) between "
+                "which the status changes, and why the side that does not hold does not.", "",
                 markdown_table(regime_table, ".3g"), ""]
     compared = (f"{w}_{q}" for q in compared_quantities(judged) for w in ("predicted", "measured"))
     cols = ["tau_omega", "delay_omega", "h", "ordering", "prediction_method", "prediction_exact",
