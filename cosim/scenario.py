@@ -5,7 +5,7 @@ errors, the co-simulation settings and the controller of a closed loop, as one f
 
 Sections and keys of the document (every key optional; a missing key keeps its default)::
 
-    [vehicle]      R, v                                  eq. (2)
+    [vehicle]      R, v, tau_omega, delay_omega          eq. (2); the turn rate's lag and delay
     [design]       d1_bar, d2_bar, p, q, y_R_d, phi,     eq. (1) bounds the design is made for,
                    allow_q_below_p                       eq. (9)-(13), (15)-(16), (18)
     [disturbance]  profile, d1_bar, d2_bar, d1_freq,     what the plant applies (eq. 1); its
@@ -52,11 +52,18 @@ RUN_ERROR = (-0.5, 30.0)
 
 _FLOAT, _INT, _STR, _BOOL = "a number", "an integer", "a string", "true or false"
 
+#: the plant's actuator parameters a scenario's [vehicle] sets (where not 0)
+ACTUATOR_PARAMETERS = ("tau_omega", "delay_omega")
+
 #: section -> key -> (Scenario field, expected kind, comment of the template)
 SECTIONS: dict[str, dict[str, tuple[str, str, str]]] = {
     "vehicle": {
         "R": ("R", _FLOAT, "minimum turning radius [m], |omega/v| <= 1/R (eq. 2)"),
         "v": ("v", _FLOAT, "forward speed [m/s] (the controller's v, the plant's v_max)"),
+        "tau_omega": ("tau_omega", _FLOAT,
+                      "first-order lag of the applied turn rate [s], 0 = none (the plant's tau_omega)"),
+        "delay_omega": ("delay_omega", _FLOAT,
+                        "transport delay of the turn-rate command [s], 0 = none (the plant's delay_omega)"),
     },
     "design": {
         "d1_bar": ("d1_bar", _FLOAT, "speed-disturbance bound the design is made for, |d1| <= d1_bar (eq. 1)"),
@@ -122,6 +129,10 @@ class Scenario:
 
     R: float = DesignParameters.R
     v: float = DesignParameters.v
+    #: the plant's first-order lag on the applied turn rate and transport delay on the
+    #: turn-rate command [s] (docs/chattering.md); 0: none, and then not set on the plant
+    tau_omega: float = 0.0
+    delay_omega: float = 0.0
     d1_bar: float = DesignParameters.d1_bar
     d2_bar: float = DesignParameters.d2_bar
     p: float = DesignParameters.p
@@ -176,6 +187,12 @@ class Scenario:
         for name, value in (("d1_bar", self.plant_d1_bar), ("d2_bar", self.plant_d2_bar),
                             ("d1_freq", self.d1_freq), ("d2_freq", self.d2_freq)):
             if value is not None:
+                out[name] = float(value)
+        # the actuator's lag and delay only where the vehicle has them, so a vehicle without
+        # them sets exactly the parameters it always did
+        for name in ACTUATOR_PARAMETERS:
+            value = getattr(self, name)
+            if value != 0.0:
                 out[name] = float(value)
         return out
 
@@ -333,7 +350,8 @@ _CONDITION_KEYS = {COND_P: "design.p", COND_Q: "design.q", COND_Q_AT_LEAST_P: "d
 _CONTROLLER_KEYS = {"R": "vehicle.R", "v": "vehicle.v", "v_max": "vehicle.v", "p": "design.p",
                     "q": "design.q", "phi": "design.phi", "d1_bar": "design.d1_bar",
                     "d2_bar": "design.d2_bar", "y_R_d": "design.y_R_d", "path": "path"}
-_PLANT_KEYS = {"R": "vehicle.R", "v_max": "vehicle.v", "d1_bar": "disturbance.d1_bar",
+_PLANT_KEYS = {"R": "vehicle.R", "v_max": "vehicle.v", "tau_omega": "vehicle.tau_omega",
+               "delay_omega": "vehicle.delay_omega", "d1_bar": "disturbance.d1_bar",
                "d2_bar": "disturbance.d2_bar", "d1_freq": "disturbance.d1_freq",
                "d2_freq": "disturbance.d2_freq", "seed": "disturbance.seed",
                "x0": "initial", "y0": "initial", "theta0": "initial"}
@@ -394,6 +412,13 @@ def check_scenario(s: Scenario, fmu_dir: str | Path | None = None) -> list[str]:
         problems.append(f"cosim.h: must be a finite number > 0, got {s.h!r}")
     if s.t_end is not None and not (math.isfinite(s.t_end) and s.t_end > 0):
         problems.append(f"cosim.t_end: must be a finite number > 0, got {s.t_end!r}")
+    reported: tuple[str, ...] = ()  # keys refused here, not a second time by the FMU ranges
+    for name in ACTUATOR_PARAMETERS:
+        value = getattr(s, name)
+        if not (math.isfinite(value) and value >= 0):
+            reported += (f"vehicle.{name}:",)
+            problems.append(f"vehicle.{name}: must be a finite number >= 0 [s] (0: none), "
+                            f"got {value!r}")
     for i, (y0, th0) in enumerate(s.initial_errors or ()):
         if not (math.isfinite(y0) and math.isfinite(th0)):
             problems.append(f"initial.errors[{i}]: ({y0!r}, {th0!r}) must be finite")
@@ -423,12 +448,18 @@ def check_scenario(s: Scenario, fmu_dir: str | Path | None = None) -> list[str]:
     if s.controller in CONTROLLERS:
         problems += _range_problems(tables[models[1]], s.controller_parameters(),
                                     _CONTROLLER_KEYS, "controller.model")
-    if path is not None:
+    missing = [n for n in ACTUATOR_PARAMETERS if getattr(s, n) != 0.0
+               and n not in {v.name for v in tables["DubinsPlant"].all_variables}]
+    for name in missing:
+        problems.append(f"vehicle.{name}: this DubinsPlant FMU has no parameter {name} (it "
+                        "models no actuator lag or delay); use FMUs built with it or set 0")
+    if path is not None and not missing:
         for y0, th0 in s.errors():
             pose = path.pose_from_error(0.0, y0, math.radians(th0))
             plant = {**plant_parameters(pose, d, s.disturbance, s.seed), **s.plant_overrides()}
             problems += [p for p in _range_problems(tables["DubinsPlant"], plant, _PLANT_KEYS,
-                                                    "initial") if p not in problems]
+                                                    "initial")
+                         if p not in problems and not p.startswith(reported)]
     return problems
 
 

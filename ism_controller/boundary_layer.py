@@ -38,7 +38,7 @@ from dataclasses import asdict, dataclass, field
 
 from .design import TOL, DesignParameters, check_design
 
-__all__ = ["SegmentBound", "LayerBound", "layer_bound", "R_gamma", "design_report"]
+__all__ = ["SegmentBound", "LayerBound", "layer_bound", "R_gamma", "design_report", "plain_data"]
 
 #: where the proof is written down
 PROOF_SECTION = "docs/boundary-layer-bound.md"
@@ -188,7 +188,7 @@ def layer_bound(design: DesignParameters, phi: float, path=None,
         segments=segs, reasons=reasons)
 
 
-def _plain(x):
+def plain_data(x):
     """JSON without NaN or Infinity (strict parsers refuse them): NaN as null, +-inf as the
     strings "inf", "-inf" (a line's radius)."""
     if isinstance(x, float):
@@ -198,9 +198,9 @@ def _plain(x):
             return "inf" if x > 0 else "-inf"
         return x
     if isinstance(x, dict):
-        return {k: _plain(v) for k, v in x.items()}
+        return {k: plain_data(v) for k, v in x.items()}
     if isinstance(x, (list, tuple)):
-        return [_plain(v) for v in x]
+        return [plain_data(v) for v in x]
     return x
 
 
@@ -229,4 +229,4 @@ def design_report(design: DesignParameters, radii, phi: float = 0.0) -> dict:
     if phi > 0:
         out["boundary_layer"] = layer_bound(design, phi, radii=[math.inf] if radii is None
                                             else radii).as_dict()
-    return _plain(out)
+    return plain_data(out)

@@ -64,7 +64,8 @@ from .sampling import ORDERINGS
 
 __all__ = ["LimitCycle", "MeasuredCycle", "ContinuousCycle", "predict_limit_cycle",
            "predict_limit_cycle_df", "measure_limit_cycle", "measure_result", "relay_cycle",
-           "describing_function_cycle", "sampling_delay_range", "ORDERINGS",
+           "describing_function_cycle", "sampling_delay_range", "LayerCycle",
+           "predict_layer_cycle", "ORDERINGS",
            "EXACT", "EXACT_SAMPLED", "IDEAL", "DESCRIBING_FUNCTION"]
 
 EXACT = "exact (Tsypkin)"
@@ -371,3 +372,114 @@ def measure_result(result, window: tuple[float, float] | None = None) -> Measure
     return measure_limit_cycle(result["time"], result["controller.theta_tilde"],
                                result["controller.y_tilde"], result["controller.sigma"],
                                result["controller.omega"], window)
+
+
+# --- inside the boundary layer (docs/chattering.md, "Inside the boundary layer") -------------
+@dataclass(frozen=True)
+class LayerCycle:
+    """The cycle of the boundary-layer law (eq. 15-16) inside the layer with lag, delay and
+    sampling, by harmonic balance (approximate): ``frequency`` [rad/s], ``switching_rate``
+    [1/s] (sign changes of omega on a line, frequency/pi), the half peak-to-peak amplitudes
+    ``amplitude_theta_tilde`` [rad], ``amplitude_y_tilde`` [m], ``amplitude_sigma``, and
+    ``sigma_peak`` = sigma_offset + amplitude_sigma, where ``sigma_offset`` is the equilibrium
+    of the layer on the arc considered (0 on a line).  ``holds``: sigma_peak < phi, the
+    oscillation stays inside the layer (omega never saturates).  ``valid`` False with
+    ``reason`` where the balance has no solution (the layer loop cannot settle inside)."""
+
+    phi: float
+    frequency: float
+    switching_rate: float
+    amplitude_theta_tilde: float
+    amplitude_y_tilde: float
+    amplitude_sigma: float
+    sigma_offset: float
+    sigma_peak: float
+    holds: bool
+    valid: bool
+    reason: str = ""
+    effective_delay: float = 0.0
+
+
+#: describing-function gain of theta|theta|/2 for theta = Theta sin: (4/(3 pi)) Theta
+_C_QUADRATIC = 4.0 / (3.0 * math.pi)
+
+
+def _sigma_peak_of_harmonics(k_y: float, theta: float) -> float:
+    # max over a period of k_y cos(p) - (Theta^2/2) sin(p)|sin(p)|: the in-layer sigma with
+    # y_tilde a quarter period behind theta_tilde (sigma = -(1-q) y/R - sign(theta)(1 - cos))
+    p = np.linspace(0.0, 2.0 * math.pi, 4097)
+    return float(np.max(np.abs(k_y * np.cos(p) - 0.5 * theta ** 2 * np.sin(p) * np.abs(np.sin(p)))))
+
+
+def predict_layer_cycle(design: DesignParameters, *, v: float, R: float, tau_omega: float,
+                        delay_omega: float, h: float, ordering: str, phi: float,
+                        R_hat: float = math.inf, d1: float = 0.0, d2: float = 0.0) -> LayerCycle:
+    """The cycle of the boundary-layer law inside the layer (docs/chattering.md, "Inside the
+    boundary layer"): the layer loop linearised about its equilibrium is unstable with any lag
+    or delay, and the (1 - cos) term of eq. (9), of describing-function gain (4/(3 pi)) Theta,
+    damps it; harmonic balance gives frequency Omega and heading amplitude Theta from
+
+        Omega^2 sqrt(1 + (tau Omega)^2) cos(psi) = omega_n^2,   psi = Omega D + atan(tau Omega),
+        Theta = (1 + d1)(1 - q)(v/R) tan(psi) / ((4/(3 pi)) Omega),
+        omega_n^2 = (1 + d1)(1 + d2)(1 - q)(v/R)^2/phi,
+
+    with D the transport delay plus the sampling's mean delay (h/2 Gauss-Seidel, 3h/2 Jacobi).
+    ``R_hat``, ``d1``, ``d2`` place the equilibrium (sigma_offset, :func:`sampling.layer_loop`);
+    the oscillation itself is that of a line."""
+    _checked_inputs(design, v, R, tau_omega, delay_omega, h, ordering)
+    phi = float(phi)
+    if not (math.isfinite(phi) and phi > 0):
+        raise ValueError(f"phi = {phi!r} must be a finite number > 0 (eq. 16)")
+    from .sampling import layer_loop
+
+    tau = float(tau_omega)
+    lo, hi = sampling_delay_range(float(h), ordering) if h > 0 else (0.0, 0.0)
+    delay = float(delay_omega) + 0.5 * (lo + hi)
+    M, one_q = v / R, 1.0 - design.q
+    wn2 = (1.0 + d1) * (1.0 + d2) * one_q * M * M / phi
+    try:
+        offset = layer_loop(phi, replace_vehicle(design, v, R), R_hat, d1, d2).sigma_eq
+    except ValueError as e:
+        return LayerCycle(phi, *(math.nan,) * 5, math.nan, math.nan, False, False, str(e), delay)
+    nan = math.nan
+    if tau == 0.0 and delay == 0.0:  # no lag, no delay: the layer loop settles (no cycle)
+        return LayerCycle(phi, 0.0, 0.0, 0.0, 0.0, 0.0, offset, offset, offset < phi, True, "",
+                          0.0)
+
+    def psi(w):
+        return w * delay + math.atan(tau * w)
+
+    def g(w):
+        return w * w * math.hypot(1.0, tau * w) * math.cos(psi(w)) - wn2
+
+    # psi rises from 0 to pi/2 at w_max; g(0) = g(w_max) = -omega_n^2 and the stable balance is
+    # the lower root, below the maximum of g
+    w_max = brentq(lambda w: psi(w) - 0.5 * math.pi, 0.0, 1e6 / (tau + delay) + 1.0,
+                   xtol=1e-14, rtol=_SOLVE_RTOL)
+    ws = np.linspace(0.0, w_max, 4001)[1:-1]
+    gs = np.array([g(w) for w in ws])
+    top = int(np.argmax(gs))
+    if not gs[top] > 0:
+        return LayerCycle(phi, nan, nan, nan, nan, nan, offset, nan, False, False,
+                          "no harmonic balance inside the layer: the lag and delay leave the "
+                          "layer loop no stable oscillation (the layer is left)", delay)
+    w = brentq(g, 1e-12, ws[top], xtol=1e-14, rtol=_SOLVE_RTOL)
+    theta = (1.0 + d1) * one_q * M * math.tan(psi(w)) / (_C_QUADRATIC * w)
+    y = (1.0 + d1) * v * theta / w
+    amp = _sigma_peak_of_harmonics(one_q * y / R, theta)
+    peak = offset + amp
+    reasons = []
+    if not theta < 0.5 * math.pi:
+        reasons.append(f"heading amplitude {theta:.3g} rad reaches pi/2")
+    if lo < hi and w * hi > 1.0:
+        reasons.append(f"Omega h = {w * h:.2g}: the sampling's mean delay h/2 is a "
+                       "describing-function approximation only for Omega h << 1")
+    return LayerCycle(phi, w, w / math.pi, theta, y, amp, offset, peak, peak < phi,
+                      not reasons, "; ".join(reasons), delay)
+
+
+def replace_vehicle(design: DesignParameters, v: float, R: float) -> DesignParameters:
+    """``design`` on the vehicle (v, R) the prediction is for."""
+    from dataclasses import replace
+
+    return replace(design, v=float(v), R=float(R))

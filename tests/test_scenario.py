@@ -107,7 +107,7 @@ def test_unknown_keys_and_wrong_types_name_the_key(tmp_path, capsys):
 
 def test_options_are_taken_only_as_spelled(capsys):
     with pytest.raises(SystemExit) as e:  # not an abbreviation of --help: an error, exit 2
-        main(["design", "--h", "0.01"])
+        main(["counterexample", "--h", "0.01"])
     assert e.value.code == 2
     assert "unrecognized arguments: --h" in capsys.readouterr().err
     args = build_parser().parse_args(["run", "--p", "0.25"])  # --p, not a prefix of --path or --phi

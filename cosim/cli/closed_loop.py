@@ -26,8 +26,11 @@ def register(sub) -> None:
     p.add_argument("--out", default="results/paper", help="output directory (default: %(default)s)")
     p.set_defaults(handler=_cmd_paper)
 
-    p = sub.add_parser("design", help="check a design against Theorems 1-2")
-    add_scenario_arguments(p, plant=False, initial=False, cosim=False, fmi=False)
+    p = sub.add_parser("design", help="check a design against Theorems 1-2; with the vehicle's "
+                                      "--tau-omega, --delay-omega or --h, recommend a boundary "
+                                      "layer phi")
+    add_fmu_dir_option(p)
+    add_scenario_arguments(p, plant=False, initial=False, cosim=True, fmi=True)
     p.add_argument("--path-radius", type=path_radius, default=argparse.SUPPRESS,
                    help="minimum |R_hat| of the path for eq. (10) (default: that of the "
                         "scenario's path, 2 m for the paper path; with it the boundary-layer "
@@ -41,6 +44,12 @@ def register(sub) -> None:
                    help="print a complete admissible design for the vehicle (--R, --v) and the "
                         "disturbance bounds (--d1-bar, --d2-bar): Remark 1's largest S, a q in the "
                         "corrected range and R_low (--p, --q, --y-R-d are not used)")
+    p.add_argument("--no-measure", action="store_true",
+                   help="with a recommended phi: skip the two short co-simulation runs that "
+                        "measure its switching rate and errors")
+    p.add_argument("--reduction", type=positive_float, default=None,
+                   help="with a recommended phi: by how many times it must lower the rate at "
+                        "which omega changes sign (default: 10)")
     p.set_defaults(handler=_cmd_design)
 
     p = sub.add_parser("counterexample",
@@ -108,7 +117,7 @@ def _design_radii(args, scenario, params) -> list[float] | None:
 def _cmd_design(args) -> int:
     import json
 
-    from ism_controller.boundary_layer import design_report, layer_bound
+    from ism_controller.boundary_layer import design_report, layer_bound, plain_data
     from ism_controller.design import check_design, format_design, suggest_design
 
     scenario = scenario_from(args, check=False)  # the report below is the check
@@ -134,14 +143,60 @@ def _cmd_design(args) -> int:
     radii = _design_radii(args, scenario, params)
     radius = None if radii is None else min(radii)
     ok = check_design(params, radius, phi).ok
+    vehicle = _vehicle_layer(args, scenario, params, radii) if ok else None
     if args.json:
-        print(json.dumps(design_report(params, radii, phi), indent=2, allow_nan=False))
+        report = design_report(params, radii, phi)
+        if vehicle is not None:
+            rec, measured = vehicle
+            report["vehicle_layer"] = plain_data(
+                None if rec is None else {**rec.as_dict(), "measured": (
+                    None if measured is None else measured.as_dict())})
+        print(json.dumps(report, indent=2, allow_nan=False))
         return 0 if ok else 1
     print(format_design(params, radius))
     if phi > 0:
         print("\n".join(layer_bound(params, phi, radii=radii or [math.inf]).lines()))
+    if vehicle is not None:
+        rec, measured = vehicle
+        print()
+        if rec is None:
+            print("no chattering to remove: tau_omega = delay_omega = h = 0 is the ideal sliding "
+                  "mode (docs/chattering.md)")
+        else:
+            print("\n".join(rec.lines()))
+            if measured is not None:
+                bound = layer_bound(scenario.design, rec.phi, radii=[math.inf])
+                print("\n".join(measured.lines(bound)))
     # format_design already lists every violated condition; the exit status tells scripts.
     return 0 if ok else 1
+
+
+def _vehicle_layer(args, scenario, params, radii):
+    """(recommendation, measurement) of ``ism-cosim design`` when the vehicle has a lag or a
+    delay or --h is given (docs/chattering.md); None otherwise.  The measurement (two FMU runs,
+    cosim.layer_check) is None with --no-measure."""
+    from dataclasses import replace
+
+    from ism_controller.vehicle_layer import REDUCTION, recommend_phi
+
+    from ..layer_check import check_layer
+    from ..scenario import checked
+
+    if not (scenario.tau_omega > 0 or scenario.delay_omega > 0 or args.h is not None):
+        return None
+    rec = recommend_phi(params, v=params.v, R=params.R, tau_omega=scenario.tau_omega,
+                        delay_omega=scenario.delay_omega, h=scenario.h,
+                        ordering=scenario.ordering, radii=radii or [math.inf],
+                        reduction=args.reduction or REDUCTION)
+    if rec is None or args.no_measure:
+        return rec, None
+    run = checked(replace(scenario, R=params.R, v=params.v, d1_bar=params.d1_bar,
+                          d2_bar=params.d2_bar, p=params.p, q=params.q, y_R_d=params.y_R_d),
+                  args.fmu_dir, "scenario")
+    if not args.json:
+        print(f"measuring phi = 0 and phi = {rec.phi:.4g} on the FMUs (two runs; --no-measure "
+              "skips them) ...", file=sys.stderr)
+    return rec, check_layer(run, rec, args.fmu_dir, t_end=scenario.t_end)
 
 
 def _cmd_replay(args) -> int:

@@ -117,7 +117,7 @@ def path_text(text: str) -> str:
 
 
 #: option dest -> Scenario field, for the options of add_scenario_arguments
-_OVERRIDES = ("R", "v", "d1_bar", "d2_bar", "p", "q", "y_R_d", "phi", "allow_q_below_p",
+_OVERRIDES = ("R", "v", "tau_omega", "delay_omega", "d1_bar", "d2_bar", "p", "q", "y_R_d", "phi", "allow_q_below_p",
               "disturbance", "plant_d1_bar", "plant_d2_bar", "d1_freq", "d2_freq", "seed", "path",
               "h", "ordering", "fmi_version", "t_end", "controller")
 
@@ -134,6 +134,12 @@ def add_scenario_arguments(p: argparse.ArgumentParser, *, phi: bool = True, plan
                    help="the whole run as one TOML document (ism-cosim scenario init)")
     g.add_argument("--R", type=float, help="vehicle: minimum turning radius R [m] (eq. 2)")
     g.add_argument("--v", type=float, help="vehicle: speed v [m/s]")
+    g.add_argument("--tau-omega", dest="tau_omega", type=float,
+                   help="vehicle: first-order lag of the applied turn rate [s] (0: none; "
+                        "docs/chattering.md)")
+    g.add_argument("--delay-omega", dest="delay_omega", type=float,
+                   help="vehicle: transport delay of the turn-rate command [s] (0: none; "
+                        "co-simulation only)")
     g.add_argument("--d1-bar", type=float, help="design: bound of d1 (speed) of Theorems 1-2")
     g.add_argument("--d2-bar", type=float, help="design: bound of d2 (turn rate) of Theorems 1-2")
     g.add_argument("--p", type=float, help="design: shape of S, eq. (13)")
