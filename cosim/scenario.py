@@ -412,11 +412,11 @@ def check_scenario(s: Scenario, fmu_dir: str | Path | None = None) -> list[str]:
         problems.append(f"cosim.h: must be a finite number > 0, got {s.h!r}")
     if s.t_end is not None and not (math.isfinite(s.t_end) and s.t_end > 0):
         problems.append(f"cosim.t_end: must be a finite number > 0, got {s.t_end!r}")
-    reported: tuple[str, ...] = ()  # keys refused here, not a second time by the FMU ranges
+    refused = set()  # refused here, so neither looked up nor range-checked on the FMU below
     for name in ACTUATOR_PARAMETERS:
         value = getattr(s, name)
         if not (math.isfinite(value) and value >= 0):
-            reported += (f"vehicle.{name}:",)
+            refused.add(name)
             problems.append(f"vehicle.{name}: must be a finite number >= 0 [s] (0: none), "
                             f"got {value!r}")
     for i, (y0, th0) in enumerate(s.initial_errors or ()):
@@ -448,7 +448,7 @@ def check_scenario(s: Scenario, fmu_dir: str | Path | None = None) -> list[str]:
     if s.controller in CONTROLLERS:
         problems += _range_problems(tables[models[1]], s.controller_parameters(),
                                     _CONTROLLER_KEYS, "controller.model")
-    missing = [n for n in ACTUATOR_PARAMETERS if getattr(s, n) != 0.0
+    missing = [n for n in ACTUATOR_PARAMETERS if getattr(s, n) != 0.0 and n not in refused
                and n not in {v.name for v in tables["DubinsPlant"].all_variables}]
     for name in missing:
         problems.append(f"vehicle.{name}: this DubinsPlant FMU has no parameter {name} (it "
@@ -456,10 +456,10 @@ def check_scenario(s: Scenario, fmu_dir: str | Path | None = None) -> list[str]:
     if path is not None and not missing:
         for y0, th0 in s.errors():
             pose = path.pose_from_error(0.0, y0, math.radians(th0))
-            plant = {**plant_parameters(pose, d, s.disturbance, s.seed), **s.plant_overrides()}
+            plant = {**plant_parameters(pose, d, s.disturbance, s.seed),
+                     **{k: x for k, x in s.plant_overrides().items() if k not in refused}}
             problems += [p for p in _range_problems(tables["DubinsPlant"], plant, _PLANT_KEYS,
-                                                    "initial")
-                         if p not in problems and not p.startswith(reported)]
+                                                    "initial") if p not in problems]
     return problems
 
 

@@ -65,7 +65,7 @@ from .sampling import ORDERINGS
 __all__ = ["LimitCycle", "MeasuredCycle", "ContinuousCycle", "predict_limit_cycle",
            "predict_limit_cycle_df", "measure_limit_cycle", "measure_result", "relay_cycle",
            "describing_function_cycle", "sampling_delay_range", "LayerCycle",
-           "predict_layer_cycle", "ORDERINGS",
+           "predict_layer_cycle", "LAYER_TOLERANCE", "ORDERINGS",
            "EXACT", "EXACT_SAMPLED", "IDEAL", "DESCRIBING_FUNCTION"]
 
 EXACT = "exact (Tsypkin)"
@@ -402,6 +402,10 @@ class LayerCycle:
 
 #: describing-function gain of theta|theta|/2 for theta = Theta sin: (4/(3 pi)) Theta
 _C_QUADRATIC = 4.0 / (3.0 * math.pi)
+
+#: the relative error docs/chattering.md, "Inside the boundary layer" claims for (L1) inside
+#: its validity range (Omega h << 1, the oscillation nearly sinusoidal)
+LAYER_TOLERANCE = 0.05
 
 
 def _sigma_peak_of_harmonics(k_y: float, theta: float) -> float:

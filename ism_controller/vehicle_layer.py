@@ -7,7 +7,9 @@ Two widths come out of the predictions of :mod:`ism_controller.chattering_predic
 - ``phi_edge``: the smallest layer in which the predicted sigma oscillation no longer reaches
   the layer's edge (sigma_peak < phi), so that omega stops switching between +-v/R;
 - ``phi_rate``: the smallest layer in which the oscillation that remains inside the layer
-  changes omega's sign ``reduction`` times less often than the sign law's limit cycle.
+  changes omega's sign ``reduction`` times less often than the sign law's limit cycle, with
+  the claimed tolerances of both predictions taken against it (the sign law's rate lowered by
+  its ``tolerance``, the layer's raised by ``LAYER_TOLERANCE``).
 
 Inside the layer the loop still oscillates (its linearisation is unstable with any lag or
 delay; the (1 - cos) term of eq. (9) bounds it), with a heading amplitude that does not
@@ -29,8 +31,8 @@ from dataclasses import asdict, dataclass
 from scipy.optimize import brentq
 
 from .boundary_layer import LayerBound, layer_bound
-from .chattering_prediction import (LayerCycle, LimitCycle, predict_layer_cycle,
-                                    predict_limit_cycle, replace_vehicle)
+from .chattering_prediction import (LAYER_TOLERANCE, LayerCycle, LimitCycle,
+                                    predict_layer_cycle, predict_limit_cycle, replace_vehicle)
 from .design import DesignParameters
 
 __all__ = ["PhiRecommendation", "recommend_phi", "phi_within_conditions", "REDUCTION"]
@@ -140,9 +142,13 @@ def recommend_phi(design: DesignParameters, *, v: float, R: float, tau_omega: fl
         c = predict_layer_cycle(design, phi=phi, **kw, **worst)
         return c.sigma_peak / phi - 1.0 if c.valid and math.isfinite(c.sigma_peak) else 1.0
 
+    # the rate target with both predictions' claimed tolerances against it, so that the
+    # measured rates fall by at least ``reduction``
+    sign_rate_low = sign_law.switching_rate * (1.0 - min(sign_law.tolerance, 0.5))
+
     def too_fast(phi: float) -> float:
         c = predict_layer_cycle(design, phi=phi, **kw)
-        return (c.switching_rate * reduction / sign_law.switching_rate - 1.0
+        return (c.switching_rate * (1.0 + LAYER_TOLERANCE) * reduction / sign_rate_low - 1.0
                 if c.valid else 1.0)
 
     phi_edge = _solve_log(leaves, "a sigma oscillation inside the layer")

@@ -4,6 +4,9 @@ Subcommands::
 
     ism-cosim design [--R 0.8 --v 0.8 --d1-bar 0.1 --d2-bar 0.1 --p 0.182 --q 0.59 ...]
         Theorems 1-2 check (eqs. (10), (13), (18), (19)); exit status 1 if inadmissible.
+    ism-cosim design --h H --tau-omega T --delay-omega D [--ordering O --no-measure --json]
+        The limit cycle the vehicle's lag, delay and step give the sign law, the boundary layer
+        phi that removes it (docs/chattering.md) with its bound, measured on the FMUs.
     ism-cosim run [--scenario FILE.toml] [--y-tilde0 -0.5 --theta-tilde0-deg 30 --h 1e-3 ...]
         One co-simulated closed loop; prints the metrics of docs/design.md, "Metrics" and a
         chattering verdict (cosim.chattering); writes run.csv, run.png (the four-panel figure)

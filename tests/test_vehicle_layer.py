@@ -1,0 +1,102 @@
+"""The boundary layer designed from the vehicle (ism_controller.vehicle_layer, cosim.layer_check,
+``ism-cosim design --tau-omega T --delay-omega D --h H``, the scenario's [vehicle] keys;
+docs/chattering.md, "The boundary layer designed from the vehicle")."""
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from cosim.cli import main
+from cosim.scenario import Scenario, check_scenario, scenario_from_document, scenario_toml
+from ism_controller.boundary_layer import layer_bound
+from ism_controller.chattering_prediction import LAYER_TOLERANCE, predict_layer_cycle
+from ism_controller.design import DesignParameters, suggest_design
+from ism_controller.vehicle_layer import phi_within_conditions, recommend_phi
+
+PAPER = DesignParameters()
+#: three vehicles: the paper's, the project's other one (tests/test_scenario.py) and a small
+#: robot, each with a lag and/or a delay of its own
+VEHICLES = {
+    "paper": (PAPER, 0.03, 0.01),
+    "R1.5-v2": (suggest_design(1.5, 2.0, 0.2, 0.05).design, 0.05, 0.0),
+    "R0.3-v0.5": (suggest_design(0.3, 0.5, 0.1, 0.1).design, 0.02, 0.02),
+}
+
+
+def _recommend(design, tau, delay, h=1e-3, ordering="gauss-seidel", radii=(math.inf,)):
+    return recommend_phi(design, v=design.v, R=design.R, tau_omega=tau, delay_omega=delay, h=h,
+                         ordering=ordering, radii=radii)
+
+
+def test_phi_rate_meets_the_target_with_both_tolerances_against_it():
+    rec = _recommend(PAPER, 0.03, 0.01)
+    s = rec.sign_law
+    assert rec.phi == max(rec.phi_edge, rec.phi_rate) == rec.phi_rate
+    assert (rec.layer.switching_rate * (1 + LAYER_TOLERANCE) * 10
+            == pytest.approx(s.switching_rate * (1 - s.tolerance), rel=1e-6))
+    # phi_edge: the predicted sigma oscillation just reaches the layer's edge there, under the
+    # worst constant disturbance d1 = +d1_bar, d2 = -d2_bar
+    edge = predict_layer_cycle(PAPER, v=0.8, R=0.8, tau_omega=0.03, delay_omega=0.01, h=1e-3,
+                               ordering="gauss-seidel", phi=rec.phi_edge, d1=0.1, d2=-0.1)
+    assert edge.sigma_peak == pytest.approx(rec.phi_edge, rel=1e-6)
+    # at phi_edge omega keeps changing sign about as often as with the sign law
+    assert 0.5 < edge.switching_rate / s.switching_rate < 2
+
+
+def test_phi_within_conditions_is_the_edge_of_A1_and_A2():
+    for radii in ([math.inf], [2.0, math.inf]):
+        top = phi_within_conditions(PAPER, radii)
+        assert layer_bound(PAPER, top, radii=radii).holds
+        assert not layer_bound(PAPER, top * 1.001, radii=radii).holds
+    assert math.isnan(phi_within_conditions(PAPER, [1.2]))  # an arc no phi can qualify
+
+
+def test_recommendation_outside_the_conditions_says_so():
+    rec = _recommend(PAPER, 0.03, 0.01, radii=[2.0, math.inf])  # the paper path's 2 m arcs
+    assert not rec.within_conditions
+    assert any("outside the bound's conditions" in n for n in rec.notes)
+    assert any(f"{rec.phi_conditions_max:.4g}" in n for n in rec.notes)
+    assert _recommend(PAPER, 0.03, 0.01).within_conditions  # on a line they are met
+
+
+def test_no_recommendation_without_chattering():
+    assert _recommend(PAPER, 0.0, 0.0, h=0.0) is None
+
+
+def test_design_prints_the_recommendation(capsys):
+    assert main(["design", "--tau-omega", "0.03", "--delay-omega", "0.01", "--no-measure"]) == 0
+    out = capsys.readouterr().out
+    rec = _recommend(PAPER, 0.03, 0.01, radii=[2.0, 4.0, 2.0])  # the paper path's segments
+    assert f"recommended phi = {rec.phi:.4g}" in out
+    assert "outside the bound's conditions" in out and "VIOLATED" in out
+    assert "measured on the FMUs" not in out
+    assert main(["design"]) == 0
+    assert "boundary layer from the vehicle" not in capsys.readouterr().out
+
+
+def test_design_json_has_the_recommendation(capsys):
+    assert main(["design", "--h", "2e-3", "--ordering", "jacobi", "--tau-omega", "0.05",
+                 "--path-radius", "none", "--no-measure", "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    rec = _recommend(PAPER, 0.05, 0.0, h=2e-3, ordering="jacobi")
+    got = report["vehicle_layer"]
+    assert got["phi"] == pytest.approx(rec.phi, rel=1e-12)
+    assert got["sign_law"]["switching_rate"] == pytest.approx(rec.sign_law.switching_rate,
+                                                              rel=1e-12)
+    assert got["within_conditions"] is True and got["measured"] is None
+
+
+def test_vehicle_keys_of_the_scenario():
+    s = scenario_from_document({"vehicle": {"tau_omega": 0.03, "delay_omega": 0.01}})
+    assert (s.tau_omega, s.delay_omega) == (0.03, 0.01)
+    assert "tau_omega = 0.03" in scenario_toml(s) and "delay_omega = 0.01" in scenario_toml(s)
+    assert scenario_from_document({"vehicle": {"tau_omega": 0.03}}).plant_overrides() == {
+        "tau_omega": 0.03}
+    assert Scenario().plant_overrides() == {}  # none set on a vehicle without them
+    problems = check_scenario(Scenario(tau_omega=-0.1, delay_omega=math.nan))
+    assert any(p.startswith("vehicle.tau_omega: must be a finite number >= 0") for p in problems)
+    assert any(p.startswith("vehicle.delay_omega: must be a finite number >= 0")
+               for p in problems)
+    assert sum("tau_omega" in p for p in problems) == 1  # once, not again by the FMU's range
