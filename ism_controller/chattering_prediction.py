@@ -48,7 +48,13 @@ skipped, as ``cosim.metrics.sign_changes``), counted between the first and the l
 in the window, (n - 1)/(t_n - t_1), so that a window holding a fraction of a cycle more or less
 does not bias it (n/duration with n < 2); the period is 2/switching rate, and each amplitude is
 half of (max - min) of the signal over the window.  ``u`` is the controller's omega output
-(the command whose sign the relay sets).
+(the command whose sign the relay sets); :func:`measure_result` takes a whole
+:class:`cosim.master.CosimResult`.
+
+Beside them: :func:`predict_limit_cycle_df`, the describing-function estimate with the same
+arguments (for comparison); :func:`relay_cycle`, the continuous-time cycle for any total delay
+and constant disturbances; :func:`predict_layer_cycle`, the oscillation that remains inside a
+boundary layer phi (eq. 15-16), which :mod:`ism_controller.vehicle_layer` designs phi from.
 """
 
 from __future__ import annotations

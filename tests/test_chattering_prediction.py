@@ -266,3 +266,45 @@ def test_layer_cycle_against_the_reference():
     assert preds[0].amplitude_theta_tilde == pytest.approx(preds[1].amplitude_theta_tilde, rel=0.02)
     assert preds[0].switching_rate / preds[1].switching_rate == pytest.approx(
         math.sqrt(0.02 / 0.003), rel=0.02)
+
+
+# --- the FMUs --------------------------------------------------------------------------------
+#: (design, tau_omega, delay_omega, h, ordering, FMI version): both vehicles, both orderings,
+#: lag alone, delay alone and both, both FMI versions
+FMU_POINTS = [(PAPER, 0.03, 0.01, 1e-3, "gauss-seidel", 2),
+              (PAPER, 0.0, 0.03, 1e-3, "jacobi", 3),
+              (PAPER, 0.1, 0.0, 2e-3, "gauss-seidel", 3),
+              (VEHICLE, 0.05, 0.0, 1e-3, "jacobi", 2),
+              (VEHICLE, 0.02, 0.02, 2e-3, "gauss-seidel", 2)]
+
+
+def fmu_line_run(fmu_dir, design, tau, delay, h, ordering, version, phi=0.0, *, t_end, y0):
+    """The FMUs on a straight line, no disturbance, the plant's lag and delay, every step
+    recorded: the loop of the prediction (cosim.scenario.run_loop)."""
+    import json
+    from dataclasses import replace
+
+    from cosim.scenario import Scenario, run_loop
+
+    line = json.dumps({"start": [0, 0, 0], "segments": [{"line": 1.2 * design.v * t_end + 1}]})
+    s = replace(Scenario(), R=design.R, v=design.v, d1_bar=design.d1_bar, d2_bar=design.d2_bar,
+                p=design.p, q=design.q, y_R_d=design.y_R_d, phi=phi, tau_omega=tau,
+                delay_omega=delay, disturbance="none", path=line, h=h, ordering=ordering,
+                fmi_version=version, t_end=t_end, initial_errors=((y0, 0.0),))
+    return run_loop(s, fmu_dir)
+
+
+@pytest.mark.parametrize("design, tau, delay, h, ordering, version", FMU_POINTS)
+def test_prediction_against_the_fmus_inside_its_tolerance(fmu_dir, design, tau, delay, h,
+                                                          ordering, version):
+    from ism_controller.chattering_prediction import measure_result
+
+    p = predict_limit_cycle(design, v=design.v, R=design.R, tau_omega=tau, delay_omega=delay,
+                            h=h, ordering=ordering)
+    assert p.valid, p.reason
+    res = fmu_line_run(fmu_dir, design, tau, delay, h, ordering, version,
+                       t_end=40 * p.period, y0=0.01)
+    m = measure_result(res)
+    assert p.period_range[0] <= m.period <= p.period_range[1]
+    errs = _relative_errors(p, m)
+    assert max(errs.values()) <= p.tolerance, (errs, p.tolerance)

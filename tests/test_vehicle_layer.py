@@ -100,3 +100,23 @@ def test_vehicle_keys_of_the_scenario():
     assert any(p.startswith("vehicle.delay_omega: must be a finite number >= 0")
                for p in problems)
     assert sum("tau_omega" in p for p in problems) == 1  # once, not again by the FMU's range
+
+
+@pytest.mark.parametrize("name", sorted(VEHICLES))
+def test_recommended_phi_cuts_the_switching_tenfold_within_the_bound(fmu_dir, name):
+    from dataclasses import replace
+
+    from cosim.layer_check import check_layer
+
+    design, tau, delay = VEHICLES[name]
+    rec = _recommend(design, tau, delay)
+    assert rec.within_conditions  # on a line (A1) and (A2) hold for these three
+    s = replace(Scenario(), R=design.R, v=design.v, d1_bar=design.d1_bar, d2_bar=design.d2_bar,
+                p=design.p, q=design.q, y_R_d=design.y_R_d, tau_omega=tau, delay_omega=delay)
+    check = check_layer(s, rec, fmu_dir)
+    assert check.reduction >= 10.0, (check.sign_law, check.layer)
+    assert check.within_bound is True
+    bound = layer_bound(design, rec.phi, radii=[math.inf])
+    assert bound.y_tilde_min <= check.y_tilde_min and check.y_tilde_max <= bound.y_tilde_max
+    assert check.sigma_max <= rec.phi  # the layer holds: omega never reaches +-v/R
+    assert -rec.phi <= check.sigma_min
