@@ -26,11 +26,19 @@ def _study_fmu_options(p: argparse.ArgumentParser, **scenario_groups) -> None:
                         "(default: %(default)s)")
 
 
-def _study_scenario(args, skip: tuple[str, ...] = (), default=None):
+def _study_scenario(args, skip: tuple[str, ...] = (), default=None, actuator: bool = False):
     """The study's base scenario (--scenario, else ``default``, and the options), with what its
     runs cannot vary refused: a study run (cosim.studies.runs.RunSpec) gives the plant the
-    design's bounds and the FMU's frequencies."""
+    design's bounds and the FMU's frequencies, and no actuator lag or delay (but in the
+    chattering study, ``actuator``, which sweeps them)."""
+    from ..scenario import ACTUATOR_PARAMETERS
+
     s = scenario_from(args, skip=skip, default=default)
+    for name in () if actuator else ACTUATOR_PARAMETERS:
+        if getattr(s, name) != 0:
+            raise ValueError(f"vehicle.{name}: the runs of this study have no actuator lag or "
+                             f"delay; leave it out (got {getattr(s, name)!r}), or sweep it with "
+                             "ism-cosim study chattering")
     for key, value, default in (("disturbance.d1_bar", s.plant_d1_bar, s.d1_bar),
                                 ("disturbance.d2_bar", s.plant_d2_bar, s.d2_bar),
                                 ("disturbance.d1_freq", s.d1_freq, None),
@@ -350,11 +358,13 @@ def _register_chattering(ssub) -> None:
                     "theta_tilde, y_tilde and sigma on the FMUs next to their prediction. Writes "
                     "results.csv (one row per run; an interrupted study resumes), regimes.csv, "
                     "chattering_vs_tau_h.png and report.md (docs/study-chattering.md).")
-    _study_fmu_options(p, phi=False, cosim=False)
-    p.add_argument("--tau-omega", type=floats, default=[0.0, 0.01, 0.03],
-                   help="comma-separated actuator lags [s], >= 0 (default: 0,0.01,0.03)")
-    p.add_argument("--delay-omega", type=floats, default=[0.0, 0.01],
-                   help="comma-separated actuator delays [s], >= 0 (default: 0,0.01)")
+    _study_fmu_options(p, phi=False, cosim=False, actuator=False)
+    p.add_argument("--tau-omega", dest="tau_omegas", type=floats, default=None,
+                   help="comma-separated actuator lags [s], >= 0 (default: the scenario's "
+                        "vehicle.tau_omega if not 0, else 0,0.01,0.03)")
+    p.add_argument("--delay-omega", dest="delay_omegas", type=floats, default=None,
+                   help="comma-separated actuator delays [s], >= 0 (default: the scenario's "
+                        "vehicle.delay_omega if not 0, else 0,0.01)")
     p.add_argument("--h", dest="h_list", type=floats, default=[1e-3, 2e-3, 4e-3, 8e-3],
                    help="comma-separated h values [s] (default: 1e-3,2e-3,4e-3,8e-3)")
     p.add_argument("--orderings", type=words, default=list(ORDERINGS),
@@ -377,7 +387,10 @@ def _cmd_chattering(args) -> int:
     from ..studies.chattering import DEFAULT_T_END, run_chattering_study
     from ..studies.chattering_report import describe_point
 
-    s = _study_scenario(args, skip=("t_end",), default=_chattering_default())
+    s = _study_scenario(args, skip=("t_end",), default=_chattering_default(), actuator=True)
+    taus = sorted(set(args.tau_omegas or ([s.tau_omega] if s.tau_omega else [0.0, 0.01, 0.03])))
+    delays = sorted(set(args.delay_omegas or ([s.delay_omega] if s.delay_omega
+                                              else [0.0, 0.01])))
     t_end = args.t_end if args.t_end is not None else (DEFAULT_T_END if s.t_end is None
                                                        else s.t_end)
     s = replace(s, t_end=t_end)
@@ -390,8 +403,8 @@ def _cmd_chattering(args) -> int:
     hs = sorted(set(args.h_list))
     print(f"chattering study: {controller.name} + {plant.name} (FMI {s.fmi_version}), "
           f"R = {s.R:g} m, v = {s.v:g} m/s, q = {s.q:g}, path {s.path[:40]}, {s.disturbance} "
-          f"disturbance, tau_omega = {', '.join(f'{x:g}' for x in args.tau_omega)} s, "
-          f"delay_omega = {', '.join(f'{x:g}' for x in args.delay_omega)} s, "
+          f"disturbance, tau_omega = {', '.join(f'{x:g}' for x in taus)} s, "
+          f"delay_omega = {', '.join(f'{x:g}' for x in delays)} s, "
           f"h = {', '.join(f'{h:g}' for h in hs)} s, orderings {', '.join(args.orderings)}",
           flush=True)
     command = command_line(args, ["study", "chattering"])
@@ -399,8 +412,8 @@ def _cmd_chattering(args) -> int:
                    what="The base scenario; the study sweeps tau_omega, delay_omega, h and the "
                         "orderings of")
     study = run_chattering_study(
-        controller, plant, tau_omegas=sorted(set(args.tau_omega)),
-        delay_omegas=sorted(set(args.delay_omega)), h_values=hs, orderings=args.orderings,
+        controller, plant, tau_omegas=taus, delay_omegas=delays, h_values=hs,
+        orderings=args.orderings,
         design=s.design, path=s.path, disturbance=s.disturbance, seed=s.seed,
         initial_error=(y0, th0), t_end=t_end, tolerance=args.tolerance, out=args.out,
         workers=args.workers, scheduler=args.scheduler, max_runs=args.max_runs,

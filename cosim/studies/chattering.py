@@ -36,6 +36,7 @@ import pandas as pd
 
 from ism_controller.design import DesignParameters
 
+from ..scenario import ACTUATOR_PARAMETERS  # the lag and the delay [s] the study sweeps
 from .executor import StudyRun, run_study
 from .runs import (FmuInfo, Replay, SpecIdentity, fmu_info, plant_parameters_for, replay_fmus,
                    spec_from_row, stored_row)
@@ -45,10 +46,6 @@ __all__ = ["ChatteringSpec", "QUANTITIES", "COLUMNS", "ACTUATOR_PARAMETERS", "ch
            "execute_chattering_run", "run_and_row", "replay_chattering_run", "REPLAY_COLUMNS",
            "ChatteringStudy", "run_chattering_study",
            "DEFAULT_T_END"]
-
-#: the plant parameters the study sweeps: first-order lag on the applied turn rate [s] and
-#: transport delay on the omega command [s]
-ACTUATOR_PARAMETERS = ("tau_omega", "delay_omega")
 
 #: what is compared, prediction against measurement (the fields of both cycles)
 QUANTITIES = ("switching_rate", "amplitude_theta_tilde", "amplitude_y_tilde", "amplitude_sigma")
