@@ -6,8 +6,8 @@ A grid over tau_omega x delay_omega x h x ordering, every run a closed loop of t
 one small initial error of the base scenario (by default a straight path without disturbance,
 the setting of the prediction: the loop near the sliding surface sigma = 0).  The prediction
 and the measurement are the functions of :mod:`ism_controller.chattering_prediction`
-(``predict_limit_cycle``, ``measure_limit_cycle``; their derivation and validity ranges are in
-the theory documentation), so that the study compares the one prediction the project makes with
+(``predict_limit_cycle``, ``measure_result``; their derivation, tolerances and validity ranges
+are in docs/chattering.md), so that the study compares the one prediction the project makes with
 the one measurement definition it has.  The measurement sees the last half of each run
 (:func:`cosim.metrics.evaluation_mask`), after the reaching phase.
 
