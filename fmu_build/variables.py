@@ -22,10 +22,11 @@ UNITS = {
     "rad": {"rad": 1},
     "m/s": {"m": 1, "s": -1},
     "rad/s": {"rad": 1, "s": -1},
+    "rad/s2": {"rad": 1, "s": -2},
     "Hz": {"s": -1},
 }
 #: unit of the time derivative of a state in the given unit
-DERIVATIVE_UNITS = {"m": "m/s", "rad": "rad/s", "1": "Hz"}
+DERIVATIVE_UNITS = {"m": "m/s", "rad": "rad/s", "rad/s": "rad/s2", "1": "Hz"}
 
 
 @dataclass(frozen=True)
@@ -69,6 +70,9 @@ class Model:
     #: state name -> the inputs and states its derivative depends on (table key
     #: ``derivative_depends`` of the state)
     derivative_depends: dict = field(default_factory=dict)
+    #: state name -> what its derivative is (table key ``derivative_description``; "eq. (1)"
+    #: if absent)
+    derivative_descriptions: dict = field(default_factory=dict)
 
     def by_name(self, name: str) -> Variable:
         for v in self.all_variables:
@@ -88,7 +92,8 @@ class Model:
         first = len(self.variables) + 1
         return tuple(Variable(
             name=f"der({v.name})", value_reference=first + i, causality="local", type="Real",
-            description=f"time derivative of {v.name}, eq. (1)", unit=DERIVATIVE_UNITS[v.unit],
+            description=f"time derivative of {v.name}, {self.derivative_descriptions[v.name]}",
+            unit=DERIVATIVE_UNITS[v.unit],
             depends=self.derivative_depends[v.name], derivative_of=v.name)
             for i, v in enumerate(self.states))
 
@@ -126,6 +131,7 @@ def load_model(directory: Path, extra_digest: bytes = b"") -> Model:
     _check(name == directory.name, str(path), f"model name {name!r} differs from its folder")
     variables = []
     derivative_depends: dict[str, tuple[str, ...]] = {}
+    derivative_descriptions: dict[str, str] = {}
     seen = set()
     for index, entry in enumerate(table.get("variable", []), start=1):
         where = f"{path} variable #{index}"
@@ -167,6 +173,7 @@ def load_model(directory: Path, extra_digest: bytes = b"") -> Model:
             _check(isinstance(entry.get("derivative_depends"), list), where,
                    "a state must list what its derivative depends on (derivative_depends)")
             derivative_depends[vname] = tuple(entry["derivative_depends"])
+            derivative_descriptions[vname] = entry.get("derivative_description", "eq. (1)")
         else:
             _check("derivative_depends" not in entry, where, "derivative_depends without state")
         variables.append(Variable(
@@ -174,10 +181,12 @@ def load_model(directory: Path, extra_digest: bytes = b"") -> Model:
             description=entry.get("description", ""), start=start, unit=unit,
             min=lo, max=hi, depends=tuple(depends) if depends is not None else None, state=state))
     inputs = {v.name for v in variables if v.causality == "input"}
+    states = {v.name for v in variables if v.state}
     for v in variables:
         for dep in v.depends or ():
-            _check(dep in inputs, f"{path} {v.name}", f"dependency {dep!r} is not an input")
-    states = {v.name for v in variables if v.state}
+            # A state is a known of the Model Exchange interface (FMI 2.0 and 3.0, ModelStructure).
+            _check(dep in inputs or dep in states, f"{path} {v.name}",
+                   f"dependency {dep!r} is neither an input nor a state")
     for state_name, deps in derivative_depends.items():
         for dep in deps:
             _check(dep in inputs or dep in states, f"{path} {state_name}",
@@ -185,4 +194,5 @@ def load_model(directory: Path, extra_digest: bytes = b"") -> Model:
     digest = hashlib.sha256(raw + extra_digest).hexdigest()
     return Model(name=name, description=meta.get("description", ""), directory=directory,
                  sources=tuple(meta.get("sources", ())), step_size=float(meta.get("step_size", 1e-3)),
-                 variables=tuple(variables), digest=digest, derivative_depends=derivative_depends)
+                 variables=tuple(variables), digest=digest, derivative_depends=derivative_depends,
+                 derivative_descriptions=derivative_descriptions)

@@ -20,7 +20,7 @@ def _num(value) -> str:
 
 
 def _units(model: Model) -> list[str]:
-    used = sorted({v.unit for v in model.variables if v.unit} | {"s"})  # s: the time variable
+    used = sorted({v.unit for v in model.all_variables if v.unit} | {"s"})  # s: the time variable
     lines = ["  <UnitDefinitions>"]
     for unit in used:
         exps = UNITS[unit]

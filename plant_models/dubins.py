@@ -1,6 +1,7 @@
 """Reference model of the uncertain Dubins vehicle, eq. (1), with the actuator
 limits of the DubinsPlant FMU (forward speed 0 <= v <= v_max, curvature limit
-|omega| <= v/R of eq. 2).
+|omega| <= v/R of eq. 2) and its actuator dynamics (a transport delay and a
+first-order lag on the turn rate, in front of the limit).
 
 ``step_reference`` is the high-accuracy yardstick for the FMU's fixed-step RK4:
 it integrates one communication step with scipy's DOP853 at tight tolerances,
@@ -81,4 +82,102 @@ def step_reference(state: Sequence[float], t: float, h: float, omega: float, v: 
         if not sol.success:  # pragma: no cover - DOP853 on a smooth ODE
             raise RuntimeError(f"reference integration failed on [{a}, {b}]: {sol.message}")
         y0 = sol.y[:, -1]
+    return y0
+
+
+# ---- actuator dynamics: a transport delay and a first-order lag on the turn rate -------------
+
+def lag_response(w: float, u: float, tau: float, dt: float) -> float:
+    """The lag w' = (u - w)/tau solved exactly over dt for a constant command u."""
+    return u + (w - u) * math.exp(-dt / tau)
+
+
+def switch_tolerance(t: float, h: float) -> float:
+    """Delayed switch instants closer than this to a communication point are taken as at it
+    (the master's t_k + delay and the t_j that should equal it may differ by rounding)."""
+    return 1e-9 * h + 8.0 * np.finfo(float).eps * abs(t)
+
+
+class DelayLine:
+    """The transport delay of a command held over each communication step: the command u_k
+    held from t_k on is in force on [t_k + delay, t_{k+1} + delay); before the first comes
+    into force the delayed command is ``initial`` (docs/design.md, "Plant: actuator dynamics").
+    The reference of the DubinsPlant's ``delay_omega``, without the C's bounded buffer."""
+
+    def __init__(self, delay: float, initial: float = 0.0):
+        if not (math.isfinite(delay) and delay >= 0.0):
+            raise ValueError(f"delay = {delay!r} must be finite and >= 0")
+        self.delay, self.initial = float(delay), float(initial)
+        self.entries: list[tuple[float, float]] = []
+
+    def value(self, s: float) -> float:
+        """The delayed command at time s (right-continuous)."""
+        out = self.initial
+        for t_k, u_k in self.entries:
+            if t_k + self.delay > s:
+                break
+            out = u_k
+        return out
+
+    def pieces(self, t: float, h: float, u: float) -> list[tuple[float, float, float]]:
+        """Pushes the command u held over [t, t+h) and returns the delayed command on that
+        step as pieces (a, b, u): split at the switch instants inside the step, a switch within
+        :func:`switch_tolerance` of either end taken as at it, each piece's value read at its
+        midpoint."""
+        if self.entries and self.entries[-1][0] == t:
+            self.entries[-1] = (t, float(u))
+        else:
+            self.entries.append((t, float(u)))
+        if self.delay == 0.0:
+            return [(t, t + h, float(u))]
+        tol = switch_tolerance(t, h)
+        cuts = [t_k + self.delay for t_k, _ in self.entries
+                if t + tol < t_k + self.delay < t + h - tol]
+        edges = [t] + cuts + [t + h]
+        return [(a, b, self.value(0.5 * (a + b))) for a, b in zip(edges[:-1], edges[1:])]
+
+
+def _rhs_lagged(t, state, u, v_a, R, tau, disturbance):
+    d1, d2 = (0.0, 0.0) if disturbance is None else disturbance.value(t)
+    th, w = state[2], state[3]
+    w_max = v_a / R
+    speed = (1.0 + d1) * v_a
+    return np.array([math.cos(th) * speed, math.sin(th) * speed,
+                     (1.0 + d2) * min(max(w, -w_max), w_max), (u - w) / tau])
+
+
+def step_reference_actuated(state: Sequence[float], t: float, h: float,
+                            omega_pieces: Sequence[tuple[float, float, float]], v: float,
+                            R: float, v_max: float, tau_omega: float, disturbance=None,
+                            rtol: float = 1e-12, atol: float = 1e-12) -> np.ndarray:
+    """Integrate eq. (1) over [t, t+h] with the turn rate behind a first-order lag of time
+    constant ``tau_omega`` (0: none), the limit of eq. (2) applied to the lag's output:
+    theta' = (1 + d2) clamp(w, -v_a/R, v_a/R), w' = (u - w)/tau_omega, u the delayed command
+    given as ``omega_pieces`` (a, b, u) covering [t, t+h] (:meth:`DelayLine.pieces`).
+
+    ``state`` is (x, y, theta, w); DOP853 integrates the lag as an ODE (the FMU solves it
+    exactly), restarting at each piece and each disturbance discontinuity, which is held at
+    its midpoint as in :func:`step_reference`. Returns the new (x, y, theta, w)."""
+    y0 = np.asarray(state, dtype=float).copy()
+    if y0.shape != (4,):
+        raise ValueError("state must be (x, y, theta, omega_lag)")
+    _, v_a = saturate(0.0, v, R, v_max)
+    held = disturbance is not None and getattr(disturbance, "piecewise_constant", False)
+    for a0, b0, u in omega_pieces:
+        if tau_omega == 0.0:
+            y0[3] = u
+            y0[:3] = step_reference(y0[:3], a0, b0 - a0, u, v, R, v_max, disturbance, rtol=rtol,
+                                    atol=atol)
+            continue
+        cuts = [] if disturbance is None else list(disturbance.discontinuities(a0, b0))
+        edges = [a0] + [c for c in cuts if a0 < c < b0] + [b0]
+        for a, b in zip(edges[:-1], edges[1:]):
+            if b <= a:
+                continue
+            dist = _Held(disturbance.value(0.5 * (a + b))) if held else disturbance
+            sol = solve_ivp(_rhs_lagged, (a, b), y0, method="DOP853", rtol=rtol, atol=atol,
+                            args=(u, v_a, R, tau_omega, dist))
+            if not sol.success:  # pragma: no cover - DOP853 on a smooth ODE
+                raise RuntimeError(f"reference integration failed on [{a}, {b}]: {sol.message}")
+            y0 = sol.y[:, -1]
     return y0

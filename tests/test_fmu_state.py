@@ -279,15 +279,15 @@ def test_model_exchange_state_restores_the_latched_disturbance(fmu_dir, version)
     update = model.newDiscreteStates if version == 2 else model.updateDiscreteStates
 
     def derivatives():
-        dx = (ctypes.c_double * 3)()
-        (model.getDerivatives if version == 2 else model.getContinuousStateDerivatives)(dx, 3)
+        dx = (ctypes.c_double * 4)()
+        (model.getDerivatives if version == 2 else model.getContinuousStateDerivatives)(dx, 4)
         return list(dx)
 
     try:
         update()
         model.enterContinuousTimeMode()
         model.setTime(0.37)
-        model.setContinuousStates((ctypes.c_double * 3)(0.5, -0.2, 1.1), 3)
+        model.setContinuousStates((ctypes.c_double * 4)(0.5, -0.2, 1.1, 0.0), 4)
         expected = derivatives()
         state = model.getFMUState()
         changed = False
@@ -304,6 +304,63 @@ def test_model_exchange_state_restores_the_latched_disturbance(fmu_dir, version)
         model.setFMUState(state)  # back to Continuous-Time Mode with the first latch
         model.freeFMUState(state)
         assert derivatives() == expected
-        model.setContinuousStates((ctypes.c_double * 3)(0.5, -0.2, 1.1), 3)  # allowed again
+        model.setContinuousStates((ctypes.c_double * 4)(0.5, -0.2, 1.1, 0.0), 4)  # allowed again
     finally:
         model.freeInstance()
+
+
+@pytest.mark.parametrize("version", FMI_VERSIONS)
+def test_restored_state_replays_the_lag_and_the_delay_line(fmu_dir, version):
+    """The lag's state (the output omega_lag) and the delay line's held commands are in the
+    image: restored halfway, in the same or a fresh instance, the plant under a lag of 30 ms
+    and a delay of 2.5 steps replays the same outputs bit for bit; a restored line that no
+    plant could have built (an entry count beyond its length, times out of order, a stray
+    command in an unused slot) is refused."""
+    params = dict(PLANT, tau_omega=0.03, delay_omega=0.025)
+    commands = np.random.default_rng(2).uniform(-1.5, 1.5, 2 * N)
+
+    def run(f, ks):
+        rows = []
+        for k in ks:
+            f.set(omega=float(commands[k]), v=0.8)
+            rows.append(tuple(f.get(f.output_names).values()))
+            f.do_step(k * H, H)
+        return rows
+
+    path = fmu_path(fmu_dir, "DubinsPlant", version)
+    with Fmu(path) as f, Fmu(path) as fresh:
+        for g in (f, fresh):
+            g.set(**params)
+            g.setup(0.0)
+            g.exit_init()
+        run(f, range(K))
+        image = _image(f)
+        first = run(f, range(K, 2 * N))
+        s = f._slave.deserializeFMUState(image)
+        f._slave.setFMUState(s)
+        fresh._slave.setFMUState(s)
+        f._slave.freeFMUState(s)
+        assert run(f, range(K, 2 * N)) == first
+        assert run(fresh, range(K, 2 * N)) == first
+        assert len({row[-1] for row in first}) > 1  # outputs moved
+        body = image[:-8]
+        count_at = len(body) - 2 * 8 * 1024 - 8  # the count, then the line's times and commands
+        (count,) = struct.unpack_from("<d", body, count_at)
+        assert 2.0 <= count <= 5.0  # the command in force and those still to come
+        too_many = bytearray(body)
+        too_many[count_at:count_at + 8] = struct.pack("<d", 1025.0)
+        (head,) = struct.unpack_from("<d", body, count_at - 8)
+        unordered = bytearray(body)  # the oldest entry's time after the newest's
+        t_at = count_at + 8 + 8 * int(head)
+        unordered[t_at:t_at + 8] = struct.pack("<d", 1e3)
+        stray = bytearray(body)  # a command in an unused slot
+        u_at = count_at + 8 + 8 * 1024 + 8 * ((int(head) + int(count)) % 1024)
+        stray[u_at:u_at + 8] = struct.pack("<d", 0.5)
+        for bad in (too_many, unordered, stray):
+            with pytest.raises(FMICallException):
+                s = f._slave.deserializeFMUState(_reseal(bytes(bad)))
+                try:
+                    f._slave.setFMUState(s)
+                finally:
+                    f._slave.freeFMUState(s)
+            assert "invalid omega_line; the state was not set" in f.log[-1].message

@@ -273,7 +273,8 @@ def test_the_bound_counts_telegraph_splits_and_admits_steps_below_it(fmu_dir, ve
         # M = 8 switches per window of W = 8.5/f: 9 (floor(h/W) + 2) splits per channel at most
         splits = 2 * 9 * (math.floor(90.0 / (8.5 / 1e3)) + 2)
         with pytest.raises(FmuError, match=rf"needs 90000 RK4 sub-steps of max_step = 0.001 \(plus "
-                                           rf"up to {splits} splits at telegraph switches\)"):
+                                           rf"up to {splits} splits at telegraph and delayed-command "
+                                           rf"switches\)"):
             fmu.do_step(0.0, 90.0)
     with Fmu(fmu_path(fmu_dir, "DubinsPlant", version)) as fmu:
         fmu.setup()

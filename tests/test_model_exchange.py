@@ -35,9 +35,10 @@ def test_one_binary_serves_both_interfaces(fmu_dir, version):
     assert validate_fmu(str(path)) == []
     md = read_model_description(str(path))
     assert md.modelExchange.modelIdentifier == md.coSimulation.modelIdentifier == "DubinsPlant"
-    assert md.numberOfContinuousStates == 3
+    assert md.numberOfContinuousStates == 4
     assert [(d.variable.name, d.variable.derivative.name) for d in md.derivatives] == [
-        ("der(x)", "x"), ("der(y)", "y"), ("der(theta)", "theta")]
+        ("der(x)", "x"), ("der(y)", "y"), ("der(theta)", "theta"),
+        ("der(omega_lag)", "omega_lag")]
     for model in MODELS:  # the sampled controllers stay co-simulation only
         if model != "DubinsPlant":
             assert read_model_description(str(fmu_path(fmu_dir, model, version))).modelExchange is None
@@ -167,11 +168,11 @@ def test_model_exchange_misuse_is_refused_with_a_message(fmu_dir, version):
         model.enterContinuousTimeMode()
 
         def states():
-            x = (ctypes.c_double * 3)()
-            model.getContinuousStates(x, 3)
+            x = (ctypes.c_double * 4)()
+            model.getContinuousStates(x, 4)
             return list(x)
 
-        assert states() == [0.0, 0.0, 0.0]
+        assert states() == [0.0, 0.0, 0.0, 0.0]
         # a Model Exchange instance has no doStep (called raw: fmpy's FMU2Model does not bind it)
         b, f = ctypes.c_bool(), ctypes.c_double()
         do_step = getattr(model.dll, f"fmi{version}DoStep")
@@ -182,12 +183,12 @@ def test_model_exchange_misuse_is_refused_with_a_message(fmu_dir, version):
         assert do_step(ctypes.c_void_p(model.component), *args) == 3  # Error
         assert "Model Exchange, which has no doStep" in messages[-1]
         with pytest.raises(FMICallException):  # non-finite states are refused, none is set
-            model.setContinuousStates((ctypes.c_double * 3)(1.0, math.nan, 2.0), 3)
+            model.setContinuousStates((ctypes.c_double * 4)(1.0, math.nan, 2.0, 0.0), 4)
         assert "not finite; no state was set" in messages[-1]
-        assert states() == [0.0, 0.0, 0.0]
-        with pytest.raises(FMICallException):  # the plant has three states
-            model.setContinuousStates((ctypes.c_double * 2)(1.0, 2.0), 2)
-        assert "has 3 continuous states, not 2" in messages[-1]
+        assert states() == [0.0, 0.0, 0.0, 0.0]
+        with pytest.raises(FMICallException):  # the plant has four states (the lag's included)
+            model.setContinuousStates((ctypes.c_double * 3)(1.0, 2.0, 3.0), 3)
+        assert "has 4 continuous states, not 3" in messages[-1]
         with pytest.raises(FMICallException):  # event update only in Event Mode
             update()
         assert "must not be called in Continuous-Time Mode" in messages[-1]
@@ -197,3 +198,17 @@ def test_model_exchange_misuse_is_refused_with_a_message(fmu_dir, version):
     finally:
         model.terminate()
         model.freeInstance()
+
+
+@pytest.mark.parametrize("version", FMI_VERSIONS)
+def test_model_exchange_refuses_a_transport_delay(fmu_dir, version):
+    """delay_omega > 0 is co-simulation only (docs/design.md, "Plant: actuator dynamics"): the
+    Model Exchange instance refuses it at the end of initialization, saying what to do."""
+    from fmpy.fmi1 import FMICallException
+
+    messages = []
+    with pytest.raises(FMICallException):
+        _model(fmu_dir, version, messages, start={"delay_omega": 0.03})
+    assert ("delay_omega = 0.03 s: the Model Exchange interface has no transport delay"
+            in messages[-1])
+    assert "set delay_omega = 0, or use the co-simulation interface" in messages[-1]

@@ -528,9 +528,12 @@ static void write_payload(Writer *w, ModelInstance *inst) {
 #ifdef MODEL_STATE_IMAGE
 #define PUT_BOOL(name) put_u8(w, inst->state.name);
 #define PUT_REAL(name) put_f64(w, inst->state.name);
-    MODEL_STATE_IMAGE(PUT_BOOL, PUT_REAL)
+#define PUT_REALS(name, n)                                                                       \
+    for (size_t i = 0; i < (n); i++) put_f64(w, inst->state.name[i]);
+    MODEL_STATE_IMAGE(PUT_BOOL, PUT_REAL, PUT_REALS)
 #undef PUT_BOOL
 #undef PUT_REAL
+#undef PUT_REALS
 #endif
 #ifdef MODEL_FOLLOWS_PATH
     const PathHint *hint = &inst->follower.hint;
@@ -685,9 +688,21 @@ static Status read_payload(ModelInstance *inst, const char *function, Reader *r,
 #define GET_REAL(name)                                                                           \
     out->state.name = get_f64(r);                                                                \
     if (r->ok && !isfinite(out->state.name)) return refuse_value(inst, function, #name);
-    MODEL_STATE_IMAGE(GET_BOOL, GET_REAL)
+#define GET_REALS(name, n)                                                                       \
+    for (size_t i = 0; i < (n) && r->ok; i++) {                                                  \
+        out->state.name[i] = get_f64(r);                                                         \
+        if (r->ok && !isfinite(out->state.name[i])) return refuse_value(inst, function, #name);  \
+    }
+    MODEL_STATE_IMAGE(GET_BOOL, GET_REAL, GET_REALS)
 #undef GET_BOOL
 #undef GET_REAL
+#undef GET_REALS
+#ifdef MODEL_STATE_INVALID
+    if (r->ok) {
+        const char *invalid = MODEL_STATE_INVALID(&out->state);
+        if (invalid) return refuse_value(inst, function, invalid);
+    }
+#endif
 #endif
 #ifdef MODEL_FOLLOWS_PATH
     PathHint hint;

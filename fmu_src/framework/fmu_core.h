@@ -68,9 +68,13 @@ typedef struct {
 /* Options a model.h may define, so that a model writes only its physics or control law:
  *   MODEL_HAS_STATE    it defines ModelState (private, non-variable state); without it the
  *                      framework gives a placeholder, for models whose state is all in ModelData.
- *   MODEL_STATE_IMAGE(BOOL, REAL)  with MODEL_HAS_STATE: the ModelState fields that set-up does
- *                      not derive from the parameters, as BOOL(name) REAL(name) ...; an FMU
- *                      state image carries them (and, of ModelState, nothing else).
+ *   MODEL_STATE_IMAGE(BOOL, REAL, REALS)  with MODEL_HAS_STATE: the ModelState fields that
+ *                      set-up does not derive from the parameters, as BOOL(name) REAL(name)
+ *                      REALS(array, length) ...; an FMU state image carries them (and, of
+ *                      ModelState, nothing else). Every Real must be finite.
+ *   MODEL_STATE_INVALID(state)  with MODEL_STATE_IMAGE, optional: NULL if the restored fields
+ *                      are consistent, else the name of the first that is not (the image is
+ *                      then refused).
  *   MODEL_HAS_DO_STEP  it advances a state in model_do_step; without it a step only advances
  *                      the time (a memoryless law recomputes its outputs from the inputs).
  *   MODEL_FOLLOWS_PATH it is a path-following controller: the framework holds the path built from
