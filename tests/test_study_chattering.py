@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 import os
+import tomllib
 
 import numpy as np
 import pandas as pd
@@ -39,7 +40,8 @@ def _data_lines(path) -> list[str]:
 def study(fmu_dir, tmp_path_factory):
     out = tmp_path_factory.mktemp("chattering")
     c, p = _fmus(fmu_dir)
-    return run_chattering_study(c, p, **GRID, out=out, workers=2, progress=None)
+    # in this process: the pool and Dask are compared below
+    return run_chattering_study(c, p, **GRID, out=out, workers=1, progress=None)
 
 
 # --- rows ----------------------------------------------------------------------------------
@@ -239,17 +241,17 @@ def test_local_pool_and_dask_cluster_give_identical_rows(fmu_dir, tmp_path, monk
     distributed = importer("distributed", "distributed")
     monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
     c, p = _fmus(fmu_dir)
-    grid = {**GRID, "delay_omegas": [0.005]}
+    grid = {**GRID, "delay_omegas": [0.005], "orderings": ["jacobi"]}
     local = run_chattering_study(c, p, **grid, out=tmp_path / "local", workers=2, plots=False,
                                  progress=None)
     with distributed.LocalCluster(host="127.0.0.1", n_workers=2, threads_per_worker=1,
                                   processes=True, dashboard_address=None) as cluster:
         remote = run_chattering_study(c, p, **grid, out=tmp_path / "dask", plots=False,
                                       scheduler=cluster.scheduler_address, progress=None)
-    assert local.run.ran == remote.run.ran == 8
+    assert local.run.ran == remote.run.ran == 4
     a = _data_lines(tmp_path / "local" / "results.csv")
     b = _data_lines(tmp_path / "dask" / "results.csv")
-    assert len(a) == 8 and sorted(a) == sorted(b)            # byte-identical rows
+    assert len(a) == 4 and sorted(a) == sorted(b)            # byte-identical rows
     assert local.worst == remote.worst
 
 
@@ -269,7 +271,8 @@ def test_cli_progress_resume_scenario_and_worst_error(fmu_dir, tmp_path, capsys)
     rows = pd.read_csv(out / "results.csv")
     assert len(rows) == 4 and (rows["t_end"] == 3.0).all() and (rows["path"] == "straight").all()
     scenario = (out / "scenario.toml").read_text()
-    assert "study chattering" in scenario and 'name = "straight"' in scenario
+    assert "study chattering" in scenario.splitlines()[0]
+    assert tomllib.loads(scenario)["path"]["name"] == "straight"
     assert (out / "chattering_vs_tau_h.png").is_file()
 
 

@@ -143,7 +143,8 @@ def _panel(ax, points: pd.DataFrame, quantity: str, x: str, colour_by: str, log_
         line, marker = styles[delay]
         valid = grp["prediction_valid"].astype(bool).to_numpy()
         predicted = np.where(valid, grp[f"predicted_{quantity}"].to_numpy(float), np.nan)
-        ax.plot(xs, predicted, line, color=colour, lw=1.2)
+        # a bar at each predicted point, so that one valid point between invalid ones shows
+        ax.plot(xs, predicted, line, marker="_", ms=12, mew=1.5, color=colour, lw=1.2)
         measured = grp[f"measured_{quantity}"].to_numpy(float)
         ax.plot(xs[valid], measured[valid], marker, color=colour, ms=5, ls="none")
         ax.plot(xs[~valid], measured[~valid], marker, color=colour, mfc="none", ms=5, ls="none")
@@ -152,7 +153,11 @@ def _panel(ax, points: pd.DataFrame, quantity: str, x: str, colour_by: str, log_
                         for g in grid])
     _shade_invalid(ax, grid, invalid, log_x)
     if log_x:
+        from matplotlib.ticker import NullFormatter
+
         ax.set_xscale("log")
+        ax.set_xticks(grid, [f"{g:g}" for g in grid])  # the grid's own values, not decades
+        ax.xaxis.set_minor_formatter(NullFormatter())
     ax.set_yscale("log")
     ax.grid(True, which="both", alpha=0.3)
 
@@ -189,19 +194,21 @@ def chattering_figure(judged: pd.DataFrame):
             for ax in (vs_tau, vs_h):
                 ax.set_ylabel(label)
                 ax.set_title(o, fontsize=10)
-    kinds = [Line2D([], [], color="k", ls="-", label="predicted"),
+    kinds = [Line2D([], [], color="k", ls="-", marker="_", ms=12, label="predicted"),
              Line2D([], [], color="k", marker="o", ls="none", label="measured"),
              Line2D([], [], color="k", marker="o", mfc="none", ls="none",
                     label="measured; prediction outside its validity")]
     kinds += [Line2D([], [], color="k", ls=styles[d][0], marker=styles[d][1],
                      label=f"delay_omega = {d:g} s") for d in delays]
-    axes[0, 0].legend(handles=kinds + [Line2D([], [], color=c, label=f"h = {h:g} s")
-                                       for h, c in h_colours.items()], fontsize=7)
-    axes[0, 1].legend(handles=[Line2D([], [], color=c, label=f"tau_omega = {t:g} s")
-                               for t, c in tau_colours.items()], fontsize=7)
+    handles = (kinds + [Line2D([], [], color=c, label=f"h = {h:g} s (against tau_omega)")
+                        for h, c in h_colours.items()]
+               + [Line2D([], [], color=c, label=f"tau_omega = {t:g} s (against h)")
+                  for t, c in tau_colours.items()])
+    fig.legend(handles=handles, loc="lower center", ncol=4, fontsize=8, frameon=False)
     fig.suptitle("Chattering of the sign law with actuator lag and delay: predicted (lines) "
                  "and measured on the FMUs (markers)")
-    fig.tight_layout()
+    rows_of_legend = math.ceil(len(handles) / 4)
+    fig.tight_layout(rect=(0, 0.025 * rows_of_legend + 0.01, 1, 0.97))
     return fig
 
 
