@@ -17,8 +17,8 @@ from cosim.cli import main
 from cosim.studies.chattering import (COLUMNS, QUANTITIES, chattering_grid,
                                       execute_chattering_run, relative_error,
                                       replay_chattering_run, run_chattering_study)
-from cosim.studies.chattering_report import (chattering_figure, describe_point, judge, regimes,
-                                             worst_errors)
+from cosim.studies.chattering_report import (chattering_figure, describe_point, judge,
+                                             markdown_report, regimes, worst_errors)
 from cosim.studies.runs import fmu_info
 from cosim.studies.store import read_results
 
@@ -217,6 +217,15 @@ def test_statuses_and_regime_boundary_of_a_curve():
     claimed = _table({1e-3: (True, 0.05), 2e-3: (True, 0.05)})
     claimed["prediction_tolerance"] = [0.1, 0.01]
     assert list(judge(claimed)["status"]) == ["holds", "fails"]
+
+
+def test_report_flags_a_window_with_few_switches():
+    judged = judge(_table({1e-3: (True, 0.05), 2e-3: (True, 0.1)}), 0.2)
+    judged["measured_switches"] = [40, 6]
+    text = markdown_report(judged, regimes(judged), worst_errors(judged), command="c", n_runs=2,
+                           tolerance=0.2, figures=[])
+    section = text.split("## Short measurement windows")[1]
+    assert "h = 0.002, gauss-seidel: 6 switch(es)" in section and "h = 0.001" not in section
 
 
 def test_figure_shades_the_h_at_which_no_prediction_is_valid():

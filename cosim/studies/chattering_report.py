@@ -31,6 +31,8 @@ __all__ = ["STATUSES", "compared_quantities", "judge", "regimes", "worst_errors"
            "describe_point", "chattering_figure", "plot_chattering", "markdown_report"]
 
 STATUSES = ("holds", "fails", "invalid", "error")
+#: fewer sign changes than this in the measured window are reported as a short window
+MIN_SWITCHES = 20
 _CURVE = ["ordering", "delay_omega", "tau_omega"]
 _POINT = ["tau_omega", "delay_omega", "h", "ordering"]
 
@@ -299,6 +301,15 @@ def markdown_report(judged: pd.DataFrame, regime_table: pd.DataFrame, worst: dic
         reasons = invalid["prediction_reason"].value_counts()
         out += ["## Why the prediction does not apply", ""]
         out += [f"- {reason} ({n} point(s))" for reason, n in reasons.items()] + [""]
+    few = judged[(judged["status"] != "error") & (judged["measured_switches"] < MIN_SWITCHES)]
+    if not few.empty:
+        out += ["## Short measurement windows", "",
+                f"At these points the measured window holds fewer than {MIN_SWITCHES} switches "
+                f"({MIN_SWITCHES // 2} periods), so the measured rate and amplitudes may still "
+                "carry the reaching phase; a longer --t-end measures them better.", ""] + [
+            f"- tau_omega = {r['tau_omega']:g}, delay_omega = {r['delay_omega']:g}, "
+            f"h = {r['h']:g}, {r['ordering']}: {int(r['measured_switches'])} switch(es)"
+            for _, r in few.iterrows()] + [""]
     errors = judged[judged["status"] == "error"]
     if not errors.empty:
         out += ["## Failed runs", ""] + [
