@@ -13,6 +13,7 @@ One role per module:
 - :mod:`cosim.studies.monte_carlo` -- Monte-Carlo runs: sampling from a seed, the worker
 - :mod:`cosim.studies.mc_report`   -- Monte-Carlo counts, Clopper-Pearson bounds, figures, report
 - :mod:`cosim.studies.mc_study`    -- ``ism-cosim study monte-carlo`` and the replay of a row
+- :mod:`cosim.studies.replay`      -- the replay of a stored row (its spec, its FMUs, the check)
 - :mod:`cosim.studies.chattering`  -- ``ism-cosim study chattering``: actuator lag, delay and h,
   the limit cycle predicted and measured (grid, run id, worker, the study)
 - :mod:`cosim.studies.chattering_report` -- its statuses, regime boundaries, figure, report

@@ -38,8 +38,8 @@ from ism_controller.design import DesignParameters
 
 from ..scenario import ACTUATOR_PARAMETERS  # the lag and the delay [s] the study sweeps
 from .executor import StudyRun, run_study
-from .runs import (FmuInfo, Replay, SpecIdentity, fmu_info, plant_parameters_for, replay_fmus,
-                   spec_from_row, stored_row)
+from .replay import Replay, replay_fmus, spec_from_row, stored_row
+from .runs import FmuInfo, SpecIdentity, fmu_info, plant_parameters_for
 from .store import ResultsStore
 
 __all__ = ["ChatteringSpec", "QUANTITIES", "COLUMNS", "ACTUATOR_PARAMETERS", "chattering_grid",

@@ -23,7 +23,8 @@ import pandas as pd
 from . import mc_report
 from .executor import StudyRun, default_workers, run_study
 from .monte_carlo import COLUMNS, Ranges, execute_monte_carlo_run, sample_runs
-from .runs import Replay, fmu_info, replay_fmus, stored_row
+from .replay import Replay, replay_fmus, stored_row
+from .runs import fmu_info
 from .store import ResultsStore
 
 __all__ = ["MonteCarloStudy", "run_monte_carlo_study", "replay_run", "REPLAY_COLUMNS"]

@@ -74,7 +74,7 @@ from plant_models.disturbances import ANTIPHASE_KINDS
 
 from ..scenarios import resolve_path
 from .runs import PROFILES, FmuInfo, SpecIdentity, worst_constant
-from .runs import spec_from_row as spec_of_row
+from .replay import spec_from_row as spec_of_row
 
 __all__ = ["Ranges", "MonteCarloSpec", "POPULATIONS", "COLUMNS", "SPEC_COLUMNS", "LATE_COLUMNS",
            "BOUND_COLUMNS", "sample_runs", "layer_bound_of",
