@@ -319,3 +319,22 @@ def test_cli_refuses_a_lag_for_a_plant_without_actuator_parameters(fmu_dir, tmp_
                "--out", str(tmp_path)])
     assert rc == 2
     assert "plant IsmController has no parameter 'tau_omega'" in capsys.readouterr().err
+
+
+def test_a_scenario_lag_is_the_default_grid_here_and_refused_where_runs_have_none(fmu_dir,
+                                                                                  tmp_path, capsys):
+    scenario = tmp_path / "lag.toml"
+    scenario.write_text("[vehicle]\ntau_omega = 0.02\n")
+    out = tmp_path / "one"
+    assert main(["study", "chattering", "--fmu-dir", str(fmu_dir), "--scenario", str(scenario),
+                 "--delay-omega", "0", "--h", "4e-3", "--orderings", "jacobi", "--t-end", "2",
+                 "--workers", "1", "--no-plots", "--out", str(out)]) == 0
+    rows = pd.read_csv(out / "results.csv")
+    assert list(rows["tau_omega"]) == [0.02]
+    capsys.readouterr()
+    for study in ("step-size", "monte-carlo"):
+        rc = main(["study", study, "--fmu-dir", str(fmu_dir), "--scenario", str(scenario),
+                   "--out", str(tmp_path / study)])
+        assert rc == 2, study
+        assert "vehicle.tau_omega: the runs of this study have no actuator lag" in \
+            capsys.readouterr().err
