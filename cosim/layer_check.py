@@ -52,12 +52,12 @@ class LayerCheck:
         out["reduction"] = self.reduction
         return out
 
-    def lines(self, bound) -> list[str]:
+    def lines(self) -> list[str]:
         def mm(x):
             return f"{x * 1e3:.4g} mm"
 
-        verdict = {True: "inside the bound", False: "OUTSIDE the bound",
-                   None: "no bound to compare with"}[self.within_bound]
+        verdict = {True: "inside the bound on a line", False: "OUTSIDE the bound on a line",
+                   None: "no bound on a line to compare with"}[self.within_bound]
         return [f"measured on the FMUs (straight line, no disturbance, y_tilde0 = "
                 f"{mm(self.y_tilde0)}, {self.t_end:.4g} s, last half):",
                 f"  sign law: switching rate {self.sign_law.switching_rate:.4g}/s, amplitudes "

@@ -120,3 +120,15 @@ def test_recommended_phi_cuts_the_switching_tenfold_within_the_bound(fmu_dir, na
     assert bound.y_tilde_min <= check.y_tilde_min and check.y_tilde_max <= bound.y_tilde_max
     assert check.sigma_max <= rec.phi  # the layer holds: omega never reaches +-v/R
     assert -rec.phi <= check.sigma_min
+
+
+def test_design_measures_the_recommendation_on_the_fmus(fmu_dir, capsys):
+    args = ["design", "--fmu-dir", str(fmu_dir), "--tau-omega", "0.03", "--delay-omega", "0.01",
+            "--path-radius", "none"]
+    assert main(args + ["--json"]) == 0
+    measured = json.loads(capsys.readouterr().out)["vehicle_layer"]["measured"]
+    assert measured["reduction"] >= 10.0 and measured["within_bound"] is True
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert "measured on the FMUs" in out and "inside the bound on a line" in out
+    assert f"({measured['reduction']:.3g} times less)" in out

@@ -165,8 +165,7 @@ def _cmd_design(args) -> int:
         else:
             print("\n".join(rec.lines()))
             if measured is not None:
-                bound = layer_bound(scenario.design, rec.phi, radii=[math.inf])
-                print("\n".join(measured.lines(bound)))
+                print("\n".join(measured.lines()))
     # format_design already lists every violated condition; the exit status tells scripts.
     return 0 if ok else 1
 
