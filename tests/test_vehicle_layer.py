@@ -132,3 +132,19 @@ def test_design_measures_the_recommendation_on_the_fmus(fmu_dir, capsys):
     out = capsys.readouterr().out
     assert "measured on the FMUs" in out and "inside the bound on a line" in out
     assert f"({measured['reduction']:.3g} times less)" in out
+
+
+def test_run_with_a_lag_prints_the_predicted_cycle_beside_the_measured(fmu_dir, tmp_path, capsys):
+    line = json.dumps({"start": [0, 0, 0], "segments": [{"line": 30}]})
+    assert main(["run", "--fmu-dir", str(fmu_dir), "--tau-omega", "0.03", "--path", line,
+                 "--disturbance", "none", "--y-tilde0", "0.01", "--theta-tilde0-deg", "0",
+                 "--t-end", "10", "--no-plot", "--out", str(tmp_path / "r")]) == 0
+    out = " ".join(capsys.readouterr().out.split())
+    p = _recommend(PAPER, 0.03, 0.0).sign_law
+    assert f"switching rate {p.switching_rate:.4g}/s" in out and "measured here" in out
+    assert "tau_omega = 0.03" in (tmp_path / "r" / "scenario.toml").read_text()
+
+
+def test_studies_refuse_a_lag_they_do_not_model(capsys):
+    assert main(["study", "step-size", "--tau-omega", "0.03", "--out", "unused"]) == 2
+    assert "vehicle.tau_omega: the studies' runs model no actuator lag" in capsys.readouterr().err

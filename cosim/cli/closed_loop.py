@@ -288,6 +288,8 @@ def _cmd_run(args) -> int:
         _print_metrics(metrics)
         print(textwrap.fill(f"chattering ({verdict.code}): {verdict.text}", width=100,
                             subsequent_indent="  "))
+        if s.phi == 0 and (s.tau_omega > 0 or s.delay_omega > 0):
+            print(textwrap.fill(_actuator_cycle(s, res), width=100, subsequent_indent="  "))
     else:  # a baseline has no sigma or in_S: the comparison's metrics, from the plant pose
         _print_metrics(run_metrics(res, s.reference_path))
     out = Path(args.out or RUN_OUT)
@@ -301,6 +303,25 @@ def _cmd_run(args) -> int:
         written.append(plot_run(res, s, csv.with_suffix(".png"), dpi=args.dpi))
     print("wrote " + ", ".join(map(str, written)))
     return 0
+
+
+def _actuator_cycle(s, res) -> str:
+    """The sign law's limit cycle that the vehicle's lag and delay predict (docs/chattering.md),
+    next to the one measured in the run's last half."""
+    from ism_controller.chattering_prediction import measure_result, predict_limit_cycle
+
+    p = predict_limit_cycle(s.design, v=s.v, R=s.R, tau_omega=s.tau_omega,
+                            delay_omega=s.delay_omega, h=s.h, ordering=s.ordering)
+    m = measure_result(res)
+    where = ("" if p.valid else f" (outside its validity range: {p.reason})")
+    return (f"actuator limit cycle (tau_omega = {s.tau_omega:g} s, delay_omega = "
+            f"{s.delay_omega:g} s; docs/chattering.md): predicted for a straight line without "
+            f"disturbance{where}: switching rate {p.switching_rate:.4g}/s, theta_tilde "
+            f"amplitude {p.amplitude_theta_tilde:.4g} rad, y_tilde {p.amplitude_y_tilde * 1e3:.4g} "
+            f"mm; measured here: {m.switching_rate:.4g}/s, {m.amplitude_theta_tilde:.4g} rad, "
+            f"{m.amplitude_y_tilde * 1e3:.4g} mm. ism-cosim design --tau-omega "
+            f"{s.tau_omega:g} --delay-omega {s.delay_omega:g} --h {s.h:g} recommends a boundary "
+            "layer.")
 
 
 def _paper_errors_deg() -> list[tuple[float, float]]:

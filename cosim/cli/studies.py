@@ -28,8 +28,8 @@ def _study_fmu_options(p: argparse.ArgumentParser, **scenario_groups) -> None:
 
 def _study_scenario(args, skip: tuple[str, ...] = ()):
     """The study's base scenario (--scenario and the options), with what its runs cannot vary
-    refused: a study run (cosim.studies.runs.RunSpec) gives the plant the design's bounds and
-    the FMU's frequencies."""
+    refused: a study run (cosim.studies.runs.RunSpec) gives the plant the design's bounds, the
+    FMU's frequencies and no actuator lag or delay."""
     s = scenario_from(args, skip=skip)
     for key, value, default in (("disturbance.d1_bar", s.plant_d1_bar, s.d1_bar),
                                 ("disturbance.d2_bar", s.plant_d2_bar, s.d2_bar),
@@ -38,6 +38,11 @@ def _study_scenario(args, skip: tuple[str, ...] = ()):
         if value is not None and value != default:
             raise ValueError(f"{key}: the studies' runs take the design's disturbance bounds and "
                              f"the plant's default frequencies; leave {key} out (got {value!r})")
+    for key, value in (("vehicle.tau_omega", s.tau_omega), ("vehicle.delay_omega", s.delay_omega)):
+        if value != 0.0:
+            raise ValueError(f"{key}: the studies' runs model no actuator lag or delay; leave "
+                             f"{key} out (got {value!r}); ism-cosim design --tau-omega T "
+                             "--delay-omega D predicts and measures their chattering")
     return s
 
 
