@@ -336,5 +336,5 @@ def test_a_scenario_lag_is_the_default_grid_here_and_refused_where_runs_have_non
         rc = main(["study", study, "--fmu-dir", str(fmu_dir), "--scenario", str(scenario),
                    "--out", str(tmp_path / study)])
         assert rc == 2, study
-        assert "vehicle.tau_omega: the runs of this study have no actuator lag" in \
+        assert "vehicle.tau_omega: the studies' runs model no actuator lag" in \
             capsys.readouterr().err

@@ -120,3 +120,31 @@ def test_recommended_phi_cuts_the_switching_tenfold_within_the_bound(fmu_dir, na
     assert bound.y_tilde_min <= check.y_tilde_min and check.y_tilde_max <= bound.y_tilde_max
     assert check.sigma_max <= rec.phi  # the layer holds: omega never reaches +-v/R
     assert -rec.phi <= check.sigma_min
+
+
+def test_design_measures_the_recommendation_on_the_fmus(fmu_dir, capsys):
+    args = ["design", "--fmu-dir", str(fmu_dir), "--tau-omega", "0.03", "--delay-omega", "0.01",
+            "--path-radius", "none"]
+    assert main(args + ["--json"]) == 0
+    measured = json.loads(capsys.readouterr().out)["vehicle_layer"]["measured"]
+    assert measured["reduction"] >= 10.0 and measured["within_bound"] is True
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert "measured on the FMUs" in out and "inside the bound on a line" in out
+    assert f"({measured['reduction']:.3g} times less)" in out
+
+
+def test_run_with_a_lag_prints_the_predicted_cycle_beside_the_measured(fmu_dir, tmp_path, capsys):
+    line = json.dumps({"start": [0, 0, 0], "segments": [{"line": 30}]})
+    assert main(["run", "--fmu-dir", str(fmu_dir), "--tau-omega", "0.03", "--path", line,
+                 "--disturbance", "none", "--y-tilde0", "0.01", "--theta-tilde0-deg", "0",
+                 "--t-end", "10", "--no-plot", "--out", str(tmp_path / "r")]) == 0
+    out = " ".join(capsys.readouterr().out.split())
+    p = _recommend(PAPER, 0.03, 0.0).sign_law
+    assert f"switching rate {p.switching_rate:.4g}/s" in out and "measured here" in out
+    assert "tau_omega = 0.03" in (tmp_path / "r" / "scenario.toml").read_text()
+
+
+def test_studies_refuse_a_lag_they_do_not_model(capsys):
+    assert main(["study", "step-size", "--tau-omega", "0.03", "--out", "unused"]) == 2
+    assert "vehicle.tau_omega: the studies' runs model no actuator lag" in capsys.readouterr().err

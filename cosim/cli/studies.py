@@ -49,9 +49,10 @@ def _refuse_actuator(s) -> None:
 
     for name in ACTUATOR_PARAMETERS:
         if getattr(s, name) != 0:
-            raise ValueError(f"vehicle.{name}: the runs of this study have no actuator lag or "
-                             f"delay; leave it out (got {getattr(s, name)!r}), or sweep it with "
-                             "ism-cosim study chattering")
+            raise ValueError(f"vehicle.{name}: the studies' runs model no actuator lag or "
+                             f"delay; leave vehicle.{name} out (got {getattr(s, name)!r}); "
+                             "ism-cosim study chattering sweeps them, ism-cosim design "
+                             "--tau-omega T --delay-omega D predicts and measures their chattering")
 
 
 def _add_execution_options(p: argparse.ArgumentParser, default_out: str) -> None:
