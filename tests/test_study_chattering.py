@@ -89,6 +89,17 @@ def test_the_measurement_sees_the_lag_and_the_delay(study):
                 assert slow["measured_amplitude_sigma"] > base["measured_amplitude_sigma"]
 
 
+def test_the_run_ids_change_with_the_prediction_source(fmu_dir, monkeypatch):
+    from cosim.studies import chattering
+
+    c, p = (fmu_info(f) for f in _fmus(fmu_dir))
+    grid = {**GRID, "tau_omegas": [0.02], "delay_omegas": [0.0], "h_values": [2e-3]}
+    before = {s.run_id for s in chattering_grid(c, p, **grid)}
+    assert before == {s.run_id for s in chattering_grid(c, p, **grid)}
+    monkeypatch.setattr(chattering, "prediction_digest", lambda: "0123456789abcdef")
+    assert not before & {s.run_id for s in chattering_grid(c, p, **grid)}
+
+
 def test_a_failed_run_is_a_row_with_its_error(fmu_dir):
     c, p = _fmus(fmu_dir)
     spec = chattering_grid(fmu_info(c), fmu_info(p), **{**GRID, "h_values": [2e-3],

@@ -64,6 +64,7 @@ class ChatteringSpec(SpecIdentity):
     plant: str
     plant_token: str
     fmi_version: int
+    prediction_digest: str
     tau_omega: float
     delay_omega: float
     h: float
@@ -117,6 +118,17 @@ def _check_values(name: str, values: Sequence[float], *, positive: bool) -> None
                              f"got {x!r}")
 
 
+def prediction_digest() -> str:
+    """16 hex digits of the SHA-256 of :mod:`ism_controller.chattering_prediction`'s source: in
+    the run id, as the FMUs' tokens are, so that a changed prediction or measurement reruns the
+    rows instead of resuming from stale ones."""
+    import hashlib
+
+    from ism_controller import chattering_prediction
+
+    return hashlib.sha256(Path(chattering_prediction.__file__).read_bytes()).hexdigest()[:16]
+
+
 def chattering_grid(controller: FmuInfo, plant: FmuInfo, *, tau_omegas: Sequence[float],
                     delay_omegas: Sequence[float], h_values: Sequence[float],
                     orderings: Sequence[str], design: DesignParameters | None = None,
@@ -155,6 +167,7 @@ def chattering_grid(controller: FmuInfo, plant: FmuInfo, *, tau_omegas: Sequence
     if not (math.isfinite(t_end) and t_end > 0):
         raise ValueError(f"t_end must be finite and > 0, got {t_end!r}")
     y0, th0_deg = (float(x) for x in initial_error)
+    digest = prediction_digest()
     specs: dict[str, ChatteringSpec] = {}
     for o in orderings:
         for delay in delay_omegas:
@@ -163,7 +176,8 @@ def chattering_grid(controller: FmuInfo, plant: FmuInfo, *, tau_omegas: Sequence
                     spec = ChatteringSpec(
                         controller=controller.model_name, controller_token=controller.token,
                         plant=plant.model_name, plant_token=plant.token,
-                        fmi_version=controller.fmi_version, tau_omega=float(tau),
+                        fmi_version=controller.fmi_version, prediction_digest=digest,
+                        tau_omega=float(tau),
                         delay_omega=float(delay), h=float(h), ordering=o, y_tilde0=y0,
                         theta_tilde0_deg=th0_deg, disturbance=disturbance, seed=int(seed),
                         path=path, t_end=float(t_end), R=d.R, v=d.v, q=d.q, p=d.p,

@@ -89,8 +89,8 @@ def _frame(header: list[str], rows: list[list[str]]) -> pd.DataFrame:
     w.writerow(header)
     w.writerows(rows)
     buf.seek(0)
-    text_columns = {c: str for c in ("run_id", "error", "controller_token", "plant_token")
-                    if c in header}
+    text_columns = {c: str for c in ("run_id", "error", "controller_token", "plant_token",
+                                     "prediction_digest") if c in header}
     df = pd.read_csv(buf, dtype=text_columns, keep_default_na=False,
                      na_values={c: ["nan"] for c in header if c not in text_columns})
     return df
