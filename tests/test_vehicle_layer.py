@@ -21,7 +21,7 @@ PAPER = DesignParameters()
 VEHICLES = {
     "paper": (PAPER, 0.03, 0.01),
     "R1.5-v2": (suggest_design(1.5, 2.0, 0.2, 0.05).design, 0.05, 0.0),
-    "R0.3-v0.5": (suggest_design(0.3, 0.5, 0.1, 0.1).design, 0.02, 0.02),
+    "R0.3-v0.5": (suggest_design(0.3, 0.5, 0.1, 0.1).design, 0.02, 0.01),
 }
 
 
@@ -102,24 +102,41 @@ def test_vehicle_keys_of_the_scenario():
     assert sum("tau_omega" in p for p in problems) == 1  # once, not again by the FMU's range
 
 
-@pytest.mark.parametrize("name", sorted(VEHICLES))
-def test_recommended_phi_cuts_the_switching_tenfold_within_the_bound(fmu_dir, name):
+def _check_on_fmus(fmu_dir, design, tau, delay, h, ordering):
     from dataclasses import replace
 
     from cosim.layer_check import check_layer
 
-    design, tau, delay = VEHICLES[name]
-    rec = _recommend(design, tau, delay)
-    assert rec.within_conditions  # on a line (A1) and (A2) hold for these three
+    rec = _recommend(design, tau, delay, h=h, ordering=ordering)
     s = replace(Scenario(), R=design.R, v=design.v, d1_bar=design.d1_bar, d2_bar=design.d2_bar,
-                p=design.p, q=design.q, y_R_d=design.y_R_d, tau_omega=tau, delay_omega=delay)
-    check = check_layer(s, rec, fmu_dir)
+                p=design.p, q=design.q, y_R_d=design.y_R_d, tau_omega=tau, delay_omega=delay,
+                h=h, ordering=ordering)
+    return rec, check_layer(s, rec, fmu_dir)
+
+
+@pytest.mark.parametrize("h, ordering", [(1e-3, "gauss-seidel"), (2e-3, "jacobi")])
+@pytest.mark.parametrize("actuator", ["own", "lag and delay"])
+@pytest.mark.parametrize("name", sorted(VEHICLES))
+def test_recommended_phi_cuts_the_switching_tenfold_within_the_bound(fmu_dir, name, actuator,
+                                                                     h, ordering):
+    design, tau, delay = VEHICLES[name]
+    if actuator != "own":
+        tau, delay = 0.01, 0.02
+    rec, check = _check_on_fmus(fmu_dir, design, tau, delay, h, ordering)
+    assert rec.within_conditions  # on a line (A1) and (A2) hold at every point of this grid
     assert check.reduction >= 10.0, (check.sign_law, check.layer)
     assert check.within_bound is True
     bound = layer_bound(design, rec.phi, radii=[math.inf])
     assert bound.y_tilde_min <= check.y_tilde_min and check.y_tilde_max <= bound.y_tilde_max
     assert check.sigma_max <= rec.phi  # the layer holds: omega never reaches +-v/R
     assert -rec.phi <= check.sigma_min
+
+
+def test_a_phi_outside_the_conditions_still_cuts_the_switching_but_has_no_bound(fmu_dir):
+    design = VEHICLES["R0.3-v0.5"][0]
+    rec, check = _check_on_fmus(fmu_dir, design, 0.05, 0.01, 1e-3, "gauss-seidel")
+    assert not rec.bound.a1 and math.isnan(rec.bound.y_tilde_max)  # (A1): phi above q - p
+    assert check.reduction >= 10.0 and check.within_bound is None
 
 
 def test_design_measures_the_recommendation_on_the_fmus(fmu_dir, capsys):
