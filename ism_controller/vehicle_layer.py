@@ -72,8 +72,8 @@ class PhiRecommendation:
 
     def lines(self) -> list[str]:
         s, c = self.sign_law, self.layer
-        out = ["boundary layer from the vehicle (docs/chattering.md; tau_omega, delay_omega, h "
-               "as given, on a line, d = 0):",
+        out = ["boundary layer from the vehicle (docs/chattering.md; predicted on a line, "
+               "d = 0):",
                f"  sign law (phi = 0), predicted ({s.method}): switching rate "
                f"{s.switching_rate:.4g}/s, amplitudes theta_tilde {s.amplitude_theta_tilde:.4g} "
                f"rad, y_tilde {s.amplitude_y_tilde * 1e3:.4g} mm, sigma {s.amplitude_sigma:.4g}"

@@ -163,6 +163,9 @@ def _cmd_design(args) -> int:
             print("no chattering to remove: tau_omega = delay_omega = h = 0 is the ideal sliding "
                   "mode (docs/chattering.md)")
         else:
+            print(f"vehicle: R = {params.R:g} m, v = {params.v:g} m/s, tau_omega = "
+                  f"{scenario.tau_omega:g} s, delay_omega = {scenario.delay_omega:g} s; "
+                  f"h = {scenario.h:g} s, {scenario.ordering}")
             print("\n".join(rec.lines()))
             if measured is not None:
                 print("\n".join(measured.lines()))
