@@ -4,6 +4,7 @@ the paper's Sec. 4 runs (Fig. 1) and the comparison with the baselines."""
 from __future__ import annotations
 
 import argparse
+import csv
 import math
 import sys
 from pathlib import Path
@@ -26,8 +27,11 @@ def register(sub) -> None:
     p.add_argument("--out", default="results/paper", help="output directory (default: %(default)s)")
     p.set_defaults(handler=_cmd_paper)
 
-    p = sub.add_parser("design", help="check a design against Theorems 1-2")
-    add_scenario_arguments(p, plant=False, initial=False, cosim=False, fmi=False)
+    p = sub.add_parser("design", help="check a design against Theorems 1-2; with the vehicle's "
+                                      "--tau-omega, --delay-omega or --h, recommend a boundary "
+                                      "layer phi")
+    add_fmu_dir_option(p)
+    add_scenario_arguments(p, plant=False, initial=False, cosim=True, fmi=True)
     p.add_argument("--path-radius", type=path_radius, default=argparse.SUPPRESS,
                    help="minimum |R_hat| of the path for eq. (10) (default: that of the "
                         "scenario's path, 2 m for the paper path; with it the boundary-layer "
@@ -41,6 +45,12 @@ def register(sub) -> None:
                    help="print a complete admissible design for the vehicle (--R, --v) and the "
                         "disturbance bounds (--d1-bar, --d2-bar): Remark 1's largest S, a q in the "
                         "corrected range and R_low (--p, --q, --y-R-d are not used)")
+    p.add_argument("--no-measure", action="store_true",
+                   help="with a recommended phi: skip the two short co-simulation runs that "
+                        "measure its switching rate and errors")
+    p.add_argument("--reduction", type=positive_float, default=None,
+                   help="with a recommended phi: by how many times it must lower the rate at "
+                        "which omega changes sign (default: 10)")
     p.set_defaults(handler=_cmd_design)
 
     p = sub.add_parser("counterexample",
@@ -64,7 +74,8 @@ def register(sub) -> None:
     p.add_argument("--no-plot", action="store_true", help="skip the figure")
     p.add_argument("--dpi", type=int, default=110, help="resolution of the figure (default: %(default)s)")
     p.add_argument("--from-results", default=None, metavar="FILE",
-                   help="replay one row of a Monte-Carlo results.csv (with --run-id): every other "
+                   help="replay one row of a Monte-Carlo or chattering results.csv (with "
+                        "--run-id): every other "
                         "parameter comes from the row; exit status 1 if the outcomes differ")
     p.add_argument("--run-id", default=None, help="the run id of the row to replay")
     p.set_defaults(handler=_cmd_run)
@@ -108,7 +119,7 @@ def _design_radii(args, scenario, params) -> list[float] | None:
 def _cmd_design(args) -> int:
     import json
 
-    from ism_controller.boundary_layer import design_report, layer_bound
+    from ism_controller.boundary_layer import design_report, layer_bound, plain_data
     from ism_controller.design import check_design, format_design, suggest_design
 
     scenario = scenario_from(args, check=False)  # the report below is the check
@@ -134,29 +145,95 @@ def _cmd_design(args) -> int:
     radii = _design_radii(args, scenario, params)
     radius = None if radii is None else min(radii)
     ok = check_design(params, radius, phi).ok
+    vehicle = _vehicle_layer(args, scenario, params, radii) if ok else None
     if args.json:
-        print(json.dumps(design_report(params, radii, phi), indent=2, allow_nan=False))
+        report = design_report(params, radii, phi)
+        if vehicle is not None:
+            rec, measured = vehicle
+            report["vehicle_layer"] = plain_data(
+                None if rec is None else {**rec.as_dict(), "measured": (
+                    None if measured is None else measured.as_dict())})
+        print(json.dumps(report, indent=2, allow_nan=False))
         return 0 if ok else 1
     print(format_design(params, radius))
     if phi > 0:
         print("\n".join(layer_bound(params, phi, radii=radii or [math.inf]).lines()))
+    if vehicle is not None:
+        rec, measured = vehicle
+        print()
+        if rec is None:
+            print("no chattering to remove: tau_omega = delay_omega = h = 0 is the ideal sliding "
+                  "mode (docs/chattering.md)")
+        else:
+            print(f"vehicle: R = {params.R:g} m, v = {params.v:g} m/s, tau_omega = "
+                  f"{scenario.tau_omega:g} s, delay_omega = {scenario.delay_omega:g} s; "
+                  f"h = {scenario.h:g} s, {scenario.ordering}")
+            print("\n".join(rec.lines()))
+            if measured is not None:
+                print("\n".join(measured.lines()))
     # format_design already lists every violated condition; the exit status tells scripts.
     return 0 if ok else 1
 
 
-def _cmd_replay(args) -> int:
-    from ..studies.monte_carlo.study import REPLAY_COLUMNS, replay_run
+def _vehicle_layer(args, scenario, params, radii):
+    """(recommendation, measurement) of ``ism-cosim design`` when the vehicle has a lag or a
+    delay or --h is given (docs/chattering.md); None otherwise.  The measurement (two FMU runs,
+    cosim.experiments.layer_check) is None with --no-measure."""
+    from dataclasses import replace
 
+    from ism_controller.vehicle_layer import REDUCTION, recommend_phi
+
+    from ..experiments.layer_check import check_layer
+    from ..experiments.scenario import checked
+
+    if not (scenario.tau_omega > 0 or scenario.delay_omega > 0 or args.h is not None):
+        return None
+    rec = recommend_phi(params, v=params.v, R=params.R, tau_omega=scenario.tau_omega,
+                        delay_omega=scenario.delay_omega, h=scenario.h,
+                        ordering=scenario.ordering, radii=radii or [math.inf],
+                        reduction=args.reduction or REDUCTION)
+    if rec is None or args.no_measure:
+        return rec, None
+    run = checked(replace(scenario, R=params.R, v=params.v, d1_bar=params.d1_bar,
+                          d2_bar=params.d2_bar, p=params.p, q=params.q, y_R_d=params.y_R_d),
+                  args.fmu_dir, "scenario")
+    if not args.json:
+        print(f"measuring phi = 0 and phi = {rec.phi:.4g} on the FMUs (two runs; --no-measure "
+              "skips them) ...", file=sys.stderr)
+    return rec, check_layer(run, rec, args.fmu_dir, t_end=scenario.t_end)
+
+
+def _replay(results_csv: str, run_id: str, fmu_dir):
+    """The replay of a Monte-Carlo or a chattering study's row (told apart by the table's
+    columns) and the line that says which run it is."""
+    from ..studies.chattering.spec import ACTUATOR_PARAMETERS, replay_chattering_run
+    from ..studies.monte_carlo.study import replay_run
+
+    with open(results_csv, newline="") as f:
+        header = next(csv.reader(f), [])
+    if set(ACTUATOR_PARAMETERS) <= set(header):
+        rep = replay_chattering_run(results_csv, run_id, fmu_dir)
+        s = rep.spec
+        return rep, (f"replay of chattering run {run_id}: {s.label()}, path {s.path[:60]}, "
+                     f"{s.disturbance} (seed {s.seed}), y_tilde0 = {s.y_tilde0:.6g} m, "
+                     f"theta_tilde0 = {s.theta_tilde0_deg:.6g} deg")
+    rep = replay_run(results_csv, run_id, fmu_dir)
+    s = rep.spec
+    return rep, (f"replay of run {run_id} ({s.population}): path {s.path[:60]}, h = {s.h:.6g} s, "
+                 f"{s.ordering}, phi = {s.phi:g}, {s.disturbance} x {s.disturbance_scale:g} "
+                 f"(seed {s.seed}), y_tilde0 = {s.y_tilde0:.6g} m, theta_tilde0 = "
+                 f"{s.theta_tilde0_deg:.6g} deg, p = {s.p:.6g}, q = {s.q:.6g}")
+
+
+def _cmd_replay(args) -> int:
     if not args.run_id:
         raise ValueError("--from-results needs --run-id ID (a run_id of the table)")
-    rep = replay_run(args.from_results, args.run_id, args.fmu_dir)
-    s = rep.spec
-    print(f"replay of run {args.run_id} ({s.population}): path {s.path[:60]}, h = {s.h:.6g} s, "
-          f"{s.ordering}, phi = {s.phi:g}, {s.disturbance} x {s.disturbance_scale:g} "
-          f"(seed {s.seed}), y_tilde0 = {s.y_tilde0:.6g} m, theta_tilde0 = "
-          f"{s.theta_tilde0_deg:.6g} deg, p = {s.p:.6g}, q = {s.q:.6g}")
-    width = max(map(len, REPLAY_COLUMNS))
-    for c in REPLAY_COLUMNS:
+    if not Path(args.from_results).is_file():
+        raise ValueError(f"--from-results: results table not found: {args.from_results}")
+    rep, what = _replay(args.from_results, args.run_id, args.fmu_dir)
+    print(what)
+    width = max(map(len, rep.columns))
+    for c in rep.columns:
         print(f"  {c:<{width}}  stored {rep.stored[c]:<24} replayed {rep.replayed[c]}")
     if rep.replayed.get("error"):
         print(f"  error: {rep.replayed['error']}")
@@ -234,6 +311,8 @@ def _cmd_run(args) -> int:
         _print_metrics(metrics)
         print(textwrap.fill(f"chattering ({verdict.code}): {verdict.text}", width=100,
                             subsequent_indent="  "))
+        if s.phi == 0 and (s.tau_omega > 0 or s.delay_omega > 0):
+            print(textwrap.fill(_actuator_cycle(s, res), width=100, subsequent_indent="  "))
     else:  # a baseline has no sigma or in_S: the comparison's metrics, from the plant pose
         _print_metrics(run_metrics(res, s.reference_path))
     out = Path(args.out or RUN_OUT)
@@ -247,6 +326,25 @@ def _cmd_run(args) -> int:
         written.append(plot_run(res, s, csv.with_suffix(".png"), dpi=args.dpi))
     print("wrote " + ", ".join(map(str, written)))
     return 0
+
+
+def _actuator_cycle(s, res) -> str:
+    """The sign law's limit cycle that the vehicle's lag and delay predict (docs/chattering.md),
+    next to the one measured in the run's last half."""
+    from ism_controller.chattering_prediction import measure_result, predict_limit_cycle
+
+    p = predict_limit_cycle(s.design, v=s.v, R=s.R, tau_omega=s.tau_omega,
+                            delay_omega=s.delay_omega, h=s.h, ordering=s.ordering)
+    m = measure_result(res)
+    where = ("" if p.valid else f" (outside its validity range: {p.reason})")
+    return (f"actuator limit cycle (tau_omega = {s.tau_omega:g} s, delay_omega = "
+            f"{s.delay_omega:g} s; docs/chattering.md): predicted for a straight line without "
+            f"disturbance{where}: switching rate {p.switching_rate:.4g}/s, theta_tilde "
+            f"amplitude {p.amplitude_theta_tilde:.4g} rad, y_tilde {p.amplitude_y_tilde * 1e3:.4g} "
+            f"mm; measured here: {m.switching_rate:.4g}/s, {m.amplitude_theta_tilde:.4g} rad, "
+            f"{m.amplitude_y_tilde * 1e3:.4g} mm. ism-cosim design --tau-omega "
+            f"{s.tau_omega:g} --delay-omega {s.delay_omega:g} --h {s.h:g} recommends a boundary "
+            "layer.")
 
 
 def _paper_errors_deg() -> list[tuple[float, float]]:

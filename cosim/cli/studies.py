@@ -25,11 +25,14 @@ def _study_fmu_options(p: argparse.ArgumentParser, **scenario_groups) -> None:
                         "(default: %(default)s)")
 
 
-def _study_scenario(args, skip: tuple[str, ...] = ()):
-    """The study's base scenario (--scenario and the options), with what its runs cannot vary
-    refused: a study run (cosim.studies.step_size.spec.RunSpec) gives the plant the design's bounds and
-    the FMU's frequencies."""
-    s = scenario_from(args, skip=skip)
+def _study_scenario(args, skip: tuple[str, ...] = (), default=None, actuator: bool = False):
+    """The study's base scenario (--scenario, else ``default``, and the options), with what its
+    runs cannot vary refused: a study run (cosim.studies.step_size.spec.RunSpec) gives the plant the
+    design's bounds and the FMU's frequencies, and no actuator lag or delay (but in the
+    chattering study, ``actuator``, which sweeps them)."""
+    s = scenario_from(args, skip=skip, default=default)
+    if not actuator:
+        _refuse_actuator(s)
     for key, value, default in (("disturbance.d1_bar", s.plant_d1_bar, s.d1_bar),
                                 ("disturbance.d2_bar", s.plant_d2_bar, s.d2_bar),
                                 ("disturbance.d1_freq", s.d1_freq, None),
@@ -38,6 +41,18 @@ def _study_scenario(args, skip: tuple[str, ...] = ()):
             raise ValueError(f"{key}: the studies' runs take the design's disturbance bounds and "
                              f"the plant's default frequencies; leave {key} out (got {value!r})")
     return s
+
+
+def _refuse_actuator(s) -> None:
+    """A study whose runs apply no actuator lag or delay refuses a scenario that has one."""
+    from ..experiments.scenario import ACTUATOR_PARAMETERS
+
+    for name in ACTUATOR_PARAMETERS:
+        if getattr(s, name) != 0:
+            raise ValueError(f"vehicle.{name}: the studies' runs model no actuator lag or "
+                             f"delay; leave vehicle.{name} out (got {getattr(s, name)!r}); "
+                             "ism-cosim study chattering sweeps them, ism-cosim design "
+                             "--tau-omega T --delay-omega D predicts and measures their chattering")
 
 
 def _add_execution_options(p: argparse.ArgumentParser, default_out: str) -> None:
@@ -57,7 +72,8 @@ def register(sub) -> None:
     from ..studies.spec import PROFILES
 
     study = sub.add_parser("study", help="step-size / boundary-layer studies")
-    ssub = study.add_subparsers(dest="study", required=True, metavar="{step-size,cosim-error,monte-carlo}")
+    ssub = study.add_subparsers(dest="study", required=True,
+                                metavar="{step-size,cosim-error,monte-carlo,chattering}")
 
     p = ssub.add_parser(
         "step-size", help="sweep h and phi; exponents, user bounds, chattering onset",
@@ -118,6 +134,7 @@ def register(sub) -> None:
     p.set_defaults(handler=_cmd_cosim_error)
 
     _register_monte_carlo(ssub)
+    _register_chattering(ssub)
 
 
 def _initial_errors(args, scenario) -> list[tuple[float, float]]:
@@ -273,7 +290,8 @@ def _register_monte_carlo(ssub) -> None:
     p.add_argument("--seed", type=int, default=0, help="study seed (default: %(default)s)")
     add_fmu_dir_option(p)
     # the study draws the initial errors, the disturbance seeds and the stop time itself
-    add_scenario_arguments(p, initial=False, omit=("seed", "t_end"))
+    add_scenario_arguments(p, initial=False,
+                           omit=("seed", "t_end", "tau_omega", "delay_omega"))
     p.add_argument("--paths", type=words, default=None,
                    help="comma-separated built-in paths and/or 'random' (the general path "
                         f"generator), drawn with equal probability (default: {','.join(r.paths)})")
@@ -315,6 +333,7 @@ def _monte_carlo_ranges(args):
     if not scenario_given(args, skip=("seed",)):  # --seed is the study's seed
         return ranges, None
     s = scenario_from(args, skip=("seed",))
+    _refuse_actuator(s)
     return ranges_from_scenario(s, ranges, {_MC_VARIED[d] for d in given}), s
 
 
@@ -348,5 +367,100 @@ def _cmd_monte_carlo(args) -> int:
         print(f"  {r['group']}: {r['runs']} runs, left S {r['left_S']} (upper95 "
               f"{r['left_S_upper95']:.3g}), not converged {r['not_converged']} (upper95 "
               f"{r['not_converged_upper95']:.3g})")
+    print("wrote " + ", ".join(str(f) for f in study.files))
+    return 0
+
+
+# --- study chattering ----------------------------------------------------------------------
+def _chattering_default():
+    """The base scenario of the chattering study when no --scenario is given: the setting of
+    the limit-cycle prediction, the loop near sigma = 0 on a line without disturbance, reached
+    from a small initial error."""
+    from ..experiments.scenario import Scenario
+
+    return Scenario(path="straight", disturbance="none", initial_errors=((0.1, 0.0),))
+
+
+def _register_chattering(ssub) -> None:
+    from ..engine.master import ORDERINGS
+    from ..studies.chattering.spec import DEFAULT_T_END
+
+    p = ssub.add_parser(
+        "chattering", help="limit cycle from actuator lag, delay and h: predicted vs measured",
+        description="Sweep the plant's actuator lag tau_omega, its delay delay_omega, h and the "
+                    "orderings for the sign law near sigma = 0 (by default on a straight path "
+                    "without disturbance); measure the switching rate and the amplitudes of "
+                    "theta_tilde, y_tilde and sigma on the FMUs next to their prediction. Writes "
+                    "results.csv (one row per run; an interrupted study resumes), regimes.csv, "
+                    "chattering_vs_tau_h.png and report.md (docs/study-chattering.md).")
+    _study_fmu_options(p, phi=False, cosim=False, omit=("tau_omega", "delay_omega"))
+    p.add_argument("--tau-omega", dest="tau_omegas", type=floats, default=None,
+                   help="comma-separated actuator lags [s], >= 0 (default: the scenario's "
+                        "vehicle.tau_omega if not 0, else 0,0.01,0.03)")
+    p.add_argument("--delay-omega", dest="delay_omegas", type=floats, default=None,
+                   help="comma-separated actuator delays [s], >= 0 (default: the scenario's "
+                        "vehicle.delay_omega if not 0, else 0,0.01)")
+    p.add_argument("--h", dest="h_list", type=floats, default=[1e-3, 2e-3, 4e-3, 8e-3],
+                   help="comma-separated h values [s] (default: 1e-3,2e-3,4e-3,8e-3)")
+    p.add_argument("--orderings", type=words, default=list(ORDERINGS),
+                   help="comma-separated master orderings (default: gauss-seidel,jacobi)")
+    p.add_argument("--t-end", type=float, default=None,
+                   help=f"length of each run [s]; the cycle is measured over its last half "
+                        f"(default: the scenario's t_end, else {DEFAULT_T_END:g})")
+    p.add_argument("--tolerance", type=float, default=None,
+                   help="relative error up to which the prediction holds at a grid point, for "
+                        "the regime table (default: the tolerance the derivation claims at "
+                        "each point)")
+    _add_execution_options(p, "results/chattering")
+    p.set_defaults(handler=_cmd_chattering)
+
+
+def _cmd_chattering(args) -> int:
+    from dataclasses import replace
+
+    from ..experiments.scenario import write_scenario
+    from ..studies.chattering.spec import DEFAULT_T_END
+    from ..studies.chattering.study import run_chattering_study
+    from ..studies.chattering.report import describe_point
+
+    s = _study_scenario(args, skip=("t_end",), default=_chattering_default(), actuator=True)
+    taus = sorted(set(args.tau_omegas or ([s.tau_omega] if s.tau_omega else [0.0, 0.01, 0.03])))
+    delays = sorted(set(args.delay_omegas or ([s.delay_omega] if s.delay_omega
+                                              else [0.0, 0.01])))
+    t_end = args.t_end if args.t_end is not None else (DEFAULT_T_END if s.t_end is None
+                                                       else s.t_end)
+    s = replace(s, t_end=t_end)
+    if s.initial_errors is not None and len(s.initial_errors) != 1:
+        raise ValueError(f"initial.errors: the chattering study takes one initial error, the "
+                         f"scenario has {len(s.initial_errors)}")
+    (y0, th0), = s.errors()
+    controller = resolve_fmu(args.controller_fmu, s.fmi_version, args.fmu_dir)
+    plant = resolve_fmu(args.plant_fmu, s.fmi_version, args.fmu_dir)
+    hs = sorted(set(args.h_list))
+    print(f"chattering study: {controller.name} + {plant.name} (FMI {s.fmi_version}), "
+          f"R = {s.R:g} m, v = {s.v:g} m/s, q = {s.q:g}, path {s.path[:40]}, {s.disturbance} "
+          f"disturbance, tau_omega = {', '.join(f'{x:g}' for x in taus)} s, "
+          f"delay_omega = {', '.join(f'{x:g}' for x in delays)} s, "
+          f"h = {', '.join(f'{h:g}' for h in hs)} s, orderings {', '.join(args.orderings)}",
+          flush=True)
+    command = command_line(args, ["study", "chattering"])
+    write_scenario(s, args.out, command, [(y0, th0)],
+                   what="The base scenario; the study sweeps tau_omega, delay_omega, h and the "
+                        "orderings of")
+    study = run_chattering_study(
+        controller, plant, tau_omegas=taus, delay_omegas=delays, h_values=hs,
+        orderings=args.orderings,
+        design=s.design, path=s.path, disturbance=s.disturbance, seed=s.seed,
+        initial_error=(y0, th0), t_end=t_end, tolerance=args.tolerance, out=args.out,
+        workers=args.workers, scheduler=args.scheduler, max_runs=args.max_runs,
+        plots=not args.no_plots, progress=lambda text: print(text, flush=True), command=command)
+    run = study.run
+    print(f"{run.ran} run(s) in {run.elapsed:.1f} s ({run.skipped} already done, "
+          f"{run.failed} failed); {len(study.rows)} of {run.total} rows in {args.out}/results.csv")
+    for name, what in (("valid", "inside the prediction's validity range"),
+                       ("all", "over the whole grid")):
+        point = study.worst.get(name)
+        print(f"worst relative error {what}: "
+              + (describe_point(point) if point else "no grid point"))
     print("wrote " + ", ".join(str(f) for f in study.files))
     return 0

@@ -8,6 +8,7 @@ Shared by every study:
 - :mod:`cosim.studies.store`    -- the resumable results table (one row per run)
 - :mod:`cosim.studies.executor` -- local process pool or Dask cluster, progress with ETA
 - :mod:`cosim.studies.plotting` -- matplotlib on demand, one way to write a figure
+- :mod:`cosim.studies.replay`   -- the replay of a stored row (its spec, its FMUs, the check)
 
 One sub-package per study, each with ``spec`` (what one run is; the worker), ``study`` (the
 whole study: its runs through the store and the executor, its files) and ``report`` (what the
@@ -17,6 +18,8 @@ results say: tables, figures, report.md):
 - :mod:`cosim.studies.cosim_error` -- ``ism-cosim study cosim-error`` (error vs the reference;
   its runs are step-size specs)
 - :mod:`cosim.studies.monte_carlo` -- ``ism-cosim study monte-carlo`` and the replay of a row
+- :mod:`cosim.studies.chattering`  -- ``ism-cosim study chattering``: actuator lag, delay and h,
+  the limit cycle predicted and measured
 """
 
 from .spec import fmu_info

@@ -82,6 +82,7 @@ from plant_models.disturbances import ANTIPHASE_KINDS
 
 from ...experiments.scenarios import resolve_path
 from ..spec import PROFILES, FmuInfo, SpecIdentity, failed_row, worst_constant
+from ..replay import spec_from_row as spec_of_row
 
 __all__ = ["Base", "VARIABLE", "ranges_from_scenario", "Ranges",
            "MonteCarloSpec", "POPULATIONS", "COLUMNS", "SPEC_COLUMNS", "LATE_COLUMNS",
@@ -496,15 +497,8 @@ def sample_runs(n: int, seed: int, controller: FmuInfo, plant: FmuInfo,
 
 
 def spec_from_row(row: dict) -> MonteCarloSpec:
-    """The spec of a results.csv row (a dict of strings, as csv.DictReader gives it); the
-    floats were written by their repr, so they read back bit-identical."""
-    kinds = {f.name: f.type for f in fields(MonteCarloSpec)}
-    missing = [c for c in kinds if c not in row]
-    if missing:
-        raise ValueError(f"the row lacks the columns {', '.join(missing)}: not a Monte-Carlo "
-                         "results table")
-    conv = {"int": int, "float": float, "str": str}
-    return MonteCarloSpec(**{k: conv[t](row[k]) for k, t in kinds.items()})
+    """The spec of a results.csv row (:func:`cosim.studies.replay.spec_from_row`)."""
+    return spec_of_row(MonteCarloSpec, row, "Monte-Carlo")
 
 
 # --- worker side -------------------------------------------------------------------------
