@@ -4,7 +4,7 @@
  * (docs/design.md, "Master: orderings") with nothing else around it.  Compiled and driven by
  * benchmarks/bench_stepping.py, which writes the configuration (FMU binaries, value references,
  * parameters) to a file, and, cross-compiled for each platform the FMUs carry binaries for, by
- * tests/test_cross.py (Windows under wine, aarch64 under qemu-user):
+ * tests/fmus/test_cross.py (Windows under wine, aarch64 under qemu-user):
  *
  *   plain_loop CONFIG      prints, per repetition: steps, loop seconds, total seconds, final x, y;
  *                          with "trace 1" in CONFIG first every recorded row, one line per step:

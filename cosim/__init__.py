@@ -1,6 +1,6 @@
 """Co-simulation of the iSM controller and the Dubins plant FMUs (docs/design.md, "Master").
 
-Layers, none of which imports one listed after it (tests/test_architecture.py checks it):
+Layers, none of which imports one listed after it (tests/project/test_architecture.py checks it):
 
 - :mod:`cosim.engine`      -- FMU access, the master and its native stepper, the lookup of the
   shipped FMUs, the loop's connections (:mod:`cosim.engine.wiring`), the variable-table reader

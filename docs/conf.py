@@ -1,6 +1,6 @@
 """Sphinx configuration of the manual (MyST Markdown, numpydoc API reference).
 
-Build: ``python -m sphinx -W -b html docs build/docs`` (tests/test_manual.py does it with warnings
+Build: ``python -m sphinx -W -b html docs build/docs`` (tests/project/test_manual.py does it with warnings
 as errors, so a broken link, a missing page or a docstring that does not parse fails the suite).
 """
 from __future__ import annotations

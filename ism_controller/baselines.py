@@ -1,7 +1,7 @@
 """Reference implementations of the baseline controllers the paper compares iSM with
 (docs/design.md, "Baselines"), one function (or class) per FMU, returning exactly the FMU's outputs.
 
-They exist to check the C inside the FMUs (``tests/test_baselines.py``); the operation order
+They exist to check the C inside the FMUs (``tests/ism_controller/test_baselines.py``); the operation order
 follows the C so the two agree to rounding.
 
 - Balluchi et al. (1996): the iSM law of eq. (8)-(9) with q = 0 (:func:`balluchi_outputs`).

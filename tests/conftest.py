@@ -25,7 +25,7 @@ def fmu_dir(tmp_path_factory) -> Path:
     from cosim.engine import native
 
     out = tmp_path_factory.mktemp("fmu")
-    # The host's binaries only: the cross-compiled ones are built and run by tests/test_cross.py.
+    # The host's binaries only: the cross-compiled ones are built and run by tests/fmus/test_cross.py.
     assert build_fmu.main(["--out", str(out), "--work", str(out / "work"),
                            "--native-dir", str(out / "native"), "--platforms", "x86_64-linux"]) == 0
     # run_closed_loop (engine "auto") uses the native stepper built just now, not the one in

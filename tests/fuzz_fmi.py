@@ -46,7 +46,7 @@ from ctypes import (CFUNCTYPE, POINTER, Structure, byref, c_bool, c_char_p, c_do
                     c_int32, c_size_t, c_uint32, c_void_p)
 from pathlib import Path
 
-#: The compiler flags of every sanitized build here (also tests/test_path_c.py's harness).
+#: The compiler flags of every sanitized build here (also tests/paths/test_path_c.py's harness).
 SANITIZE_FLAGS = ("-fsanitize=address,undefined", "-fno-sanitize-recover=undefined",
                   "-fno-omit-frame-pointer")
 KNOWN_STRINGS = (b"paper", b"straight", b"circle", b"none", b"constant", b"sine", b"random",

@@ -2,7 +2,7 @@
 # The system packages the test suite needs and pip cannot install. The README's test command
 # and .ci/run both start with this script, so a new machine runs the same tests as CI.
 #   libtbb12                                      ecos (ecospy), a test importer, loads libtbb.so.12
-#   gcc-mingw-w64-x86-64                          the FMUs' Windows x86-64 binaries (tests/test_cross.py)
+#   gcc-mingw-w64-x86-64                          the FMUs' Windows x86-64 binaries (tests/fmus/test_cross.py)
 #   gcc-aarch64-linux-gnu, libc6-dev-arm64-cross  the FMUs' Linux aarch64 binaries
 #   qemu-user                                     runs the aarch64 test program (qemu-aarch64)
 #   wine64                                        runs the Windows test program (wine)

@@ -1,5 +1,5 @@
 /* The word formulas are those of Shkel and Lumelsky (2001), "Classification of the Dubins set",
- * written out here (no library: the FMU is standalone C). tests/test_path_c.py checks every
+ * written out here (no library: the FMU is standalone C). tests/paths/test_path_c.py checks every
  * word's end pose against the goal. */
 #include "dubins.h"
 

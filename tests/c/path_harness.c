@@ -1,4 +1,4 @@
-/* Test driver for the C path modules outside an FMU (tests/test_path_c.py builds it, with
+/* Test driver for the C path modules outside an FMU (tests/paths/test_path_c.py builds it, with
  * AddressSanitizer and UBSan where the compiler has them):
  *
  *   path_harness parse R_LOW full|summary   documents on stdin as "<byte count>\n<bytes>";

@@ -4,7 +4,7 @@ fmpy still loads, instantiates, initialises and terminates the FMUs (:class:`cos
 only the communication steps run in ``stepper.c``, which calls the FMUs' own FMI functions
 through the addresses fmpy resolved and records into the master's preallocated numpy arrays.
 It performs the same FMI calls in the same order as the Python loop in ``cosim/engine/master.py`` (the
-readable reference), so the results are bit-identical (``tests/test_native_stepper.py``).
+readable reference), so the results are bit-identical (``tests/cosim/test_native_stepper.py``).
 
 The shared library is compiled (``fmu_build/native.py``) when the package is built, or in a
 checkout by ``python build_fmu.py``, and ships in the package; :mod:`cosim.engine.locate` finds it

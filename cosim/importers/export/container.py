@@ -24,7 +24,7 @@ start values, so that it runs the exported loop as it is, and an importer's valu
 them.  The FMI 3.0 container keeps the variable tables' defaults and the scenario is the SSP's
 alone: the toolbox (2.0) re-applies the container's start values when an FMI 3.0 container
 enters initialization mode, which would silently override every parameter an importer set
-before it (fmpy's simulate_fmu does); tests/test_export.py checks that this is still so.
+before it (fmpy's simulate_fmu does); tests/cosim/test_export.py checks that this is still so.
 """
 from __future__ import annotations
 

@@ -16,7 +16,7 @@ import pytest
 from fmpy import extract, instantiate_fmu, read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
 
-from conftest import FMI_VERSIONS, MODELS, fmu_path
+from conftest import FMI_VERSIONS, MODELS, ROOT, fmu_path
 from fuzz_fmi import fnv1a
 from cosim.engine.fmus import Fmu, FmuError
 
@@ -132,8 +132,7 @@ def test_serialised_state_continues_in_a_fresh_process(fmu_dir):
             expected.append([[float(v).hex() for v in row] for row in loop.run(N)])
             loop.close()
             jobs.append([str(fmu_dir), controller, version, [i.hex() for i in images], K, N])
-    tests = str(Path(__file__).parent)
-    code = CHILD.format(paths=[tests, str(Path(tests).parent)])
+    code = CHILD.format(paths=[str(Path(__file__).parent), str(ROOT / "tests"), str(ROOT)])
     proc = subprocess.run([sys.executable, "-c", code], input=json.dumps(jobs),
                           capture_output=True, text=True, check=True)
     assert json.loads(proc.stdout) == expected

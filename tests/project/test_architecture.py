@@ -178,3 +178,23 @@ def test_the_layer_check_sees_an_upward_import_and_a_module_outside_the_layers(t
         "cosim.engine.master imports cosim.experiments.metrics",
         f"cosim.stray is in no layer of cosim ({', '.join(LAYERS)})"]
     assert _cycles(_package_graph(graph)) == [["cosim.engine", "cosim.experiments", "cosim.engine"]]
+
+
+#: tests/<folder>/ -> what its tests cover; the folders mirror the packages and the FMUs
+TEST_FOLDERS = {"fmus": "the C FMUs, one file per contract of the FMI interface",
+                "paths": "the path feature: geometry, documents, C modules, FMUs, CLI, planner",
+                "ism_controller": "the design math and the Python references of the control laws",
+                "plant_models": "the Python reference of the plant",
+                "cosim": "the master, the experiments, the studies, the importers and the CLI",
+                "project": "the layout, the docs and the manual, the package"}
+
+
+def test_tests_mirror_the_packages():
+    tests = ROOT / "tests"
+    misplaced = sorted(str(p.relative_to(tests)) for p in tests.rglob("test_*.py")
+                       if p.parent == tests or p.parent.parent != tests
+                       or p.parent.name not in TEST_FOLDERS)
+    assert misplaced == [], f"put each test file in one of tests/{{{','.join(TEST_FOLDERS)}}}/"
+    names = [p.name for p in tests.rglob("test_*.py")]
+    # pytest imports test files by their base name (rootdir conftest, no __init__.py)
+    assert len(names) == len(set(names))

@@ -103,7 +103,7 @@ def test_the_fmu_refuses_q_below_p_in_the_words_of_the_python_reference(fmu_dir,
 def test_allow_q_below_p_changes_nothing_but_the_admission(fmu_dir, version):
     """The flag is read by the design check alone: a loop with q >= p is bit for bit the same
     with it set, and a loop with q < p runs with it as the FMU ran before the check existed
-    (the same law, checked against the reference by tests/test_fmu_vs_reference.py)."""
+    (the same law, checked against the reference by tests/fmus/test_fmu_vs_reference.py)."""
     def run(design):
         pose = initial_pose(0.3, math.radians(-20), "straight", design=design)
         return run_closed_loop(fmu_path(fmu_dir, "IsmController", version),

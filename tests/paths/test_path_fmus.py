@@ -293,7 +293,7 @@ def test_closed_loop_converges_and_stays_in_S_on_random_admissible_paths(fmu_dir
 @pytest.mark.parametrize("model", CONTROLLERS)
 def test_projection_is_finite_at_the_corners_of_the_input_range(fmu_dir, model, version):
     """Poses at the corners of the declared input range (|x|, |y| <= 1e7 m; beyond it the
-    framework refuses the value, tests/test_hardening.py): the global and windowed searches give
+    framework refuses the value, tests/fmus/test_bad_input.py): the global and windowed searches give
     finite outputs equal to the Python tracker's, and the next ordinary pose is projected as
     usual."""
     path = parse_path(FIGURE_EIGHT)

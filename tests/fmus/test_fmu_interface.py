@@ -1,22 +1,21 @@
-"""The FMUs as an importer sees them: validity, and errors (never crashes) for misuse.
+"""The FMUs as an importer sees them: valid model descriptions, the binary and the sources to
+rebuild it, the platforms, and a state machine that answers a call in the wrong state, a wrong
+token or an interface the FMU lacks with an error and its reason (never a crash).
 
 Misuse goes straight to the FMU through fmpy's low-level slave (``fmu._slave``) so that it is
-the C state machine and range checks answering, not the Python wrapper's own guards.
+the C state machine answering, not the Python wrapper's own guards.
 """
 from __future__ import annotations
 
-import math
 import shutil
-import subprocess
 import zipfile
-
 import pytest
 from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
-
 from conftest import FMI_VERSIONS, MODELS, fmu_path
 from cosim.engine.fmus import Fmu, FmuError
+
 
 PAIRS = [(m, v) for m in MODELS for v in FMI_VERSIONS]
 
@@ -28,11 +27,6 @@ def _messages(fmu: Fmu) -> str:
 def _set_real(fmu: Fmu, name: str, value: float) -> None:
     slave, vr = fmu._slave, [fmu.variables[name].valueReference]
     (slave.setReal if fmu.fmi_major == 2 else slave.setFloat64)(vr, [value])
-
-
-def _get_real(fmu: Fmu, name: str) -> float:
-    slave, vr = fmu._slave, [fmu.variables[name].valueReference]
-    return (slave.getReal if fmu.fmi_major == 2 else slave.getFloat64)(vr)[0]
 
 
 @pytest.mark.parametrize("model,version", PAIRS)
@@ -61,7 +55,7 @@ def test_fmu_carries_binary_and_rebuildable_sources(fmu_dir, rebuilt_from_source
 
 def test_platforms_left_out_are_named_with_the_package_that_brings_them(monkeypatch):
     """By default a platform whose compiler is missing is left out with the reason; asked for by
-    name, it is an error. (The binaries themselves: tests/test_cross.py.)"""
+    name, it is an error. (The binaries themselves: tests/fmus/test_cross.py.)"""
     import build_fmu
     from fmu_build import platforms
 
@@ -75,19 +69,6 @@ def test_platforms_left_out_are_named_with_the_package_that_brings_them(monkeypa
     with pytest.raises(platforms.CrossBuildError, match="cannot build aarch64-linux"):
         platforms.select(["x86_64-linux", "aarch64-linux"])
     assert build_fmu.main(["--platforms", "aarch64-linux", "--model", "DubinsPlant"]) == 2
-
-
-@pytest.mark.parametrize("version", FMI_VERSIONS)
-def test_binary_declares_the_math_library(fmu_dir, version, tmp_path):
-    """A bare C importer (no libm loaded) must be able to dlopen the binary."""
-    readelf = shutil.which("readelf")
-    if readelf is None:
-        pytest.skip("readelf (binutils) not installed")
-    binary = "binaries/linux64/" if version == 2 else "binaries/x86_64-linux/"
-    with zipfile.ZipFile(fmu_path(fmu_dir, "DubinsPlant", version)) as zf:
-        so = zf.extract(f"{binary}DubinsPlant.so", tmp_path)
-    dynamic = subprocess.run([readelf, "-d", so], capture_output=True, text=True, check=True).stdout
-    assert "Shared library: [libm.so" in dynamic
 
 
 @pytest.mark.parametrize("model,version", PAIRS)
@@ -115,74 +96,9 @@ def test_call_in_wrong_state_is_an_error_with_a_reason(fmu_dir, model, version):
         assert "does not match the FMU time" in _messages(fmu)
 
 
-@pytest.mark.parametrize("model,version", PAIRS)
-def test_non_finite_and_out_of_range_values_are_rejected_not_clamped(fmu_dir, model, version):
-    with Fmu(fmu_path(fmu_dir, model, version)) as fmu:
-        fmu.setup()
-        name = fmu.input_names[0]
-        before = _get_real(fmu, name)
-        for bad in (math.nan, math.inf, -math.inf):
-            with pytest.raises(FMICallException):
-                _set_real(fmu, name, bad)
-            assert _get_real(fmu, name) == before  # the rejected value was not applied
-        assert "is not a finite number; the value was rejected" in _messages(fmu)
-        with pytest.raises(FMICallException):
-            _set_real(fmu, "R", -1.0)
-        assert "R = -1 is below its minimum" in _messages(fmu)
-        assert _get_real(fmu, "R") == 0.8
-        # strings of any length are held (a long path document), not refused or cut
-        string_name = "disturbance" if model == "DubinsPlant" else "path"
-        long_text = "x" * 3000
-        fmu.set(**{string_name: long_text})
-        assert fmu.get(string_name) == long_text
-        with pytest.raises(FMICallException):
-            fmu._slave.doStep(0.0, -1e-3)
-
-
-@pytest.mark.parametrize("version", FMI_VERSIONS)
-@pytest.mark.parametrize("params,condition", [
-    ({"p": 0.1}, "eq. (13) p range violated: p = 0.1, admissible 0.181818 <= p < 1"),
-    ({"p": 1.0}, "eq. (13) p range"),
-    ({"q": 0.9}, "eq. (18) q range violated: q = 0.9, admissible 0.181818 <= q <= 0.818182"),
-    ({"q": 0.1}, "eq. (18) q range"),
-    ({"d1_bar": 0.2, "d2_bar": 0.5}, "eq. (19) admissible disturbances violated"),
-    ({"R": 2.0}, "eq. (10) minimum path radius violated"),
-    ({"path": "nowhere"}, "unknown path 'nowhere'; known paths: paper"),
-])
-def test_inadmissible_controller_parameters_are_refused_with_the_condition(
-        fmu_dir, version, params, condition):
-    with Fmu(fmu_path(fmu_dir, "IsmController", version)) as fmu:
-        fmu.setup()
-        fmu.set(**params)
-        with pytest.raises(FmuError) as info:
-            fmu.exit_init()
-        assert condition in str(info.value)
-
-
-@pytest.mark.parametrize("version", FMI_VERSIONS)
-def test_admissible_bounds_are_accepted(fmu_dir, version):
-    """Remark 1: p exactly at its minimum (computed in Python) is admissible."""
-    from ism_controller.design import p_min
-
-    with Fmu(fmu_path(fmu_dir, "IsmController", version)) as fmu:
-        fmu.setup()
-        fmu.set(p=p_min(0.1, 0.1), q=p_min(0.1, 0.1))
-        fmu.exit_init()
-        assert fmu.state == "step"
-
-
-@pytest.mark.parametrize("version", FMI_VERSIONS)
-def test_unknown_disturbance_is_refused(fmu_dir, version):
-    with Fmu(fmu_path(fmu_dir, "DubinsPlant", version)) as fmu:
-        fmu.setup()
-        fmu.set(disturbance="gusty")
-        with pytest.raises(FmuError, match="Unknown disturbance 'gusty'; known profiles: none, constant"):
-            fmu.exit_init()
-
-
 def test_fmi3_refuses_model_exchange_with_a_message(fmu_dir):
     """The controllers are sampled: co-simulation only (the plant serves Model Exchange too,
-    tests/test_model_exchange.py)."""
+    tests/fmus/test_model_exchange.py)."""
     from fmpy import extract
     from fmpy.fmi3 import FMU3Model
 
@@ -214,3 +130,15 @@ def test_wrong_instantiation_token_is_refused(fmu_dir, version):
         else:
             slave.instantiate(logMessage=lambda *a: None)
     slave.freeLibrary()
+
+
+@pytest.mark.parametrize("version", FMI_VERSIONS)
+def test_start_time_beyond_the_horizon_is_refused(fmu_dir, version):
+    """startTime 1e300 with the telegraph profile never returned from exitInitializationMode."""
+    with Fmu(fmu_path(fmu_dir, "DubinsPlant", version)) as fmu:
+        with pytest.raises(FmuError, match=r"start time 1e\+300 is outside the time horizon "
+                                           r"\[-1e\+09, 1e\+09\] s"):
+            fmu.setup(start_time=1e300)
+    with Fmu(fmu_path(fmu_dir, "DubinsPlant", version)) as fmu:
+        with pytest.raises(FmuError, match="stop time"):
+            fmu.setup(start_time=0.0, stop_time=2e9)

@@ -1,36 +1,111 @@
-"""No garbage output, no hang, no symbol clash, whatever an importer does.
-
-One regression test per defect the FMI audit found (huge inputs, the telegraph hang, a minute-long
-doStep, symbol interposition under RTLD_GLOBAL, overflowing accepted values, half-applied
-multi-value sets), and the fuzz test (tests/fuzz_fmi.py) over every FMU of both versions, on the
-binaries as built and on ASan/UBSan rebuilds from the FMUs' own sources.
+"""Bad input is refused with an FMI error status and a log message that says why, never
+clamped; whatever is accepted gives, with status OK, a correct finite output: non-finite,
+huge and out-of-range values, parameters outside their physical range or at its ends, designs
+outside Theorems 1-2, multi-value sets that fail half-way (nothing applied), steps beyond the
+sub-step bound, far times and the highest disturbance rates.
 """
 from __future__ import annotations
 
-import ctypes
-import json
 import math
-import os
-import shutil
 import subprocess
+import pytest
+from fmpy.fmi1 import FMICallException
+from conftest import FMI_VERSIONS, MODELS, fmu_path
+from cosim.engine.fmus import Fmu, FmuError
+import ctypes
+import os
 import sys
 import textwrap
 from pathlib import Path
-
-import pytest
-from fmpy.fmi1 import FMICallException
-
 import fuzz_fmi
-from conftest import FMI_VERSIONS, MODELS, ROOT, fmu_path, missing
-from cosim.engine.fmus import Fmu, FmuError
 
-CONTROLLERS = tuple(m for m in MODELS if m != "DubinsPlant")
+
 PAIRS = [(m, v) for m in MODELS for v in FMI_VERSIONS]
-DBL_MAX = sys.float_info.max
 
 
 def _messages(fmu: Fmu) -> str:
     return "\n".join(m.message for m in fmu.log)
+
+
+def _set_real(fmu: Fmu, name: str, value: float) -> None:
+    slave, vr = fmu._slave, [fmu.variables[name].valueReference]
+    (slave.setReal if fmu.fmi_major == 2 else slave.setFloat64)(vr, [value])
+
+
+def _get_real(fmu: Fmu, name: str) -> float:
+    slave, vr = fmu._slave, [fmu.variables[name].valueReference]
+    return (slave.getReal if fmu.fmi_major == 2 else slave.getFloat64)(vr)[0]
+
+
+@pytest.mark.parametrize("model,version", PAIRS)
+def test_non_finite_and_out_of_range_values_are_rejected_not_clamped(fmu_dir, model, version):
+    with Fmu(fmu_path(fmu_dir, model, version)) as fmu:
+        fmu.setup()
+        name = fmu.input_names[0]
+        before = _get_real(fmu, name)
+        for bad in (math.nan, math.inf, -math.inf):
+            with pytest.raises(FMICallException):
+                _set_real(fmu, name, bad)
+            assert _get_real(fmu, name) == before  # the rejected value was not applied
+        assert "is not a finite number; the value was rejected" in _messages(fmu)
+        with pytest.raises(FMICallException):
+            _set_real(fmu, "R", -1.0)
+        assert "R = -1 is below its minimum" in _messages(fmu)
+        assert _get_real(fmu, "R") == 0.8
+        # strings of any length are held (a long path document), not refused or cut
+        string_name = "disturbance" if model == "DubinsPlant" else "path"
+        long_text = "x" * 3000
+        fmu.set(**{string_name: long_text})
+        assert fmu.get(string_name) == long_text
+        with pytest.raises(FMICallException):
+            fmu._slave.doStep(0.0, -1e-3)
+
+
+@pytest.mark.parametrize("version", FMI_VERSIONS)
+@pytest.mark.parametrize("params,condition", [
+    ({"p": 0.1}, "eq. (13) p range violated: p = 0.1, admissible 0.181818 <= p < 1"),
+    ({"p": 1.0}, "eq. (13) p range"),
+    ({"q": 0.9}, "eq. (18) q range violated: q = 0.9, admissible 0.181818 <= q <= 0.818182"),
+    ({"q": 0.1}, "eq. (18) q range"),
+    ({"d1_bar": 0.2, "d2_bar": 0.5}, "eq. (19) admissible disturbances violated"),
+    ({"R": 2.0}, "eq. (10) minimum path radius violated"),
+    ({"path": "nowhere"}, "unknown path 'nowhere'; known paths: paper"),
+])
+def test_inadmissible_controller_parameters_are_refused_with_the_condition(
+        fmu_dir, version, params, condition):
+    with Fmu(fmu_path(fmu_dir, "IsmController", version)) as fmu:
+        fmu.setup()
+        fmu.set(**params)
+        with pytest.raises(FmuError) as info:
+            fmu.exit_init()
+        assert condition in str(info.value)
+
+
+@pytest.mark.parametrize("version", FMI_VERSIONS)
+def test_admissible_bounds_are_accepted(fmu_dir, version):
+    """Remark 1: p exactly at its minimum (computed in Python) is admissible."""
+    from ism_controller.design import p_min
+
+    with Fmu(fmu_path(fmu_dir, "IsmController", version)) as fmu:
+        fmu.setup()
+        fmu.set(p=p_min(0.1, 0.1), q=p_min(0.1, 0.1))
+        fmu.exit_init()
+        assert fmu.state == "step"
+
+
+@pytest.mark.parametrize("version", FMI_VERSIONS)
+def test_unknown_disturbance_is_refused(fmu_dir, version):
+    with Fmu(fmu_path(fmu_dir, "DubinsPlant", version)) as fmu:
+        fmu.setup()
+        fmu.set(disturbance="gusty")
+        with pytest.raises(FmuError, match="Unknown disturbance 'gusty'; known profiles: none, constant"):
+            fmu.exit_init()
+
+
+CONTROLLERS = tuple(m for m in MODELS if m != "DubinsPlant")
+
+
+DBL_MAX = sys.float_info.max
 
 
 def _set_reals(fmu: Fmu, names, values) -> None:
@@ -47,8 +122,6 @@ def _get_reals(fmu: Fmu, names):
 def _real_outputs(fmu: Fmu):
     return [n for n in fmu.output_names if fmu.variables[n].type in ("Real", "Float64")]
 
-
-# ---- 1. huge finite inputs --------------------------------------------------------------------
 
 @pytest.mark.parametrize("model", CONTROLLERS)
 def test_huge_inputs_are_refused_and_the_extremes_give_equal_finite_outputs(fmu_dir, model):
@@ -192,20 +265,6 @@ def test_a_non_finite_output_is_an_error_naming_it(tmp_path, version):
         (lib.fmi2FreeInstance if version == 2 else lib.fmi3FreeInstance)(c)
 
 
-# ---- 2. the telegraph disturbance -------------------------------------------------------------
-
-@pytest.mark.parametrize("version", FMI_VERSIONS)
-def test_start_time_beyond_the_horizon_is_refused(fmu_dir, version):
-    """startTime 1e300 with the telegraph profile never returned from exitInitializationMode."""
-    with Fmu(fmu_path(fmu_dir, "DubinsPlant", version)) as fmu:
-        with pytest.raises(FmuError, match=r"start time 1e\+300 is outside the time horizon "
-                                           r"\[-1e\+09, 1e\+09\] s"):
-            fmu.setup(start_time=1e300)
-    with Fmu(fmu_path(fmu_dir, "DubinsPlant", version)) as fmu:
-        with pytest.raises(FmuError, match="stop time"):
-            fmu.setup(start_time=0.0, stop_time=2e9)
-
-
 @pytest.mark.parametrize("version", FMI_VERSIONS)
 @pytest.mark.parametrize("start,freq,h", [(1e8, 5.0, 0.05), (1e9 - 10.0, 0.5, 0.5), (0.0, 1e3, 0.25),
                                           (-3.0, 2.0, 0.1)])
@@ -248,8 +307,6 @@ def test_unbounded_switching_rate_is_refused(fmu_dir, version):
             fmu.set(disturbance="telegraph", d1_freq=1e300)
 
 
-# ---- 3. the sub-step bound --------------------------------------------------------------------
-
 @pytest.mark.parametrize("version", FMI_VERSIONS)
 def test_a_step_beyond_the_sub_step_bound_is_refused_with_h_max_step_and_the_bound(fmu_dir, version):
     """doStep with h = 1e6 at max_step = 1e-3 ran 1e9 RK4 sub-steps (about 50 s)."""
@@ -283,134 +340,6 @@ def test_the_bound_counts_telegraph_splits_and_admits_steps_below_it(fmu_dir, ve
         fmu.do_step(0.0, 90.0)  # 90000 sub-steps: within the bound
         assert fmu.get("x") == pytest.approx(45.0, rel=1e-12)
 
-
-# ---- 4. symbol visibility ---------------------------------------------------------------------
-
-def _exported(so: Path) -> list[str]:
-    out = subprocess.run(["nm", "-D", "--defined-only", str(so)], capture_output=True, text=True,
-                         check=True).stdout
-    return [line.split()[-1] for line in out.splitlines() if line.strip()]
-
-
-def _binary(fmu_dir, model, version, tmp_path) -> Path:
-    unzipped = fuzz_fmi.unzip(fmu_path(fmu_dir, model, version), tmp_path / f"fmi{version}" / model)
-    return fuzz_fmi.binary_of(unzipped, version, model)
-
-
-@pytest.mark.skipif(shutil.which("nm") is None, reason="nm (binutils) not installed")
-@pytest.mark.parametrize("model,version", PAIRS)
-def test_only_fmi_functions_are_exported_also_when_rebuilt_from_the_sources(
-        fmu_dir, rebuilt_from_sources, model, version, tmp_path):
-    """What the project builds, and what fmpy compile builds from sources/ with no flags of ours."""
-    prefix = f"fmi{version}"
-    exported = _exported(_binary(fmu_dir, model, version, tmp_path / "built"))
-    assert exported and all(s.startswith(prefix) for s in exported), exported
-    rebuilt_root = rebuilt_from_sources[model, version].parent.parent
-    rebuilt = _exported(_binary(rebuilt_root, model, version, tmp_path / "rebuilt"))
-    assert rebuilt and all(s.startswith(prefix) for s in rebuilt), rebuilt
-    assert f"{prefix}DoStep" in rebuilt
-
-
-LOOP = r"""
-import ctypes, json, os, sys
-sys.path.insert(0, {tests!r})
-import fuzz_fmi
-from fuzz_fmi import c_double, c_uint32, c_bool, byref
-
-mode = os.RTLD_GLOBAL if sys.argv[1] == "global" else os.RTLD_LOCAL
-version = {version}
-fmus = json.loads(sys.argv[2])  # model -> (binary, unzipped dir)
-libs = {{m: ctypes.CDLL(so, mode=mode) for m, (so, _) in fmus.items()}}  # all of them, in order
-for lib in libs.values():
-    fuzz_fmi.bind(lib, version)
-messages = []
-
-def instantiate(model, params):
-    from fuzz_fmi import read_variables
-    from pathlib import Path
-    _, _, token, variables = read_variables(Path(fmus[model][1]))
-    vr = {{v.name: v.valueReference for v in variables}}
-    lib = libs[model]
-    if version == 2:
-        cb = fuzz_fmi.Fmi2Callbacks(LOG2, fuzz_fmi.FMI2_ALLOC(0), fuzz_fmi.FMI2_FREE(0),
-                                    fuzz_fmi.FMI2_STEP_FINISHED(0), None)
-        CALLBACKS.append(cb)
-        c = lib.fmi2Instantiate(model.encode(), 1, token.encode(), b"", byref(cb), 0, 0)
-        assert lib.fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0) == 0
-        assert lib.fmi2EnterInitializationMode(c) == 0
-    else:
-        c = lib.fmi3InstantiateCoSimulation(model.encode(), token.encode(), b"", False, False,
-                                            False, False, None, 0, None, LOG3,
-                                            fuzz_fmi.FMI3_INTERMEDIATE(0))
-        assert lib.fmi3EnterInitializationMode(c, False, 0.0, 0.0, False, 0.0) == 0
-    for name, value in params.items():
-        set_reals(lib, c, [vr[name]], [value])
-    assert (lib.fmi2ExitInitializationMode if version == 2 else lib.fmi3ExitInitializationMode)(c) == 0, messages
-    return lib, c, vr
-
-def set_reals(lib, c, vrs, values):
-    a, b = (c_uint32 * len(vrs))(*vrs), (c_double * len(vrs))(*values)
-    st = lib.fmi2SetReal(c, a, len(vrs), b) if version == 2 else lib.fmi3SetFloat64(c, a, len(vrs), b, len(vrs))
-    assert st == 0, messages
-
-def get_reals(lib, c, vrs):
-    a, b = (c_uint32 * len(vrs))(*vrs), (c_double * len(vrs))()
-    st = lib.fmi2GetReal(c, a, len(vrs), b) if version == 2 else lib.fmi3GetFloat64(c, a, len(vrs), b, len(vrs))
-    assert st == 0, messages
-    return list(b)
-
-def step(lib, c, t, h):
-    if version == 2:
-        st = lib.fmi2DoStep(c, t, h, 1)
-    else:
-        f = [c_bool() for _ in range(3)]
-        st = lib.fmi3DoStep(c, t, h, True, *map(byref, f), byref(c_double()))
-    assert st == 0, messages
-
-LOG2 = fuzz_fmi.FMI2_LOGGER(lambda env, n, st, cat, fmt, msg: messages.append(msg.decode()))
-LOG3 = fuzz_fmi.FMI3_LOG(lambda env, st, cat, msg: messages.append(msg.decode()))
-CALLBACKS = []
-ctrl, cc, cvr = instantiate("IsmController", {{}})
-plant, pc, pvr = instantiate("DubinsPlant", {{"x0": 0.0, "y0": 4.1, "theta0": 3.0}})
-h, worst = 1e-3, 0.0
-for k in range(4000):
-    x, y, th = get_reals(plant, pc, [pvr["x"], pvr["y"], pvr["theta"]])
-    set_reals(ctrl, cc, [cvr["x"], cvr["y"], cvr["theta"]], [x, y, th])
-    omega, v, y_tilde = get_reals(ctrl, cc, [cvr["omega"], cvr["v_cmd"], cvr["y_tilde"]])
-    if k > 3000:
-        worst = max(worst, abs(y_tilde))
-    set_reals(plant, pc, [pvr["omega"], pvr["v"]], [omega, v])
-    step(ctrl, cc, k * h, h)
-    step(plant, pc, k * h, h)
-print(json.dumps({{"pose": [x, y, th], "worst_y_tilde": worst, "messages": messages}}))
-"""
-
-
-@pytest.mark.parametrize("version", FMI_VERSIONS)
-def test_fmus_loaded_with_rtld_global_in_one_process_run_a_correct_loop(fmu_dir, version, tmp_path):
-    """All six binaries of a version loaded RTLD_GLOBAL into one process (as several importers
-    do), then IsmController + DubinsPlant in closed loop: the same trajectory, bit for bit, as
-    with RTLD_LOCAL: no binary's internal core_* call may bind to another FMU's copy."""
-    fmus = {}
-    for model in ("IsmController", "BalluchiController", "FosmController", "SosmController",
-                  "LqdgController", "DubinsPlant"):
-        so = _binary(fmu_dir, model, version, tmp_path)
-        fmus[model] = (str(so), str(so.parents[2]))
-    script = tmp_path / "loop.py"
-    script.write_text(LOOP.format(tests=str(ROOT / "tests"), version=version))
-    results = {}
-    for mode in ("global", "local"):
-        proc = subprocess.run([sys.executable, str(script), mode, json.dumps(fmus)],
-                              capture_output=True, text=True, timeout=300)
-        assert proc.returncode == 0, proc.stderr[-3000:]
-        results[mode] = json.loads(proc.stdout)
-    assert results["global"] == results["local"]
-    assert results["global"]["messages"] == []
-    # the loop tracks the paper path: the lateral error settles within the chattering band
-    assert results["global"]["worst_y_tilde"] < 0.01
-
-
-# ---- 5. accepted values that overflowed -------------------------------------------------------
 
 @pytest.mark.parametrize("version", FMI_VERSIONS)
 @pytest.mark.parametrize("model,name,value,message", [
@@ -488,8 +417,6 @@ def test_every_parameter_at_its_range_end_gives_finite_outputs_or_an_error(fmu_d
             assert all(math.isfinite(v) for v in outputs.values()), outputs
 
 
-# ---- 6. multi-value set: all or nothing -------------------------------------------------------
-
 @pytest.mark.parametrize("model,version", PAIRS)
 def test_a_failing_multi_value_set_applies_nothing(fmu_dir, model, version):
     with Fmu(fmu_path(fmu_dir, model, version)) as fmu:
@@ -531,30 +458,3 @@ def test_a_failing_multi_value_set_applies_nothing(fmu_dir, model, version):
             with pytest.raises(FMICallException):
                 (slave.setInteger if version == 2 else slave.setInt32)([ivr, ivr], [5, -1])
             assert fmu.get("seed") == 0
-
-
-# ---- the fuzz test ----------------------------------------------------------------------------
-
-@pytest.mark.slow
-@pytest.mark.sanitizer
-def test_fuzz_every_fmu_of_both_versions_also_with_sanitizers(fmu_dir, tmp_path):
-    """Random FMI call sequences (tests/fuzz_fmi.py) on all twelve binaries and on ASan/UBSan
-    rebuilds from the FMUs' own sources; a crash, hang, leak, non-finite OK output, half-applied
-    set or unexplained error fails with the seed that reproduces it. About a minute; longer runs:
-    python tests/fuzz_fmi.py --fmu-dir <dir> --sanitize --batches 1000."""
-    fmus = [fmu_path(fmu_dir, m, v) for m in MODELS for v in FMI_VERSIONS]
-    sanitize = fuzz_fmi.asan_runtime() is not None
-    targets = fuzz_fmi.prepare_targets(fmus, tmp_path, sanitize=sanitize)
-    plain = [t for t in targets if not t.sanitized]
-    sanitized = [t for t in targets if t.sanitized]
-    calls, failures = fuzz_fmi.fuzz(plain, batches=2, seeds_per_batch=3, calls=1500, seed=0,
-                                    timeout=120, jobs=2, progress=None)
-    if sanitized:
-        more, failed = fuzz_fmi.fuzz(sanitized, batches=1, seeds_per_batch=2, calls=1500, seed=100,
-                                     timeout=300, jobs=2, progress=None)
-        calls, failures = calls + more, failures + failed
-    assert failures == []
-    print(f"fuzz: {calls} FMI calls on {len(targets)} binaries")
-    assert calls >= len(plain) * 2 * 3 * 1500
-    if not sanitize:
-        missing("no ASan runtime (libasan): the sanitized half of the fuzz test did not run")

@@ -44,7 +44,7 @@ def dist(tmp_path_factory) -> Path:
     """The sdist and the wheel built from it (``python -m build`` builds the wheel from the
     unpacked sdist, so a file missing from the sdist breaks the wheel)."""
     out = tmp_path_factory.mktemp("dist")
-    # The host's binaries: the cross-compiled ones double the build and tests/test_cross.py has
+    # The host's binaries: the cross-compiled ones double the build and tests/fmus/test_cross.py has
     # them; this test is about what the wheel carries and runs.
     env = dict(os.environ, ISM_FMU_PLATFORMS="x86_64-linux")
     _run([sys.executable, "-m", "build", "--no-isolation", "--outdir", out, ROOT], env=env)
