@@ -184,7 +184,7 @@ def test_the_layer_check_sees_an_upward_import_and_a_module_outside_the_layers(t
 TEST_FOLDERS = {"fmus": "the C FMUs, one file per contract of the FMI interface",
                 "paths": "the path feature: geometry, documents, C modules, FMUs, CLI, planner",
                 "ism_controller": "the design math and the Python references of the control laws",
-                "plant_models": "the Python reference of the plant",
+                "plant_models": "the plant: its physics in the FMU against the Python reference",
                 "cosim": "the master, the experiments, the studies, the importers and the CLI",
                 "project": "the layout, the docs and the manual, the package"}
 

@@ -16,7 +16,7 @@ from ism_controller.design import DesignParameters, suggest_design
 from ism_controller.vehicle_layer import phi_within_conditions, recommend_phi
 
 PAPER = DesignParameters()
-#: three vehicles: the paper's, the project's other one (tests/test_scenario.py) and a small
+#: three vehicles: the paper's, the project's other one (tests/cosim/test_scenario.py) and a small
 #: robot, each with a lag and/or a delay of its own
 VEHICLES = {
     "paper": (PAPER, 0.03, 0.01),

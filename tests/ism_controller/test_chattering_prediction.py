@@ -16,7 +16,7 @@ from ism_controller.chattering_prediction import (ORDERINGS, measure_limit_cycle
 from ism_controller.design import DesignParameters, suggest_design
 
 PAPER = DesignParameters()
-#: the project's non-paper vehicle (tests/test_scenario.py), with Remark 1's design for it
+#: the project's non-paper vehicle (tests/cosim/test_scenario.py), with Remark 1's design for it
 VEHICLE = suggest_design(1.5, 2.0, 0.2, 0.05).design
 
 _X, _W = np.polynomial.legendre.leggauss(6)
