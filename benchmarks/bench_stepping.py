@@ -3,6 +3,7 @@
 
     python build_fmu.py && python benchmarks/bench_stepping.py [--reps 9] [--skip-study]
     python benchmarks/bench_stepping.py --compare-fmu-dir DIR   # this build's FMUs against DIR's
+    python benchmarks/bench_stepping.py --disturbance-cost      # random profile against none
 
 One process runs the paper's closed loop (first initial error y_tilde0 = -0.5 m,
 theta_tilde0 = 30 deg; random disturbance, seed 0; h = 1e-3 s; Gauss-Seidel; the same
@@ -431,6 +432,50 @@ def measure(fmu_dir, reps, params, peers: bool):
     return samples, n, same
 
 
+def disturbance_cost(fmu_dir: Path, reps: int) -> dict:
+    """{(master, FMI version): (median s/step with the random profile, without disturbance,
+    their ratio)} for the plain C loop and the native master on the scenario below, in
+    interleaved rounds (each round runs both profiles back to back, so that a slow moment of
+    the machine hits both), the first round dropped as warm-up."""
+    profiles = ("random", "none")
+    params = {p: scenario_params(disturbance=p) for p in profiles}
+    steps = {p: run_master(fmu_dir, 2, "native", params[p])[1].meta["steps"] for p in profiles}
+    samples = defaultdict(list)
+    with tempfile.TemporaryDirectory(prefix="bench_stepping_") as tmp:
+        work = Path(tmp)
+        exe = compile_plain_loop(work)
+        configs = {(p, v): plain_loop_config(fmu_dir, v, steps[p] + 10, work, params[p])
+                   for p in profiles for v in (2, 3)}
+        for rnd in range(reps + 1):
+            log(f"disturbance cost, round {rnd} of {reps}" + (" (warm-up)" if rnd == 0 else ""))
+            for v in (2, 3):
+                for p in profiles:
+                    r = run_plain(exe, configs[(p, v)])
+                    _, res = run_master(fmu_dir, v, "native", params[p])
+                    if rnd > 0:
+                        samples[(PLAIN, v, p)].append(r["loop"] / r["steps"])
+                        samples[(NATIVE, v, p)].append(res.meta["stepping_seconds"] /
+                                                       res.meta["steps"])
+    out = {}
+    for name in (PLAIN, NATIVE):
+        for v in (2, 3):
+            with_random = median(samples[(name, v, "random")])
+            without = median(samples[(name, v, "none")])
+            out[(name, v)] = (with_random, without, with_random / without)
+    return out
+
+
+def print_disturbance_cost(cost: dict, reps: int) -> None:
+    print(f"\n## The random profile against no disturbance\n\nThe scenario below with "
+          f"disturbance = random and = none, cost per closed-loop step (controller and plant), "
+          f"median of {reps} interleaved rounds; target: random / none <= 1.3 in the native "
+          f"loop.\n")
+    print("| master | FMI | us/step, random | us/step, none | random / none |")
+    print("|---|---|---|---|---|")
+    for (name, v), (with_random, without, ratio) in cost.items():
+        print(f"| {name} | {v} | {us(with_random)} | {us(without)} | {ratio:.2f} |")
+
+
 def compare_builds(fmu_dir: Path, other: Path, reps: int) -> dict[int, tuple[float, float]]:
     """{FMI version: (median, fastest) ratio of this build's per-step cost to the other's}, on the
     plain C loop (the least master work around the FMUs' doStep), in interleaved rounds; both
@@ -520,6 +565,9 @@ def main(argv=None) -> int:
     parser.add_argument("--compare-fmu-dir", type=Path, metavar="DIR",
                         help="only compare the plain C loop's cost per step with the FMUs of "
                              "another build (e.g. another commit's `build_fmu.py --out DIR`)")
+    parser.add_argument("--disturbance-cost", action="store_true",
+                        help="only compare the cost per step with the random profile and "
+                             "without disturbance (plain C loop and native master)")
     parser.add_argument("--child", choices=sorted(PEERS), help=argparse.SUPPRESS)
     parser.add_argument("--steps", type=int, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
@@ -545,6 +593,14 @@ def main(argv=None) -> int:
               f"rounds); the same final state bit for bit.\n")
         for v, (ratio, fastest) in compare_builds(fmu_dir, other, reps).items():
             print(f"- FMI {v}: {ratio:.3f} ({fastest:.3f})")
+        return 0
+    if args.disturbance_cost:
+        cost = disturbance_cost(fmu_dir, reps)
+        print_disturbance_cost(cost, reps)
+        for v in (2, 3):
+            ratio = cost[(NATIVE, v)][2]
+            print(f"- FMI {v}: native loop, random / none = {ratio:.2f} (target <= 1.3): "
+                  f"{'met' if ratio <= 1.3 else 'NOT met'}")
         return 0
 
     study = None
@@ -657,6 +713,10 @@ def main(argv=None) -> int:
               f"loop is only {med[(PYTHON, v)] / med[(PLAIN, v)]:.1f}x faster than Python here "
               f"(without disturbance: Python / native = {s_none:.1f}, "
               f"{'met' if s_none >= 20 else 'NOT met'})")
+    for v in (2, 3):
+        r = med[(NATIVE, v)] / med_none[(NATIVE, v)]
+        print(f"- FMI {v}: native loop, random profile / no disturbance = {r:.2f} per step "
+              f"(target <= 1.3): {'met' if r <= 1.3 else 'NOT met'}")
     if (LIBCOSIM, 2) in med:
         r = med[(LIBCOSIM, 2)] / med[(NATIVE, 2)]
         print(f"- FMI 2: libcosim / native = {r:.2f} (target > 1, native faster): "

@@ -32,6 +32,9 @@ PIECEWISE_KINDS = ("none", "constant", "telegraph", "antiphase_square", "input")
 
 # Number of sinusoidal terms of the smooth random profile.
 RANDOM_TERMS = 8
+# Grid points between the anchors of the co-simulation plant's incremental random profile
+# (DISTURBANCE_ANCHOR_EVERY in disturbance.h).
+GRID_ANCHOR_EVERY = 64
 
 # Switch instants per window of the telegraph profile (M; TELEGRAPH_SWITCHES in disturbance.h).
 TELEGRAPH_SWITCHES = 8
@@ -266,6 +269,21 @@ class Disturbance:
         ch0, ch1 = self._channels
         ch0.d_in, ch1.d_in = float(d1_in), float(d2_in)
         return ch0.value(0.0) != ch0.d_in or ch1.value(0.0) != ch1.d_in
+
+    def grid_bound(self, t: float, max_step: float) -> tuple[float, float]:
+        """How far the co-simulation plant's (d1, d2) at t may be from :meth:`value`: for the
+        random profile on the plant's grid j max_step/2 (docs/design.md, "Disturbances: the
+        random profile on the RK4 grid"; ``disturbance_grid_bound`` in C, with t on the grid),
+        0 for the other profiles, whose C is the direct formula."""
+        if self.kind != "random":
+            return (0.0, 0.0)
+        u, anchors = 2.0**-53, GRID_ANCHOR_EVERY
+        out = []
+        for ch in self._channels:
+            omega_max = max(TWO_PI * fk for _, fk, _ in ch.terms)
+            phase = omega_max * 8.0 * u * (abs(t) + anchors * 0.5 * max_step) + 12.0 * math.pi * u
+            out.append(abs(ch.amp) * ((6.0 * anchors + 64.0) * u + phase))
+        return (out[0], out[1])
 
     def discontinuities(self, t0: float, t1: float) -> list[float]:
         """Sorted switch instants of either channel in the open interval (t0, t1)

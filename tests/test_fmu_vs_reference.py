@@ -103,7 +103,10 @@ def test_plant_steps_match_tight_reference(fmu_dir, version, kind):
                 assert fmu.get("d_clamped") is clamped
             got = fmu.get(["omega_applied", "v_applied", "d1", "d2"])
             assert (got["omega_applied"], got["v_applied"]) == saturate(omega, v, R, v_max)
-            assert (got["d1"], got["d2"]) == pytest.approx(dist.value(t), abs=1e-15)
+            # 1e-15: the C and Python roundings of the direct sum; plus, for the random
+            # profile, the bound of its incremental evaluation on the plant's grid
+            bound = max(dist.grid_bound(t, 1e-3))
+            assert (got["d1"], got["d2"]) == pytest.approx(dist.value(t), abs=1e-15 + bound)
             switches += len(dist.discontinuities(t, t + h))
             fmu.do_step(t, h)
             state = step_reference(state, t, h, omega, v, R, v_max, dist)

@@ -144,6 +144,14 @@ static double telegraph_sign(DisturbanceChannel *ch, double t) {
     return sign;
 }
 
+/* The random profile's sum of eight weighted sines, given the sines: one definition for the
+ * direct evaluation and the grid's. */
+static double random_sum(const DisturbanceChannel *ch, const double *sines) {
+    double sum = 0.0;
+    for (int k = 0; k < DISTURBANCE_TERMS; k++) sum += ch->amplitude[k] * sines[k];
+    return fabs(ch->bound) * sum / ch->amplitude_sum;
+}
+
 double disturbance_value(DisturbanceChannel *ch, double t) {
     switch (ch->kind) {
     case DIST_NONE: return 0.0;
@@ -151,11 +159,11 @@ double disturbance_value(DisturbanceChannel *ch, double t) {
     case DIST_SINE: return fabs(ch->bound) * sin(2.0 * M_PI * ch->frequency * t);
     case DIST_RANDOM: {
         if (t == ch->cached_t) return ch->cached_value;
-        double sum = 0.0;
+        double sines[DISTURBANCE_TERMS];
         for (int k = 0; k < DISTURBANCE_TERMS; k++)
-            sum += ch->amplitude[k] * sin(2.0 * M_PI * ch->term_frequency[k] * t + ch->phase[k]);
+            sines[k] = sin(2.0 * M_PI * ch->term_frequency[k] * t + ch->phase[k]);
         ch->cached_t = t;
-        ch->cached_value = fabs(ch->bound) * sum / ch->amplitude_sum;
+        ch->cached_value = random_sum(ch, sines);
         return ch->cached_value;
     }
     case DIST_TELEGRAPH: return fabs(ch->bound) * telegraph_sign(ch, t);
@@ -167,6 +175,93 @@ double disturbance_value(DisturbanceChannel *ch, double t) {
     case DIST_INPUT: return disturbance_clamp_input(ch->input, ch->bound);
     }
     return 0.0;
+}
+
+/* The random profile on the grid j delta. Hand-written: the recurrence of rotating phasors is
+ * the whole method, and no C library offers it with the anchoring that keeps the value a pure
+ * function of t. Between anchors, sin(w (j+1) delta + phi) and its cos follow from those at j
+ * by one complex multiplication with (cos w delta, sin w delta); at the anchors, and after a
+ * jump to another grid point, the phasors are taken directly at the window's anchor and
+ * rotated to j, so that the value at j never depends on the evaluation order. */
+
+static void rotate_phasors(DisturbanceChannel *ch) {
+    for (int k = 0; k < DISTURBANCE_TERMS; k++) {
+        double c = ch->phasor_cos[k], s = ch->phasor_sin[k];
+        ch->phasor_cos[k] = c * ch->rotation_cos[k] - s * ch->rotation_sin[k];
+        ch->phasor_sin[k] = c * ch->rotation_sin[k] + s * ch->rotation_cos[k];
+    }
+}
+
+static void grid_point(DisturbanceChannel *ch, int64_t j) {
+    bool next = ch->grid_valid && j == ch->grid_j + 1 && j % DISTURBANCE_ANCHOR_EVERY != 0;
+    if (next) {
+        rotate_phasors(ch);
+    } else {
+        int64_t anchor = j - ((j % DISTURBANCE_ANCHOR_EVERY) + DISTURBANCE_ANCHOR_EVERY) %
+                                 DISTURBANCE_ANCHOR_EVERY;
+        double t_anchor = (double)anchor * ch->grid_delta;
+        for (int k = 0; k < DISTURBANCE_TERMS; k++) {
+            double phase = 2.0 * M_PI * ch->term_frequency[k] * t_anchor + ch->phase[k];
+            ch->phasor_cos[k] = cos(phase);
+            ch->phasor_sin[k] = sin(phase);
+        }
+        for (int64_t i = anchor; i < j; i++) rotate_phasors(ch);
+    }
+    ch->grid_valid = true;
+    ch->grid_j = j;
+    ch->grid_value = random_sum(ch, ch->phasor_sin);
+}
+
+/* Grid points as far as this from t (in unit roundoffs of |t| + delta) are taken as t: the
+ * plant's stage times are t_c + i dt (+ dt/2) from a communication point t_c = c h, a few
+ * roundings away from j delta. */
+#define GRID_TOLERANCE_ULPS 32.0
+#define UNIT_ROUNDOFF 0x1p-53
+
+void disturbance_set_grid(DisturbanceChannel *ch, double delta) {
+    ch->grid_delta = delta;
+    ch->grid_valid = false;
+    for (int k = 0; k < DISTURBANCE_TERMS; k++) {
+        double angle = 2.0 * M_PI * ch->term_frequency[k] * delta;
+        ch->rotation_cos[k] = cos(angle);
+        ch->rotation_sin[k] = sin(angle);
+    }
+}
+
+double disturbance_value_on_grid(DisturbanceChannel *ch, double t) {
+    double delta = ch->grid_delta;
+    if (ch->kind != DIST_RANDOM || !(delta > 0.0)) return disturbance_value(ch, t);
+    double q = t / delta;
+    if (!(fabs(q) < 0x1p52)) return disturbance_value(ch, t);
+    double j_real = floor(q + 0.5);
+    double off = fabs(t - j_real * delta);
+    if (!(off <= GRID_TOLERANCE_ULPS * UNIT_ROUNDOFF * (fabs(t) + delta)))
+        return disturbance_value(ch, t);
+    int64_t j = (int64_t)j_real;
+    if (!(ch->grid_valid && j == ch->grid_j)) grid_point(ch, j);
+    return ch->grid_value;
+}
+
+/* The rounding budget of disturbance_value_on_grid against disturbance_value, in unit
+ * roundoffs u: each rotation adds at most 6 u to a phasor (the rotation's own sin and cos,
+ * 1 ulp each, and the complex product, sqrt(5) u), so a grid point after m < A rotations from
+ * its anchor is within 6 A u; the anchor's and the direct value's sin/cos, 1 ulp each, and the
+ * weighted sum of eight terms add 64 u. The phases: the direct argument 2 pi f t + phi and the
+ * anchor's are each rounded three times (3 u of their size), the rotation angle w delta twice
+ * (2 u of it, times m), the grid time j delta and the anchor time once: within
+ * 8 u (|t| + A delta) in time, times w; and t itself is off_grid from j delta. The weights
+ * a_k / sum a_k sum to 1, so the value's error is |d_bar| times the largest term's. */
+double disturbance_grid_bound(const DisturbanceChannel *ch, double t, double off_grid) {
+    double delta = ch->grid_delta;
+    double omega_max = 0.0;
+    for (int k = 0; k < DISTURBANCE_TERMS; k++)
+        omega_max = fmax(omega_max, 2.0 * M_PI * ch->term_frequency[k]);
+    double u = UNIT_ROUNDOFF;
+    double rounding = (6.0 * DISTURBANCE_ANCHOR_EVERY + 64.0) * u;
+    /* the phases phi_k < 2 pi: 3 u of 2 pi in the anchor's argument and the direct one's */
+    double phase = omega_max * (off_grid + 8.0 * u * (fabs(t) + DISTURBANCE_ANCHOR_EVERY * delta)) +
+                   12.0 * M_PI * u;
+    return fabs(ch->bound) * (rounding + phase);
 }
 
 double disturbance_next_switch(DisturbanceChannel *ch, double t) {

@@ -50,6 +50,14 @@ typedef struct {
     /* The plant asks for the same instant several times per step (outputs, the RK4 stages at
      * both ends of a sub-step); the smooth profiles cost 8 sines, so the last value is kept. */
     double cached_t, cached_value;
+    /* random, on the grid j delta (disturbance_value_on_grid): the rotation of each term over
+     * delta, and the phasors (cos, sin of each term's phase) at the grid point grid_j */
+    double grid_delta;
+    double rotation_cos[DISTURBANCE_TERMS], rotation_sin[DISTURBANCE_TERMS];
+    bool grid_valid;
+    int64_t grid_j;
+    double phasor_cos[DISTURBANCE_TERMS], phasor_sin[DISTURBANCE_TERMS];
+    double grid_value;
     /* antiphase profiles: +1 for d1, -1 for d2; square: half period 1/(2 f) */
     double polarity, half_period;
     /* input profile: the importer's value, set by the plant before each evaluation */
@@ -76,6 +84,29 @@ void disturbance_init(DisturbanceChannel *ch, DisturbanceKind kind, double bound
  * independently of t and of the parameters: at most TELEGRAPH_SWITCHES + 1 random draws. The
  * caller keeps |t| within the time horizon (fmu_core.h), so t/W fits an int64 exactly. */
 double disturbance_value(DisturbanceChannel *ch, double t);
+
+/* Grid points between the random profile's anchors (disturbance_value_on_grid). */
+#define DISTURBANCE_ANCHOR_EVERY 64
+
+/* Sets the grid j delta on which disturbance_value_on_grid computes the random profile
+ * incrementally (the plant: the RK4 stage grid of sub-steps of max_step from t = 0, delta =
+ * max_step/2); delta = 0: no grid. */
+void disturbance_set_grid(DisturbanceChannel *ch, double delta);
+
+/* The value at t for an integrator whose evaluation times lie on the channel's grid. The random
+ * profile computes its sum of sines there incrementally (docs/design.md, "Disturbances: the
+ * random profile on the RK4 grid"): each term's phasor is rotated by its precomputed rotation
+ * over delta, and taken directly (sin, cos) at the anchors j = DISTURBANCE_ANCHOR_EVERY k. The
+ * result is a pure function of t, delta and the parameters, within disturbance_grid_bound of
+ * disturbance_value(t); at a t off the grid (beyond a few ulps), without a grid, and for the
+ * other profiles it is disturbance_value(t). */
+double disturbance_value_on_grid(DisturbanceChannel *ch, double t);
+
+/* The bound on |disturbance_value_on_grid(t) - disturbance_value(t)| for the random profile at
+ * a t within off_grid of a grid point j delta: |d_bar| (a + omega_max (off_grid + 8 u (|t| +
+ * A delta)) + 12 pi u), omega_max = 2 pi max_k f_k, u the unit roundoff, A the anchor spacing,
+ * a = (6 A + 64) u (disturbance.c gives the terms). */
+double disturbance_grid_bound(const DisturbanceChannel *ch, double t, double off_grid);
 
 /* A time after t at or before the next discontinuity: the next telegraph switch strictly after
  * t, or the end of t's window, where the signal may or may not jump (INFINITY if the profile is

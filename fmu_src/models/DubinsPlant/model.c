@@ -18,6 +18,12 @@ Status model_setup(ModelInstance *inst) {
     /* The antiphase profiles pump the boundary layer at one frequency (d2 = -d1 in shape). */
     double f2 = disturbance_antiphase(kind) ? d->d1_freq : d->d2_freq;
     disturbance_init(&inst->state.d2, kind, d->d2_bar, f2, (uint64_t)d->seed, 1);
+    /* Co-simulation reads the profiles on the RK4 stage grid of sub-steps of max_step from
+     * t = 0 (the random profile is computed incrementally there); Model Exchange at the
+     * importer's times, directly. */
+    double grid = inst->model_exchange ? 0.0 : 0.5 * d->max_step;
+    disturbance_set_grid(&inst->state.d1, grid);
+    disturbance_set_grid(&inst->state.d2, grid);
     if (d->tau_omega > 0.0 && d->tau_omega < TAU_MIN) {
         log_error(inst, "tau_omega = %g s is below %g s, where the lag is stiff for an "
                   "integrator of Model Exchange; set tau_omega = 0 for no lag, or at least %g s.",
@@ -93,8 +99,8 @@ Status model_calculate_values(ModelInstance *inst) {
         d->d1 = st->d1_latched;
         d->d2 = st->d2_latched;
     } else {
-        d->d1 = disturbance_value(&st->d1, inst->time);
-        d->d2 = disturbance_value(&st->d2, inst->time);
+        d->d1 = disturbance_value_on_grid(&st->d1, inst->time);
+        d->d2 = disturbance_value_on_grid(&st->d2, inst->time);
     }
     /* The state derivatives (Model Exchange; in co-simulation, the derivative at the
      * communication point). */
@@ -129,15 +135,16 @@ static Pose axpy(Pose p, double a, Pose k) {
 /* One classical RK4 step from t to t + h, with the applied turn rate omega[i] at t, t + h/2 and
  * t + h. A piecewise-constant profile is constant on the piece (the caller splits at its
  * switches), so it is read at the midpoint, away from either switch; smooth profiles are read
- * at the stage times, which keeps RK4 fourth order. */
+ * at the stage times, which keeps RK4 fourth order (on the profiles' grid when the sub-steps
+ * are of max_step from a multiple of it, and the piece is not split). */
 static Pose rk4(ModelInstance *inst, Pose p, double t, double h, double v, const double omega[3]) {
     DisturbanceChannel *c1 = &inst->state.d1, *c2 = &inst->state.d2;
     bool piecewise = disturbance_piecewise(c1->kind);
     double ts[3] = {t, t + 0.5 * h, t + h}, d1[3], d2[3];
     for (int i = 0; i < 3; i++) {
         double ti = piecewise ? t + 0.5 * h : ts[i];
-        d1[i] = disturbance_value(c1, ti);
-        d2[i] = disturbance_value(c2, ti);
+        d1[i] = disturbance_value_on_grid(c1, ti);
+        d2[i] = disturbance_value_on_grid(c2, ti);
     }
     Pose k1 = rhs(p, d1[0], d2[0], v, omega[0]);
     Pose k2 = rhs(axpy(p, 0.5 * h, k1), d1[1], d2[1], v, omega[1]);
