@@ -143,6 +143,16 @@ def test_delay_shifts_the_held_command_by_exactly_delay_omega(fmu_dir, version, 
 
 
 @pytest.mark.parametrize("version", FMI_VERSIONS)
+def test_the_delay_line_stays_exact_as_its_ring_wraps_around(fmu_dir, version):
+    """3000 steps of 1 ms with a delay of 23.7 steps: the ring of 1024 held commands wraps
+    around twice; the command in force stays the one held at t - delay_omega, exactly."""
+    commands = _commands(3000, seed=8)
+    rows = _run(fmu_path(fmu_dir, "DubinsPlant", version), dict(delay_omega=0.0237), commands,
+                h=1e-3, names=("omega_lag",))
+    np.testing.assert_array_equal(rows[:, 0], _expected_delayed(commands, 0.0237, 1e-3))
+
+
+@pytest.mark.parametrize("version", FMI_VERSIONS)
 @pytest.mark.parametrize("kind", ["none", "random", "telegraph"])
 def test_lag_and_delay_match_the_reference(fmu_dir, version, kind):
     """tau_omega = 30 ms, delay_omega = 25 ms (2.5 steps) under varying commands and each kind
