@@ -92,10 +92,10 @@ def lag_response(w: float, u: float, tau: float, dt: float) -> float:
     return u + (w - u) * math.exp(-dt / tau)
 
 
-def switch_tolerance(t: float, h: float) -> float:
-    """Delayed switch instants closer than this to a communication point are taken as at it
+def switch_tolerance(t: float, delay: float) -> float:
+    """Delayed switch instants closer than this to a communication point t are taken as at it
     (the master's t_k + delay and the t_j that should equal it may differ by rounding)."""
-    return 1e-9 * h + 8.0 * np.finfo(float).eps * abs(t)
+    return 16.0 * np.finfo(float).eps * (abs(t) + delay)
 
 
 class DelayLine:
@@ -130,7 +130,7 @@ class DelayLine:
             self.entries.append((t, float(u)))
         if self.delay == 0.0:
             return [(t, t + h, float(u))]
-        tol = switch_tolerance(t, h)
+        tol = switch_tolerance(t, self.delay)
         cuts = [t_k + self.delay for t_k, _ in self.entries
                 if t + tol < t_k + self.delay < t + h - tol]
         edges = [t] + cuts + [t + h]

@@ -46,9 +46,12 @@ Status model_setup(ModelInstance *inst) {
     return ST_OK;
 }
 
-/* The delay's switch instants closer than this to a communication point are taken as at it:
- * the master's t_k + delay_omega and a later t_j that should equal it may differ by rounding. */
-static double switch_tolerance(double t, double h) { return 1e-9 * h + 8.0 * DBL_EPSILON * fabs(t); }
+/* The delay's switch instants closer than this to a communication point t are taken as at it:
+ * the master's t_k + delay_omega and a later t_j that should equal it may differ by rounding,
+ * by a few ulps of their size. The same at a step and at the point's outputs. */
+static double switch_tolerance(const ModelData *d, double t) {
+    return 16.0 * DBL_EPSILON * (fabs(t) + d->delay_omega);
+}
 
 /* The turn-rate command in force at time s of the step from t (the held command delayed). */
 static double delayed_omega(ModelInstance *inst, double s) {
@@ -90,7 +93,7 @@ Status model_calculate_values(ModelInstance *inst) {
      * is already in force. */
     double omega_cmd = inst->model_exchange
                            ? d->omega
-                           : delayed_omega(inst, inst->time + switch_tolerance(inst->time, 0.0));
+                           : delayed_omega(inst, inst->time + switch_tolerance(d, inst->time));
     if (d->tau_omega == 0.0) d->omega_lag = omega_cmd;
     d->der_omega_lag = d->tau_omega > 0.0 ? (omega_cmd - d->omega_lag) / d->tau_omega : 0.0;
     apply_limits(d);
@@ -176,7 +179,7 @@ Status model_do_step(ModelInstance *inst, double t, double h) {
     apply_limits(d);
     take_inputs(inst);
     bool delayed = d->delay_omega > 0.0;
-    double tol = switch_tolerance(t, h);
+    double tol = switch_tolerance(d, t);
     /* Equal sub-steps covering h exactly: no remainder is dropped or added. The 1e-9 keeps an
      * h that is a multiple of max_step up to rounding from gaining an extra sub-step. */
     double n_real = ceil(h / d->max_step - 1e-9);
