@@ -18,6 +18,12 @@ Status model_setup(ModelInstance *inst) {
     /* The antiphase profiles pump the boundary layer at one frequency (d2 = -d1 in shape). */
     double f2 = disturbance_antiphase(kind) ? d->d1_freq : d->d2_freq;
     disturbance_init(&inst->state.d2, kind, d->d2_bar, f2, (uint64_t)d->seed, 1);
+    /* Co-simulation reads the profiles on the RK4 stage grid of sub-steps of max_step from
+     * t = 0 (the random profile is computed incrementally there); Model Exchange at the
+     * importer's times, directly. */
+    double grid = inst->model_exchange ? 0.0 : 0.5 * d->max_step;
+    disturbance_set_grid(&inst->state.d1, grid);
+    disturbance_set_grid(&inst->state.d2, grid);
     if (d->tau_omega > 0.0 && d->tau_omega < TAU_MIN) {
         log_error(inst, "tau_omega = %g s is below %g s, where the lag is stiff for an "
                   "integrator of Model Exchange; set tau_omega = 0 for no lag, or at least %g s.",
@@ -40,9 +46,12 @@ Status model_setup(ModelInstance *inst) {
     return ST_OK;
 }
 
-/* The delay's switch instants closer than this to a communication point are taken as at it:
- * the master's t_k + delay_omega and a later t_j that should equal it may differ by rounding. */
-static double switch_tolerance(double t, double h) { return 1e-9 * h + 8.0 * DBL_EPSILON * fabs(t); }
+/* The delay's switch instants closer than this to a communication point t are taken as at it:
+ * the master's t_k + delay_omega and a later t_j that should equal it may differ by rounding,
+ * by a few ulps of their size. The same at a step and at the point's outputs. */
+static double switch_tolerance(const ModelData *d, double t) {
+    return 16.0 * DBL_EPSILON * (fabs(t) + d->delay_omega);
+}
 
 /* The turn-rate command in force at time s of the step from t (the held command delayed). */
 static double delayed_omega(ModelInstance *inst, double s) {
@@ -84,7 +93,7 @@ Status model_calculate_values(ModelInstance *inst) {
      * is already in force. */
     double omega_cmd = inst->model_exchange
                            ? d->omega
-                           : delayed_omega(inst, inst->time + switch_tolerance(inst->time, 0.0));
+                           : delayed_omega(inst, inst->time + switch_tolerance(d, inst->time));
     if (d->tau_omega == 0.0) d->omega_lag = omega_cmd;
     d->der_omega_lag = d->tau_omega > 0.0 ? (omega_cmd - d->omega_lag) / d->tau_omega : 0.0;
     apply_limits(d);
@@ -93,8 +102,8 @@ Status model_calculate_values(ModelInstance *inst) {
         d->d1 = st->d1_latched;
         d->d2 = st->d2_latched;
     } else {
-        d->d1 = disturbance_value(&st->d1, inst->time);
-        d->d2 = disturbance_value(&st->d2, inst->time);
+        d->d1 = disturbance_value_on_grid(&st->d1, inst->time);
+        d->d2 = disturbance_value_on_grid(&st->d2, inst->time);
     }
     /* The state derivatives (Model Exchange; in co-simulation, the derivative at the
      * communication point). */
@@ -129,15 +138,16 @@ static Pose axpy(Pose p, double a, Pose k) {
 /* One classical RK4 step from t to t + h, with the applied turn rate omega[i] at t, t + h/2 and
  * t + h. A piecewise-constant profile is constant on the piece (the caller splits at its
  * switches), so it is read at the midpoint, away from either switch; smooth profiles are read
- * at the stage times, which keeps RK4 fourth order. */
+ * at the stage times, which keeps RK4 fourth order (on the profiles' grid when the sub-steps
+ * are of max_step from a multiple of it, and the piece is not split). */
 static Pose rk4(ModelInstance *inst, Pose p, double t, double h, double v, const double omega[3]) {
     DisturbanceChannel *c1 = &inst->state.d1, *c2 = &inst->state.d2;
     bool piecewise = disturbance_piecewise(c1->kind);
     double ts[3] = {t, t + 0.5 * h, t + h}, d1[3], d2[3];
     for (int i = 0; i < 3; i++) {
         double ti = piecewise ? t + 0.5 * h : ts[i];
-        d1[i] = disturbance_value(c1, ti);
-        d2[i] = disturbance_value(c2, ti);
+        d1[i] = disturbance_value_on_grid(c1, ti);
+        d2[i] = disturbance_value_on_grid(c2, ti);
     }
     Pose k1 = rhs(p, d1[0], d2[0], v, omega[0]);
     Pose k2 = rhs(axpy(p, 0.5 * h, k1), d1[1], d2[1], v, omega[1]);
@@ -169,7 +179,7 @@ Status model_do_step(ModelInstance *inst, double t, double h) {
     apply_limits(d);
     take_inputs(inst);
     bool delayed = d->delay_omega > 0.0;
-    double tol = switch_tolerance(t, h);
+    double tol = switch_tolerance(d, t);
     /* Equal sub-steps covering h exactly: no remainder is dropped or added. The 1e-9 keeps an
      * h that is a multiple of max_step up to rounding from gaining an extra sub-step. */
     double n_real = ceil(h / d->max_step - 1e-9);
