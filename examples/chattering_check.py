@@ -14,7 +14,8 @@ import sys
 from dataclasses import replace
 
 from cosim.experiments.scenario import Scenario, run_loop
-from ism_controller.chattering_prediction import measure_result, predict_limit_cycle
+from cosim.experiments.chattering import measure_result
+from ism_controller.chattering_prediction import predict_limit_cycle
 from ism_controller.design import DesignParameters, suggest_design
 
 VEHICLES = {"paper": DesignParameters(), "R1.5-v2": suggest_design(1.5, 2.0, 0.2, 0.05).design}

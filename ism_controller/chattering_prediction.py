@@ -1,5 +1,6 @@
 """The limit cycle of the sign law (eq. 8-9) with actuator lag, transport delay and sampling,
-predicted (:func:`predict_limit_cycle`) and measured (:func:`measure_limit_cycle`).
+predicted (:func:`predict_limit_cycle`); the measurement is
+:func:`cosim.experiments.chattering.measure_limit_cycle`.
 
 The derivation, its formulas (each labelled exact or approximate) and their ranges of validity
 are in docs/chattering.md; this module computes them.
@@ -36,20 +37,15 @@ the regime of docs/chattering.md, "Validity".  :class:`LimitCycle` fields:
 - ``valid``: True inside the stated validity range; ``reason``: why not, when not valid
   (empty when valid);
 - ``tolerance``: the relative error the derivation claims for period, switching rate and the
-  three amplitudes against a measurement by :func:`measure_limit_cycle` (docs/chattering.md,
-  "Sampling"); ``period_range`` [s]: the periods of the exact bracket that the sampling leaves;
+  three amplitudes against a measurement by
+  :func:`cosim.experiments.chattering.measure_limit_cycle` (docs/chattering.md, "Sampling");
+  ``period_range`` [s]: the periods of the exact bracket that the sampling leaves;
   ``effective_delay`` [s]: the total switching delay the prediction used.
 
-``measure_limit_cycle(t, theta_tilde, y_tilde, sigma, u, window=None) -> MeasuredCycle``
-measures the same quantities on recorded samples, by the definitions the study and the tests
-share: over the window (default: the last half of the record, ``cosim.experiments.metrics``'s evaluation
-window), the switching rate is the number of sign changes of ``u`` per second (exact zeros
-skipped, as ``cosim.experiments.metrics.sign_changes``), counted between the first and the last sign change
-in the window, (n - 1)/(t_n - t_1), so that a window holding a fraction of a cycle more or less
-does not bias it (n/duration with n < 2); the period is 2/switching rate, and each amplitude is
-half of (max - min) of the signal over the window.  ``u`` is the controller's omega output
-(the command whose sign the relay sets); :func:`measure_result` takes a whole
-:class:`cosim.engine.master.CosimResult`.
+The measurement of the same quantities on recorded samples is
+:func:`cosim.experiments.chattering.measure_limit_cycle` (and ``measure_result`` for a whole
+co-simulation result): the definitions that the study and the tests share, kept with the other
+measurements of a co-simulation, which this design library does not import.
 
 Beside them: :func:`predict_limit_cycle_df`, the describing-function estimate with the same
 arguments (for comparison); :func:`relay_cycle`, the continuous-time cycle for any total delay
@@ -68,8 +64,8 @@ from scipy.optimize import brentq
 from .design import DesignParameters
 from .sampling import ORDERINGS
 
-__all__ = ["LimitCycle", "MeasuredCycle", "ContinuousCycle", "predict_limit_cycle",
-           "predict_limit_cycle_df", "measure_limit_cycle", "measure_result", "relay_cycle",
+__all__ = ["LimitCycle", "ContinuousCycle", "predict_limit_cycle",
+           "predict_limit_cycle_df", "relay_cycle",
            "describing_function_cycle", "sampling_delay_range", "LayerCycle",
            "predict_layer_cycle", "LAYER_TOLERANCE", "ORDERINGS",
            "EXACT", "EXACT_SAMPLED", "IDEAL", "DESCRIBING_FUNCTION"]
@@ -106,50 +102,6 @@ class LimitCycle:
     tolerance: float = 0.0
     period_range: tuple[float, float] = (math.nan, math.nan)
     effective_delay: float = 0.0
-
-
-@dataclass(frozen=True)
-class MeasuredCycle:
-    """A cycle measured on samples (:func:`measure_limit_cycle`): ``switches`` sign changes of
-    u over ``window`` = (t_first, t_last) of the samples in it."""
-
-    period: float
-    switching_rate: float
-    amplitude_theta_tilde: float
-    amplitude_y_tilde: float
-    amplitude_sigma: float
-    switches: int
-    window: tuple[float, float]
-
-
-def measure_limit_cycle(t, theta_tilde, y_tilde, sigma, u,
-                        window: tuple[float, float] | None = None) -> MeasuredCycle:
-    """Switching rate, period and half peak-to-peak amplitudes over ``window`` (default: the
-    last half of the record), by the definitions of the module docstring."""
-    from cosim.experiments.metrics import evaluation_mask, sign_changes
-
-    t = np.asarray(t, dtype=float)
-    m = evaluation_mask(t, window)
-    tw = t[m]
-    duration = float(tw[-1] - tw[0]) if tw.size else 0.0
-    if not duration > 0:
-        raise ValueError("the window holds fewer than two distinct sample times")
-    uw = np.asarray(u, dtype=float)[m]
-    n = sign_changes(uw)
-    nz = np.flatnonzero(uw)
-    at = tw[nz[1:][np.sign(uw[nz[1:]]) != np.sign(uw[nz[:-1]])]]  # first sample of each new sign
-    # between the first and the last switch the window holds n - 1 whole switching intervals:
-    # n/duration would be off by up to one switch per window
-    rate = (n - 1) / float(at[-1] - at[0]) if n >= 2 and at[-1] > at[0] else n / duration
-
-    def half_ptp(x) -> float:
-        x = np.asarray(x, dtype=float)[m]
-        return 0.5 * float(np.max(x) - np.min(x))
-
-    return MeasuredCycle(period=2.0 / rate if n else math.inf, switching_rate=rate,
-                         amplitude_theta_tilde=half_ptp(theta_tilde),
-                         amplitude_y_tilde=half_ptp(y_tilde), amplitude_sigma=half_ptp(sigma),
-                         switches=n, window=(float(tw[0]), float(tw[-1])))
 
 
 def sampling_delay_range(h: float, ordering: str) -> tuple[float, float]:
@@ -369,15 +321,6 @@ def predict_limit_cycle_df(design: DesignParameters, *, v: float, R: float, tau_
                           0.0)
     return LimitCycle(c.period, 2.0 / c.period, c.theta, c.y, c.sigma, DESCRIBING_FUNCTION,
                       False, True, "", math.nan, (c.period, c.period), mid)
-
-
-def measure_result(result, window: tuple[float, float] | None = None) -> MeasuredCycle:
-    """:func:`measure_limit_cycle` on a :class:`cosim.engine.master.CosimResult` of the iSM
-    controller: its ``theta_tilde``, ``y_tilde``, ``sigma`` and ``omega`` outputs (record every
-    step, ``record_every = 1``, or the switches between records are lost)."""
-    return measure_limit_cycle(result["time"], result["controller.theta_tilde"],
-                               result["controller.y_tilde"], result["controller.sigma"],
-                               result["controller.omega"], window)
 
 
 # --- inside the boundary layer (docs/chattering.md, "Inside the boundary layer") -------------

@@ -1,5 +1,6 @@
 """Reference plant models: the uncertain Dubins vehicle of eq. (1) with
-actuator limits, and the seeded bounded disturbance profiles d1(t), d2(t)."""
+actuator limits, its actuator dynamics (delay and lag on the turn rate), and the seeded
+bounded disturbance profiles d1(t), d2(t)."""
 
 from .disturbances import KINDS, Disturbance, SplitMix64, make_disturbance
 from .dubins import rhs, saturate, step_reference

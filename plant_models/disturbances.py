@@ -33,7 +33,7 @@ PIECEWISE_KINDS = ("none", "constant", "telegraph", "antiphase_square", "input")
 # Number of sinusoidal terms of the smooth random profile.
 RANDOM_TERMS = 8
 # Grid points between the anchors of the co-simulation plant's incremental random profile
-# (DISTURBANCE_ANCHOR_EVERY in disturbance.h).
+# (DISTURBANCE_ANCHOR_EVERY in disturbances.h).
 GRID_ANCHOR_EVERY = 64
 
 # Switch instants per window of the telegraph profile (M; TELEGRAPH_SWITCHES in disturbances.h).

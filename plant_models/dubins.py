@@ -18,6 +18,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 
+
 def saturate(omega: float, v: float, R: float, v_max: float) -> tuple[float, float]:
     """Actuator limits: v_applied = clamp(v, 0, v_max), then
     omega_applied = clamp(omega, -v_applied/R, v_applied/R) (eq. 2).
@@ -122,58 +123,6 @@ def step_reference(state: Sequence[float], t: float, h: float, omega: float, v: 
     return y0
 
 
-# ---- actuator dynamics: a transport delay and a first-order lag on the turn rate -------------
-
-def lag_response(w: float, u: float, tau: float, dt: float) -> float:
-    """The lag w' = (u - w)/tau solved exactly over dt for a constant command u."""
-    return u + (w - u) * math.exp(-dt / tau)
-
-
-def switch_tolerance(t: float, delay: float) -> float:
-    """Delayed switch instants closer than this to a communication point t are taken as at it
-    (the master's t_k + delay and the t_j that should equal it may differ by rounding)."""
-    return 16.0 * np.finfo(float).eps * (abs(t) + delay)
-
-
-class DelayLine:
-    """The transport delay of a command held over each communication step: the command u_k
-    held from t_k on is in force on [t_k + delay, t_{k+1} + delay); before the first comes
-    into force the delayed command is ``initial`` (docs/design.md, "Plant: actuator dynamics").
-    The reference of the DubinsPlant's ``delay_omega``, without the C's bounded buffer."""
-
-    def __init__(self, delay: float, initial: float = 0.0):
-        if not (math.isfinite(delay) and delay >= 0.0):
-            raise ValueError(f"delay = {delay!r} must be finite and >= 0")
-        self.delay, self.initial = float(delay), float(initial)
-        self.entries: list[tuple[float, float]] = []
-
-    def value(self, s: float) -> float:
-        """The delayed command at time s (right-continuous)."""
-        out = self.initial
-        for t_k, u_k in self.entries:
-            if t_k + self.delay > s:
-                break
-            out = u_k
-        return out
-
-    def pieces(self, t: float, h: float, u: float) -> list[tuple[float, float, float]]:
-        """Pushes the command u held over [t, t+h) and returns the delayed command on that
-        step as pieces (a, b, u): split at the switch instants inside the step, a switch within
-        :func:`switch_tolerance` of either end taken as at it, each piece's value read at its
-        midpoint."""
-        if self.entries and self.entries[-1][0] == t:
-            self.entries[-1] = (t, float(u))
-        else:
-            self.entries.append((t, float(u)))
-        if self.delay == 0.0:
-            return [(t, t + h, float(u))]
-        tol = switch_tolerance(t, self.delay)
-        cuts = [t_k + self.delay for t_k, _ in self.entries
-                if t + tol < t_k + self.delay < t + h - tol]
-        edges = [t] + cuts + [t + h]
-        return [(a, b, self.value(0.5 * (a + b))) for a, b in zip(edges[:-1], edges[1:])]
-
-
 def _rhs_lagged(t, state, u, v_a, R, tau, disturbance):
     d1, d2 = (0.0, 0.0) if disturbance is None else disturbance.value(t)
     th, w = state[2], state[3]
@@ -190,7 +139,7 @@ def step_reference_actuated(state: Sequence[float], t: float, h: float,
     """Integrate eq. (1) over [t, t+h] with the turn rate behind a first-order lag of time
     constant ``tau_omega`` (0: none), the limit of eq. (2) applied to the lag's output:
     theta' = (1 + d2) clamp(w, -v_a/R, v_a/R), w' = (u - w)/tau_omega, u the delayed command
-    given as ``omega_pieces`` (a, b, u) covering [t, t+h] (:meth:`DelayLine.pieces`).
+    given as ``omega_pieces`` (a, b, u) covering [t, t+h] (:meth:`plant_models.actuator.DelayLine.pieces`).
 
     ``state`` is (x, y, theta, w); DOP853 integrates the lag as an ODE (the FMU solves it
     exactly), restarting at each piece and each disturbance discontinuity, which is held at

@@ -331,7 +331,8 @@ def _cmd_run(args) -> int:
 def _actuator_cycle(s, res) -> str:
     """The sign law's limit cycle that the vehicle's lag and delay predict (docs/chattering.md),
     next to the one measured in the run's last half."""
-    from ism_controller.chattering_prediction import measure_result, predict_limit_cycle
+    from ism_controller.chattering_prediction import predict_limit_cycle
+    from ..experiments.chattering import measure_result
 
     p = predict_limit_cycle(s.design, v=s.v, R=s.R, tau_omega=s.tau_omega,
                             delay_omega=s.delay_omega, h=s.h, ordering=s.ordering)

@@ -22,6 +22,19 @@ half):
 - ``sigma_bound``: max |sigma| (the controller's ``sigma`` output);
 - ``layer_exit_fraction``: fraction of samples with |sigma| > phi (NaN for phi = 0 or when the
   controller has no ``sigma`` output).
+
+The limit cycle of a sign law with actuator lag, delay and sampling, measured for its prediction
+(:func:`ism_controller.chattering_prediction.predict_limit_cycle`, docs/chattering.md):
+``measure_limit_cycle(t, theta_tilde, y_tilde, sigma, u, window=None) -> MeasuredCycle``
+measures the same quantities on recorded samples, by the definitions the study and the tests
+share: over the window (default: the last half of the record, the evaluation window of
+:mod:`cosim.experiments.metrics`), the switching rate is the number of sign changes of ``u`` per
+second (exact zeros skipped, as :func:`cosim.experiments.metrics.sign_changes`), counted between
+the first and the last sign change in the window, (n - 1)/(t_n - t_1), so that a window holding
+a fraction of a cycle more or less does not bias it (n/duration with n < 2); the period is
+2/switching rate, and each amplitude is half of (max - min) of the signal over the window. ``u``
+is the controller's omega output (the command whose sign the relay sets); :func:`measure_result`
+takes a whole :class:`cosim.engine.master.CosimResult`.
 """
 
 from __future__ import annotations
@@ -41,6 +54,9 @@ __all__ = [
     "verdict",
     "assess",
     "predicted_onset",
+    "MeasuredCycle",
+    "measure_limit_cycle",
+    "measure_result",
 ]
 
 #: omega changing sign on at least this fraction of the steps (once every 20 steps) is
@@ -180,3 +196,54 @@ def predicted_onset(phi: float, ordering: str, design=None, path_name="paper") -
                                     resolve_path(path_name, design).min_radius)
     except ValueError:
         return None
+
+
+@dataclass(frozen=True)
+class MeasuredCycle:
+    """A cycle measured on samples (:func:`measure_limit_cycle`): ``switches`` sign changes of
+    u over ``window`` = (t_first, t_last) of the samples in it."""
+
+    period: float
+    switching_rate: float
+    amplitude_theta_tilde: float
+    amplitude_y_tilde: float
+    amplitude_sigma: float
+    switches: int
+    window: tuple[float, float]
+
+
+def measure_limit_cycle(t, theta_tilde, y_tilde, sigma, u,
+                        window: tuple[float, float] | None = None) -> MeasuredCycle:
+    """Switching rate, period and half peak-to-peak amplitudes over ``window`` (default: the
+    last half of the record), by the definitions of the module docstring."""
+    t = np.asarray(t, dtype=float)
+    m = evaluation_mask(t, window)
+    tw = t[m]
+    duration = float(tw[-1] - tw[0]) if tw.size else 0.0
+    if not duration > 0:
+        raise ValueError("the window holds fewer than two distinct sample times")
+    uw = np.asarray(u, dtype=float)[m]
+    n = sign_changes(uw)
+    nz = np.flatnonzero(uw)
+    at = tw[nz[1:][np.sign(uw[nz[1:]]) != np.sign(uw[nz[:-1]])]]  # first sample of each new sign
+    # between the first and the last switch the window holds n - 1 whole switching intervals:
+    # n/duration would be off by up to one switch per window
+    rate = (n - 1) / float(at[-1] - at[0]) if n >= 2 and at[-1] > at[0] else n / duration
+
+    def half_ptp(x) -> float:
+        x = np.asarray(x, dtype=float)[m]
+        return 0.5 * float(np.max(x) - np.min(x))
+
+    return MeasuredCycle(period=2.0 / rate if n else math.inf, switching_rate=rate,
+                         amplitude_theta_tilde=half_ptp(theta_tilde),
+                         amplitude_y_tilde=half_ptp(y_tilde), amplitude_sigma=half_ptp(sigma),
+                         switches=n, window=(float(tw[0]), float(tw[-1])))
+
+
+def measure_result(result, window: tuple[float, float] | None = None) -> MeasuredCycle:
+    """:func:`measure_limit_cycle` on a :class:`cosim.engine.master.CosimResult` of the iSM
+    controller: its ``theta_tilde``, ``y_tilde``, ``sigma`` and ``omega`` outputs (record every
+    step, ``record_every = 1``, or the switches between records are lost)."""
+    return measure_limit_cycle(result["time"], result["controller.theta_tilde"],
+                               result["controller.y_tilde"], result["controller.sigma"],
+                               result["controller.omega"], window)

@@ -4,7 +4,7 @@
 Two closed loops of the scenario's vehicle, lag, delay, step and ordering on a straight line,
 with no disturbance (the regime of the prediction), from the same initial error: the sign law
 (phi = 0) and the recommended layer.  Each gives the cycle of
-:func:`ism_controller.chattering_prediction.measure_result` over the last half of the run and
+:func:`cosim.experiments.chattering.measure_result` over the last half of the run and
 the late maxima of the errors, which are compared with the boundary-layer bound on a line.
 """
 
@@ -92,7 +92,7 @@ def check_layer(scenario, recommendation, fmu_dir=None, t_end: float | None = No
     import numpy as np
 
     from ism_controller.boundary_layer import layer_bound
-    from ism_controller.chattering_prediction import measure_result
+    from .chattering import measure_result
 
     from .metrics import evaluation_mask
     from .scenario import run_loop

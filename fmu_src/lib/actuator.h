@@ -1,7 +1,8 @@
 /* The vehicle's actuator dynamics in front of the limits of eq. (2): a transport delay on a
  * command held over each communication step, and a first-order lag (docs/design.md, "Plant:
  * actuator dynamics"). Hand-written: the delay of a zero-order-held signal is exact only if
- * it is kept as the held pieces themselves, which no C library for FMUs offers. */
+ * it is kept as the held pieces themselves, which no C library for FMUs offers. Python
+ * reference: plant_models/actuator.py. */
 #ifndef ACTUATOR_H
 #define ACTUATOR_H
 

@@ -105,7 +105,7 @@ double disturbance_value_on_grid(DisturbanceChannel *ch, double t);
 /* The bound on |disturbance_value_on_grid(t) - disturbance_value(t)| for the random profile at
  * a t within off_grid of a grid point j delta: |d_bar| (a + omega_max (off_grid + 8 u (|t| +
  * A delta)) + 12 pi u), omega_max = 2 pi max_k f_k, u the unit roundoff, A the anchor spacing,
- * a = (6 A + 64) u (disturbance.c gives the terms). */
+ * a = (6 A + 64) u (disturbances.c gives the terms). */
 double disturbance_grid_bound(const DisturbanceChannel *ch, double t, double off_grid);
 
 /* A time after t at or before the next discontinuity: the next telegraph switch strictly after

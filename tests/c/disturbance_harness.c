@@ -1,4 +1,4 @@
-/* Driver for tests/test_disturbance_grid.py: the random profile on the RK4 grid
+/* Driver for tests/plant_models/test_disturbance_grid.py: the random profile on the RK4 grid
  * (disturbance_value_on_grid) against its direct sum (disturbance_value), in C, over many
  * grid points.
  *
@@ -13,7 +13,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 
-#include "disturbance.h"
+#include "disturbances.h"
 
 int main(int argc, char **argv) {
     if (argc != 8) {

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from ism_controller.chattering_prediction import (ORDERINGS, measure_limit_cycle,
-                                                  predict_layer_cycle, predict_limit_cycle,
+from cosim.experiments.chattering import measure_limit_cycle
+from ism_controller.chattering_prediction import (ORDERINGS, predict_layer_cycle, predict_limit_cycle,
                                                   predict_limit_cycle_df, relay_cycle)
 from ism_controller.design import DesignParameters, suggest_design
 
@@ -297,7 +297,7 @@ def fmu_line_run(fmu_dir, design, tau, delay, h, ordering, version, phi=0.0, *, 
 @pytest.mark.parametrize("design, tau, delay, h, ordering, version", FMU_POINTS)
 def test_prediction_against_the_fmus_inside_its_tolerance(fmu_dir, design, tau, delay, h,
                                                           ordering, version):
-    from ism_controller.chattering_prediction import measure_result
+    from cosim.experiments.chattering import measure_result
 
     p = predict_limit_cycle(design, v=design.v, R=design.R, tau_omega=tau, delay_omega=delay,
                             h=h, ordering=ordering)

@@ -16,7 +16,8 @@ from fmpy.validation import validate_fmu
 from conftest import FMI_VERSIONS, fmu_path
 from cosim.engine.fmus import Fmu, FmuError
 from plant_models.disturbances import make_disturbance
-from plant_models.dubins import DelayLine, saturate, step_reference_actuated
+from plant_models.actuator import DelayLine
+from plant_models.dubins import saturate, step_reference_actuated
 
 R, V_MAX = 0.8, 0.8
 H = 0.01

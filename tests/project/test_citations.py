@@ -178,7 +178,7 @@ def test_missing_and_absolute_documents_are_found_urls_and_outputs_are_not(repo)
     a, b, gone, notes, report = (n + ".md" for n in ("docs/a", "b", "gone", "/tmp/notes", "report"))
     root, files = repo({
         "README.md": f"See {a}, [b]({b}), {gone} and {notes}; https://example.org/{gone}\n",
-        a: f"Back to ../README.md and the neighbour {b}.\n",
+        a: "Back to ../" + f"README.md and the neighbour {b}.\n",
         "docs/" + b: "",
         "pkg/run.py": f'out = "{report}"  # a study writes {report}\n',
     })

@@ -5,9 +5,9 @@ lag ``tau_omega``, its transport delay ``delay_omega`` and the sampling step h g
 A grid over tau_omega x delay_omega x h x ordering, every run a closed loop of the sign law from
 one small initial error of the base scenario (by default a straight path without disturbance,
 the setting of the prediction: the loop near the sliding surface sigma = 0).  The prediction
-and the measurement are the functions of :mod:`ism_controller.chattering_prediction`
-(``predict_limit_cycle``, ``measure_result``; their derivation, tolerances and validity ranges
-are in docs/chattering.md), so that the study compares the one prediction the project makes with
+and the measurement are :func:`ism_controller.chattering_prediction.predict_limit_cycle` and
+:func:`cosim.experiments.chattering.measure_result` (their derivation, tolerances and validity
+ranges are in docs/chattering.md), so that the study compares the one prediction the project makes with
 the one measurement definition it has.  The measurement sees the last half of each run
 (:func:`cosim.experiments.metrics.evaluation_mask`), after the reaching phase.
 

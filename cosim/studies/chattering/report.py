@@ -260,7 +260,8 @@ def markdown_report(judged: pd.DataFrame, regime_table: pd.DataFrame, worst: dic
            f"{n_rows} of {n_runs} runs in the table" + ("" if n_rows >= n_runs else
                                                           " (incomplete: rerun the command to resume)") + ".",
            "The sign law (8)-(9) near sigma = 0; prediction and measurement are "
-           "`ism_controller.chattering_prediction` (`predict_limit_cycle`, `measure_limit_cycle`), "
+           "`ism_controller.chattering_prediction` (`predict_limit_cycle`) and "
+           "`cosim.experiments.chattering` (`measure_limit_cycle`), "
            "the measurement over the last half of each run. Relative error: "
            "|predicted - measured| / |measured| of the switching rate and of the amplitudes of "
            "theta_tilde, y_tilde and sigma; a point's error is the worst of the four.", ""]

@@ -222,7 +222,8 @@ def execute_chattering_run(spec: ChatteringSpec, controller_fmu: str | Path,
 def run_and_row(spec: ChatteringSpec, controller_fmu, plant_fmu):
     """(the :class:`cosim.engine.master.CosimResult` or None on error, the results.csv row) of
     :func:`execute_chattering_run`."""
-    from ism_controller.chattering_prediction import measure_result, predict_limit_cycle
+    from ism_controller.chattering_prediction import predict_limit_cycle
+    from ...experiments.chattering import measure_result
 
     from ...engine.fmus import FmuError
     from ...engine.master import run_closed_loop

@@ -1,4 +1,4 @@
-"""The random profile on the RK4 grid (fmu_src/lib/disturbance.c, disturbance_value_on_grid):
+"""The random profile on the RK4 grid (fmu_src/lib/disturbances.c, disturbance_value_on_grid):
 the sum of sines computed by rotating phasors between anchors stays within the stated bound
 (disturbance_grid_bound; docs/design.md, "Disturbances: the random profile on the RK4 grid")
 of the direct sum over 10^7 grid points and at t = 1e6 s, equals it bit for bit at the anchors,
@@ -27,7 +27,7 @@ def harness(tmp_path_factory) -> Path:
         missing("gcc is needed to build tests/c/disturbance_harness.c")
     out = tmp_path_factory.mktemp("disturbance") / "disturbance_harness"
     cmd = ["gcc", "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", f"-I{LIB}",
-           str(ROOT / "tests" / "c" / "disturbance_harness.c"), str(LIB / "disturbance.c"),
+           str(ROOT / "tests" / "c" / "disturbance_harness.c"), str(LIB / "disturbances.c"),
            "-lm", "-o", str(out)]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
