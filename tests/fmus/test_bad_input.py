@@ -6,35 +6,21 @@ sub-step bound, far times and the highest disturbance rates.
 """
 from __future__ import annotations
 
-import math
-import subprocess
-import pytest
-from fmpy.fmi1 import FMICallException
-from conftest import FMI_VERSIONS, MODELS, fmu_path
-from cosim.engine.fmus import Fmu, FmuError
 import ctypes
+import math
 import os
+import subprocess
 import sys
 import textwrap
 from pathlib import Path
+
+import pytest
+from fmpy.fmi1 import FMICallException
+
 import fuzz_fmi
-
-
-PAIRS = [(m, v) for m in MODELS for v in FMI_VERSIONS]
-
-
-def _messages(fmu: Fmu) -> str:
-    return "\n".join(m.message for m in fmu.log)
-
-
-def _set_real(fmu: Fmu, name: str, value: float) -> None:
-    slave, vr = fmu._slave, [fmu.variables[name].valueReference]
-    (slave.setReal if fmu.fmi_major == 2 else slave.setFloat64)(vr, [value])
-
-
-def _get_real(fmu: Fmu, name: str) -> float:
-    slave, vr = fmu._slave, [fmu.variables[name].valueReference]
-    return (slave.getReal if fmu.fmi_major == 2 else slave.getFloat64)(vr)[0]
+from conftest import FMI_VERSIONS, MODELS, fmu_path
+from cosim.engine.fmus import Fmu, FmuError
+from fmu_calls import PAIRS, get_real, messages, set_real
 
 
 @pytest.mark.parametrize("model,version", PAIRS)
@@ -42,16 +28,16 @@ def test_non_finite_and_out_of_range_values_are_rejected_not_clamped(fmu_dir, mo
     with Fmu(fmu_path(fmu_dir, model, version)) as fmu:
         fmu.setup()
         name = fmu.input_names[0]
-        before = _get_real(fmu, name)
+        before = get_real(fmu, name)
         for bad in (math.nan, math.inf, -math.inf):
             with pytest.raises(FMICallException):
-                _set_real(fmu, name, bad)
-            assert _get_real(fmu, name) == before  # the rejected value was not applied
-        assert "is not a finite number; the value was rejected" in _messages(fmu)
+                set_real(fmu, name, bad)
+            assert get_real(fmu, name) == before  # the rejected value was not applied
+        assert "is not a finite number; the value was rejected" in messages(fmu)
         with pytest.raises(FMICallException):
-            _set_real(fmu, "R", -1.0)
-        assert "R = -1 is below its minimum" in _messages(fmu)
-        assert _get_real(fmu, "R") == 0.8
+            set_real(fmu, "R", -1.0)
+        assert "R = -1 is below its minimum" in messages(fmu)
+        assert get_real(fmu, "R") == 0.8
         # strings of any length are held (a long path document), not refused or cut
         string_name = "disturbance" if model == "DubinsPlant" else "path"
         long_text = "x" * 3000
@@ -137,8 +123,8 @@ def test_huge_inputs_are_refused_and_the_extremes_give_equal_finite_outputs(fmu_
                 before = _get_reals(fmu, [name])
                 with pytest.raises(FMICallException):
                     _set_reals(fmu, [name], [bad])
-                assert f"{name} = {bad:.17g}" in _messages(fmu)
-                assert "the value was rejected" in _messages(fmu)
+                assert f"{name} = {bad:.17g}" in messages(fmu)
+                assert "the value was rejected" in messages(fmu)
                 assert _get_reals(fmu, [name]) == before
             corners = []
             for x, y, theta in ((1e7, -1e7, 1e7), (-1e7, 1e7, -1e7), (1e7, 1e7, 0.0), (0.0, 0.0, 1e7)):
@@ -452,7 +438,7 @@ def test_a_failing_multi_value_set_applies_nothing(fmu_dir, model, version):
         else:
             status = raw.fmi3SetString(slave.component, vrs, 2, vals, 2)
         assert status == 3
-        assert "must not be NULL" in _messages(fmu)
+        assert "must not be NULL" in messages(fmu)
         assert fmu.get(name) == ("none" if model == "DubinsPlant" else "paper")
         if model == "DubinsPlant":  # Integer: a valid seed, then one below its minimum
             ivr = fmu.variables["seed"].valueReference

@@ -4,19 +4,18 @@ every FMU is loaded with RTLD_GLOBAL (no symbol of one FMU interposes another's)
 """
 from __future__ import annotations
 
+import json
 import shutil
 import subprocess
-import zipfile
-import pytest
-from conftest import FMI_VERSIONS, MODELS, fmu_path
-import json
 import sys
+import zipfile
 from pathlib import Path
+
+import pytest
+
 import fuzz_fmi
-from conftest import ROOT
-
-
-PAIRS = [(m, v) for m in MODELS for v in FMI_VERSIONS]
+from conftest import FMI_VERSIONS, ROOT, fmu_path
+from fmu_calls import PAIRS
 
 
 @pytest.mark.parametrize("version", FMI_VERSIONS)

@@ -9,24 +9,15 @@ from __future__ import annotations
 
 import shutil
 import zipfile
+
 import pytest
 from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
-from conftest import FMI_VERSIONS, MODELS, fmu_path
+
+from conftest import FMI_VERSIONS, fmu_path
 from cosim.engine.fmus import Fmu, FmuError
-
-
-PAIRS = [(m, v) for m in MODELS for v in FMI_VERSIONS]
-
-
-def _messages(fmu: Fmu) -> str:
-    return "\n".join(m.message for m in fmu.log)
-
-
-def _set_real(fmu: Fmu, name: str, value: float) -> None:
-    slave, vr = fmu._slave, [fmu.variables[name].valueReference]
-    (slave.setReal if fmu.fmi_major == 2 else slave.setFloat64)(vr, [value])
+from fmu_calls import PAIRS, messages, set_real
 
 
 @pytest.mark.parametrize("model,version", PAIRS)
@@ -76,24 +67,24 @@ def test_call_in_wrong_state_is_an_error_with_a_reason(fmu_dir, model, version):
     with Fmu(fmu_path(fmu_dir, model, version)) as fmu:
         with pytest.raises(FMICallException):
             fmu._slave.doStep(0.0, 1e-3)
-        assert "must not be called in Instantiated" in _messages(fmu)
+        assert "must not be called in Instantiated" in messages(fmu)
         with pytest.raises(FMICallException):
             fmu._slave.exitInitializationMode()
-        assert "ExitInitializationMode must not be called in Instantiated" in _messages(fmu)
+        assert "ExitInitializationMode must not be called in Instantiated" in messages(fmu)
         fmu.setup()
         fmu.exit_init()
         parameter = "R"
         with pytest.raises(FMICallException):
-            _set_real(fmu, parameter, 1.0)
-        assert "parameter 'R' is fixed after initialization" in _messages(fmu)
+            set_real(fmu, parameter, 1.0)
+        assert "parameter 'R' is fixed after initialization" in messages(fmu)
         output = fmu.output_names[0]
         with pytest.raises(FMICallException):
-            _set_real(fmu, output, 1.0)
-        assert f"variable '{output}' is an output and cannot be set" in _messages(fmu)
+            set_real(fmu, output, 1.0)
+        assert f"variable '{output}' is an output and cannot be set" in messages(fmu)
         # a step from the wrong time is refused: it would shift the disturbance profiles
         with pytest.raises(FMICallException):
             fmu._slave.doStep(0.5, 1e-3)
-        assert "does not match the FMU time" in _messages(fmu)
+        assert "does not match the FMU time" in messages(fmu)
 
 
 def test_fmi3_refuses_model_exchange_with_a_message(fmu_dir):

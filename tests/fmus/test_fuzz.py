@@ -5,9 +5,9 @@ binaries as built and on ASan/UBSan rebuilds from the FMUs' own sources.
 from __future__ import annotations
 
 import pytest
-from conftest import FMI_VERSIONS, MODELS, fmu_path
+
 import fuzz_fmi
-from conftest import missing
+from conftest import FMI_VERSIONS, MODELS, fmu_path, missing
 
 
 @pytest.mark.slow
