@@ -162,8 +162,8 @@ def run_closed_loop(
     ordering : {"gauss-seidel", "jacobi"}
         Gauss-Seidel (no delay, the paper's sampled controller) or Jacobi (one step of delay).
     controller_params, plant_params : mapping of str to value, optional
-        Parameter values by variable name (for example :func:`cosim.scenarios.controller_parameters`
-        and :func:`cosim.scenarios.plant_parameters`).
+        Parameter values by variable name (for example :func:`cosim.experiments.scenarios.controller_parameters`
+        and :func:`cosim.experiments.scenarios.plant_parameters`).
     stop_on_path_done : bool
         Stop at the first sample whose ``controller.path_done`` is true.
     record_every : int
@@ -182,7 +182,7 @@ def run_closed_loop(
 
     Raises
     ------
-    cosim.fmus.FmuError
+    cosim.engine.fmus.FmuError
         When an FMU refuses a value or a call; it carries the FMU's log.
     """
     if ordering not in ORDERINGS:

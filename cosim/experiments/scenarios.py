@@ -195,12 +195,12 @@ def run_scenario(controller_fmu, plant_fmu, y_tilde0: float, theta_tilde0: float
     theta_tilde0 : float
         Initial heading error [rad].
     h, phi, disturbance, seed, ordering, design, path_name
-        As in :func:`cosim.master.run_closed_loop`, :func:`controller_parameters` and
+        As in :func:`cosim.engine.master.run_closed_loop`, :func:`controller_parameters` and
         :func:`plant_parameters`.
     t_end : float, optional
         Stop time [s] (default: :func:`default_t_end` of the path and design).
     record_every, stop_on_path_done
-        As in :func:`cosim.master.run_closed_loop`.
+        As in :func:`cosim.engine.master.run_closed_loop`.
     d1_freq, d2_freq : float, optional
         Disturbance frequencies [Hz].
 

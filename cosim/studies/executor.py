@@ -149,7 +149,7 @@ def run_study(specs: Sequence[RunSpec], store: ResultsStore, controller_fmu: str
     ``worker(spec, controller_fmu, plant_fmu) -> row`` runs one spec (a module-level function,
     so that the pool and Dask can pickle it): :func:`execute_run` for a :class:`RunSpec`,
     another study's own for its specs (which need ``run_id``, ``cost`` and ``label()``, as
-    :class:`~cosim.studies.runs.SpecIdentity` gives them; rows a ``verdict``)."""
+    :class:`~cosim.studies.spec.SpecIdentity` gives them; rows a ``verdict``)."""
     t0 = time.monotonic()
     unique = {s.run_id: s for s in specs}
     pending = [s for rid, s in unique.items() if rid not in store.done_ids]

@@ -339,7 +339,7 @@ def test_the_bound_counts_telegraph_splits_and_admits_steps_below_it(fmu_dir, ve
 def test_parameters_outside_their_physical_range_are_refused(fmu_dir, version, model, name, value,
                                                              message):
     """IsmController v = 1.7e308 gave omega = inf with OK, SosmController lambda_v = DBL_MAX
-    v_law = -inf: every parameter now has a physical range, declared and enforced."""
+    v_law = -inf: every parameter has a physical range, declared and enforced."""
     with Fmu(fmu_path(fmu_dir, model, version)) as fmu:
         fmu.setup()
         with pytest.raises(FmuError) as info:

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from conftest import ROOT, fmu_path, missing
-from cosim.fmus import Fmu
+from cosim.engine.fmus import Fmu
 from plant_models.disturbances import make_disturbance
 from plant_models.dubins import step_reference
 
