@@ -38,7 +38,8 @@ from dataclasses import asdict, dataclass, field
 
 from .design import TOL, DesignParameters, check_design
 
-__all__ = ["SegmentBound", "LayerBound", "layer_bound", "R_gamma", "design_report", "plain_data"]
+__all__ = ["SegmentBound", "LayerBound", "layer_bound", "R_gamma", "phi_within_conditions", "design_report",
+           "plain_data"]
 
 #: where the proof is written down
 PROOF_SECTION = "docs/boundary-layer-bound.md"
@@ -48,14 +49,34 @@ def _beta(design: DesignParameters) -> float:
     return (1.0 + design.d1_bar) / (1.0 - design.d2_bar)
 
 
+def _slack(design: DesignParameters) -> float:
+    """1/beta - (1 - q) of (A2): > 0 exactly when q > p_min."""
+    return 1.0 / _beta(design) - (1.0 - design.q)
+
+
 def R_gamma(design: DesignParameters, phi: float) -> float:
     """The smallest arc radius of (A2): |R_hat| > R_gamma = Y0 + R/(1/beta - (1 - q));
     +inf when q <= p_min (no arc qualifies, and neither does a line)."""
-    beta = _beta(design)
-    slack = 1.0 / beta - (1.0 - design.q)
+    slack = _slack(design)
     if not slack > 0.0:
         return math.inf
     return design.R * phi / (1.0 - design.q) + design.R / slack
+
+
+def phi_within_conditions(design: DesignParameters, radii) -> float:
+    """The largest phi that meets (A1), phi <= (y/R)_d min(q - p, 1 - q), and (A2),
+    |R_hat| > :func:`R_gamma` (phi) on every segment of radius in ``radii`` (inf: a line);
+    NaN when no phi > 0 does (q <= p, q <= p_min or an arc at or below R/(1/beta - (1 - q)))."""
+    d = design
+    slack = _slack(d)
+    if not (d.q > d.p and slack > 0):
+        return math.nan
+    limit = d.y_R_d * min(d.q - d.p, 1.0 - d.q)
+    for r in radii:
+        if math.isfinite(r):
+            # (A2) is strict: stay a relative 1e-9 inside it
+            limit = min(limit, (r - d.R / slack) * (1.0 - d.q) / d.R * (1.0 - 1e-9))
+    return limit if limit > 0 else math.nan
 
 
 @dataclass(frozen=True)

@@ -30,12 +30,12 @@ from dataclasses import asdict, dataclass
 
 from scipy.optimize import brentq
 
-from .boundary_layer import LayerBound, layer_bound
+from .boundary_layer import LayerBound, layer_bound, phi_within_conditions
 from .chattering_prediction import (LAYER_TOLERANCE, LayerCycle, LimitCycle,
                                     predict_layer_cycle, predict_limit_cycle, replace_vehicle)
 from .design import DesignParameters
 
-__all__ = ["PhiRecommendation", "recommend_phi", "phi_within_conditions", "REDUCTION"]
+__all__ = ["PhiRecommendation", "recommend_phi", "REDUCTION"]
 
 #: the default factor by which the recommended layer lowers omega's sign changes
 REDUCTION = 10.0
@@ -88,24 +88,6 @@ class PhiRecommendation:
                f"= {c.sigma_peak / self.phi:.2f} phi"]
         out += [f"  note: {n}" for n in self.notes]
         return out + self.bound.lines()
-
-
-def phi_within_conditions(design: DesignParameters, radii) -> float:
-    """The largest phi that meets (A1), phi <= (y/R)_d min(q - p, 1 - q), and (A2),
-    |R_hat| > R_gamma(phi) = R phi/(1 - q) + R/(1/beta - (1 - q)), on every segment of radius
-    in ``radii`` (inf: a line); NaN when no phi > 0 does (q <= p, q <= p_min or an arc at or
-    below R/(1/beta - (1 - q)))."""
-    d = design
-    beta = (1.0 + d.d1_bar) / (1.0 - d.d2_bar)
-    slack = 1.0 / beta - (1.0 - d.q)
-    if not (d.q > d.p and slack > 0):
-        return math.nan
-    limit = d.y_R_d * min(d.q - d.p, 1.0 - d.q)
-    for r in radii:
-        if math.isfinite(r):
-            # (A2) is strict: stay a relative 1e-9 inside it
-            limit = min(limit, (r - d.R / slack) * (1.0 - d.q) / d.R * (1.0 - 1e-9))
-    return limit if limit > 0 else math.nan
 
 
 def _solve_log(f, what: str) -> float:

@@ -107,16 +107,23 @@ def step_reference(state: Sequence[float], t: float, h: float, omega: float, v: 
     if h == 0:
         return y0
     w_a, v_a = saturate(omega, v, R, v_max)
-    t1 = t + h
-    cuts = [] if disturbance is None else list(disturbance.discontinuities(t, t1))
-    edges = [t] + [c for c in cuts if t < c < t1] + [t1]
+    return _integrate(rhs, y0, t, t + h, (w_a, v_a), disturbance, rtol, atol)
+
+
+def _integrate(fun, y0: np.ndarray, t0: float, t1: float, args: tuple, disturbance,
+               rtol: float, atol: float) -> np.ndarray:
+    """DOP853 of ``fun(t, y, *args, disturbance)`` over [t0, t1], restarted at every
+    discontinuity of the disturbance; a piecewise-constant one is held at each piece's
+    midpoint (the FMU's rule, :func:`step_reference`)."""
+    cuts = [] if disturbance is None else list(disturbance.discontinuities(t0, t1))
+    edges = [t0] + [c for c in cuts if t0 < c < t1] + [t1]
     held = disturbance is not None and getattr(disturbance, "piecewise_constant", False)
     for a, b in zip(edges[:-1], edges[1:]):
         if b <= a:
             continue
         dist = _Held(disturbance.value(0.5 * (a + b))) if held else disturbance
-        sol = solve_ivp(rhs, (a, b), y0, method="DOP853", rtol=rtol, atol=atol,
-                        args=(w_a, v_a, dist))
+        sol = solve_ivp(fun, (a, b), y0, method="DOP853", rtol=rtol, atol=atol,
+                        args=(*args, dist))
         if not sol.success:  # pragma: no cover - DOP853 on a smooth ODE
             raise RuntimeError(f"reference integration failed on [{a}, {b}]: {sol.message}")
         y0 = sol.y[:, -1]
@@ -148,22 +155,12 @@ def step_reference_actuated(state: Sequence[float], t: float, h: float,
     if y0.shape != (4,):
         raise ValueError("state must be (x, y, theta, omega_lag)")
     _, v_a = saturate(0.0, v, R, v_max)
-    held = disturbance is not None and getattr(disturbance, "piecewise_constant", False)
     for a0, b0, u in omega_pieces:
         if tau_omega == 0.0:
             y0[3] = u
             y0[:3] = step_reference(y0[:3], a0, b0 - a0, u, v, R, v_max, disturbance, rtol=rtol,
                                     atol=atol)
-            continue
-        cuts = [] if disturbance is None else list(disturbance.discontinuities(a0, b0))
-        edges = [a0] + [c for c in cuts if a0 < c < b0] + [b0]
-        for a, b in zip(edges[:-1], edges[1:]):
-            if b <= a:
-                continue
-            dist = _Held(disturbance.value(0.5 * (a + b))) if held else disturbance
-            sol = solve_ivp(_rhs_lagged, (a, b), y0, method="DOP853", rtol=rtol, atol=atol,
-                            args=(u, v_a, R, tau_omega, dist))
-            if not sol.success:  # pragma: no cover - DOP853 on a smooth ODE
-                raise RuntimeError(f"reference integration failed on [{a}, {b}]: {sol.message}")
-            y0 = sol.y[:, -1]
+        else:
+            y0 = _integrate(_rhs_lagged, y0, a0, b0, (u, v_a, R, tau_omega), disturbance,
+                            rtol, atol)
     return y0

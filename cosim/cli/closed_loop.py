@@ -296,10 +296,7 @@ def _cmd_run(args) -> int:
     from ..experiments.scenario import run_loop, write_scenario
 
     s = scenario_from(args)
-    if s.initial_errors is not None and len(s.initial_errors) != 1:
-        raise ValueError(f"initial.errors: run takes one initial error, the scenario has "
-                         f"{len(s.initial_errors)} (paper and compare run several)")
-    (y0, th0), = s.errors()
+    y0, th0 = s.one_error("run (paper and compare run several)")
     res = run_loop(s, args.fmu_dir)
     print(f"closed loop: {s.controller}, FMI {s.fmi_version}, h = {s.h:g} s, {s.ordering}, "
           f"phi = {s.phi:g}, disturbance = {s.disturbance} (seed {s.seed}), "

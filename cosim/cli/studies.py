@@ -222,10 +222,7 @@ def _cmd_cosim_error(args) -> int:
     phi = args.phi if args.phi is not None else (s.phi if s.phi > 0 else 0.01)
     t_end = args.t_end if args.t_end is not None else (15.0 if s.t_end is None else s.t_end)
     s = replace(s, phi=phi, t_end=t_end)
-    if s.initial_errors is not None and len(s.initial_errors) != 1:
-        raise ValueError(f"initial.errors: the co-simulation error study takes one initial "
-                         f"error, the scenario has {len(s.initial_errors)}")
-    (y0, th0), = s.errors()
+    y0, th0 = s.one_error("the co-simulation error study")
     controller = resolve_fmu(args.controller_fmu, s.fmi_version, args.fmu_dir)
     plant = resolve_fmu(args.plant_fmu, s.fmi_version, args.fmu_dir)
     print(f"co-simulation error vs the continuous-time reference: R = {s.R:g} m, v = {s.v:g} m/s, "
@@ -430,10 +427,7 @@ def _cmd_chattering(args) -> int:
     t_end = args.t_end if args.t_end is not None else (DEFAULT_T_END if s.t_end is None
                                                        else s.t_end)
     s = replace(s, t_end=t_end)
-    if s.initial_errors is not None and len(s.initial_errors) != 1:
-        raise ValueError(f"initial.errors: the chattering study takes one initial error, the "
-                         f"scenario has {len(s.initial_errors)}")
-    (y0, th0), = s.errors()
+    y0, th0 = s.one_error("the chattering study")
     controller = resolve_fmu(args.controller_fmu, s.fmi_version, args.fmu_dir)
     plant = resolve_fmu(args.plant_fmu, s.fmi_version, args.fmu_dir)
     hs = sorted(set(args.h_list))

@@ -42,9 +42,7 @@ def _cmd_export(args) -> int:
     s = scenario_from(args)
     if s.controller != "ism":
         raise ValueError(f"controller.model: the exported loop is iSM's, not {s.controller!r}")
-    if s.initial_errors is not None and len(s.initial_errors) != 1:
-        raise ValueError(f"initial.errors: the export's default parameter set takes one initial "
-                         f"error, the scenario has {len(s.initial_errors)}")
+    y0, th0 = s.one_error("the export's default parameter set")
     for name in ("d1_bar", "d2_bar"):
         plant = getattr(s, f"plant_{name}")
         if plant is not None and plant != getattr(s, name):
@@ -52,7 +50,6 @@ def _cmd_export(args) -> int:
             raise ValueError(f"disturbance.{name}: the exported loop shares {name} between the "
                              f"controller and the plant; give the design's {getattr(s, name)!r} "
                              f"(or leave it out), not {plant!r}")
-    (y0, th0), = s.errors()
     try:
         written = export(args.out, args.fmu_dir, s.fmi_version, container=not args.no_container,
                          h=s.h, y_tilde0=y0, theta_tilde0=math.radians(th0), phi=s.phi,

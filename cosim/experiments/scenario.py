@@ -173,6 +173,16 @@ class Scenario:
         """The initial errors, else ``default`` (one run from :data:`RUN_ERROR`)."""
         return tuple(default) if self.initial_errors is None else self.initial_errors
 
+    def one_error(self, what: str) -> tuple[float, float]:
+        """The one initial error of a command that takes one (``what`` names it in the
+        message), else :data:`RUN_ERROR`; ValueError naming ``initial.errors`` if there are
+        several."""
+        if self.initial_errors is not None and len(self.initial_errors) != 1:
+            raise ValueError(f"initial.errors: {what} takes one initial error, the scenario has "
+                             f"{len(self.initial_errors)}")
+        (error,) = self.errors()
+        return error
+
     def controller_parameters(self) -> dict:
         """The controller FMU's parameters (:func:`cosim.experiments.compare.default_controller_parameters`:
         iSM the whole design, a baseline R, v and its own gains)."""

@@ -33,7 +33,7 @@ from pathlib import Path
 from .step_size.spec import RunSpec, execute_run
 from .store import ResultsStore
 
-__all__ = ["run_study", "StudyProgress", "StudyRun", "default_workers"]
+__all__ = ["run_study", "run_specs", "StudyProgress", "StudyRun", "default_workers"]
 
 # Fixed cost of a run (extracting and instantiating two FMUs) in communication-step units, so
 # that the ETA of a sweep over large h is not underestimated (about 30 ms at ~17 us/step).
@@ -138,6 +138,19 @@ def execute_run_from_bytes(spec: RunSpec, controller: tuple[str, bytes],
 
 
 # --- client side -------------------------------------------------------------------------
+def run_specs(specs: Sequence[RunSpec], results_csv: str | Path, columns: Sequence[str],
+              controller, plant, **options):
+    """Run ``specs`` into the resumable table ``results_csv`` with its ``columns``
+    (:func:`run_study` with ``options``, between the FMUs of the FmuInfo ``controller`` and
+    ``plant``); returns the :class:`StudyRun` and the table's rows of these specs, in table
+    order (the table may also hold the rows of other grids run into the same folder)."""
+    with ResultsStore(results_csv, columns) as store:
+        done = run_study(specs, store, controller.path, plant.path, **options)
+        table = store.load()
+    ids = {s.run_id for s in specs}
+    return done, table[table["run_id"].isin(ids)].reset_index(drop=True)
+
+
 def run_study(specs: Sequence[RunSpec], store: ResultsStore, controller_fmu: str | Path,
               plant_fmu: str | Path, *, workers: int | None = None, scheduler: str | None = None,
               max_runs: int | None = None, progress: Callable[[str], None] | None = print,

@@ -13,7 +13,8 @@ from cosim.experiments.scenario import Scenario, check_scenario, scenario_from_d
 from ism_controller.boundary_layer import layer_bound
 from ism_controller.chattering_prediction import LAYER_TOLERANCE, predict_layer_cycle
 from ism_controller.design import DesignParameters, suggest_design
-from ism_controller.vehicle_layer import phi_within_conditions, recommend_phi
+from ism_controller.boundary_layer import phi_within_conditions
+from ism_controller.vehicle_layer import recommend_phi
 
 PAPER = DesignParameters()
 #: three vehicles: the paper's, the project's other one (tests/cosim/test_scenario.py) and a small

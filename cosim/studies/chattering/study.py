@@ -13,9 +13,8 @@ import pandas as pd
 
 from ism_controller.design import DesignParameters
 
-from ..executor import StudyRun, run_study
+from ..executor import StudyRun, run_specs
 from ..spec import fmu_info
-from ..store import ResultsStore
 from . import report
 from .spec import COLUMNS, DEFAULT_T_END, chattering_grid, execute_chattering_run
 
@@ -57,13 +56,10 @@ def run_chattering_study(controller_fmu: str | Path, plant_fmu: str | Path, *,
                             disturbance=disturbance, seed=seed, initial_error=initial_error,
                             t_end=t_end)
     out = Path(out)
-    with ResultsStore(out / "results.csv", COLUMNS) as store:
-        done = run_study(specs, store, controller.path, plant.path, workers=workers,
-                         scheduler=scheduler, max_runs=max_runs, progress=progress,
-                         progress_interval=progress_interval, worker=execute_chattering_run)
-        table = store.load()
-    ids = {s.run_id for s in specs}
-    rows = table[table["run_id"].isin(ids)].reset_index(drop=True)
+    done, rows = run_specs(specs, out / "results.csv", COLUMNS, controller, plant,
+                           workers=workers, scheduler=scheduler, max_runs=max_runs,
+                           progress=progress, progress_interval=progress_interval,
+                           worker=execute_chattering_run)
     judged = report.judge(rows, tolerance)
     regimes = report.regimes(judged)
     worst = report.worst_errors(judged)

@@ -21,10 +21,9 @@ from collections.abc import Callable
 import pandas as pd
 
 from . import report
-from ..executor import StudyRun, default_workers, run_study
+from ..executor import StudyRun, default_workers, run_specs
 from ..replay import Replay, replay_fmus, stored_row
 from ..spec import fmu_info
-from ..store import ResultsStore
 from .spec import COLUMNS, Ranges, execute_monte_carlo_run, sample_runs
 
 __all__ = ["MonteCarloStudy", "run_monte_carlo_study", "replay_run", "REPLAY_COLUMNS"]
@@ -55,13 +54,9 @@ def run_monte_carlo_study(controller_fmu: str | Path, plant_fmu: str | Path, *, 
         progress(f"sampled {len(specs)} runs in {time.monotonic() - t0:.1f} s")
     out = Path(out)
     results = out / "results.csv"
-    with ResultsStore(results, COLUMNS) as store:
-        done = run_study(specs, store, controller.path, plant.path, workers=workers,
-                         scheduler=scheduler, max_runs=max_runs, progress=progress,
-                         progress_interval=progress_interval, worker=execute_monte_carlo_run)
-        table = store.load()
-    ids = {s.run_id for s in specs}
-    rows = table[table["run_id"].isin(ids)].reset_index(drop=True)
+    done, rows = run_specs(specs, results, COLUMNS, controller, plant, workers=workers,
+                           scheduler=scheduler, max_runs=max_runs, progress=progress,
+                           progress_interval=progress_interval, worker=execute_monte_carlo_run)
     counts = report.count_table(rows)
     files = [results]
     counts.to_csv(out / "counts.csv", index=False)

@@ -24,10 +24,9 @@ import pandas as pd
 from ism_controller.design import DesignParameters
 
 from . import analysis, report
-from ..executor import StudyRun, run_study
+from ..executor import StudyRun, run_specs
 from ..spec import fmu_info
 from .spec import COLUMNS, step_size_grid
-from ..store import ResultsStore
 
 __all__ = ["StepSizeStudy", "run_step_size_study", "analyse"]
 
@@ -78,13 +77,9 @@ def run_step_size_study(controller_fmu: str | Path, plant_fmu: str | Path, *,
     specs = step_size_grid(controller, plant, h_values, phis, initial_errors, disturbances,
                            orderings, seeds, design, path, t_end)
     out = Path(out)
-    with ResultsStore(out / "results.csv", COLUMNS) as store:
-        done = run_study(specs, store, controller.path, plant.path, workers=workers,
-                         scheduler=scheduler, max_runs=max_runs, progress=progress,
-                         progress_interval=progress_interval)
-        table = store.load()
-    ids = {s.run_id for s in specs}
-    rows = table[table["run_id"].isin(ids)].reset_index(drop=True)
+    done, rows = run_specs(specs, out / "results.csv", COLUMNS, controller, plant,
+                           workers=workers, scheduler=scheduler, max_runs=max_runs,
+                           progress=progress, progress_interval=progress_interval)
     curves, per_case, per_curve, judged, admissible, onset = analyse(rows, bounds)
     files = [out / "results.csv"]
     for name, df in (("worst_case.csv", curves), ("exponents.csv", per_case),
