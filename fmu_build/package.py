@@ -85,6 +85,10 @@ def stage(model: Model, version: int, stage_dir: Path) -> None:
     else:
         md = xml_writer.model_description_fmi3(model)
     (stage_dir / "modelDescription.xml").write_text(md)
+    # the licence the modelDescription's license attribute names, where FMI 3.0 (2.5) puts it
+    licenses = stage_dir / "documentation" / "licenses"
+    licenses.mkdir(parents=True)
+    shutil.copy2(ROOT / "LICENSE", licenses / "LICENSE.txt")
 
 
 def compile_binary(stage_dir: Path, cmake_dir: Path, quiet: bool = True) -> None:

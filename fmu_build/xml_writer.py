@@ -7,6 +7,11 @@ from cosim.engine.variables import UNITS, Model, Variable
 
 GENERATION_TOOL = "ism-dubins-fmi build_fmu.py"
 
+#: the fmiModelDescription attributes that let an FMU be handed on (FMI 2.0 and 3.0 both define
+#: them); the licence text travels in the FMU as documentation/licenses/LICENSE.txt (package.stage)
+COPYRIGHT = "Copyright (c) 2026, the ism-dubins-fmi authors"
+LICENSE = "BSD-2-Clause"
+
 LOG_CATEGORIES = (
     ("logStatusError", "Errors: rejected values, wrong call order, inadmissible parameters"),
     ("logAll", "Diagnostic messages (with debug logging on)"),
@@ -49,7 +54,8 @@ def _header(model: Model, version: str, id_attr: str) -> list[str]:
         '<?xml version="1.0" encoding="UTF-8"?>',
         f'<fmiModelDescription fmiVersion="{version}" modelName={quoteattr(model.name)} '
         f'{id_attr}={quoteattr(model.instantiation_token)} description={quoteattr(model.description)} '
-        f'generationTool={quoteattr(GENERATION_TOOL)} variableNamingConvention="flat"'
+        f'generationTool={quoteattr(GENERATION_TOOL)} copyright={quoteattr(COPYRIGHT)} '
+        f'license={quoteattr(LICENSE)} variableNamingConvention="flat"'
         + (' numberOfEventIndicators="0">' if version == "2.0" else ">"),
     ]
 
