@@ -101,26 +101,56 @@ def _print_metrics(metrics: dict) -> None:
         print(f"  {k:<{width}}  {format_value(v)}")
 
 
+def _path_chosen(args) -> bool:
+    """Whether the user names what eq. (10) is checked on: --path, --path-radius or a scenario
+    file's [path]; without, ``design --suggest`` checks no path (the paper's is a default, not
+    the user's)."""
+    from ..experiments.scenario import names_path
+
+    return (hasattr(args, "path_radius") or getattr(args, "path", None) is not None
+            or bool(args.scenario and names_path(args.scenario)))
+
+
 def _design_radii(args, scenario, params) -> list[float] | None:
     """|R_hat| of the segments the design is checked on: an arc of --path-radius and a line
     (the tightest segment and the loosest) if given, else those of the scenario's path, judged
     with ``params`` (its "radius": "R_low" is this design's); None: no path, or none that
-    this design can build (the report says why)."""
+    this design can build (the report says why).  A malformed path document is refused as
+    every command refuses it (cosim.experiments.scenario.scenario_path)."""
     if hasattr(args, "path_radius"):
         return None if args.path_radius is None else [args.path_radius, math.inf]
-    from ..experiments.scenarios import resolve_path
+    from ..experiments.scenario import scenario_path
 
-    try:
-        return [seg.radius for seg in resolve_path(scenario.path, params).segments]
-    except ValueError:  # no R_low for this design (p >= 1, R <= 0)
-        return None
+    source = f"scenario {args.scenario}" if args.scenario else "scenario"
+    path = scenario_path(scenario.path, params, source)
+    return None if path is None else [seg.radius for seg in path.segments]
+
+
+def _builtin_paths_line(params) -> str:
+    """Eq. (10) for a design whose path is not yet chosen: the R_low every path must respect and
+    the built-in paths it refuses."""
+    from ism_controller.design import R_low, path_radius_violation
+    from ism_controller.paths import BUILTIN_DOCUMENTS, parse_path
+
+    paths = {name: parse_path(doc) for name, doc in BUILTIN_DOCUMENTS.items()}
+    refused = [f"{name} (min |R_hat| = {p.min_radius:g} m)" for name, p in paths.items()
+               if path_radius_violation(p, params)]
+    admitted = [name for name, p in paths.items() if not path_radius_violation(p, params)]
+    return (f"eq. (10) on your path: every arc needs |R_hat| >= R_low = "
+            f"{R_low(params.R, params.p, params.y_R_d):.6g} m; of the built-in paths this design "
+            f"refuses {', '.join(refused) or 'none'} and admits {', '.join(admitted) or 'none'}. "
+            "Check your path with --path NAME|FILE.json or --scenario FILE.toml.")
 
 
 def _cmd_design(args) -> int:
     import json
+    import textwrap
+    from dataclasses import replace
 
     from ism_controller.boundary_layer import design_report, layer_bound, plain_data
-    from ism_controller.design import check_design, format_design, suggest_design
+    from ism_controller.design import (check_design, format_design, path_radius_violation,
+                                       suggest_design)
+    from ism_controller.paths import BUILTIN_DOCUMENTS, parse_path
 
     scenario = scenario_from(args, check=False)  # the report below is the check
     params = scenario.design
@@ -129,6 +159,7 @@ def _cmd_design(args) -> int:
         print(f"ism-cosim design: --phi must be a finite number >= 0, got {phi!r}",
               file=sys.stderr)
         return 2
+    on_path = True
     if args.suggest:
         try:
             suggestion = suggest_design(params.R, params.v, params.d1_bar, params.d2_bar)
@@ -136,18 +167,27 @@ def _cmd_design(args) -> int:
             print(f"ism-cosim design --suggest: {e}", file=sys.stderr)
             return 2
         params = suggestion.design
+        on_path = _path_chosen(args)
         if not args.json:  # with --json the report alone, so that it parses
             print("Suggested design (Remark 1's largest S, the corrected q range):")
             for reason in suggestion.reasons:
                 print(f"  - {reason}")
             print(f"  options: {suggestion.options()}")
+            if not on_path:
+                print(textwrap.fill(_builtin_paths_line(params), width=100, initial_indent="  ",
+                                    subsequent_indent="    "))
             print()
-    radii = _design_radii(args, scenario, params)
+    radii = _design_radii(args, scenario, params) if on_path else None
     radius = None if radii is None else min(radii)
     ok = check_design(params, radius, phi).ok
-    vehicle = _vehicle_layer(args, scenario, params, radii) if ok else None
+    vehicle = _vehicle_layer(args, scenario if on_path else replace(scenario, path="straight"),
+                             params, radii) if ok else None
     if args.json:
         report = design_report(params, radii, phi)
+        if not on_path:
+            report["eq10"]["builtin_paths_refused"] = [
+                name for name, doc in BUILTIN_DOCUMENTS.items()
+                if path_radius_violation(parse_path(doc), params)]
         if vehicle is not None:
             rec, measured = vehicle
             report["vehicle_layer"] = plain_data(

@@ -102,12 +102,16 @@ def _cmd_show(args) -> int:
     from ism_controller.design import path_radius_violation
 
     from ..experiments.plotting import plot_path
+    from ..experiments.scenario import checked, scenario_path
 
     scenario = scenario_from(args, check=False)  # the figure shows where eq. (10) fails
     if args.file is not None:
         scenario = replace(scenario, path=args.file)
     d = scenario.design
-    path = scenario.reference_path
+    # parsed as every command parses it, so that a malformed document is refused in one set of words
+    path = scenario_path(scenario.path, d, f"scenario {args.scenario}" if args.scenario else "scenario")
+    if path is None:  # a design without R_low: its check names the violated conditions
+        checked(scenario, None, "scenario")
     fig = plot_path(path, args.out, design=d, dpi=args.dpi)
     problem = path_radius_violation(path, d)
     print(f"{len(path.segments)} segments, length {path.length:.6g} m"

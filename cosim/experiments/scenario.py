@@ -42,7 +42,8 @@ from plant_models.disturbances import KINDS as _PROFILES
 
 __all__ = ["Scenario", "ScenarioError", "SECTIONS", "read_scenario", "scenario_from_document",
            "scenario_toml", "template_toml", "check_scenario", "checked", "fmu_tables",
-           "write_scenario", "run_loop", "SCENARIO_FILE", "RUN_ERROR"]
+           "write_scenario", "run_loop", "SCENARIO_FILE", "RUN_ERROR", "scenario_path",
+           "names_path"]
 
 #: the file every output folder gets: the scenario that ran
 SCENARIO_FILE = "scenario.toml"
@@ -350,7 +351,36 @@ def read_scenario(file: str | Path, start: Scenario | None = None) -> Scenario:
     return scenario_from_document(doc, f.parent, start, str(f))
 
 
+def names_path(file: str | Path) -> bool:
+    """Whether the scenario file (one :func:`read_scenario` reads) names its path: ``[path]``
+    with ``name``, ``file`` or ``document``, rather than leaving the paper's to the default."""
+    section = tomllib.loads(Path(file).read_text(encoding="utf-8")).get("path")
+    return isinstance(section, dict) and any(k in section for k in ("name", "file", "document"))
+
+
 # --- checking --------------------------------------------------------------------------------
+def _path_problem(e: Exception) -> str:
+    return str(e) if str(e).startswith("path:") else f"path: {e}"
+
+
+def scenario_path(text: str, design, source: str = "scenario"):
+    """The path ``text`` (a built-in name or a JSON document) parsed once with ``design``'s R_low
+    for ``"radius": "R_low"``, the one parse that every command's path goes through; None if the
+    design has no R_low (R <= 0 or p >= 1; the document is still parsed, so that a malformed
+    one is refused).  A document the FMUs refuse raises ScenarioError in :func:`check_scenario`'s
+    words."""
+    from ism_controller.paths import PathError, parse_path
+
+    from .scenarios import resolve_path
+
+    has_r_low = design.R > 0 and design.p < 1
+    try:
+        path = resolve_path(text, design) if has_r_low else parse_path(text)
+    except PathError as e:
+        raise ScenarioError([_path_problem(e)], source, inadmissible=True) from None
+    return path if has_r_low else None
+
+
 #: condition of check_design -> the key that holds the value to fix
 _CONDITION_KEYS = {COND_P: "design.p", COND_Q: "design.q", COND_Q_AT_LEAST_P: "design.q",
                    COND_Y_R_D: "design.y_R_d", COND_RADIUS: "path", COND_PHI: "design.phi",
@@ -438,8 +468,8 @@ def check_scenario(s: Scenario, fmu_dir: str | Path | None = None) -> list[str]:
     path = None
     try:  # the one parse of the command (cached on s), with this design's R_low
         path = s.reference_path if has_r_low else parse_path(s.path)
-    except PathError as e:  # its message already begins with "path:"
-        problems.append(str(e) if str(e).startswith("path:") else f"path: {e}")
+    except PathError as e:
+        problems.append(_path_problem(e))
     report = check_design(d, path.min_radius if path is not None and has_r_low else None, s.phi)
     for v in report.violations:
         key = _CONDITION_KEYS.get(v.condition)
