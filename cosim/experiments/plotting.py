@@ -30,6 +30,7 @@ import numpy as np
 from ism_controller.design import DesignParameters
 from ism_controller.invariant_set import boundary, sliding_manifold
 
+from .figure_layout import fit_titles
 from .metrics import frenet_trajectory
 from .scenarios import resolve_path
 
@@ -223,7 +224,9 @@ def plot_theorem1_counterexample(runs: Mapping[str, Mapping[tuple, object]], des
 
 
 def _save(fig, out_png, dpi: int) -> FsPath:
-    """Lay out ``fig``, write it to ``out_png`` (creating its folder) and close it."""
+    """Fit the titles (figure_layout.fit_titles), lay out ``fig``, write it to ``out_png``
+    (creating its folder) and close it."""
+    fit_titles(fig)
     fig.tight_layout()
     out = FsPath(out_png)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -274,8 +277,7 @@ def run_figure(result, scenario, max_points: int = 4000):
     ax_phase.set_ylabel("θ̃ [deg]")
 
     limit = d.v / d.R
-    ax_omega.plot(t[sel], result["plant.omega_applied"][sel], color="C0", lw=0.7,
-                  label="ω applied")
+    rate_axis = _turn_rate_panel(ax_omega, t, result["plant.omega_applied"])
     for sign in (1, -1):
         ax_omega.axhline(sign * limit, color="0.5", ls="--", lw=0.7,
                          label=f"|ω| = v/R = {limit:g} rad/s" if sign > 0 else None)
@@ -285,12 +287,63 @@ def run_figure(result, scenario, max_points: int = 4000):
     for ax, title in zip((ax_path, ax_err, ax_phase, ax_omega), RUN_PANELS):
         ax.set_title(title, fontsize=10)
         ax.grid(True, lw=0.3)
-        ax.legend(fontsize=7, loc="best")
+        extra = rate_axis.get_legend_handles_labels() if ax is ax_omega else ([], [])
+        handles, labels = ax.get_legend_handles_labels()
+        ax.legend(handles + extra[0], labels + extra[1], fontsize=7,
+                  loc="lower left" if ax is ax_omega else "best")
     y0, th0 = result.meta.get("y_tilde0", math.nan), math.degrees(result.meta.get("theta_tilde0", math.nan))
     fig.suptitle(f"{scenario.controller}: R = {d.R:g} m, v = {d.v:g} m/s, p = {d.p:g}, q = {d.q:g}, "
                  f"(y/R)_d = {d.y_R_d:g}, phi = {scenario.phi:g}; h = {scenario.h:g} s, "
                  f"{scenario.disturbance} disturbance; ỹ0 = {y0:g} m, θ̃0 = {th0:g}°", fontsize=10)
     return fig
+
+
+#: bins of the turn-rate panel: a sign law that switches every step fills any line drawn at the
+#: figure's resolution, so the panel draws per bin its range, its mean and its switching rate
+TURN_RATE_BINS = 200
+#: samples of the turn-rate panel's zoom
+ZOOM_STEPS = 40
+
+
+def _turn_rate_panel(ax, t, omega):
+    """The applied turn rate on ``ax`` as its envelope (min and max per bin of
+    :data:`TURN_RATE_BINS`) with the mean per bin, the turn rate the sign law averages to; the
+    switching rate per bin (:func:`cosim.experiments.metrics.sign_changes` per second) on a
+    second axis, which is returned.  With no more samples than bins, omega itself."""
+    from .metrics import sign_changes, switching_rate
+
+    t, omega = np.asarray(t, float), np.asarray(omega, float)
+    k = len(t) // TURN_RATE_BINS
+    rate_axis = ax.twinx()
+    if k < 2:
+        ax.plot(t, omega, color="C0", lw=0.7, label="ω applied")
+        rate_axis.set_axis_off()
+        return rate_axis
+    m = k * (len(t) // k)
+    bins = [slice(i, min(i + k + 1, len(t))) for i in range(0, m, k)]  # neighbours share a sample
+    mid = np.array([0.5 * (t[b][0] + t[b][-1]) for b in bins])
+    lo = np.array([omega[b].min() for b in bins])
+    hi = np.array([omega[b].max() for b in bins])
+    mean = np.array([omega[b].mean() for b in bins])
+    rate = np.array([sign_changes(omega[b]) / (t[b][-1] - t[b][0]) for b in bins])
+    ax.fill_between(mid, lo, hi, color="C0", alpha=0.25, lw=0,
+                    label=f"ω applied: min to max over {k} steps")
+    ax.plot(mid, mean, color="C0", lw=0.9, label=f"ω applied: mean over {k} steps")
+    rate_axis.plot(mid, rate, color="C3", lw=0.8,
+                   label=f"switching rate [1/s] (right; {switching_rate(t, omega):.4g}/s over "
+                         "the last half)")
+    rate_axis.set_ylabel("switching rate [1/s]", color="C3")
+    rate_axis.set_ylim(bottom=0.0, top=max(1.6 * float(rate.max()), 1.0))  # room for the zoom
+    # the samples themselves over a few steps of the last half, where the envelope is a band
+    first = int(0.75 * len(t))
+    zoom = slice(first, min(first + ZOOM_STEPS + 1, len(t)))
+    inset = ax.inset_axes((0.56, 0.66, 0.42, 0.3))
+    inset.plot(t[zoom], omega[zoom], color="C0", lw=0.8, marker=".", ms=2.5, drawstyle="steps-post")
+    inset.set_title(f"zoom: {zoom.stop - zoom.start - 1} steps from t = {t[first]:.4g} s",
+                    fontsize=6, pad=2)
+    inset.tick_params(labelsize=5.5, pad=1)
+    inset.grid(True, lw=0.3)
+    return rate_axis
 
 
 def plot_run(result, scenario, out_png, dpi: int = 110) -> FsPath:

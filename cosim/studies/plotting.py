@@ -19,7 +19,11 @@ def pyplot():
 
 
 def save(fig, out: str | Path) -> Path:
-    """Lay out, write and close ``fig``; returns the written path."""
+    """Fit the titles (cosim.experiments.figure_layout), lay out, write and close ``fig``;
+    returns the written path."""
+    from ..experiments.figure_layout import fit_titles
+
+    fit_titles(fig)
     fig.tight_layout()
     out = Path(out)
     fig.savefig(out, dpi=DPI)

@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ...experiments.figure_layout import fit_titles
 from ...experiments.tables import markdown_table
 from ..plotting import DPI, pyplot
 
@@ -211,6 +212,7 @@ def chattering_figure(judged: pd.DataFrame):
     fig.suptitle("Chattering of the sign law with actuator lag and delay: predicted (lines) "
                  "and measured on the FMUs (markers)")
     rows_of_legend = math.ceil(len(handles) / 4)
+    fit_titles(fig)
     fig.tight_layout(rect=(0, 0.025 * rows_of_legend + 0.01, 1, 0.97))
     return fig
 

@@ -192,7 +192,8 @@ def plot_phase_portrait(rows: pd.DataFrame, out: str | Path) -> Path:
     y_R_d = float(ok["y_R_d"].iloc[0]) if not ok.empty else 1.0
     for ax, (title, g) in zip(axes, panels):
         if not ok.empty:
-            for p, style in ((ok["p"].min(), "-"), (ok["p"].max(), "--")):
+            # one boundary per distinct p (a study of one p has one, and one legend entry)
+            for p, style in zip(sorted({float(ok["p"].min()), float(ok["p"].max())}), ("-", "--")):
                 yy, tt = boundary(1.0, p, y_R_d)
                 ax.plot(yy, np.degrees(tt), "k" + style, lw=1.2, label=f"boundary of S, p = {p:.3g}")
         kinds = _outcome(g)
@@ -221,13 +222,17 @@ def plot_exit_vs_h(rows: pd.DataFrame, out: str | Path) -> Path:
         e = sub[sub["max_exit"] > 0]
         any_exit = any_exit or not e.empty
         ax.scatter(e["h"], e["max_exit"], s=10, c=colour, label=f"{label}: {len(e)} of {len(sub)} left S")
-    # a log axis needs a positive point (a study with no sign-law run in S has none)
-    if any_exit:
-        ax.set_xscale("log")
-        ax.set_yscale("log")
+    ax.set_title("Depth of the exits from S, sign law in S at the bounds")
+    if not any_exit:  # nothing to draw: the figure says so rather than showing empty axes
+        counts = "; ".join(f"{label}: {len(sub)} runs" for label, sub in _by_condition(rows))
+        ax.text(0.5, 0.5, f"no run left S\n({counts or 'no sign-law run in S at the bounds'})",
+                ha="center", va="center", fontsize=11, transform=ax.transAxes)
+        ax.set_axis_off()
+        return save(fig, out)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
     ax.set_xlabel("h [s]")
     ax.set_ylabel("max_exit [units of R]")
-    ax.set_title("Depth of the exits from S, sign law in S at the bounds")
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
     return save(fig, out)
