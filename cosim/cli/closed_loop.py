@@ -369,12 +369,14 @@ def _actuator_cycle(s, res) -> str:
     """The sign law's limit cycle that the vehicle's lag and delay predict (docs/chattering.md),
     next to the one measured in the run's last half."""
     from ism_controller.chattering_prediction import predict_limit_cycle
-    from ..experiments.chattering import measure_result
+    from ..experiments.chattering import measure_result, outside_line_reason
 
     p = predict_limit_cycle(s.design, v=s.v, R=s.R, tau_omega=s.tau_omega,
                             delay_omega=s.delay_omega, h=s.h, ordering=s.ordering)
     m = measure_result(res)
-    where = ("" if p.valid else f" (outside its validity range: {p.reason})")
+    reasons = [r for r in ((p.reason if not p.valid else ""),
+                           outside_line_reason(res, s.reference_path)) if r]
+    where = f" (outside its validity range: {'; '.join(reasons)})" if reasons else ""
     return (f"actuator limit cycle (tau_omega = {s.tau_omega:g} s, delay_omega = "
             f"{s.delay_omega:g} s; docs/chattering.md): predicted for a straight line without "
             f"disturbance{where}: switching rate {p.switching_rate:.4g}/s, theta_tilde "

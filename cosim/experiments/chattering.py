@@ -57,6 +57,8 @@ __all__ = [
     "MeasuredCycle",
     "measure_limit_cycle",
     "measure_result",
+    "arc_radii_in_window",
+    "outside_line_reason",
 ]
 
 #: omega changing sign on at least this fraction of the steps (once every 20 steps) is
@@ -247,3 +249,26 @@ def measure_result(result, window: tuple[float, float] | None = None) -> Measure
     return measure_limit_cycle(result["time"], result["controller.theta_tilde"],
                                result["controller.y_tilde"], result["controller.sigma"],
                                result["controller.omega"], window)
+
+
+def arc_radii_in_window(result, path, window: tuple[float, float] | None = None) -> list[float]:
+    """|R_hat| [m] of the arcs of ``path`` (an :class:`ism_controller.paths.Path`) that the
+    nearest path point ``controller.s`` passes over ``window`` (default: the last half, the
+    window the cycle is measured on); empty if it stays on lines."""
+    m = evaluation_mask(result["time"], window)
+    s = np.asarray(result["controller.s"], dtype=float)[m]
+    if path.closed:
+        s = np.mod(s, path.length)
+    starts = np.array([seg.s0 for seg in path.segments])
+    passed = np.unique(np.clip(np.searchsorted(starts, s, side="right") - 1, 0, len(starts) - 1))
+    return sorted({path.segments[i].radius for i in passed if path.segments[i].kind == "arc"})
+
+
+def outside_line_reason(result, path, window: tuple[float, float] | None = None) -> str:
+    """Why a limit-cycle prediction (ism_controller.chattering_prediction, derived for a straight
+    line) does not cover the measured window: the arcs it lies on; empty on a line."""
+    radii = arc_radii_in_window(result, path, window)
+    if not radii:
+        return ""
+    return (f"measured on an arc (|R_hat| = {', '.join(f'{r:.4g}' for r in radii)} m): the "
+            "prediction covers a straight line only")

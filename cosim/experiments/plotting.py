@@ -287,7 +287,8 @@ def run_figure(result, scenario, max_points: int = 4000):
     for ax, title in zip((ax_path, ax_err, ax_phase, ax_omega), RUN_PANELS):
         ax.set_title(title, fontsize=10)
         ax.grid(True, lw=0.3)
-        extra = rate_axis.get_legend_handles_labels() if ax is ax_omega else ([], [])
+        extra = (rate_axis.get_legend_handles_labels() if ax is ax_omega and rate_axis
+                 else ([], []))
         handles, labels = ax.get_legend_handles_labels()
         ax.legend(handles + extra[0], labels + extra[1], fontsize=7,
                   loc="lower left" if ax is ax_omega else "best")
@@ -309,16 +310,16 @@ def _turn_rate_panel(ax, t, omega):
     """The applied turn rate on ``ax`` as its envelope (min and max per bin of
     :data:`TURN_RATE_BINS`) with the mean per bin, the turn rate the sign law averages to; the
     switching rate per bin (:func:`cosim.experiments.metrics.sign_changes` per second) on a
-    second axis, which is returned.  With no more samples than bins, omega itself."""
+    second axis, which is returned.  With fewer than two samples per bin, omega itself (and
+    None)."""
     from .metrics import sign_changes, switching_rate
 
     t, omega = np.asarray(t, float), np.asarray(omega, float)
     k = len(t) // TURN_RATE_BINS
-    rate_axis = ax.twinx()
     if k < 2:
         ax.plot(t, omega, color="C0", lw=0.7, label="ω applied")
-        rate_axis.set_axis_off()
-        return rate_axis
+        return None
+    rate_axis = ax.twinx()
     m = k * (len(t) // k)
     bins = [slice(i, min(i + k + 1, len(t))) for i in range(0, m, k)]  # neighbours share a sample
     mid = np.array([0.5 * (t[b][0] + t[b][-1]) for b in bins])

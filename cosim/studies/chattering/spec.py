@@ -223,11 +223,11 @@ def run_and_row(spec: ChatteringSpec, controller_fmu, plant_fmu):
     """(the :class:`cosim.engine.master.CosimResult` or None on error, the results.csv row) of
     :func:`execute_chattering_run`."""
     from ism_controller.chattering_prediction import predict_limit_cycle
-    from ...experiments.chattering import measure_result
+    from ...experiments.chattering import measure_result, outside_line_reason
 
     from ...engine.fmus import FmuError
     from ...engine.master import run_closed_loop
-    from ...experiments.scenarios import controller_parameters
+    from ...experiments.scenarios import controller_parameters, resolve_path
 
     try:
         cycle = predict_limit_cycle(spec.design, v=spec.v, R=spec.R, tau_omega=spec.tau_omega,
@@ -244,11 +244,16 @@ def run_and_row(spec: ChatteringSpec, controller_fmu, plant_fmu):
         measured = measure_result(result)  # its default window: the last half of the run
     except (FmuError, ValueError, FileNotFoundError) as e:
         return None, _failed_row(spec, f"{type(e).__name__}: {e}", prediction)
+    # the prediction is a line's: a cycle measured on an arc is outside its validity range
+    on_arc = outside_line_reason(result, resolve_path(spec.path, spec.design))
+    if on_arc:
+        prediction.update(prediction_valid=False, prediction_reason="; ".join(
+            r for r in (prediction["prediction_reason"], on_arc) if r))
     row = {**spec.row(), **prediction,
            "measured_period": float(measured.period), "measured_switches": int(measured.switches),
            **{f"measured_{q}": float(getattr(measured, q)) for q in QUANTITIES}}
     row.update(_error_columns(row))
-    row.update(verdict="predicted" if cycle.valid else "outside-validity",
+    row.update(verdict="predicted" if prediction["prediction_valid"] else "outside-validity",
                steps=int(result.meta["steps"]), error="")
     return result, {c: row[c] for c in COLUMNS}
 
