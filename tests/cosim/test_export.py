@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from lxml import etree
 
-from conftest import fmu_path, importer
+from conftest import ROOT, fmu_path, importer
 from cosim.cli import main
 from cosim.importers.export import CONTAINER_FILE, PLANT_FILE, SSP_FILE
 from cosim.importers.export.container import container_interface
@@ -289,7 +289,8 @@ def test_container_exposes_the_loop_and_passes_the_checkers(exported):
         by_causality.setdefault(v.causality, set()).add(v.name)
     assert REQUIRED_PARAMETERS <= by_causality["parameter"]
     assert REQUIRED_OUTPUTS <= by_causality["output"]
-    assert "input" not in by_causality  # the loop is closed inside
+    # the loop is closed inside; the plant's disturbance inputs are the importer's
+    assert by_causality["input"] == {"d1_in", "d2_in"}
 
 
 def test_container_interface_is_generated_from_the_tables(fmu_dir):
@@ -298,7 +299,8 @@ def test_container_interface_is_generated_from_the_tables(fmu_dir):
     ctrl, plant = load_table("IsmController"), load_table("DubinsPlant")
     fed = {target for targets in inputs.values() for target in targets}
     assert fed == ({(CONTROLLER, v.name) for v in ctrl.variables if v.causality == "parameter"}
-                   | {(PLANT, v.name) for v in plant.variables if v.causality == "parameter"})
+                   | {(PLANT, v.name) for v in plant.variables if v.causality == "parameter"}
+                   | {(PLANT, "d1_in"), (PLANT, "d2_in")})  # the inputs no connection drives
     for name, plant_name in SHARED_PARAMETERS.items():
         assert inputs[name] == [(CONTROLLER, name), (PLANT, plant_name)]
         # one value for both is what every scenario sets
@@ -395,3 +397,51 @@ def test_an_inadmissible_design_is_refused_before_anything_is_written(fmu_dir, t
     assert all(s.values[CONTROLLER]["allow_q_below_p"] is True for s in system.parameter_sets)
     with pytest.raises(ValueError, match="eq. \\(10\\) minimum path radius"):
         closed_loop_system(fmu_dir, design=replace(below, allow_q_below_p=True))  # R_low 2.4 > 2
+
+
+def test_container_runs_the_scenarios_experiment_under_the_components_licence(exported, fmu_dir):
+    from fmpy import read_model_description
+
+    version, out = exported
+    md = read_model_description(str(out / CONTAINER_FILE))
+    system = closed_loop_system(fmu_dir, version, h=H, path_name="paper")
+    assert system.t_end > 1.0  # 3 L/v of the paper path, not the toolbox's stopTime 1.0
+    experiment = md.defaultExperiment
+    assert (float(experiment.startTime), float(experiment.stopTime), float(experiment.stepSize)) == (
+        0.0, system.t_end, H)
+    plant = read_model_description(str(fmu_path(fmu_dir, "DubinsPlant", version)))
+    assert (md.license, md.copyright) == (plant.license, plant.copyright)
+    assert md.license == "BSD-2-Clause"
+
+
+def test_an_importer_drives_the_disturbance_through_the_fmi2_containers_inputs(exports):
+    from fmpy import simulate_fmu
+
+    n = 200
+    t = np.arange(n + 1) * H
+    signal = np.array(list(zip(t, np.full_like(t, 0.05), np.full_like(t, -0.02))),
+                      dtype=[("time", float), ("d1_in", float), ("d2_in", float)])
+    rows = simulate_fmu(str(exports[2] / CONTAINER_FILE), stop_time=n * H, step_size=H,
+                        output_interval=H, start_values={"disturbance": "input"}, input=signal,
+                        output=["d1", "d2", "d_clamped"])
+    # applied as given (inside the bounds d1_bar = d2_bar = 0.1), from the first step on
+    assert np.all(rows["d1"][1:] == 0.05) and np.all(rows["d2"][1:] == -0.02)
+    assert not rows["d_clamped"].any()
+
+
+def test_export_is_quiet_and_the_solver_line_is_the_toolboxs(fmu_dir, tmp_path, capfd):
+    """No "Input ... is not connected" warning from the build; the "[ERROR] Solver configure...."
+    line fmpy prints is the toolbox's container binary's, as the manual explains."""
+    from pathlib import Path
+
+    _need_toolbox()
+    import fmu_manipulation_toolbox
+
+    assert main(["export", "--fmu-dir", str(fmu_dir), "--out", str(tmp_path / "e")]) == 0
+    said = capfd.readouterr()
+    assert "not connected" not in said.out + said.err
+    line = "Solver configure...."
+    binaries = Path(fmu_manipulation_toolbox.__file__).parent / "resources"
+    assert any(line.encode() in f.read_bytes() for f in binaries.rglob("container.*"))
+    manual = " ".join((ROOT / "docs" / "manual" / "other-tools.md").read_text().split())
+    assert f"`[ERROR] {line}`" in manual and "fmu-manipulation-toolbox 2.0" in manual

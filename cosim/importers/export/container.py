@@ -17,7 +17,9 @@ What the container is (generated from the variable tables through :mod:`cosim.im
 - every parameter of both FMUs exposed under its own name, the controller's R, v, d1_bar and
   d2_bar each feeding the plant parameter that takes the same value in every scenario
   (:data:`~cosim.importers.export.system.SHARED_PARAMETERS`: R, v_max, d1_bar, d2_bar); every output of
-  both FMUs exposed under its own name.
+  both FMUs exposed under its own name, and the inputs the loop leaves open (the plant's
+  d1_in, d2_in) as the container's inputs;
+- the scenario's default experiment (stopTime t_end, stepSize h) and the components' licence.
 
 The FMI 2.0 container carries the scenario (the system's ``default`` parameter set) as its
 start values, so that it runs the exported loop as it is, and an importer's values win over
@@ -30,11 +32,13 @@ from __future__ import annotations
 
 import json
 import logging
+import re
 import shutil
 import tempfile
 import zipfile
 from contextlib import contextmanager
 from pathlib import Path
+from xml.sax.saxutils import quoteattr
 
 from .system import CONTROLLER, PLANT, SHARED_PARAMETERS, ClosedLoopSystem
 
@@ -55,8 +59,9 @@ class ContainerBuildError(RuntimeError):
 def container_interface(system: ClosedLoopSystem) -> tuple[dict[str, list[tuple[str, str]]],
                                                            dict[str, tuple[str, str]]]:
     """(inputs, outputs) of the container: exposed name -> [(component, variable), ...] for the
-    parameters (fan-out for the shared ones), exposed name -> (component, variable) for the
-    outputs."""
+    parameters (fan-out for the shared ones) and the inputs no connection of the loop drives
+    (the plant's disturbance inputs d1_in, d2_in, which its ``input`` profile applies), exposed
+    name -> (component, variable) for the outputs."""
     ctrl, plant = system.component(CONTROLLER), system.component(PLANT)
     inputs: dict[str, list[tuple[str, str]]] = {}
     for v in ctrl.connectors:
@@ -65,6 +70,11 @@ def container_interface(system: ClosedLoopSystem) -> tuple[dict[str, list[tuple[
             if v.name in SHARED_PARAMETERS:
                 inputs[v.name].append((PLANT, SHARED_PARAMETERS[v.name]))
     shared_plant = set(SHARED_PARAMETERS.values())
+    driven = {(c.end_element, c.end_connector) for c in system.connections}
+    for comp in (ctrl, plant):  # inputs the loop leaves open (the plant's d1_in, d2_in)
+        for v in comp.connectors:
+            if v.causality == "input" and (comp.name, v.name) not in driven:
+                inputs[v.name] = [(comp.name, v.name)]
     for v in plant.connectors:
         if v.causality == "parameter" and v.name not in shared_plant:
             if v.name in inputs:
@@ -124,17 +134,40 @@ def container_start_values(system: ClosedLoopSystem) -> dict[tuple[str, str], st
 _STRING_START_LF = (('<String start="&#10;', '<String start="'), ('<Start value="&#10;', '<Start value="'))
 
 
-def _copy_with_string_starts_trimmed(fmu: Path, dest: Path) -> None:
-    """Copy the container FMU, its model description's String start values without the line
-    feed (the values the container runs); every other entry byte for byte."""
+def _model_description_fixed(text: str, system: ClosedLoopSystem) -> str:
+    """The toolbox's model description with what it cannot be told: the String start values
+    without the line feed (the values the container runs); the default experiment of the
+    scenario (the toolbox writes stopTime 1.0 whatever the system's); and the components'
+    licence and copyright (the toolbox writes "Proprietary", while the embedded FMUs are free
+    to hand on under theirs)."""
+    from fmpy import read_model_description
+
+    for wrong, right in _STRING_START_LF:
+        text = text.replace(wrong, right)
+    text, n = re.subn(r"<DefaultExperiment\b[^>]*/>",
+                      f'<DefaultExperiment startTime="0.0" stopTime="{system.t_end!r}" '
+                      f'stepSize="{system.h!r}"/>', text, count=1)
+    if n != 1:
+        raise ContainerBuildError("the toolbox's modelDescription.xml has no DefaultExperiment")
+    plant = read_model_description(str(system.component(PLANT).fmu))
+    head = re.search(r"<fmiModelDescription\b[^>]*>", text)
+    tag = head.group(0)
+    for name in ("license", "copyright"):
+        value = quoteattr(getattr(plant, name) or "")
+        tag, n = re.subn(rf'\b{name}="[^"]*"', lambda _m, n=name, v=value: f"{n}={v}", tag)
+        if n == 0:
+            tag = tag[:-1] + f" {name}={value}>"
+    return text[:head.start()] + tag + text[head.end():]
+
+
+def _copy_finished(fmu: Path, dest: Path, system: ClosedLoopSystem) -> None:
+    """Copy the container FMU with its model description fixed (:func:`_model_description_fixed`);
+    every other entry byte for byte."""
     with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(dest, "w", zipfile.ZIP_DEFLATED) as out:
         for item in src.infolist():
             data = src.read(item)
             if item.filename == "modelDescription.xml":
-                text = data.decode("utf-8")
-                for wrong, right in _STRING_START_LF:
-                    text = text.replace(wrong, right)
-                data = text.encode("utf-8")
+                data = _model_description_fixed(data.decode("utf-8"), system).encode("utf-8")
             out.writestr(item, data)
 
 
@@ -196,7 +229,7 @@ def build_container(system: ClosedLoopSystem, path: str | Path, start_values: bo
         built = work / f"{CONTAINER_NAME}.fmu"
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_name(path.name + ".tmp")
-        _copy_with_string_starts_trimmed(built, tmp)
+        _copy_finished(built, tmp, system)
         tmp.replace(path)
     finally:
         shutil.rmtree(work, ignore_errors=True)
