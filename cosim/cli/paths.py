@@ -13,11 +13,15 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 from .options import add_scenario_arguments, path_text, positive_float, scenario_from
 
 __all__ = ["register"]
+
+#: from this many segments on, path show says what it is drawing (a few seconds per 10,000)
+_MANY_SEGMENTS = 10_000
 
 
 def register(sub) -> None:
@@ -112,6 +116,8 @@ def _cmd_show(args) -> int:
     path = scenario_path(scenario.path, d, f"scenario {args.scenario}" if args.scenario else "scenario")
     if path is None:  # a design without R_low: its check names the violated conditions
         checked(scenario, None, "scenario")
+    if len(path.segments) >= _MANY_SEGMENTS:
+        print(f"path show: drawing {len(path.segments)} segments ...", file=sys.stderr, flush=True)
     fig = plot_path(path, args.out, design=d, dpi=args.dpi)
     problem = path_radius_violation(path, d)
     print(f"{len(path.segments)} segments, length {path.length:.6g} m"

@@ -26,6 +26,7 @@ from pathlib import Path as FsPath
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.collections import LineCollection
 
 from ism_controller.design import DesignParameters
 from ism_controller.invariant_set import boundary, sliding_manifold
@@ -124,6 +125,12 @@ def _draw_S_and_manifold(ax, d: DesignParameters) -> None:
     ax.plot(m_y[keep], np.degrees(th_m[keep]), "k:", lw=0.8, label="σ = 0")
 
 
+#: angle between the points that draw an arc of ``plot_path`` [deg]
+ARC_STEP_DEG = 3.0
+#: the legend order of plot_path's segment styles, by colour
+_STYLE_ORDER = {"tab:blue": 0, "tab:green": 1, "tab:red": 2}
+
+
 def plot_path(path, out_png, design: DesignParameters | None = None, dpi: int = 120,
               title: str | None = None):
     """Draw a path (:class:`ism_controller.paths.Path`, name or document) and save it to
@@ -143,20 +150,22 @@ def plot_path(path, out_png, design: DesignParameters | None = None, dpi: int = 
     right = _offset_curve(path, -band, n)
     ax.fill(np.concatenate((left[0], right[0][::-1])), np.concatenate((left[1], right[1][::-1])),
             color="0.85", lw=0, label=f"tube of S: |ỹ| <= (y/R)_d R = {band:g} m")
-    labelled = set()
+    # one collection per style: an artist per segment makes a long path (tens of thousands of
+    # segments) take minutes to lay out and draw
+    groups: dict[tuple, list] = {}
     for i, seg in enumerate(path.segments):
-        u = np.linspace(0.0, seg.length, max(2, int(40 * seg.length / min(seg.radius, 1.0)) + 2))
-        pts = np.array([seg.point(v)[:2] for v in u])
+        # a line by its ends, an arc by a point every ARC_STEP_DEG degrees
+        turn = 0.0 if seg.kind == "line" else math.degrees(seg.length / seg.radius)
+        u = np.linspace(0.0, seg.length, max(2, math.ceil(turn / ARC_STEP_DEG) + 1))
         if i in bad:
             style = ("tab:red", 2.4, f"eq. (10) fails: |R_hat| < R_low = {r_low:.4g} m")
         elif seg.kind == "arc":
             style = ("tab:green", 1.4, "arc")
         else:
             style = ("tab:blue", 1.4, "line")
-        color, lw, label = style
-        ax.plot(pts[:, 0], pts[:, 1], color=color, lw=lw,
-                label=None if label in labelled else label)
-        labelled.add(label)
+        groups.setdefault(style, []).append([seg.point(v)[:2] for v in u])
+    for (color, lw, label), lines in sorted(groups.items(), key=lambda g: _STYLE_ORDER[g[0][0]]):
+        ax.add_collection(LineCollection(lines, colors=color, linewidths=lw, label=label))
     joints = np.array([(s.x0, s.y0) for s in path.segments])
     ax.plot(joints[:, 0], joints[:, 1], "k.", ms=3, label="segment joints")
     s0 = path.segments[0]

@@ -61,9 +61,14 @@ class StudyRun:
 class StudyProgress:
     """Progress lines with an estimate of the time left.
 
-    The estimate weighs each run by its number of steps (t_end/h) plus a fixed overhead, so a
-    sweep over log-spaced h is not misjudged by its fast large-h runs.  A line is printed at
-    most every ``interval`` seconds, and always for the first and the last run.
+    The estimate is the measured rate: the wall time since the start, at each finished run, is
+    fitted (non-negative least squares, scipy.optimize.nnls) as ``a`` seconds per run plus ``b``
+    seconds per communication step of the runs finished so far, and the time left is ``a`` times
+    the runs left plus ``b`` times their steps.  So neither a sweep over log-spaced h (many
+    cheap runs, a few long ones) nor the machine's own cost of starting a run is guessed: both
+    come from what the study has taken so far.  Until two finished runs tell the two apart,
+    the runs are weighed by their steps plus a fixed overhead.  A line is printed at most every
+    ``interval`` seconds, and always for the first and the last run.
     """
 
     def __init__(self, pending: Sequence[RunSpec], skipped: int,
@@ -72,22 +77,40 @@ class StudyProgress:
         self.n_done = skipped
         self.cost_left = sum(_cost(s) for s in pending)
         self.cost_done = 0.0
+        self.runs_left = len(pending)
+        self.steps_left = float(sum(s.cost for s in pending))
+        #: (runs finished, their steps, wall time since the start) at each finished run
+        self.history: list[tuple[int, float, float]] = []
         self.start = time.monotonic()
         self.last = -1.0  # monotonic time of the last line (-1: none yet)
         self.out = out
         self.interval = interval
 
     def eta(self) -> float:
-        elapsed = time.monotonic() - self.start
-        if self.cost_done <= 0:
+        """Seconds left (NaN before the first run has finished)."""
+        if not self.history:
             return float("nan")
+        if len(self.history) >= 2:
+            import numpy as np
+            from scipy.optimize import nnls
+
+            runs, steps, wall = (np.array(c, dtype=float) for c in zip(*self.history))
+            scale = max(float(steps[-1]), 1.0) / max(float(runs[-1]), 1.0)  # columns of one size
+            (per_run, per_step_scaled), _ = nnls(np.column_stack((runs, steps / scale)), wall)
+            if per_run > 0 or per_step_scaled > 0:
+                return per_run * self.runs_left + per_step_scaled * self.steps_left / scale
+        elapsed = time.monotonic() - self.start
         return elapsed * self.cost_left / self.cost_done
 
     def update(self, spec: RunSpec, row: dict) -> None:
         self.n_done += 1
         self.cost_done += _cost(spec)
         self.cost_left = max(0.0, self.cost_left - _cost(spec))
+        self.runs_left -= 1
+        self.steps_left = max(0.0, self.steps_left - spec.cost)
         now = time.monotonic()
+        done_runs, done_steps = (self.history[-1][:2] if self.history else (0, 0.0))
+        self.history.append((done_runs + 1, done_steps + spec.cost, now - self.start))
         first_or_last = self.last < 0 or self.cost_left <= 0
         if self.out is None or (now - self.last < self.interval and not first_or_last):
             return
