@@ -126,16 +126,24 @@ def _design_radii(args, scenario, params) -> list[float] | None:
     return None if path is None else [seg.radius for seg in path.segments]
 
 
-def _builtin_paths_line(params) -> str:
-    """Eq. (10) for a design whose path is not yet chosen: the R_low every path must respect and
-    the built-in paths it refuses."""
-    from ism_controller.design import R_low, path_radius_violation
+def _builtin_paths(params) -> dict[str, tuple[float, bool]]:
+    """Each built-in path's min |R_hat| [m] and whether eq. (10) admits it for ``params``."""
+    from ism_controller.design import path_radius_violation
     from ism_controller.paths import BUILTIN_DOCUMENTS, parse_path
 
     paths = {name: parse_path(doc) for name, doc in BUILTIN_DOCUMENTS.items()}
-    refused = [f"{name} (min |R_hat| = {p.min_radius:g} m)" for name, p in paths.items()
-               if path_radius_violation(p, params)]
-    admitted = [name for name, p in paths.items() if not path_radius_violation(p, params)]
+    return {name: (p.min_radius, path_radius_violation(p, params) is None)
+            for name, p in paths.items()}
+
+
+def _builtin_paths_line(params) -> str:
+    """Eq. (10) for a design whose path is not yet chosen: the R_low every path must respect and
+    the built-in paths it refuses."""
+    from ism_controller.design import R_low
+
+    paths = _builtin_paths(params)
+    refused = [f"{name} (min |R_hat| = {r:g} m)" for name, (r, ok) in paths.items() if not ok]
+    admitted = [name for name, (_, ok) in paths.items() if ok]
     return (f"eq. (10) on your path: every arc needs |R_hat| >= R_low = "
             f"{R_low(params.R, params.p, params.y_R_d):.6g} m; of the built-in paths this design "
             f"refuses {', '.join(refused) or 'none'} and admits {', '.join(admitted) or 'none'}. "
@@ -148,9 +156,7 @@ def _cmd_design(args) -> int:
     from dataclasses import replace
 
     from ism_controller.boundary_layer import design_report, layer_bound, plain_data
-    from ism_controller.design import (check_design, format_design, path_radius_violation,
-                                       suggest_design)
-    from ism_controller.paths import BUILTIN_DOCUMENTS, parse_path
+    from ism_controller.design import check_design, format_design, suggest_design
 
     scenario = scenario_from(args, check=False)  # the report below is the check
     params = scenario.design
@@ -186,8 +192,7 @@ def _cmd_design(args) -> int:
         report = design_report(params, radii, phi)
         if not on_path:
             report["eq10"]["builtin_paths_refused"] = [
-                name for name, doc in BUILTIN_DOCUMENTS.items()
-                if path_radius_violation(parse_path(doc), params)]
+                name for name, (_, ok) in _builtin_paths(params).items() if not ok]
         if vehicle is not None:
             rec, measured = vehicle
             report["vehicle_layer"] = plain_data(
