@@ -80,7 +80,8 @@ def register(sub) -> None:
         description="Sweep log-spaced communication steps h and boundary layers phi over initial "
                     "errors, disturbance profiles and orderings. Writes results.csv (one row per "
                     "run; an interrupted study resumes), metrics_vs_h.png, onset.png and report.md.")
-    _study_fmu_options(p, phi=False, plant=False, initial=False, cosim=False)
+    _study_fmu_options(p, phi=False, plant=False, initial=False, cosim=False,
+                       omit=("tau_omega", "delay_omega"))
     p.add_argument("--h-min", type=float, default=5e-4, help="smallest h [s] (default: %(default)s)")
     p.add_argument("--h-max", type=float, default=0.2, help="largest h [s] (default: %(default)s)")
     p.add_argument("--n-h", type=positive_int, default=10,
@@ -89,6 +90,16 @@ def register(sub) -> None:
                    help="explicit comma-separated h values [s] (instead of --h-min/--h-max/--n-h)")
     p.add_argument("--phi", type=floats, default=[0.0, 1e-4, 1e-3, 1e-2],
                    help="comma-separated boundary layers; 0 = sign law (default: 0,1e-4,1e-3,1e-2)")
+    p.add_argument("--law", type=words, default=None,
+                   help="comma-separated IsmController laws from sign, layer, implicit: sign and "
+                        "implicit run at phi = 0, layer at every phi > 0 of --phi (default: "
+                        "every --phi with the sign law, whose phi > 0 is the layer)")
+    p.add_argument("--tau-omega", dest="tau_omegas", type=floats, default=None,
+                   help="comma-separated actuator lags [s] of the plant (default: the "
+                        "scenario's vehicle.tau_omega, 0)")
+    p.add_argument("--delay-omega", dest="delay_omegas", type=floats, default=None,
+                   help="comma-separated turn-rate delays [s], each with every --tau-omega "
+                        "(default: the scenario's vehicle.delay_omega, 0)")
     p.add_argument("--initial-errors", default="paper",
                    help="'paper' (the paper's four) or 1-based indices of them, e.g. 1,3 "
                         "(default: %(default)s)")
@@ -169,10 +180,12 @@ def _cmd_step_size(args) -> int:
 
     from ..experiments.scenario import write_scenario
 
-    s = _study_scenario(args, skip=("phi",))  # --phi here is the swept list
+    s = _study_scenario(args, skip=("phi",), actuator=True)  # --phi here is the swept list
     controller = resolve_fmu(args.controller_fmu, s.fmi_version, args.fmu_dir)
     plant = resolve_fmu(args.plant_fmu, s.fmi_version, args.fmu_dir)
     hs = sorted(set(args.h_list)) if args.h_list else log_spaced(args.h_min, args.h_max, args.n_h)
+    actuators = [(tau, delay) for tau in sorted(set(args.tau_omegas or [s.tau_omega]))
+                 for delay in sorted(set(args.delay_omegas or [s.delay_omega]))]
     errors = _initial_errors(args, s)
     disturbances = args.disturbances or [s.disturbance]
     seeds = args.seeds or [s.seed]
@@ -180,7 +193,9 @@ def _cmd_step_size(args) -> int:
           f"R = {s.R:g} m, v = {s.v:g} m/s, p = {s.p:g}, q = {s.q:g}, "
           f"h = {', '.join(f'{h:g}' for h in hs)} s, phi = {', '.join(f'{p:g}' for p in args.phi)}, "
           f"{len(errors)} initial error(s), disturbances {', '.join(disturbances)}, "
-          f"orderings {', '.join(args.orderings)}", flush=True)
+          f"orderings {', '.join(args.orderings)}, laws {', '.join(args.law or ['sign'])}, "
+          f"(tau_omega, delay_omega) = {', '.join(f'({t:g}, {d:g})' for t, d in actuators)} s",
+          flush=True)
     command = command_line(args, ["study", "step-size"])
     write_scenario(s, args.out, command, errors,
                    what="The base scenario; the study sweeps h, phi, the orderings, the profiles "
@@ -188,7 +203,7 @@ def _cmd_step_size(args) -> int:
     study = run_step_size_study(
         controller, plant, h_values=hs, phis=args.phi, initial_errors=errors,
         disturbances=disturbances, orderings=args.orderings, seeds=seeds, design=s.design,
-        path=s.path, t_end=s.t_end, out=args.out,
+        path=s.path, t_end=s.t_end, out=args.out, laws=args.law, actuators=actuators,
         bounds=Bounds(args.max_y_tilde, args.max_theta_tilde_deg, args.max_switching_rate),
         workers=args.workers, scheduler=args.scheduler, max_runs=args.max_runs,
         plots=not args.no_plots, progress=lambda text: print(text, flush=True), command=command)
@@ -199,7 +214,7 @@ def _cmd_step_size(args) -> int:
     if not e.empty:
         print("fitted exponents (worst case over the cases; metric ~ h^a):")
         for _, r in e.iterrows():
-            print(f"  {r['controller']} phi={r['phi']:g} {r['ordering']}: y bound "
+            print(f"  {r['controller']} {r['law']} phi={r['phi']:g} {r['ordering']}: y bound "
                   f"{r['y_tilde_bound_exponent']:.2f}, theta bound {r['theta_tilde_bound_exponent']:.2f}, "
                   f"switching rate {r['switching_rate_exponent']:.2f} (h {r['h_min']:g}..{r['h_max']:g} s)")
     for _, r in study.onset.iterrows():
@@ -207,6 +222,9 @@ def _cmd_step_size(args) -> int:
         predicted = f"{lo:.3g} s" if math.isclose(lo, hi, rel_tol=1e-9) else f"{lo:.3g} .. {hi:.3g} s"
         print(f"  onset phi={r['phi']:g} {r['ordering']} {r['disturbance']}: measured in "
               f"({r['h_inside']:.3g}, {r['h_outside']:.3g}] s, predicted {predicted}")
+    for _, r in study.targets.iterrows():
+        print(f"  implicit law: {r['target']}: {'met' if r['met'] else 'MISSED'}, worst "
+              f"{r['worst']:.3g}" + (f" ({r['where']})" if r["where"] else ""))
     print("wrote " + ", ".join(str(f) for f in study.files))
     return 0
 

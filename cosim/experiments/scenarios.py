@@ -102,7 +102,7 @@ def initial_pose(y_tilde0: float, theta_tilde0: float, path="paper", s: float = 
 
 
 def controller_parameters(design: DesignParameters | None = None, phi: float = 0.0,
-                          path_name="paper") -> dict:
+                          path_name="paper", law: str = "sign", h: float | None = None) -> dict:
     """IsmController FMU parameters for a design (default: the paper's Sec. 4 values) and a
     path (name, document or Path; passed inline as the string parameter ``path``).
 
@@ -117,6 +117,11 @@ def controller_parameters(design: DesignParameters | None = None, phi: float = 0
         Boundary-layer width of eq. (15)-(16); 0 is the sign law (8).
     path_name : str or Path
         A built-in name, a JSON path document or a :class:`ism_controller.paths.Path`.
+    law : str
+        The IsmController's ``law``: ``sign`` (eq. 8, or eq. 15-16 where phi > 0; the FMU's
+        default, so not set), ``layer`` or ``implicit`` (docs/implicit-law.md).
+    h : float, optional
+        The communication step [s]: the implicit law's ``h_law`` (required for it).
 
     Returns
     -------
@@ -128,6 +133,12 @@ def controller_parameters(design: DesignParameters | None = None, phi: float = 0
               "d2_bar": d.d2_bar, "y_R_d": d.y_R_d, "path": path_parameter(path_name)}
     if d.allow_q_below_p:
         params["allow_q_below_p"] = True
+    if law != "sign":
+        params["law"] = law
+    if law == "implicit":
+        if h is None:
+            raise ValueError("the implicit law needs the communication step h (its h_law)")
+        params["h_law"] = float(h)
     return params
 
 

@@ -5,8 +5,8 @@ a pandas DataFrame and return DataFrames; plotting and Markdown are in
 :mod:`cosim.studies.step_size.report`.
 
 - a **case** is one initial error, disturbance profile and seed; a **curve** is one controller,
-  phi and ordering.  ``worst_case`` takes, for every curve and h, the worst metric over the
-  cases (the largest bound or rate): what a user must design for;
+  law, phi, ordering and actuator (tau_omega, delay_omega).  ``worst_case`` takes, for every
+  curve and h, the worst metric over the cases (the largest bound or rate): what a user must design for;
 - exponents are least-squares slopes of log(metric) against log(h)
   (:func:`cosim.experiments.metrics.fit_exponent`, docs/design.md, "Metrics") over the h values where the metric
   is positive;
@@ -42,10 +42,13 @@ __all__ = [
     "predicted_onsets",
     "design_of",
     "disturbance_cases",
+    "LAW_METRICS",
+    "law_comparison",
+    "implicit_targets",
 ]
 
 EXPONENT_METRICS = ("y_tilde_bound", "theta_tilde_bound", "switching_rate", "omega_tv_rate")
-CURVE_COLUMNS = ("controller", "phi", "ordering")
+CURVE_COLUMNS = ("controller", "law", "phi", "ordering", "tau_omega", "delay_omega")
 CASE_COLUMNS = ("y_tilde0", "theta_tilde0_deg", "disturbance", "seed")
 _WORST = {"y_tilde_bound": "max", "theta_tilde_bound": "max", "switching_rate": "max",
           "omega_tv_rate": "max", "switches_per_step": "max", "layer_exit_fraction": "max",
@@ -214,3 +217,96 @@ def measured_onset(df: pd.DataFrame) -> pd.DataFrame:
         rows.append({**dict(zip(keys, key)), "h_inside": h_in, "h_outside": h_out,
                      "predicted_min": min(nominal, worst), "predicted_max": max(nominal, worst)})
     return pd.DataFrame(rows)
+
+
+#: the quantities of the side-by-side comparison of the laws, and how a worst case takes them
+LAW_METRICS = {"switching_rate": "max", "omega_tv_rate": "max", "sigma_bound": "max",
+               "y_tilde_bound": "max", "theta_tilde_bound": "max", "settling_time": "max",
+               "in_S_always": "all"}
+_ACTUATOR = ("tau_omega", "delay_omega")
+#: what identifies a run apart from its law and phi: the same case, ordering, actuator and h
+_MATCH = ("controller", "ordering", *_ACTUATOR, *CASE_COLUMNS, "h")
+
+
+def law_comparison(df: pd.DataFrame) -> pd.DataFrame:
+    """The laws side by side: per (law, phi, actuator, h) the worst value of each of
+    :data:`LAW_METRICS` over the cases and orderings (in_S_always: every run stayed in S)."""
+    ok = df[_ok(df)]
+    if ok.empty:
+        return pd.DataFrame(columns=["law", "phi", *_ACTUATOR, "h", *LAW_METRICS, "runs"])
+    g = ok.groupby(["law", "phi", *_ACTUATOR, "h"], sort=True)
+    out = g.agg(**{m: (m, how) for m, how in LAW_METRICS.items()}, runs=("run_id", "size"))
+    return out.reset_index()
+
+
+def implicit_targets(df: pd.DataFrame, flat_factor: float = 2.0,
+                     settling_tolerance: float = 0.10) -> pd.DataFrame:
+    """The implicit law's targets against the sign law (docs/implicit-law.md, "What is
+    measured"), each with whether it holds on every matching run and the worst case:
+
+    - switching rate and total variation of omega flat within ``flat_factor`` over the h
+      swept (largest over smallest value of each (ordering, actuator, case) curve);
+    - late |y_tilde| at most the sign law's at every h (ratio implicit/sign);
+    - convergence (settling) time at most ``settling_tolerance`` longer than the sign law's
+      (a run that settles where the sign law does not meets it; one that does not where the
+      sign law does misses it);
+    - in S throughout wherever the sign law stays in S.
+    """
+    ok = df[_ok(df)]
+    imp = ok[ok["law"] == "implicit"]
+    sign = ok[(ok["law"] == "sign") & (ok["phi"] == 0)]
+    if imp.empty:
+        return pd.DataFrame(columns=["target", "met", "worst", "where", "runs"])
+    rows = []
+    curve = [c for c in _MATCH if c != "h"]
+    for metric in ("switching_rate", "omega_tv_rate"):
+        worst, where, n, met = 1.0, "", 0, True
+        for key, grp in imp.groupby(curve, sort=True):
+            values = grp[metric].to_numpy(float)
+            positive = values[values > 0]
+            if positive.size < 2:
+                continue
+            ratio = float(positive.max() / positive.min()) if positive.size == values.size else math.inf
+            n += 1
+            if ratio > worst:
+                worst, where = ratio, _where(dict(zip(curve, key)))
+            met &= ratio <= flat_factor
+        rows.append({"target": f"{metric} flat within {flat_factor:g}x over h (max/min)",
+                     "met": met, "worst": worst, "where": where, "runs": n})
+    pair = imp.merge(sign, on=list(_MATCH), suffixes=("", "_sign"))
+    if not pair.empty:
+        ratio = pair["y_tilde_bound"] / pair["y_tilde_bound_sign"].where(
+            pair["y_tilde_bound_sign"] > 0)
+        worse = pair["y_tilde_bound"] > pair["y_tilde_bound_sign"]
+        i = int(np.nanargmax(ratio.to_numpy(float))) if ratio.notna().any() else 0
+        rows.append({"target": "late |y_tilde| <= the sign law's at every h (ratio)",
+                     "met": not bool(worse.any()), "worst": float(ratio.iloc[i]),
+                     "where": _where(pair.iloc[i]), "runs": len(pair)})
+        both = pair["settling_time"].notna() & pair["settling_time_sign"].notna()
+        rel = (pair["settling_time"] / pair["settling_time_sign"] - 1.0).where(both)
+        missing = pair["settling_time"].isna() & pair["settling_time_sign"].notna()
+        worst_rel = float(rel.max()) if rel.notna().any() else math.nan
+        i = int(np.nanargmax(rel.to_numpy(float))) if rel.notna().any() else 0
+        rows.append({"target": f"convergence time at most {settling_tolerance:.0%} longer than "
+                               "the sign law's (relative excess)",
+                     "met": bool(not missing.any() and not (rel > settling_tolerance).any()),
+                     "worst": math.inf if missing.any() else worst_rel,
+                     "where": _where(pair[missing].iloc[0] if missing.any() else pair.iloc[i]),
+                     "runs": int(both.sum() + missing.sum())})
+        left = pair["in_S_always_sign"].astype(bool) & ~pair["in_S_always"].astype(bool)
+        rows.append({"target": "stays in S wherever the sign law does (runs leaving)",
+                     "met": not bool(left.any()), "worst": float(left.sum()),
+                     "where": _where(pair[left].iloc[0]) if left.any() else "",
+                     "runs": int(pair["in_S_always_sign"].astype(bool).sum())})
+    return pd.DataFrame(rows)
+
+
+def _where(r) -> str:
+    r = dict(r)
+    parts = [f"{r['ordering']}", f"{r['disturbance']} seed {int(r['seed'])}",
+             f"({r['y_tilde0']:g} m, {r['theta_tilde0_deg']:g} deg)"]
+    if r.get("tau_omega") or r.get("delay_omega"):
+        parts.append(f"lag {r['tau_omega']:g} s, delay {r['delay_omega']:g} s")
+    if "h" in r:
+        parts.append(f"h {r['h']:g} s")
+    return ", ".join(parts)

@@ -29,8 +29,11 @@ def ordering_label(o: str) -> str:
     return _SHORT.get(o, o)
 
 
-def _curve_label(controller, phi, ordering, many_controllers) -> str:
-    base = f"phi={phi:g} {ordering_label(ordering)}"
+def _curve_label(controller, law, phi, ordering, tau_omega, delay_omega,
+                 many_controllers) -> str:
+    law_text = f"phi={phi:g}" if law == "sign" else (f"layer phi={phi:g}" if law == "layer" else law)
+    actuator = f" lag {tau_omega:g} s delay {delay_omega:g} s" if tau_omega or delay_omega else ""
+    base = f"{law_text} {ordering_label(ordering)}{actuator}"
     return f"{controller} {base}" if many_controllers else base
 
 
@@ -53,7 +56,7 @@ def plot_metrics_vs_h(curves: pd.DataFrame, curve_exponents: pd.DataFrame, path:
             if exps is not None and key in exps.index:
                 a = float(exps.loc[key, f"{metric}_exponent"])
             label = _curve_label(*key, many) + (f"  (slope {a:.2f})" if math.isfinite(a) else "")
-            ls = "-" if key[2] == "gauss-seidel" else "--"
+            ls = "-" if dict(zip(CURVE_COLUMNS, key))["ordering"] == "gauss-seidel" else "--"
             ax.loglog(grp["h"].to_numpy(float)[keep], y[keep], ls, marker="o", ms=3, label=label)
         ax.set_xlabel("communication step h [s]")
         ax.set_ylabel(_LABELS[metric])
@@ -113,7 +116,8 @@ def plot_onset(onset: pd.DataFrame, design, path_name: str, out: str | Path,
 
 def markdown_report(*, command: str, n_runs: int, n_rows: int, judged: pd.DataFrame,
                     admissible: pd.DataFrame, curve_exponents: pd.DataFrame,
-                    onset: pd.DataFrame, bounds: Bounds, figures: list[str]) -> str:
+                    onset: pd.DataFrame, bounds: Bounds, figures: list[str],
+                    laws: pd.DataFrame | None = None, targets: pd.DataFrame | None = None) -> str:
     """The short report: what ran, the exponents, which (h, phi) meet the bounds, the onset."""
     out = ["# Step-size study", "",
            f"Command: `{command}`", "",
@@ -141,9 +145,13 @@ def markdown_report(*, command: str, n_runs: int, n_rows: int, judged: pd.DataFr
         hs = sorted(grp["h"].unique())
         out += [f"### {o}", "", "| phi \\ h | " + " | ".join(f"{h:g}" for h in hs) + " |",
                 "|---|" + "---|" * len(hs)]
-        for (_controller, phi), g in grp.groupby(["controller", "phi"], sort=True):
+        for key, g in grp.groupby(["controller", "law", "phi", "tau_omega", "delay_omega"],
+                                  sort=True):
             cell = {r["h"]: ("yes" if r["meets"] else f"no ({r['why_not']})") for _, r in g.iterrows()}
-            out.append(f"| {phi:g} | " + " | ".join(cell.get(h, "") for h in hs) + " |")
+            _controller, law, phi, tau, delay = key
+            name = _curve_label(_controller, law, phi, o, tau, delay, False).replace(
+                f" {ordering_label(o)}", "")
+            out.append(f"| {name} | " + " | ".join(cell.get(h, "") for h in hs) + " |")
         out.append("")
     if not onset.empty:
         o = onset.rename(columns={"h_inside": "largest h inside the layer",
@@ -158,6 +166,14 @@ def markdown_report(*, command: str, n_runs: int, n_rows: int, judged: pd.DataFr
                 "equilibrium reaches phi; 'none' is predicted at d = 0, 'constant' at its "
                 "d1 = +d1_bar, d2 = -d2_bar, time-varying profiles between the two.", "",
                 markdown_table(o, ".3g"), ""]
+    if laws is not None and not laws.empty:
+        out += ["## The laws side by side", "",
+                "Worst case over the initial errors, disturbances, seeds and orderings: switching "
+                "rate [1/s], total variation of omega [rad/s per s], max |sigma|, late max "
+                "|y_tilde| [m] and |theta_tilde| [rad], settling time [s] (NaN: not settled), "
+                "every run in S.", "", markdown_table(laws, ".3g"), ""]
+    if targets is not None and not targets.empty:
+        out += ["## The implicit law's targets", "", markdown_table(targets, ".3g"), ""]
     if figures:
         out += ["## Figures", ""] + [f"- `{f}`" for f in figures] + [""]
     return "\n".join(out)

@@ -16,6 +16,7 @@ co-simulation: an FMU or parameter error becomes a row with NaN metrics and the 
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, fields
@@ -34,6 +35,8 @@ __all__ = [
     "METRIC_COLUMNS",
     "COLUMNS",
     "step_size_grid",
+    "LAWS",
+    "law_phis",
     "log_spaced",
     "execute_run",
 ]
@@ -73,6 +76,38 @@ class RunSpec(SpecIdentity):
     d1_bar: float
     d2_bar: float
     y_R_d: float
+    law: str = "sign"
+    tau_omega: float = 0.0
+    delay_omega: float = 0.0
+
+    def label(self) -> str:
+        actuator = (f" tau_omega={self.tau_omega:g} delay_omega={self.delay_omega:g}"
+                    if self.tau_omega or self.delay_omega else "")
+        return f"{self.law} {super().label()}{actuator}"
+
+
+#: the laws of the law axis (IsmController's ``law``)
+LAWS = ("sign", "layer", "implicit")
+
+
+def law_phis(laws: Sequence[str] | None, phis: Sequence[float]) -> list[tuple[str, float]]:
+    """The (law, phi) pairs of a study: without ``laws`` every phi with the default law (sign,
+    whose phi > 0 is the layer of eq. 15-16); with them, sign and implicit at phi = 0 and the
+    layer at every phi > 0 of ``phis``."""
+    if not laws:
+        return [("sign", float(phi)) for phi in phis]
+    pairs = []
+    for law in laws:
+        if law not in LAWS:
+            raise ValueError(f"unknown law {law!r}; choose from {', '.join(LAWS)}")
+        if law == "layer":
+            layers = [float(phi) for phi in phis if phi > 0]
+            if not layers:
+                raise ValueError("the layer law needs a phi > 0 in --phi")
+            pairs += [("layer", phi) for phi in layers]
+        else:
+            pairs.append((law, 0.0))
+    return list(dict.fromkeys(pairs))
 
 
 PARAMETER_COLUMNS = ("run_id",) + tuple(f.name for f in fields(RunSpec))
@@ -95,12 +130,16 @@ def step_size_grid(controller: FmuInfo, plant: FmuInfo, h_values: Sequence[float
                    phis: Sequence[float], initial_errors: Iterable[tuple[float, float]],
                    disturbances: Sequence[str], orderings: Sequence[str],
                    seeds: Sequence[int] = (0,), design: DesignParameters | None = None,
-                   path: str = "paper", t_end: float | None = None) -> list[RunSpec]:
+                   path: str = "paper", t_end: float | None = None,
+                   laws: Sequence[str] | None = None,
+                   actuators: Sequence[tuple[float, float]] = ((0.0, 0.0),)) -> list[RunSpec]:
     """The full factorial grid of a step-size study (one RunSpec per combination).
 
     ``initial_errors`` are (y_tilde0 [m], theta_tilde0 [deg]) pairs.  Seeds only multiply the
-    seeded profiles (random, telegraph); the others run once with seed 0.  Raises ValueError
-    for a bad value (with the admissible ones) before any run starts.
+    seeded profiles (random, telegraph); the others run once with seed 0.  ``laws`` and
+    ``phis`` give the (law, phi) pairs of :func:`law_phis`; ``actuators`` are the plant's
+    (tau_omega, delay_omega) pairs [s].  Raises ValueError for a bad value (with the admissible
+    ones) before any run starts.
     """
     from ...engine.master import ORDERINGS
     from ...experiments.scenarios import default_t_end, resolve_path
@@ -119,6 +158,14 @@ def step_size_grid(controller: FmuInfo, plant: FmuInfo, h_values: Sequence[float
     if any(phi != 0 for phi in phis) and "phi" not in controller.parameters:
         raise ValueError(f"controller {controller.model_name} has no parameter 'phi'; "
                          "sweep phi only for a controller with a boundary layer (use --phi 0)")
+    pairs = law_phis(laws, phis)
+    if any(law != "sign" for law, _ in pairs) and "law" not in controller.parameters:
+        raise ValueError(f"controller {controller.model_name} has no parameter 'law'; "
+                         "sweep the laws only for the IsmController")
+    for tau, delay in actuators:
+        if not (math.isfinite(tau) and tau >= 0 and math.isfinite(delay) and delay >= 0):
+            raise ValueError(f"tau_omega and delay_omega must be finite and >= 0, got "
+                             f"{tau!r}, {delay!r}")
     for kind in disturbances:
         if kind not in PROFILES:
             raise ValueError(f"unknown disturbance profile {kind!r}; choose from {', '.join(PROFILES)}")
@@ -134,17 +181,18 @@ def step_size_grid(controller: FmuInfo, plant: FmuInfo, h_values: Sequence[float
         for kind in disturbances:
             for seed in (seeds if kind in _SEEDED else (0,)):
                 for o in orderings:
-                    for phi in phis:
-                        for h in h_values:
-                            spec = RunSpec(
-                                controller=controller.model_name, controller_token=controller.token,
-                                plant=plant.model_name, plant_token=plant.token,
-                                fmi_version=controller.fmi_version, h=float(h), phi=float(phi),
-                                ordering=o, y_tilde0=float(y0), theta_tilde0_deg=float(th0_deg),
-                                disturbance=kind, seed=int(seed), path=path, t_end=t_stop,
-                                R=d.R, v=d.v, q=d.q, p=d.p, d1_bar=d.d1_bar, d2_bar=d.d2_bar,
-                                y_R_d=d.y_R_d)
-                            specs.setdefault(spec.run_id, spec)
+                    for (law, phi), (tau, delay), h in itertools.product(pairs, actuators,
+                                                                          h_values):
+                        spec = RunSpec(
+                            controller=controller.model_name, controller_token=controller.token,
+                            plant=plant.model_name, plant_token=plant.token,
+                            fmi_version=controller.fmi_version, h=float(h), phi=float(phi),
+                            ordering=o, y_tilde0=float(y0), theta_tilde0_deg=float(th0_deg),
+                            disturbance=kind, seed=int(seed), path=path, t_end=t_stop,
+                            R=d.R, v=d.v, q=d.q, p=d.p, d1_bar=d.d1_bar, d2_bar=d.d2_bar,
+                            y_R_d=d.y_R_d, law=law, tau_omega=float(tau),
+                            delay_omega=float(delay))
+                        specs.setdefault(spec.run_id, spec)
     return list(specs.values())
 
 
@@ -154,7 +202,10 @@ def plant_parameters_for(spec: RunSpec) -> dict:
 
     pose = initial_pose(spec.y_tilde0, math.radians(spec.theta_tilde0_deg), spec.path,
                         design=spec.design)
-    return worst_constant(plant_parameters(pose, spec.design, spec.disturbance, spec.seed))
+    params = worst_constant(plant_parameters(pose, spec.design, spec.disturbance, spec.seed))
+    if spec.tau_omega or spec.delay_omega:
+        params.update(tau_omega=spec.tau_omega, delay_omega=spec.delay_omega)
+    return params
 
 
 def controller_parameters_for(spec: RunSpec, accepted: Sequence[str]) -> dict:
@@ -162,7 +213,7 @@ def controller_parameters_for(spec: RunSpec, accepted: Sequence[str]) -> dict:
     declares; another controller gets only those it has (e.g. R, v, path)."""
     from ...experiments.scenarios import controller_parameters
 
-    wanted = controller_parameters(spec.design, spec.phi, spec.path)
+    wanted = controller_parameters(spec.design, spec.phi, spec.path, spec.law, spec.h)
     return {k: v for k, v in wanted.items() if k in accepted}
 
 

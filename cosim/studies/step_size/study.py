@@ -10,6 +10,8 @@ initial errors, disturbance profiles and both master orderings.  Files written t
 - ``metrics_vs_h.png``: log-log plots of the metrics against h with the fitted exponents;
 - ``onset.csv`` / ``onset.png`` (when phi > 0 is swept): measured onset of
   sampling-induced chattering against the prediction of :mod:`ism_controller.sampling`;
+- ``laws.csv`` / ``implicit_targets.csv`` (when laws are swept): the laws side by side per h
+  and actuator, and the implicit law's targets against the sign law;
 - ``report.md``: the exponents, which (h, phi) meet the user's bounds, the onset.
 """
 
@@ -43,6 +45,8 @@ class StepSizeStudy:
     judged: pd.DataFrame
     admissible: pd.DataFrame
     onset: pd.DataFrame
+    laws: pd.DataFrame = field(default_factory=pd.DataFrame)
+    targets: pd.DataFrame = field(default_factory=pd.DataFrame)
     files: list[Path] = field(default_factory=list)
 
 
@@ -64,6 +68,8 @@ def run_step_size_study(controller_fmu: str | Path, plant_fmu: str | Path, *,
                         orderings: Sequence[str] = ("gauss-seidel", "jacobi"),
                         seeds: Sequence[int] = (0,), design: DesignParameters | None = None,
                         path: str = "paper", t_end: float | None = None,
+                        laws: Sequence[str] | None = None,
+                        actuators: Sequence[tuple[float, float]] = ((0.0, 0.0),),
                         out: str | Path = "results/step-size",
                         bounds: analysis.Bounds = analysis.Bounds(),
                         workers: int | None = None, scheduler: str | None = None,
@@ -75,16 +81,19 @@ def run_step_size_study(controller_fmu: str | Path, plant_fmu: str | Path, *,
     controller = fmu_info(controller_fmu)
     plant = fmu_info(plant_fmu)
     specs = step_size_grid(controller, plant, h_values, phis, initial_errors, disturbances,
-                           orderings, seeds, design, path, t_end)
+                           orderings, seeds, design, path, t_end, laws, actuators)
     out = Path(out)
     done, rows = run_specs(specs, out / "results.csv", COLUMNS, controller, plant,
                            workers=workers, scheduler=scheduler, max_runs=max_runs,
                            progress=progress, progress_interval=progress_interval)
     curves, per_case, per_curve, judged, admissible, onset = analyse(rows, bounds)
     files = [out / "results.csv"]
+    by_law = analysis.law_comparison(rows) if laws else pd.DataFrame()
+    targets = analysis.implicit_targets(rows) if laws else pd.DataFrame()
     for name, df in (("worst_case.csv", curves), ("exponents.csv", per_case),
-                     ("exponents_worst_case.csv", per_curve), ("onset.csv", onset)):
-        if name == "onset.csv" and df.empty:
+                     ("exponents_worst_case.csv", per_curve), ("onset.csv", onset),
+                     ("laws.csv", by_law), ("implicit_targets.csv", targets)):
+        if name in ("onset.csv", "laws.csv", "implicit_targets.csv") and df.empty:
             continue
         df.to_csv(out / name, index=False)
         files.append(out / name)
@@ -97,9 +106,10 @@ def run_step_size_study(controller_fmu: str | Path, plant_fmu: str | Path, *,
     files += figures
     text = report.markdown_report(command=command, n_runs=len(specs), n_rows=len(rows),
                                   judged=judged, admissible=admissible, curve_exponents=per_curve,
-                                  onset=onset, bounds=bounds, figures=[f.name for f in figures])
+                                  onset=onset, bounds=bounds, figures=[f.name for f in figures],
+                                  laws=by_law, targets=targets)
     (out / "report.md").write_text(text)
     files.append(out / "report.md")
     return StepSizeStudy(run=done, rows=rows, curves=curves, exponents=per_case,
                          curve_exponents=per_curve, judged=judged, admissible=admissible,
-                         onset=onset, files=files)
+                         onset=onset, laws=by_law, targets=targets, files=files)

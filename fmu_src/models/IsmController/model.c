@@ -1,8 +1,38 @@
 /* iSM path-tracking control law: sigma of eq. (9), omega of eq. (8) or, with a boundary
  * layer phi > 0, eq. (15-16); the law itself is lib/control_law.c, shared with
- * BalluchiController. This model adds the design checks of Theorems 1-2 (with the corrected
- * Theorem 1's q >= p unless allow_q_below_p) and in_S. */
+ * BalluchiController, or with law = "implicit" the implicit sampled law of lib/implicit_law.c.
+ * This model adds the design checks of Theorems 1-2 (with the corrected Theorem 1's q >= p
+ * unless allow_q_below_p) and in_S. */
 #include "fmu_core.h"
+
+/* The `law` parameter: "sign" is the explicit law of eq. (8), with phi > 0 eq. (15-16), as
+ * when `law` is left at its default; "layer" asks for eq. (15-16) and so needs phi > 0;
+ * "implicit" has no layer, so phi must be 0. */
+static Status setup_law(ModelInstance *inst) {
+    ModelData *d = &inst->data;
+    ModelState *st = &inst->state;
+    if (strcmp(d->law, "sign") == 0) {
+        st->law = LAW_EXPLICIT;
+    } else if (strcmp(d->law, "layer") == 0) {
+        if (!(d->phi > 0.0)) {
+            log_error(inst, "law = \"layer\" needs a boundary layer phi > 0 (eq. 15-16), got "
+                      "phi = %g; law = \"sign\" is the law of eq. (8).", d->phi);
+            return ST_ERROR;
+        }
+        st->law = LAW_EXPLICIT;
+    } else if (strcmp(d->law, "implicit") == 0) {
+        if (d->phi != 0.0) {
+            log_error(inst, "law = \"implicit\" has no boundary layer: set phi = 0, got "
+                      "phi = %g (law = \"layer\" is eq. 15-16).", d->phi);
+            return ST_ERROR;
+        }
+        st->law = LAW_IMPLICIT;
+    } else {
+        log_error(inst, "Unknown law \"%.64s\": choose sign, layer or implicit.", d->law);
+        return ST_ERROR;
+    }
+    return ST_OK;
+}
 
 Status model_setup(ModelInstance *inst) {
     ModelData *d = &inst->data;
@@ -10,6 +40,7 @@ Status model_setup(ModelInstance *inst) {
     char message[PATH_MESSAGE_SIZE];
     st->design = (IsmDesign){.R = d->R, .p = d->p, .q = d->q, .d1_bar = d->d1_bar,
                              .d2_bar = d->d2_bar, .y_R_d = d->y_R_d, .phi = d->phi};
+    if (setup_law(inst) >= ST_ERROR) return ST_ERROR;
     /* The design first (eq. 19, 13, 18): "radius": "R_low" needs a valid R_low. */
     if (!ism_check_design(&st->design, message, sizeof message)) {
         log_error(inst, "Inadmissible parameters (Theorems 1-2): %s", message);
@@ -36,6 +67,14 @@ Status model_calculate_values(ModelInstance *inst) {
     ism_law(pr, d->R, d->v, d->q, d->phi, &law);
     d->sigma = law.sigma;
     d->omega = law.omega;
+    if (inst->state.law == LAW_IMPLICIT) {
+        char message[PATH_MESSAGE_SIZE];
+        if (!implicit_omega(pr->y_tilde, pr->theta_tilde, pr->kappa, pr->sgn, d->R, d->v, d->q,
+                            d->h_law, &d->omega, message, sizeof message)) {
+            log_error(inst, "Implicit law at t = %.17g: %s", inst->time, message);
+            return ST_ERROR;
+        }
+    }
     d->v_cmd = d->v;
     d->in_S = ism_in_S(&inst->state.design, pr->y_tilde, pr->theta_tilde);
     return ST_OK;
