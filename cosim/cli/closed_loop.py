@@ -11,7 +11,7 @@ from pathlib import Path
 
 from ..experiments.tables import format_value, markdown_table
 from .options import (add_fmu_dir_option, add_scenario_arguments,
-                      command_line, path_radius, positive_float, scenario_from,
+                      command_line, floats, path_radius, positive_float, scenario_from,
                       words)
 
 __all__ = ["register"]
@@ -31,7 +31,7 @@ def register(sub) -> None:
                                       "--tau-omega, --delay-omega or --h, recommend a boundary "
                                       "layer phi")
     add_fmu_dir_option(p)
-    add_scenario_arguments(p, plant=False, initial=False, cosim=True, fmi=True)
+    add_scenario_arguments(p, initial=False, cosim=True, fmi=True)
     p.add_argument("--path-radius", type=path_radius, default=argparse.SUPPRESS,
                    help="minimum |R_hat| of the path for eq. (10) (default: that of the "
                         "scenario's path, 2 m for the paper path; with it the boundary-layer "
@@ -50,7 +50,26 @@ def register(sub) -> None:
                         "measure its switching rate and errors")
     p.add_argument("--reduction", type=positive_float, default=None,
                    help="with a recommended phi: by how many times it must lower the rate at "
-                        "which omega changes sign (default: 10)")
+                        "which omega changes sign (default: 10; --tradeoff recommends from a "
+                        "budget instead)")
+    g = p.add_argument_group(
+        "law trade-off", "--tradeoff runs the sign law, the implicit law and the layer at a range "
+                         "of phi on the scenario's own path, vehicle, h and ordering and "
+                         "recommends the law that meets a budget (docs/implicit-law.md)")
+    g.add_argument("--tradeoff", action="store_true",
+                   help="measure the trade-off and recommend a law (needs one budget below)")
+    g.add_argument("--max-y-tilde", type=positive_float, default=None,
+                   help="budget: late max |y_tilde| [m], also on the arcs; the law with the "
+                        "least total variation of omega within it")
+    g.add_argument("--max-omega-tv", type=positive_float, default=None,
+                   help="budget: total variation of omega [rad/s per s]; the law with the "
+                        "smallest late |y_tilde| within it")
+    g.add_argument("--tradeoff-phi", type=floats, default=None,
+                   help="comma-separated layers phi > 0 [-] of the trade-off (default: 8 "
+                        "log-spaced from 0.001 to 0.5)")
+    g.add_argument("--out", default="results/tradeoff",
+                   help="folder of tradeoff.png and tradeoff.json (default: %(default)s)")
+    g.add_argument("--force", action="store_true", help="overwrite the trade-off's files")
     p.set_defaults(handler=_cmd_design)
 
     p = sub.add_parser("counterexample",
@@ -145,6 +164,8 @@ def _cmd_design(args) -> int:
     radii = _design_radii(args, scenario, params)
     radius = None if radii is None else min(radii)
     ok = check_design(params, radius, phi).ok
+    if args.tradeoff:
+        return _tradeoff(args, scenario, params, ok)
     vehicle = _vehicle_layer(args, scenario, params, radii) if ok else None
     if args.json:
         report = design_report(params, radii, phi)
@@ -173,6 +194,48 @@ def _cmd_design(args) -> int:
                 print("\n".join(measured.lines()))
     # format_design already lists every violated condition; the exit status tells scripts.
     return 0 if ok else 1
+
+
+def _tradeoff(args, scenario, params, ok: bool) -> int:
+    """``ism-cosim design --tradeoff``: the design check, then the laws measured on the
+    scenario and the recommendation for the budget (cosim.experiments.tradeoff)."""
+    import json
+    from dataclasses import replace
+
+    from ism_controller.design import format_design
+
+    from ..experiments.plotting import plot_tradeoff
+    from ..experiments.scenario import checked
+    from ..experiments.tradeoff import measure_tradeoff, recommend
+
+    if not args.json:
+        print(format_design(params, None))
+    if not ok:
+        return 1
+    recommend([], args.max_y_tilde, args.max_omega_tv)  # exactly one budget, before any run
+    out = Path(args.out)
+    files = [out / "tradeoff.png", out / "tradeoff.json"]
+    existing = [str(f) for f in files if f.exists()]
+    if existing and not args.force:
+        print(f"ism-cosim design --tradeoff: {', '.join(existing)} exist (--force overwrites "
+              "them)", file=sys.stderr)
+        return 2
+    s = checked(replace(scenario, R=params.R, v=params.v, d1_bar=params.d1_bar,
+                        d2_bar=params.d2_bar, p=params.p, q=params.q, y_R_d=params.y_R_d),
+                args.fmu_dir, "scenario")
+    print("measuring the laws on the scenario's FMUs ...", file=sys.stderr, flush=True)
+    t = measure_tradeoff(s, args.tradeoff_phi, max_y_tilde=args.max_y_tilde,
+                         max_omega_tv=args.max_omega_tv, fmu_dir=args.fmu_dir,
+                         progress=lambda line: print(line, file=sys.stderr, flush=True))
+    out.mkdir(parents=True, exist_ok=True)
+    plot_tradeoff(t, files[0])
+    files[1].write_text(json.dumps(t.as_dict(), indent=2, default=str) + "\n")
+    if args.json:
+        print(json.dumps(t.as_dict(), indent=2, default=str))
+    else:
+        print("\n".join(t.lines()))
+        print("wrote " + ", ".join(str(f) for f in files))
+    return 0 if t.met else 1
 
 
 def _vehicle_layer(args, scenario, params, radii):

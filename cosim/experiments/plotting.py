@@ -34,7 +34,7 @@ from .metrics import frenet_trajectory
 from .scenarios import resolve_path
 
 __all__ = ["plot_fig1", "plot_path", "plot_theorem1_counterexample", "run_label", "run_figure",
-           "plot_run", "RUN_PANELS"]
+           "plot_run", "RUN_PANELS", "plot_tradeoff"]
 
 
 def run_label(result) -> str:
@@ -296,3 +296,42 @@ def run_figure(result, scenario, max_points: int = 4000):
 def plot_run(result, scenario, out_png, dpi: int = 110) -> FsPath:
     """:func:`run_figure` written to ``out_png``; returns the output path."""
     return _save(run_figure(result, scenario), out_png, dpi)
+
+
+def plot_tradeoff(tradeoff, out_png, title: str = "", dpi: int = 120) -> FsPath:
+    """The front: late |y_tilde| (filled) and its max over the arcs (open) against the total
+    variation of omega, coloured by the convergence time, the recommendation circled
+    (``tradeoff``: a :class:`cosim.experiments.tradeoff.Tradeoff`)."""
+    fig, ax = plt.subplots(figsize=(8, 5.5))
+    ok = [p for p in tradeoff.points if not p.error]
+    tv = np.array([p.omega_tv_rate for p in ok])
+    y = np.array([p.y_tilde_late for p in ok])
+    arcs = np.array([p.y_tilde_late_arcs for p in ok])
+    settle = np.array([p.convergence_time for p in ok])
+    finite = np.isfinite(settle)
+    vmax = float(np.nanmax(settle)) if finite.any() else 1.0
+    colours = np.where(finite, settle, vmax)
+    sc = ax.scatter(tv, y, c=colours, cmap="viridis", vmin=0, vmax=vmax, s=50, zorder=3,
+                    label="late max |y_tilde|")
+    ax.scatter(tv, arcs, facecolors="none", edgecolors="k", s=50, zorder=3,
+               label="late max |y_tilde| on the arcs")
+    layers = sorted((p for p in ok if p.law == "layer"), key=lambda p: p.phi)
+    ax.plot([p.omega_tv_rate for p in layers], [p.y_tilde_late for p in layers], "-", color="0.6",
+            zorder=2, label="boundary layer, phi increasing to the left")
+    for p in ok:
+        text = p.label + ("" if math.isfinite(p.convergence_time) else " (not converged)")
+        ax.annotate(text, (p.omega_tv_rate, p.y_tilde_late), textcoords="offset points",
+                    xytext=(5, 4), fontsize=6)
+    r = tradeoff.recommended
+    if r is not None and not r.error:
+        ax.scatter([r.omega_tv_rate], [r.y_tilde_late], s=220, facecolors="none",
+                   edgecolors="r", linewidths=2, zorder=4, label=f"recommended: {r.label}")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("total variation of omega per second [rad/s per s]")
+    ax.set_ylabel("late max |y_tilde| [m]")
+    fig.colorbar(sc, ax=ax, label="convergence time [s] (not converged: the top colour)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7, loc="best")
+    ax.set_title(title or f"Law trade-off ({tradeoff.budget})", fontsize=9)
+    return _save(fig, out_png, dpi)
