@@ -251,12 +251,26 @@ def implicit_targets(df: pd.DataFrame, flat_factor: float = 2.0,
       (a run that settles where the sign law does not meets it; one that does not where the
       sign law does misses it);
     - in S throughout wherever the sign law stays in S.
+
+    One row per target and actuator (tau_omega, delay_omega): the lag and the delay are what
+    the implicit law's nominal prediction does not model.
     """
     ok = df[_ok(df)]
-    imp = ok[ok["law"] == "implicit"]
-    sign = ok[(ok["law"] == "sign") & (ok["phi"] == 0)]
-    if imp.empty:
-        return pd.DataFrame(columns=["target", "met", "worst", "where", "runs"])
+    columns = [*_ACTUATOR, "target", "met", "worst", "where", "runs"]
+    if not (ok["law"] == "implicit").any():
+        return pd.DataFrame(columns=columns)
+    rows = []
+    for (tau, delay), grp in ok.groupby(list(_ACTUATOR), sort=True):
+        imp = grp[grp["law"] == "implicit"]
+        sign = grp[(grp["law"] == "sign") & (grp["phi"] == 0)]
+        if not imp.empty:
+            rows += [{"tau_omega": tau, "delay_omega": delay, **r}
+                     for r in _targets(imp, sign, flat_factor, settling_tolerance)]
+    return pd.DataFrame(rows, columns=columns)
+
+
+def _targets(imp: pd.DataFrame, sign: pd.DataFrame, flat_factor: float,
+             settling_tolerance: float) -> list[dict]:
     rows = []
     curve = [c for c in _MATCH if c != "h"]
     for metric in ("switching_rate", "omega_tv_rate"):
@@ -298,7 +312,7 @@ def implicit_targets(df: pd.DataFrame, flat_factor: float = 2.0,
                      "met": not bool(left.any()), "worst": float(left.sum()),
                      "where": _where(pair[left].iloc[0]) if left.any() else "",
                      "runs": int(pair["in_S_always_sign"].astype(bool).sum())})
-    return pd.DataFrame(rows)
+    return rows
 
 
 def _where(r) -> str:
