@@ -55,6 +55,15 @@ def _refuse_actuator(s) -> None:
                              "--tau-omega T --delay-omega D predicts and measures their chattering")
 
 
+def _add_actuator_sweep(p: argparse.ArgumentParser, tau_default: str, delay_default: str) -> None:
+    """The plant's actuator lags and delays a study sweeps, each delay with every lag."""
+    p.add_argument("--tau-omega", dest="tau_omegas", type=floats, default=None,
+                   help=f"comma-separated actuator lags [s], >= 0 (default: {tau_default})")
+    p.add_argument("--delay-omega", dest="delay_omegas", type=floats, default=None,
+                   help="comma-separated turn-rate delays [s], >= 0, each with every "
+                        f"--tau-omega (default: {delay_default})")
+
+
 def _add_execution_options(p: argparse.ArgumentParser, default_out: str) -> None:
     """Where a resumable study runs (local pool or Dask, cosim.studies.executor) and writes."""
     p.add_argument("--workers", type=positive_int, default=None,
@@ -94,12 +103,8 @@ def register(sub) -> None:
                    help="comma-separated IsmController laws from sign, layer, implicit: sign and "
                         "implicit run at phi = 0, layer at every phi > 0 of --phi (default: "
                         "every --phi with the sign law, whose phi > 0 is the layer)")
-    p.add_argument("--tau-omega", dest="tau_omegas", type=floats, default=None,
-                   help="comma-separated actuator lags [s] of the plant (default: the "
-                        "scenario's vehicle.tau_omega, 0)")
-    p.add_argument("--delay-omega", dest="delay_omegas", type=floats, default=None,
-                   help="comma-separated turn-rate delays [s], each with every --tau-omega "
-                        "(default: the scenario's vehicle.delay_omega, 0)")
+    _add_actuator_sweep(p, "the scenario's vehicle.tau_omega, 0",
+                        "the scenario's vehicle.delay_omega, 0")
     p.add_argument("--initial-errors", default="paper",
                    help="'paper' (the paper's four) or 1-based indices of them, e.g. 1,3 "
                         "(default: %(default)s)")
@@ -409,12 +414,8 @@ def _register_chattering(ssub) -> None:
                     "results.csv (one row per run; an interrupted study resumes), regimes.csv, "
                     "chattering_vs_tau_h.png and report.md (docs/study-chattering.md).")
     _study_fmu_options(p, phi=False, cosim=False, omit=("tau_omega", "delay_omega"))
-    p.add_argument("--tau-omega", dest="tau_omegas", type=floats, default=None,
-                   help="comma-separated actuator lags [s], >= 0 (default: the scenario's "
-                        "vehicle.tau_omega if not 0, else 0,0.01,0.03)")
-    p.add_argument("--delay-omega", dest="delay_omegas", type=floats, default=None,
-                   help="comma-separated actuator delays [s], >= 0 (default: the scenario's "
-                        "vehicle.delay_omega if not 0, else 0,0.01)")
+    _add_actuator_sweep(p, "the scenario's vehicle.tau_omega if not 0, else 0,0.01,0.03",
+                        "the scenario's vehicle.delay_omega if not 0, else 0,0.01")
     p.add_argument("--h", dest="h_list", type=floats, default=[1e-3, 2e-3, 4e-3, 8e-3],
                    help="comma-separated h values [s] (default: 1e-3,2e-3,4e-3,8e-3)")
     p.add_argument("--orderings", type=words, default=list(ORDERINGS),
