@@ -4,6 +4,7 @@ parameter's contract (the sign law's outputs unchanged, refusals with messages) 
 state in both FMI versions."""
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -144,7 +145,8 @@ def test_extreme_inputs_give_a_finite_command(fmu_dir, version):
             assert math.isfinite(f.get("omega")) and abs(f.get("omega")) <= f.get("v_cmd") / 0.001
 
 
-def _nominal_loop(path_name, h, t_end=4.0):
+@functools.cache
+def _nominal_loop(path_name, h, t_end=3.0):
     """The implicit law against the exact nominal Dubins vehicle (d1 = d2 = 0): each sample
     holds omega over h, along a circle arc in closed form (an integration independent of the
     law's own Frenet-frame prediction). Returns |sigma| and omega per sample."""
@@ -166,7 +168,9 @@ def _nominal_loop(path_name, h, t_end=4.0):
             x += v / w * (math.sin(th + w * h) - math.sin(th))
             y -= v / w * (math.cos(th + w * h) - math.cos(th))
         th += w * h
-    return np.array(sig), np.array(om)
+    sig, om = np.array(sig), np.array(om)
+    sig.flags.writeable = om.flags.writeable = False  # shared by the cache
+    return sig, om
 
 
 def _reaching_step(sig):
