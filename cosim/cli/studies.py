@@ -55,6 +55,15 @@ def _refuse_actuator(s) -> None:
                              "--tau-omega T --delay-omega D predicts and measures their chattering")
 
 
+def _add_actuator_sweep(p: argparse.ArgumentParser, tau_default: str, delay_default: str) -> None:
+    """The plant's actuator lags and delays a study sweeps, each delay with every lag."""
+    p.add_argument("--tau-omega", dest="tau_omegas", type=floats, default=None,
+                   help=f"comma-separated actuator lags [s], >= 0 (default: {tau_default})")
+    p.add_argument("--delay-omega", dest="delay_omegas", type=floats, default=None,
+                   help="comma-separated turn-rate delays [s], >= 0, each with every "
+                        f"--tau-omega (default: {delay_default})")
+
+
 def _add_execution_options(p: argparse.ArgumentParser, default_out: str) -> None:
     """Where a resumable study runs (local pool or Dask, cosim.studies.executor) and writes."""
     p.add_argument("--workers", type=positive_int, default=None,
@@ -80,7 +89,8 @@ def register(sub) -> None:
         description="Sweep log-spaced communication steps h and boundary layers phi over initial "
                     "errors, disturbance profiles and orderings. Writes results.csv (one row per "
                     "run; an interrupted study resumes), metrics_vs_h.png, onset.png and report.md.")
-    _study_fmu_options(p, phi=False, plant=False, initial=False, cosim=False)
+    _study_fmu_options(p, phi=False, plant=False, initial=False, cosim=False,
+                       omit=("tau_omega", "delay_omega"))
     p.add_argument("--h-min", type=float, default=5e-4, help="smallest h [s] (default: %(default)s)")
     p.add_argument("--h-max", type=float, default=0.2, help="largest h [s] (default: %(default)s)")
     p.add_argument("--n-h", type=positive_int, default=10,
@@ -89,6 +99,12 @@ def register(sub) -> None:
                    help="explicit comma-separated h values [s] (instead of --h-min/--h-max/--n-h)")
     p.add_argument("--phi", type=floats, default=[0.0, 1e-4, 1e-3, 1e-2],
                    help="comma-separated boundary layers; 0 = sign law (default: 0,1e-4,1e-3,1e-2)")
+    p.add_argument("--law", type=words, default=None,
+                   help="comma-separated IsmController laws from sign, layer, implicit: sign and "
+                        "implicit run at phi = 0, layer at every phi > 0 of --phi (default: "
+                        "every --phi with the sign law, whose phi > 0 is the layer)")
+    _add_actuator_sweep(p, "the scenario's vehicle.tau_omega, 0",
+                        "the scenario's vehicle.delay_omega, 0")
     p.add_argument("--initial-errors", default="paper",
                    help="'paper' (the paper's four) or 1-based indices of them, e.g. 1,3 "
                         "(default: %(default)s)")
@@ -169,10 +185,12 @@ def _cmd_step_size(args) -> int:
 
     from ..experiments.scenario import write_scenario
 
-    s = _study_scenario(args, skip=("phi",))  # --phi here is the swept list
+    s = _study_scenario(args, skip=("phi",), actuator=True)  # --phi here is the swept list
     controller = resolve_fmu(args.controller_fmu, s.fmi_version, args.fmu_dir)
     plant = resolve_fmu(args.plant_fmu, s.fmi_version, args.fmu_dir)
     hs = sorted(set(args.h_list)) if args.h_list else log_spaced(args.h_min, args.h_max, args.n_h)
+    actuators = [(tau, delay) for tau in sorted(set(args.tau_omegas or [s.tau_omega]))
+                 for delay in sorted(set(args.delay_omegas or [s.delay_omega]))]
     errors = _initial_errors(args, s)
     disturbances = args.disturbances or [s.disturbance]
     seeds = args.seeds or [s.seed]
@@ -180,7 +198,9 @@ def _cmd_step_size(args) -> int:
           f"R = {s.R:g} m, v = {s.v:g} m/s, p = {s.p:g}, q = {s.q:g}, "
           f"h = {', '.join(f'{h:g}' for h in hs)} s, phi = {', '.join(f'{p:g}' for p in args.phi)}, "
           f"{len(errors)} initial error(s), disturbances {', '.join(disturbances)}, "
-          f"orderings {', '.join(args.orderings)}", flush=True)
+          f"orderings {', '.join(args.orderings)}, laws {', '.join(args.law or ['sign'])}, "
+          f"(tau_omega, delay_omega) = {', '.join(f'({t:g}, {d:g})' for t, d in actuators)} s",
+          flush=True)
     command = command_line(args, ["study", "step-size"])
     write_scenario(s, args.out, command, errors,
                    what="The base scenario; the study sweeps h, phi, the orderings, the profiles "
@@ -188,7 +208,7 @@ def _cmd_step_size(args) -> int:
     study = run_step_size_study(
         controller, plant, h_values=hs, phis=args.phi, initial_errors=errors,
         disturbances=disturbances, orderings=args.orderings, seeds=seeds, design=s.design,
-        path=s.path, t_end=s.t_end, out=args.out,
+        path=s.path, t_end=s.t_end, out=args.out, laws=args.law, actuators=actuators,
         bounds=Bounds(args.max_y_tilde, args.max_theta_tilde_deg, args.max_switching_rate),
         workers=args.workers, scheduler=args.scheduler, max_runs=args.max_runs,
         plots=not args.no_plots, progress=lambda text: print(text, flush=True), command=command)
@@ -199,7 +219,7 @@ def _cmd_step_size(args) -> int:
     if not e.empty:
         print("fitted exponents (worst case over the cases; metric ~ h^a):")
         for _, r in e.iterrows():
-            print(f"  {r['controller']} phi={r['phi']:g} {r['ordering']}: y bound "
+            print(f"  {r['controller']} {r['law']} phi={r['phi']:g} {r['ordering']}: y bound "
                   f"{r['y_tilde_bound_exponent']:.2f}, theta bound {r['theta_tilde_bound_exponent']:.2f}, "
                   f"switching rate {r['switching_rate_exponent']:.2f} (h {r['h_min']:g}..{r['h_max']:g} s)")
     for _, r in study.onset.iterrows():
@@ -207,6 +227,9 @@ def _cmd_step_size(args) -> int:
         predicted = f"{lo:.3g} s" if math.isclose(lo, hi, rel_tol=1e-9) else f"{lo:.3g} .. {hi:.3g} s"
         print(f"  onset phi={r['phi']:g} {r['ordering']} {r['disturbance']}: measured in "
               f"({r['h_inside']:.3g}, {r['h_outside']:.3g}] s, predicted {predicted}")
+    for _, r in study.targets.iterrows():
+        print(f"  implicit law: {r['target']}: {'met' if r['met'] else 'MISSED'}, worst "
+              f"{r['worst']:.3g}" + (f" ({r['where']})" if r["where"] else ""))
     print("wrote " + ", ".join(str(f) for f in study.files))
     return 0
 
@@ -391,12 +414,8 @@ def _register_chattering(ssub) -> None:
                     "results.csv (one row per run; an interrupted study resumes), regimes.csv, "
                     "chattering_vs_tau_h.png and report.md (docs/study-chattering.md).")
     _study_fmu_options(p, phi=False, cosim=False, omit=("tau_omega", "delay_omega"))
-    p.add_argument("--tau-omega", dest="tau_omegas", type=floats, default=None,
-                   help="comma-separated actuator lags [s], >= 0 (default: the scenario's "
-                        "vehicle.tau_omega if not 0, else 0,0.01,0.03)")
-    p.add_argument("--delay-omega", dest="delay_omegas", type=floats, default=None,
-                   help="comma-separated actuator delays [s], >= 0 (default: the scenario's "
-                        "vehicle.delay_omega if not 0, else 0,0.01)")
+    _add_actuator_sweep(p, "the scenario's vehicle.tau_omega if not 0, else 0,0.01,0.03",
+                        "the scenario's vehicle.delay_omega if not 0, else 0,0.01")
     p.add_argument("--h", dest="h_list", type=floats, default=[1e-3, 2e-3, 4e-3, 8e-3],
                    help="comma-separated h values [s] (default: 1e-3,2e-3,4e-3,8e-3)")
     p.add_argument("--orderings", type=words, default=list(ORDERINGS),
