@@ -27,9 +27,13 @@ UNITS = {
     "rad/s": {"rad": 1, "s": -1},
     "rad/s2": {"rad": 1, "s": -2},
     "Hz": {"s": -1},
+    "m/s2": {"m": 1, "s": -2},
+    "kg": {"kg": 1},
+    "kg.m2": {"kg": 1, "m": 2},
+    "1/rad": {"rad": -1},
 }
 #: unit of the time derivative of a state in the given unit
-DERIVATIVE_UNITS = {"m": "m/s", "rad": "rad/s", "rad/s": "rad/s2", "1": "Hz"}
+DERIVATIVE_UNITS = {"m": "m/s", "rad": "rad/s", "rad/s": "rad/s2", "1": "Hz", "m/s": "m/s2"}
 
 
 @dataclass(frozen=True)
