@@ -68,11 +68,13 @@ class CarParams:
     def from_fmu(cls, model: str, params: dict) -> CarParams:
         """The parameters of the ``model`` FMU ("BicyclePlant" or "SingleTrackPlant") set to
         ``params`` (its variable names; the rest at the FMU's start values)."""
-        from cosim.engine.variables import load_model  # the table is the source of the defaults
+        import tomllib
         from pathlib import Path
 
-        table = load_model(Path(__file__).resolve().parent.parent / "fmu_src" / "models" / model)
-        start = {v.name: v.start for v in table.variables if v.causality == "parameter"}
+        # the variable table (in the source tree) is the source of the defaults
+        table = Path(__file__).resolve().parent.parent / "fmu_src" / "models" / model / "variables.toml"
+        start = {v["name"]: v.get("start") for v in tomllib.loads(table.read_text())["variable"]
+                 if v["causality"] == "parameter"}
         start.update(params)
         names = {f for f in cls.__dataclass_fields__ if f not in ("dynamic", "lf", "lr")}
         kw = {k: float(start[k]) for k in names if k in start}

@@ -20,8 +20,10 @@ WITHOUT_REFERENCE = {
     "json_reader",
 }
 
-#: Headers with no C file: static inline helpers, nothing to compile or list in `sources`.
-HEADER_ONLY = {"scalar"}
+#: Headers with no C file: static inline helpers, nothing to compile or list in `sources`; and
+#: the car-like plants' model hooks, which reach the model's generated ModelData and so are
+#: included by each model.c rather than compiled on their own.
+HEADER_ONLY = {"scalar", "car_hooks"}
 
 
 def _docstring(module: Path) -> str:
