@@ -51,6 +51,7 @@ def register(sub) -> None:
     p.add_argument("--reduction", type=positive_float, default=None,
                    help="with a recommended phi: by how many times it must lower the rate at "
                         "which omega changes sign (default: 10)")
+    _add_vehicle_arguments(p)
     p.set_defaults(handler=_cmd_design)
 
     p = sub.add_parser("counterexample",
@@ -116,6 +117,52 @@ def _design_radii(args, scenario, params) -> list[float] | None:
         return None
 
 
+def _add_vehicle_arguments(p) -> None:
+    from ism_controller.car_equivalence import VEHICLES
+    from plant_models.vehicle_parameters import PARAMETER_SETS
+
+    g = p.add_argument_group("car-like vehicle (docs/manual/your-vehicle.md)")
+    g.add_argument("--vehicle", choices=["dubins", *VEHICLES], default="dubins",
+                   help="the vehicle the design is for: with bicycle or single_track, the "
+                        "equivalent bounds (d1_bar, d2_bar) it presents, with their conditions, "
+                        "replace --d1-bar, --d2-bar (which become the car's own disturbance "
+                        "bounds) (default: %(default)s)")
+    g.add_argument("--parameter-set", choices=sorted(PARAMETER_SETS), default="indoor_robot",
+                   help="the car's documented parameters (plant_models/vehicle_parameters.py) "
+                        "(default: %(default)s)")
+    g.add_argument("--speed-tolerance", type=float, default=0.0,
+                   help="how far the car's speed may stay from v, relative [-] (default: "
+                        "%(default)s)")
+    g.add_argument("--tau-delta", type=float, default=0.0,
+                   help="the car's steering lag [s] (default: %(default)s)")
+    g.add_argument("--delay-delta", type=float, default=0.0,
+                   help="the car's steering dead time [s] (default: %(default)s)")
+
+
+def _car_equivalence(args, scenario, params):
+    """The equivalent bounds of --vehicle (printed unless --json) and the design and scenario
+    with them and the steering chain as the Dubins actuator; unchanged for the Dubins vehicle."""
+    from dataclasses import replace
+
+    from ism_controller.car_equivalence import VEHICLES, equivalent_bounds
+    from plant_models.vehicle_parameters import fmu_parameters
+
+    if args.vehicle == "dubins":
+        return scenario, params, None
+    car = {**fmu_parameters(args.parameter_set, VEHICLES[args.vehicle]),
+           "tau_delta": args.tau_delta, "delay_delta": args.delay_delta}
+    eq = equivalent_bounds(args.vehicle, car, params.R, params.v, params.d1_bar, params.d2_bar,
+                           args.speed_tolerance)
+    if not args.json:
+        print(f"{args.parameter_set}: " + eq.format())
+        print()
+    params = replace(params, d1_bar=eq.d1_bar, d2_bar=eq.d2_bar)
+    scenario = replace(scenario, d1_bar=eq.d1_bar, d2_bar=eq.d2_bar,
+                       tau_omega=max(scenario.tau_omega, eq.tau_omega),
+                       delay_omega=max(scenario.delay_omega, eq.delay_omega))
+    return scenario, params, eq
+
+
 def _cmd_design(args) -> int:
     import json
 
@@ -128,6 +175,11 @@ def _cmd_design(args) -> int:
     if not (math.isfinite(phi) and phi >= 0):
         print(f"ism-cosim design: --phi must be a finite number >= 0, got {phi!r}",
               file=sys.stderr)
+        return 2
+    try:
+        scenario, params, car = _car_equivalence(args, scenario, params)
+    except ValueError as e:
+        print(f"ism-cosim design --vehicle: {e}", file=sys.stderr)
         return 2
     if args.suggest:
         try:
@@ -148,6 +200,10 @@ def _cmd_design(args) -> int:
     vehicle = _vehicle_layer(args, scenario, params, radii) if ok else None
     if args.json:
         report = design_report(params, radii, phi)
+        if car is not None:
+            from dataclasses import asdict
+
+            report["car_equivalence"] = plain_data(asdict(car))
         if vehicle is not None:
             rec, measured = vehicle
             report["vehicle_layer"] = plain_data(
