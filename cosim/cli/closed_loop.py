@@ -493,7 +493,8 @@ def _cmd_compare(args) -> int:
                          initial_errors=[(y, math.radians(th)) for y, th in errors], h=s.h,
                          disturbance=s.disturbance, seed=s.seed, ordering=s.ordering, phi=s.phi,
                          design=s.design, path_name=s.path, t_end=s.t_end,
-                         plant_params=s.plant_overrides(), progress=progress)
+                         plant_params=s.plant_overrides(), progress=progress,
+                         plant_model=s.plant_model)
     fig = plot_comparison(cmp, out / "comparison.png", dpi=args.dpi,
                           title=f"iSM and baselines: {setting}")
     cmp.table.to_csv(out / "comparison.csv", index=False)

@@ -224,8 +224,8 @@ def run_comparison(fmu_dir: str | FsPath | None = None, fmi_version: int = 2,
                    t_end: float | None = None,
                    controller_params: Mapping[str, Mapping[str, object]] | None = None,
                    plant_params: Mapping[str, object] | None = None,
-                   progress: Callable[[str, int, int, CosimResult], None] | None = None
-                   ) -> Comparison:
+                   progress: Callable[[str, int, int, CosimResult], None] | None = None,
+                   plant_model: str = "DubinsPlant") -> Comparison:
     """Run every controller from every initial error (placed at s = 0) on the same plant FMU.
 
     The default is the paper's Fig. 1 setting: R = v = 0.8, d1_bar = d2_bar = 0.1, iSM with
@@ -235,6 +235,8 @@ def run_comparison(fmu_dir: str | FsPath | None = None, fmi_version: int = 2,
     ``{"d2_bar": -0.1}`` with ``disturbance="constant"`` for the worst constant case d1 = +d1_bar,
     d2 = -d2_bar).  ``progress(key, i, n, result)`` is called after each run.  The FMUs are
     ``<fmu_dir>/fmi<version>/`` (default: those shipped in the package, :mod:`cosim.engine.locate`).
+    ``plant_model`` is the plant FMU: the DubinsPlant, or a car-like plant (BicyclePlant,
+    SingleTrackPlant), whose smallest radius is its steering's, so that it takes no R.
     """
     keys = list(controllers)
     unknown = [k for k in keys if k not in CONTROLLERS]
@@ -249,7 +251,7 @@ def run_comparison(fmu_dir: str | FsPath | None = None, fmi_version: int = 2,
     bad = set(overrides) - set(keys)
     if bad:
         raise ValueError(f"parameters given for controllers not in the run: {', '.join(sorted(bad))}")
-    plant_fmu, *controller_fmus = fmu_files(["DubinsPlant", *(CONTROLLERS[k].model for k in keys)],
+    plant_fmu, *controller_fmus = fmu_files([plant_model, *(CONTROLLERS[k].model for k in keys)],
                                             fmi_version, fmu_dir)
     fmus = dict(zip(keys, controller_fmus, strict=True))
     stop = default_t_end(path, d) if t_end is None else float(t_end)
@@ -261,6 +263,8 @@ def run_comparison(fmu_dir: str | FsPath | None = None, fmi_version: int = 2,
         for i, (y0, th0) in enumerate(errors, start=1):
             pose = initial_pose(y0, th0, path, design=d)
             plant = plant_parameters(pose, d, disturbance, seed)
+            if plant_model != "DubinsPlant":
+                plant.pop("R")
             plant.update(plant_params or {})
             res = run_closed_loop(fmus[key], plant_fmu, h=h, t_end=stop, ordering=ordering,
                                   controller_params=params, plant_params=plant)

@@ -54,6 +54,10 @@ _FLOAT, _INT, _STR, _BOOL = "a number", "an integer", "a string", "true or false
 
 #: the plant's actuator parameters a scenario's [vehicle] sets (where not 0)
 ACTUATOR_PARAMETERS = ("tau_omega", "delay_omega")
+#: [vehicle] model -> the plant FMU; the car-like plants' steering chain and speed lag
+VEHICLE_MODELS = {"dubins": "DubinsPlant", "bicycle": "BicyclePlant",
+                  "single_track": "SingleTrackPlant"}
+CAR_PARAMETERS = ("tau_delta", "delay_delta", "tau_v")
 
 #: section -> key -> (Scenario field, expected kind, comment of the template)
 SECTIONS: dict[str, dict[str, tuple[str, str, str]]] = {
@@ -64,6 +68,15 @@ SECTIONS: dict[str, dict[str, tuple[str, str, str]]] = {
                       "first-order lag of the applied turn rate [s], 0 = none (the plant's tau_omega)"),
         "delay_omega": ("delay_omega", _FLOAT,
                         "transport delay of the turn-rate command [s], 0 = none (the plant's delay_omega)"),
+        "model": ("vehicle_model", _STR, " | ".join(VEHICLE_MODELS)
+                  + " (docs/manual/your-vehicle.md, \"A car-like vehicle\")"),
+        "parameter_set": ("parameter_set", _STR, "a car's documented parameters: passenger_car | "
+                          "f1tenth | indoor_robot (plant_models/vehicle_parameters.py)"),
+        "tau_delta": ("tau_delta", _FLOAT, "a car's steering lag [s], 0 = none (with its set's "
+                      "steering-rate limit)"),
+        "delay_delta": ("delay_delta", _FLOAT, "a car's steering dead time [s], 0 = none"),
+        "tau_v": ("tau_v", _FLOAT, "a car's speed lag [s], 0 = none"),
+        "mu": ("mu", _FLOAT, "single_track: the friction coefficient (default: the set's)"),
     },
     "design": {
         "d1_bar": ("d1_bar", _FLOAT, "speed-disturbance bound the design is made for, |d1| <= d1_bar (eq. 1)"),
@@ -154,6 +167,38 @@ class Scenario:
     fmi_version: int = 2
     t_end: float | None = None
     controller: str = "ism"
+    vehicle_model: str = "dubins"
+    parameter_set: str = "indoor_robot"
+    tau_delta: float = 0.0
+    delay_delta: float = 0.0
+    tau_v: float = 0.0
+    mu: float | None = None
+
+    @property
+    def plant_model(self) -> str:
+        """The plant FMU of [vehicle] model."""
+        return VEHICLE_MODELS.get(self.vehicle_model, "DubinsPlant")
+
+    @property
+    def car(self) -> bool:
+        return self.vehicle_model in VEHICLE_MODELS and self.vehicle_model != "dubins"
+
+    def car_parameters(self) -> dict:
+        """A car-like plant's parameters from [vehicle]: the set's (a steering-rate limit only
+        with a lag, where it acts), the lags and the dead time where given, the set's v_max
+        left to the design's v as for the Dubins plant."""
+        from plant_models.vehicle_parameters import PARAMETER_SETS, fmu_parameters
+
+        out = fmu_parameters(self.parameter_set, self.plant_model)
+        out.pop("v_max")
+        if self.tau_delta > 0:
+            out["delta_rate_max"] = PARAMETER_SETS[self.parameter_set]["delta_rate_max"]
+        for name in CAR_PARAMETERS:
+            if getattr(self, name) != 0.0:
+                out[name] = float(getattr(self, name))
+        if self.mu is not None and self.plant_model == "SingleTrackPlant":
+            out["mu"] = float(self.mu)
+        return out
 
     @property
     def design(self) -> DesignParameters:
@@ -198,6 +243,8 @@ class Scenario:
                             ("d1_freq", self.d1_freq), ("d2_freq", self.d2_freq)):
             if value is not None:
                 out[name] = float(value)
+        if self.car:
+            return {**out, **self.car_parameters()}
         # the actuator's lag and delay only where the vehicle has them, so a vehicle without
         # them sets exactly the parameters it always did
         for name in ACTUATOR_PARAMETERS:
@@ -210,8 +257,11 @@ class Scenario:
         from .scenarios import plant_parameters
 
         pose = self.reference_path.pose_from_error(0.0, y_tilde0, math.radians(theta_tilde0_deg))
-        return {**plant_parameters(pose, self.design, self.disturbance, self.seed),
-                **self.plant_overrides()}
+        params = {**plant_parameters(pose, self.design, self.disturbance, self.seed),
+                  **self.plant_overrides()}
+        if self.car:  # a car's smallest radius is its steering's, L/tan(delta_max)
+            params.pop("R")
+        return params
 
     def stop_time(self) -> float:
         return 3.0 * self.reference_path.length / self.v if self.t_end is None else self.t_end
@@ -364,7 +414,11 @@ _PLANT_KEYS = {"R": "vehicle.R", "v_max": "vehicle.v", "tau_omega": "vehicle.tau
                "delay_omega": "vehicle.delay_omega", "d1_bar": "disturbance.d1_bar",
                "d2_bar": "disturbance.d2_bar", "d1_freq": "disturbance.d1_freq",
                "d2_freq": "disturbance.d2_freq", "seed": "disturbance.seed",
-               "x0": "initial", "y0": "initial", "theta0": "initial"}
+               "x0": "initial", "y0": "initial", "theta0": "initial",
+               "tau_delta": "vehicle.tau_delta", "delay_delta": "vehicle.delay_delta",
+               "tau_v": "vehicle.tau_v", "mu": "vehicle.mu",
+               **{n: "vehicle.parameter_set" for n in ("L", "lf", "lr", "m", "I_z", "h_s", "C_Sf",
+                                                       "C_Sr", "delta_max", "delta_rate_max")}}
 
 
 def fmu_tables(fmu_dir: str | Path | None = None, fmi_version: int = 2,
@@ -415,7 +469,8 @@ def check_scenario(s: Scenario, fmu_dir: str | Path | None = None) -> list[str]:
     for key, value, choices in (("disturbance.profile", s.disturbance, tuple(KINDS)),
                                 ("cosim.ordering", s.ordering, ORDERINGS),
                                 ("cosim.fmi_version", s.fmi_version, (2, 3)),
-                                ("controller.model", s.controller, tuple(CONTROLLERS))):
+                                ("controller.model", s.controller, tuple(CONTROLLERS)),
+                                ("vehicle.model", s.vehicle_model, tuple(VEHICLE_MODELS))):
         if value not in choices:
             problems.append(f"{key}: {value!r} is not one of {', '.join(map(str, choices))}")
     if not (math.isfinite(s.h) and s.h > 0):
@@ -429,6 +484,7 @@ def check_scenario(s: Scenario, fmu_dir: str | Path | None = None) -> list[str]:
             refused.add(name)
             problems.append(f"vehicle.{name}: must be a finite number >= 0 [s] (0: none), "
                             f"got {value!r}")
+    problems += _car_problems(s)
     for i, (y0, th0) in enumerate(s.initial_errors or ()):
         if not (math.isfinite(y0) and math.isfinite(th0)):
             problems.append(f"initial.errors[{i}]: ({y0!r}, {th0!r}) must be finite")
@@ -452,24 +508,55 @@ def check_scenario(s: Scenario, fmu_dir: str | Path | None = None) -> list[str]:
         return problems  # the FMU parameters cannot be formed without a vehicle
 
     version = s.fmi_version if s.fmi_version in (2, 3) else 2  # its own message is above
-    models = ("DubinsPlant",) + ((CONTROLLERS[s.controller].model,)
-                                 if s.controller in CONTROLLERS else ())
+    plant_model = s.plant_model
+    models = (plant_model,) + ((CONTROLLERS[s.controller].model,)
+                               if s.controller in CONTROLLERS else ())
     tables = fmu_tables(fmu_dir, version, models)
     if s.controller in CONTROLLERS:
         problems += _range_problems(tables[models[1]], s.controller_parameters(),
                                     _CONTROLLER_KEYS, "controller.model")
     missing = [n for n in ACTUATOR_PARAMETERS if getattr(s, n) != 0.0 and n not in refused
-               and n not in {v.name for v in tables["DubinsPlant"].all_variables}]
+               and n not in {v.name for v in tables[plant_model].all_variables}]
     for name in missing:
         problems.append(f"vehicle.{name}: this DubinsPlant FMU has no parameter {name} (it "
                         "models no actuator lag or delay); use FMUs built with it or set 0")
-    if path is not None and not missing:
+    if path is not None and not missing and not (s.car and problems):
         for y0, th0 in s.errors():
             pose = path.pose_from_error(0.0, y0, math.radians(th0))
             plant = {**plant_parameters(pose, d, s.disturbance, s.seed),
                      **{k: x for k, x in s.plant_overrides().items() if k not in refused}}
-            problems += [p for p in _range_problems(tables["DubinsPlant"], plant, _PLANT_KEYS,
+            if s.car:
+                plant.pop("R")
+            problems += [p for p in _range_problems(tables[plant_model], plant, _PLANT_KEYS,
                                                     "initial") if p not in problems]
+    return problems
+
+
+def _car_problems(s: Scenario) -> list[str]:
+    """A car-like vehicle's own checks: its set, its chain's values, the Dubins actuator's keys
+    it has no use for, and the steering reach of the design's R
+    (:func:`ism_controller.car_equivalence.equivalent_bounds`)."""
+    from plant_models.vehicle_parameters import PARAMETER_SETS
+
+    if not s.car:
+        return [f"vehicle.{n}: only a car-like vehicle (model = bicycle | single_track) has it"
+                for n in (*CAR_PARAMETERS, "mu") if getattr(s, n) not in (0.0, None)]
+    problems = [f"vehicle.{n}: the {s.vehicle_model} vehicle has a steering lag and dead time "
+                f"(tau_delta, delay_delta), not {n}" for n in ACTUATOR_PARAMETERS
+                if getattr(s, n) != 0.0]
+    if s.parameter_set not in PARAMETER_SETS:
+        return problems + [f"vehicle.parameter_set: {s.parameter_set!r} is not one of "
+                           f"{', '.join(PARAMETER_SETS)}"]
+    for name in CAR_PARAMETERS:
+        value = getattr(s, name)
+        if not (math.isfinite(value) and value >= 0):
+            problems.append(f"vehicle.{name}: must be a finite number >= 0 [s], got {value!r}")
+    if s.R > 0 and s.v > 0 and not problems:
+        from ism_controller.car_equivalence import equivalent_bounds
+
+        eq = equivalent_bounds(s.vehicle_model, s.car_parameters(), s.R, s.v)
+        problems += [f"vehicle.R: {c.name}: {c.detail}" for c in eq.conditions
+                     if c.name == "steering reach" and not c.holds]
     return problems
 
 
@@ -571,7 +658,7 @@ def run_loop(s: Scenario, fmu_dir: str | Path | None = None,
     from ..engine.locate import fmu_files
     from ..engine.master import run_closed_loop
 
-    controller, plant = fmu_files([CONTROLLERS[s.controller].model, "DubinsPlant"],
+    controller, plant = fmu_files([CONTROLLERS[s.controller].model, s.plant_model],
                                   s.fmi_version, fmu_dir)
     y0, th0 = error if error is not None else s.errors()[0]
     result = run_closed_loop(controller, plant, h=s.h, t_end=s.stop_time(), ordering=s.ordering,
