@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from pathlib import Path
 
 from ..engine.locate import resolve_fmu
@@ -73,7 +74,7 @@ def register(sub) -> None:
 
     study = sub.add_parser("study", help="step-size / boundary-layer studies")
     ssub = study.add_subparsers(dest="study", required=True,
-                                metavar="{step-size,cosim-error,monte-carlo,chattering}")
+                                metavar="{step-size,cosim-error,monte-carlo,chattering,car-robustness}")
 
     p = ssub.add_parser(
         "step-size", help="sweep h and phi; exponents, user bounds, chattering onset",
@@ -135,6 +136,7 @@ def register(sub) -> None:
 
     _register_monte_carlo(ssub)
     _register_chattering(ssub)
+    _register_car_robustness(ssub)
 
 
 def _initial_errors(args, scenario) -> list[tuple[float, float]]:
@@ -457,4 +459,56 @@ def _cmd_chattering(args) -> int:
         print(f"worst relative error {what}: "
               + (describe_point(point) if point else "no grid point"))
     print("wrote " + ", ".join(str(f) for f in study.files))
+    return 0
+
+
+def _register_car_robustness(ssub) -> None:
+    from ..studies.car_robustness import CASES
+
+    p = ssub.add_parser(
+        "car-robustness", help="the Dubins design on car-like plants: lateral error and exits "
+                               "from S against speed, mu, steering lag and dead time",
+        description="Run the iSM designed for the Dubins vehicle (d1_bar = d2_bar = 0.1) on the "
+                    "BicyclePlant and SingleTrackPlant with documented parameter sets, moving "
+                    "one factor at a time; mark where the equivalent disturbance predicts the "
+                    "guarantees (docs/manual/your-vehicle.md). Writes results.csv, "
+                    "car_robustness.png and report.md.")
+    add_fmu_dir_option(p)
+    p.add_argument("--case", type=lambda t: [c for c in t.split(",") if c],
+                   default=list(CASES),
+                   help=f"comma-separated cases from {', '.join(CASES)} (default: all)")
+    p.add_argument("--h", type=float, default=2e-3, help="communication step [s] (default: "
+                                                         "%(default)s)")
+    p.add_argument("--out", default="results/car-robustness",
+                   help="output directory (default: %(default)s)")
+    p.add_argument("--force", action="store_true", help="overwrite the results of an earlier run")
+    p.set_defaults(handler=_cmd_car_robustness)
+
+
+def _cmd_car_robustness(args) -> int:
+    import pandas as pd
+
+    from ..studies.car_robustness import CASES, plot_study, report_text, run_study
+
+    unknown = [c for c in args.case if c not in CASES]
+    if unknown or not args.case:
+        print(f"ism-cosim study car-robustness: unknown case(s) {', '.join(unknown) or '(none)'}; "
+              f"cases: {', '.join(CASES)}", file=sys.stderr)
+        return 2
+    if not (args.h > 0):
+        print(f"ism-cosim study car-robustness: --h must be > 0, got {args.h!r}", file=sys.stderr)
+        return 2
+    out = Path(args.out)
+    written = [out / n for n in ("results.csv", "car_robustness.png", "report.md")]
+    if any(f.exists() for f in written) and not args.force:
+        print(f"ism-cosim study car-robustness: {out} holds the results of an earlier run; "
+              "--force overwrites them", file=sys.stderr)
+        return 2
+    out.mkdir(parents=True, exist_ok=True)
+    rows = run_study(args.case, args.fmu_dir, h=args.h, progress=lambda line: print(line, flush=True))
+    pd.DataFrame(rows).to_csv(written[0], index=False)
+    plot_study(rows, written[1])
+    written[2].write_text(report_text(rows) + "\n", encoding="utf-8")
+    print(report_text(rows))
+    print(f"wrote {', '.join(map(str, written))}")
     return 0
