@@ -147,9 +147,11 @@ def equivalent_bounds(vehicle: str, params: dict, R: float, v: float, d1_bar: fl
                    f"tau_v = {tau_v:g} s: give the speed tolerance the bounds allow for")),
         Condition("fast steering", tau_delta == 0 and delay_delta == 0 and rate == 0,
                   "no steering lag, dead time or rate limit" if tau_delta == delay_delta == rate == 0
-                  else f"lag tau_delta = {tau_delta:g} s, dead time {delay_delta:g} s, a full "
-                       f"reversal +-atan(L/R) at the rate limit {reversal:.3g} s: dynamics, not a "
-                       "bounded d2; design phi for them (--tau-omega, --delay-omega) and measure"),
+                  else f"lag tau_delta = {tau_delta:g} s, dead time {delay_delta:g} s, "
+                       + (f"a full reversal +-atan(L/R) at the rate limit {reversal:.3g} s"
+                          if rate > 0 else "no rate limit")
+                       + ": dynamics, not a bounded d2; design phi for them (--tau-omega, "
+                       "--delay-omega) and measure"),
     ]
     speeds = np.array([1.0 - eps, 1.0, 1.0 + eps]) * v
     deltas = np.linspace(delta_R / samples, delta_R, samples)  # omega in (0, v/R]

@@ -144,13 +144,13 @@ def _car_equivalence(args, scenario, params):
     with them and the steering chain as the Dubins actuator; unchanged for the Dubins vehicle."""
     from dataclasses import replace
 
-    from ism_controller.car_equivalence import VEHICLES, equivalent_bounds
-    from plant_models.vehicle_parameters import fmu_parameters
+    from ism_controller.car_equivalence import equivalent_bounds
 
     if args.vehicle == "dubins":
         return scenario, params, None
-    car = {**fmu_parameters(args.parameter_set, VEHICLES[args.vehicle]),
-           "tau_delta": args.tau_delta, "delay_delta": args.delay_delta}
+    # the car's parameters as the scenario's [vehicle] gives them to the plant
+    car = replace(scenario, vehicle_model=args.vehicle, parameter_set=args.parameter_set,
+                  tau_delta=args.tau_delta, delay_delta=args.delay_delta).car_parameters()
     eq = equivalent_bounds(args.vehicle, car, params.R, params.v, params.d1_bar, params.d2_bar,
                            args.speed_tolerance)
     if not args.json:
