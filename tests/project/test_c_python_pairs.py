@@ -21,9 +21,9 @@ WITHOUT_REFERENCE = {
 }
 
 #: Headers with no C file: static inline helpers, nothing to compile or list in `sources`; and
-#: the car-like plants' model hooks, which reach the model's generated ModelData and so are
-#: included by each model.c rather than compiled on their own.
-HEADER_ONLY = {"scalar", "car_hooks"}
+#: the car-like plants' model hooks and model options, which reach the model's generated
+#: ModelData and so are included by each model.c and model.h rather than compiled on their own.
+HEADER_ONLY = {"scalar", "car_hooks", "car_state"}
 
 
 def _docstring(module: Path) -> str:

@@ -1,22 +1,6 @@
 #ifndef MODEL_H
 #define MODEL_H
 
-#include "car.h"
-
-typedef struct {
-    CarPlant car;
-} ModelState;
-
-#define MODEL_HAS_STATE
-/* The latch and the dead time's line are the plant's state beyond its variables (the states
- * x, y, theta, delta, v_applied are outputs); the rest of CarPlant is set up from the
- * parameters. */
-#define MODEL_STATE_IMAGE(BOOL, REAL, REALS)                                                     \
-    BOOL(car.latched) REAL(car.d1_latched) REAL(car.d2_latched) REAL(car.delta_line.head)        \
-    REAL(car.delta_line.count) REALS(car.delta_line.t, DELAY_LINE_ENTRIES)                       \
-    REALS(car.delta_line.u, DELAY_LINE_ENTRIES)
-#define MODEL_STATE_INVALID(state)                                                               \
-    (delay_line_valid(&(state)->car.delta_line) ? NULL : "delta_line")
-#define MODEL_HAS_DO_STEP /* RK4 integration of the kinematic single-track */
+#include "car_state.h"
 
 #endif
