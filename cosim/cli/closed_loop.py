@@ -122,21 +122,23 @@ def _add_vehicle_arguments(p) -> None:
     from plant_models.vehicle_parameters import PARAMETER_SETS
 
     g = p.add_argument_group("car-like vehicle (docs/manual/your-vehicle.md)")
-    g.add_argument("--vehicle", choices=["dubins", *VEHICLES], default="dubins",
+    g.add_argument("--vehicle", choices=["dubins", *VEHICLES], default=None,
                    help="the vehicle the design is for: with bicycle or single_track, the "
                         "equivalent bounds (d1_bar, d2_bar) it presents, with their conditions, "
                         "replace --d1-bar, --d2-bar (which become the car's own disturbance "
-                        "bounds) (default: %(default)s)")
-    g.add_argument("--parameter-set", choices=sorted(PARAMETER_SETS), default="indoor_robot",
+                        "bounds) (default: the scenario's vehicle.model, else dubins)")
+    g.add_argument("--parameter-set", choices=sorted(PARAMETER_SETS), default=None,
                    help="the car's documented parameters (plant_models/vehicle_parameters.py) "
-                        "(default: %(default)s)")
+                        "(default: the scenario's vehicle.parameter_set, else indoor_robot)")
     g.add_argument("--speed-tolerance", type=float, default=0.0,
                    help="how far the car's speed may stay from v, relative [-] (default: "
                         "%(default)s)")
-    g.add_argument("--tau-delta", type=float, default=0.0,
-                   help="the car's steering lag [s] (default: %(default)s)")
-    g.add_argument("--delay-delta", type=float, default=0.0,
-                   help="the car's steering dead time [s] (default: %(default)s)")
+    g.add_argument("--tau-delta", type=float, default=None,
+                   help="the car's steering lag [s] (default: the scenario's vehicle.tau_delta, "
+                        "else 0)")
+    g.add_argument("--delay-delta", type=float, default=None,
+                   help="the car's steering dead time [s] (default: the scenario's "
+                        "vehicle.delay_delta, else 0)")
 
 
 def _car_equivalence(args, scenario, params):
@@ -146,15 +148,22 @@ def _car_equivalence(args, scenario, params):
 
     from ism_controller.car_equivalence import equivalent_bounds
 
-    if args.vehicle == "dubins":
+    given = {k: getattr(args, a) for k, a in (("vehicle_model", "vehicle"),
+                                               ("parameter_set", "parameter_set"),
+                                               ("tau_delta", "tau_delta"),
+                                               ("delay_delta", "delay_delta"))
+             if getattr(args, a) is not None}
+    car_scenario = replace(scenario, **given)
+    if not car_scenario.car:
         return scenario, params, None
+    for name in ("tau_delta", "delay_delta"):
+        if not (math.isfinite(getattr(car_scenario, name)) and getattr(car_scenario, name) >= 0):
+            raise ValueError(f"{name} must be a finite number >= 0 [s]")
     # the car's parameters as the scenario's [vehicle] gives them to the plant
-    car = replace(scenario, vehicle_model=args.vehicle, parameter_set=args.parameter_set,
-                  tau_delta=args.tau_delta, delay_delta=args.delay_delta).car_parameters()
-    eq = equivalent_bounds(args.vehicle, car, params.R, params.v, params.d1_bar, params.d2_bar,
-                           args.speed_tolerance)
+    eq = equivalent_bounds(car_scenario.vehicle_model, car_scenario.car_parameters(), params.R,
+                           params.v, params.d1_bar, params.d2_bar, args.speed_tolerance)
     if not args.json:
-        print(f"{args.parameter_set}: " + eq.format())
+        print(f"{car_scenario.parameter_set}: " + eq.format())
         print()
     params = replace(params, d1_bar=eq.d1_bar, d2_bar=eq.d2_bar)
     scenario = replace(scenario, d1_bar=eq.d1_bar, d2_bar=eq.d2_bar,

@@ -516,6 +516,7 @@ def check_scenario(s: Scenario, fmu_dir: str | Path | None = None) -> list[str]:
         problems += _range_problems(tables[models[1]], s.controller_parameters(),
                                     _CONTROLLER_KEYS, "controller.model")
     missing = [n for n in ACTUATOR_PARAMETERS if getattr(s, n) != 0.0 and n not in refused
+               and not s.car  # a car's own message is above (_car_problems)
                and n not in {v.name for v in tables[plant_model].all_variables}]
     for name in missing:
         problems.append(f"vehicle.{name}: this DubinsPlant FMU has no parameter {name} (it "
