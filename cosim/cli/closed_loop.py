@@ -70,6 +70,7 @@ def register(sub) -> None:
     g.add_argument("--out", default="results/tradeoff",
                    help="folder of tradeoff.png and tradeoff.json (default: %(default)s)")
     g.add_argument("--force", action="store_true", help="overwrite the trade-off's files")
+    _add_vehicle_arguments(p)
     p.set_defaults(handler=_cmd_design)
 
     p = sub.add_parser("counterexample",
@@ -169,6 +170,61 @@ def _builtin_paths_line(params) -> str:
             "Check your path with --path NAME|FILE.json or --scenario FILE.toml.")
 
 
+def _add_vehicle_arguments(p) -> None:
+    from ism_controller.car_equivalence import VEHICLES
+    from plant_models.vehicle_parameters import PARAMETER_SETS
+
+    g = p.add_argument_group("car-like vehicle (docs/manual/your-vehicle.md)")
+    g.add_argument("--vehicle", choices=["dubins", *VEHICLES], default=None,
+                   help="the vehicle the design is for: with bicycle or single_track, the "
+                        "equivalent bounds (d1_bar, d2_bar) it presents, with their conditions, "
+                        "replace --d1-bar, --d2-bar (which become the car's own disturbance "
+                        "bounds) (default: the scenario's vehicle.model, else dubins)")
+    g.add_argument("--parameter-set", choices=sorted(PARAMETER_SETS), default=None,
+                   help="the car's documented parameters (plant_models/vehicle_parameters.py) "
+                        "(default: the scenario's vehicle.parameter_set, else indoor_robot)")
+    g.add_argument("--speed-tolerance", type=float, default=0.0,
+                   help="how far the car's speed may stay from v, relative [-] (default: "
+                        "%(default)s)")
+    g.add_argument("--tau-delta", type=float, default=None,
+                   help="the car's steering lag [s] (default: the scenario's vehicle.tau_delta, "
+                        "else 0)")
+    g.add_argument("--delay-delta", type=float, default=None,
+                   help="the car's steering dead time [s] (default: the scenario's "
+                        "vehicle.delay_delta, else 0)")
+
+
+def _car_equivalence(args, scenario, params):
+    """The equivalent bounds of --vehicle (printed unless --json) and the design and scenario
+    with them and the steering chain as the Dubins actuator; unchanged for the Dubins vehicle."""
+    from dataclasses import replace
+
+    from ism_controller.car_equivalence import equivalent_bounds
+
+    given = {k: getattr(args, a) for k, a in (("vehicle_model", "vehicle"),
+                                               ("parameter_set", "parameter_set"),
+                                               ("tau_delta", "tau_delta"),
+                                               ("delay_delta", "delay_delta"))
+             if getattr(args, a) is not None}
+    car_scenario = replace(scenario, **given)
+    if not car_scenario.car:
+        return scenario, params, None
+    for name in ("tau_delta", "delay_delta"):
+        if not (math.isfinite(getattr(car_scenario, name)) and getattr(car_scenario, name) >= 0):
+            raise ValueError(f"{name} must be a finite number >= 0 [s]")
+    # the car's parameters as the scenario's [vehicle] gives them to the plant
+    eq = equivalent_bounds(car_scenario.vehicle_model, car_scenario.car_parameters(), params.R,
+                           params.v, params.d1_bar, params.d2_bar, args.speed_tolerance)
+    if not args.json:
+        print(f"{car_scenario.parameter_set}: " + eq.format())
+        print()
+    params = replace(params, d1_bar=eq.d1_bar, d2_bar=eq.d2_bar)
+    scenario = replace(scenario, d1_bar=eq.d1_bar, d2_bar=eq.d2_bar,
+                       tau_omega=max(scenario.tau_omega, eq.tau_omega),
+                       delay_omega=max(scenario.delay_omega, eq.delay_omega))
+    return scenario, params, eq
+
+
 def _cmd_design(args) -> int:
     import json
     import textwrap
@@ -183,6 +239,11 @@ def _cmd_design(args) -> int:
     if not (math.isfinite(phi) and phi >= 0):
         print(f"ism-cosim design: --phi must be a finite number >= 0, got {phi!r}",
               file=sys.stderr)
+        return 2
+    try:
+        scenario, params, car = _car_equivalence(args, scenario, params)
+    except ValueError as e:
+        print(f"ism-cosim design --vehicle: {e}", file=sys.stderr)
         return 2
     on_path = True
     if args.suggest:
@@ -214,6 +275,10 @@ def _cmd_design(args) -> int:
         if not on_path:
             report["eq10"]["builtin_paths_refused"] = [
                 name for name, (_, ok) in _builtin_paths(params).items() if not ok]
+        if car is not None:
+            from dataclasses import asdict
+
+            report["car_equivalence"] = plain_data(asdict(car))
         if vehicle is not None:
             rec, measured = vehicle
             report["vehicle_layer"] = plain_data(
@@ -547,7 +612,8 @@ def _cmd_compare(args) -> int:
                          initial_errors=[(y, math.radians(th)) for y, th in errors], h=s.h,
                          disturbance=s.disturbance, seed=s.seed, ordering=s.ordering, phi=s.phi,
                          design=s.design, path_name=s.path, t_end=s.t_end,
-                         plant_params=s.plant_overrides(), progress=progress)
+                         plant_params=s.plant_overrides(), progress=progress,
+                         plant_model=s.plant_model)
     fig = plot_comparison(cmp, out / "comparison.png", dpi=args.dpi,
                           title=f"iSM and baselines: {setting}")
     cmp.table.to_csv(out / "comparison.csv", index=False)
