@@ -11,8 +11,14 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
+#: the controllers users pick instead of the iSM (docs/rivals.md)
+RIVALS = ("PurePursuitController", "StanleyController", "RearWheelFeedbackController",
+          "LqrController")
 MODELS = ("IsmController", "DubinsPlant", "BalluchiController", "FosmController", "SosmController",
-          "LqdgController")
+          "LqdgController") + RIVALS
+#: the models whose FMUs the rebuild-from-sources tests rebuild (a CMake build each): the rivals
+#: share their framework, build and sources layout, so one of them stands for all
+REBUILT_MODELS = tuple(m for m in MODELS if m not in RIVALS[1:])
 FMI_VERSIONS = (2, 3)
 
 
@@ -63,7 +69,7 @@ def importer(module: str, package: str):
 @pytest.fixture(scope="session")
 def rebuilt_from_sources(fmu_dir, tmp_path_factory) -> dict[tuple[str, int], Path]:
     """(model, version) -> the FMU rebuilt by ``fmpy compile``'s own build (fmpy.build, no flags
-    of ours) from the archive's sources/ alone: what a user on another platform gets. The twelve
+    of ours) from the archive's sources/ alone: what a user on another platform gets. The
     CMake builds run once per session, two at a time (they are subprocesses)."""
     import shutil
     import zipfile
@@ -88,7 +94,7 @@ def rebuilt_from_sources(fmu_dir, tmp_path_factory) -> dict[tuple[str, int], Pat
         shutil.move(str(rebuilt.with_suffix(".zip")), rebuilt)
         return rebuilt
 
-    pairs = [(m, v) for m in MODELS for v in FMI_VERSIONS]
+    pairs = [(m, v) for m in REBUILT_MODELS for v in FMI_VERSIONS]
     with ThreadPoolExecutor(max_workers=2) as pool:
         return dict(zip(pairs, pool.map(rebuild, pairs)))
 

@@ -3,11 +3,13 @@ that it is the FMU's state machine and range checks answering, not the Python wr
 guards; shared by the FMU contract tests of this folder."""
 from __future__ import annotations
 
-from conftest import FMI_VERSIONS, MODELS
+from conftest import FMI_VERSIONS, MODELS, REBUILT_MODELS
 from cosim.engine.fmus import Fmu
 
 #: every (model, FMI version) the project builds
 PAIRS = [(m, v) for m in MODELS for v in FMI_VERSIONS]
+#: the pairs that conftest's rebuilt_from_sources rebuilds
+REBUILT_PAIRS = [(m, v) for m in REBUILT_MODELS for v in FMI_VERSIONS]
 
 
 def messages(fmu: Fmu) -> str:

@@ -15,7 +15,7 @@ import pytest
 
 import fuzz_fmi
 from conftest import FMI_VERSIONS, ROOT, fmu_path
-from fmu_calls import PAIRS
+from fmu_calls import REBUILT_PAIRS
 
 
 @pytest.mark.parametrize("version", FMI_VERSIONS)
@@ -43,7 +43,7 @@ def _binary(fmu_dir, model, version, tmp_path) -> Path:
 
 
 @pytest.mark.skipif(shutil.which("nm") is None, reason="nm (binutils) not installed")
-@pytest.mark.parametrize("model,version", PAIRS)
+@pytest.mark.parametrize("model,version", REBUILT_PAIRS)
 def test_only_fmi_functions_are_exported_also_when_rebuilt_from_the_sources(
         fmu_dir, rebuilt_from_sources, model, version, tmp_path):
     """What the project builds, and what fmpy compile builds from sources/ with no flags of ours."""

@@ -17,7 +17,7 @@ from fmpy.validation import validate_fmu
 
 from conftest import FMI_VERSIONS, fmu_path
 from cosim.engine.fmus import Fmu, FmuError
-from fmu_calls import PAIRS, messages, set_real
+from fmu_calls import PAIRS, REBUILT_PAIRS, messages, set_real
 
 
 @pytest.mark.parametrize("model,version", PAIRS)
@@ -25,7 +25,7 @@ def test_fmpy_validate_finds_no_problem(fmu_dir, model, version):
     assert validate_fmu(str(fmu_path(fmu_dir, model, version))) == []
 
 
-@pytest.mark.parametrize("model,version", PAIRS)
+@pytest.mark.parametrize("model,version", REBUILT_PAIRS)
 def test_fmu_carries_binary_and_rebuildable_sources(fmu_dir, rebuilt_from_sources, model, version):
     """`fmpy compile` needs sources/buildDescription.xml; rebuilding from the archive's own
     sources gives a binary that behaves the same (checked on the first outputs)."""
