@@ -56,7 +56,7 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from . import closed_loop, paths, scenario, studies, tools
+from . import benchmark, closed_loop, paths, scenario, studies, tools
 from .options import ExactParser
 
 __all__ = ["main", "build_parser"]
@@ -68,8 +68,8 @@ def build_parser() -> argparse.ArgumentParser:
         description="Robust Dubins path tracking (iSM controller) as FMI co-simulation.",
     )
     sub = parser.add_subparsers(dest="command", required=True,
-                                metavar="{paper,design,run,compare,study,path,scenario,fmus,export}")
-    for module in (closed_loop, studies, paths, scenario, tools):
+                                metavar="{paper,design,run,compare,study,benchmark,path,scenario,fmus,export}")
+    for module in (closed_loop, studies, benchmark, paths, scenario, tools):
         module.register(sub)
     return parser
 
