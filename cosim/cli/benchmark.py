@@ -14,7 +14,7 @@ __all__ = ["register"]
 
 def register(sub) -> None:
     from ..studies.benchmark.spec import (CONTROLLERS, HELD_OUT_DISTURBANCES, HELD_OUT_H, PLANTS,
-                                          TAU_LAG)
+                                          T_MAX, TAU_LAG)
 
     p = sub.add_parser(
         "benchmark", help="the iSM against the controllers users pick instead, tuned alike",
@@ -44,6 +44,9 @@ def register(sub) -> None:
                    help="comma-separated held-out communication steps [s]")
     p.add_argument("--tau-omega", type=floats, default=f"0,{TAU_LAG:g}",
                    help="comma-separated held-out actuator lags [s] (0: none)")
+    p.add_argument("--t-end", type=float, default=T_MAX,
+                   help="longest run [s], training and held-out (an open path's run ends at "
+                        "its end, a circuit's after one lap)")
     p.add_argument("--study-seed", type=int, default=0,
                    help="the benchmark's seed: training and held-out paths, initial errors, "
                         "disturbance seeds, the sampler")
@@ -92,7 +95,7 @@ def _cmd_benchmark(args) -> int:
         study_seed=args.study_seed, out=out,
         grid={"disturbances": tuple(args.disturbance), "hs": tuple(args.h),
               "lags": tuple(args.tau_omega)},
-        workers=args.workers, scheduler=args.scheduler, cpu_time=args.cpu_time,
+        workers=args.workers, scheduler=args.scheduler, cpu_time=args.cpu_time, t_max=args.t_end,
         plots=not args.no_plots, command=command, progress=lambda s: print(s, flush=True))
     print(result.summary[["plant", "controller", "runs", "failed", "rms_y", "max_y"]]
           .to_string(index=False))

@@ -4,8 +4,9 @@ plants by name, the training and held-out sets, one run's specification and its 
 Controllers (:data:`CONTROLLERS`) and plants (:data:`PLANTS`) are registered by name: a plant
 is a model name and the function that gives its parameters for a run, so a further plant (a
 car-like one) plugs in as one more entry.  Every run is judged by one rule, from the recorded
-plant pose (:func:`cosim.experiments.metrics.frenet_trajectory`), whatever the controller
-reports itself:
+plant pose by the projection rules of :func:`cosim.experiments.metrics.frenet_trajectory`
+(computed by the controllers' shared C path follower, which reports them for the pose it was
+given; a controller without that output is measured in Python):
 
 - ``rms_y``, ``max_y``: RMS and maximum of |y_tilde| [m]; ``rms_theta``: RMS of theta_tilde [rad];
 - ``outside_S``: the fraction of the samples outside the invariant set S of the paper's design
@@ -155,11 +156,13 @@ def _circuit(study_seed: int) -> str:
     raise RuntimeError(f"no closed circuit in 100 draws of study seed {study_seed}")  # pragma: no cover
 
 
-def _t_end(document: str) -> float:
+def _t_end(document: str, t_max: float) -> float:
+    """One lap of a closed path, 1.5 travel times of an open one (which ends at its end), at
+    most ``t_max``."""
     from ism_controller.paths import load_path
 
     path = load_path(document)
-    return min(T_MAX, (1.0 if path.closed else 1.5) * path.length / DESIGN.v)
+    return min(t_max, (1.0 if path.closed else 1.5) * path.length / DESIGN.v)
 
 
 @dataclass(frozen=True)
@@ -182,7 +185,7 @@ def _initial_error(rng: np.random.Generator) -> tuple[float, float]:
     return float(rng.uniform(-0.5, 0.5)), float(rng.uniform(-30.0, 30.0))
 
 
-def training_conditions(study_seed: int, n_paths: int) -> list[Condition]:
+def training_conditions(study_seed: int, n_paths: int, t_max: float = T_MAX) -> list[Condition]:
     """``n_paths`` random paths, each under every training disturbance."""
     out = []
     for i in range(n_paths):
@@ -191,12 +194,12 @@ def training_conditions(study_seed: int, n_paths: int) -> list[Condition]:
         y0, th0 = _initial_error(rng)
         for j, kind in enumerate(TRAINING_DISTURBANCES):
             out.append(Condition("random", doc, kind, 1000 * i + j, TRAINING_H, 0.0, y0, th0,
-                                 _t_end(doc)))
+                                 _t_end(doc, t_max)))
     return out
 
 
 def held_out_conditions(study_seed: int, n_random: int, disturbances=HELD_OUT_DISTURBANCES,
-                        hs=HELD_OUT_H, lags=(0.0, TAU_LAG)) -> list[Condition]:
+                        hs=HELD_OUT_H, lags=(0.0, TAU_LAG), t_max: float = T_MAX) -> list[Condition]:
     """The paper's path, ``n_random`` random paths and a closed circuit, each under every
     disturbance, step and lag (seeds of their own: stream 1 of the study seed)."""
     paths = [("paper", "paper")]
@@ -211,7 +214,7 @@ def held_out_conditions(study_seed: int, n_random: int, disturbances=HELD_OUT_DI
             for h in hs:
                 for tau in lags:
                     out.append(Condition(kind, doc, dist, 7919 + 100 * k + j, float(h),
-                                         float(tau), y0, th0, _t_end(doc)))
+                                         float(tau), y0, th0, _t_end(doc, t_max)))
     return out
 
 
@@ -224,8 +227,9 @@ def specs_for(conditions: Sequence[Condition], controller: str, plant: str, para
 
 
 def training_set(study_seed: int, n_paths: int, controller: str, plant: str, params: dict,
-                 controller_info: FmuInfo, plant_info: FmuInfo) -> list[BenchmarkSpec]:
-    return specs_for(training_conditions(study_seed, n_paths), controller, plant, params,
+                 controller_info: FmuInfo, plant_info: FmuInfo,
+                 t_max: float = T_MAX) -> list[BenchmarkSpec]:
+    return specs_for(training_conditions(study_seed, n_paths, t_max), controller, plant, params,
                      controller_info, plant_info)
 
 
@@ -243,7 +247,14 @@ def run_metrics(result, path) -> dict:
     from ...experiments.metrics import frenet_trajectory, omega_tv_rate, settling_time
 
     t = result.time
-    y_t, th_t, _ = frenet_trajectory(result, path)
+    if "controller.y_tilde" in result:
+        # every controller of the benchmark follows its path with the shared C path follower
+        # (fmu_src/lib/path_follower.c) and reports the Frenet errors of the plant pose it was
+        # given, which under Gauss-Seidel is the recorded pose: the rule of frenet_trajectory,
+        # computed in C (the Python loop costs about 1 ms per sample)
+        y_t, th_t = result["controller.y_tilde"], result["controller.theta_tilde"]
+    else:
+        y_t, th_t, _ = frenet_trajectory(result, path)
     settle = settling_time(t, y_t, th_t)
     inside = in_S(y_t, th_t, DESIGN.R, DESIGN.p, DESIGN.y_R_d)
     return {"rms_y": float(np.sqrt(np.mean(y_t ** 2))), "max_y": float(np.max(np.abs(y_t))),

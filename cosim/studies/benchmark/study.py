@@ -23,7 +23,8 @@ import pandas as pd
 from . import report
 from ..executor import run_specs
 from ..spec import fmu_info
-from .spec import COLUMNS, CONTROLLERS, PLANTS, execute_benchmark_run, held_out_set, training_set
+from .spec import (COLUMNS, CONTROLLERS, PLANTS, T_MAX, execute_benchmark_run, held_out_set,
+                   training_set)
 from .tuning import tune
 
 __all__ = ["Benchmark", "run_benchmark", "OUTPUTS"]
@@ -44,11 +45,13 @@ def run_benchmark(fmus: Callable[[str], Path], *, controllers: Sequence[str] = t
                   plants: Sequence[str] = ("dubins",), trials: int = 30, training_paths: int = 3,
                   held_out_random: int = 2, study_seed: int = 0, out: str | Path = "results/benchmark",
                   grid: dict | None = None, workers: int | None = None, scheduler: str | None = None,
-                  cpu_time: str | Path | None = None, plots: bool = True, command: str = "",
+                  cpu_time: str | Path | None = None, t_max: float = T_MAX, plots: bool = True,
+                  command: str = "",
                   progress: Callable[[str], None] | None = print) -> Benchmark:
     """``fmus(model_name)`` gives the FMU of a model.  The controllers are tuned on the first
     plant of ``plants`` and evaluated on every one; ``grid`` narrows the held-out set
-    (``disturbances``, ``hs``, ``lags`` of :func:`spec.held_out_conditions`)."""
+    (``disturbances``, ``hs``, ``lags`` of :func:`spec.held_out_conditions`); ``t_max`` is the
+    longest run [s], training and held-out."""
     unknown = [c for c in controllers if c not in CONTROLLERS] + [p for p in plants if p not in PLANTS]
     if unknown:
         raise ValueError(f"unknown controller or plant {', '.join(unknown)}; controllers: "
@@ -65,7 +68,7 @@ def run_benchmark(fmus: Callable[[str], Path], *, controllers: Sequence[str] = t
 
         def evaluate(params, key=key, info=info, plant=plant):
             specs = training_set(study_seed, training_paths, key, plant, params, info,
-                                 plant_infos[plant])
+                                 plant_infos[plant], t_max)
             # a trial's few runs do not amortise a local pool's start: they run in this
             # process, or on the Dask cluster where one is given
             _, rows = run_specs(specs, out / "training.csv", COLUMNS, info, plant_infos[plant],
@@ -73,9 +76,9 @@ def run_benchmark(fmus: Callable[[str], Path], *, controllers: Sequence[str] = t
             return rows.to_dict("records")
 
         n_training = len(training_set(study_seed, training_paths, key, plant, {}, info,
-                                      plant_infos[plant]))
+                                      plant_infos[plant], t_max))
         tuned[key] = tune(key, evaluate, trials, out / "tuning.db", study_seed,
-                          f"{key}-on-{plant}-seed{study_seed}-paths{training_paths}",
+                          f"{key}-on-{plant}-seed{study_seed}-paths{training_paths}-t{t_max:g}",
                           progress=progress)
     (out / "tuned.json").write_text(json.dumps(tuned, indent=2, sort_keys=True) + "\n")
     frames = []
@@ -83,7 +86,7 @@ def run_benchmark(fmus: Callable[[str], Path], *, controllers: Sequence[str] = t
         for key in controllers:
             info = fmu_info(fmus(CONTROLLERS[key]))
             specs = held_out_set(study_seed, held_out_random, key, plant, tuned[key]["params"],
-                                 info, plant_infos[plant], **(grid or {}))
+                                 info, plant_infos[plant], t_max=t_max, **(grid or {}))
             if progress is not None:
                 progress(f"held-out set: {key} on {plant}")
             _, rows = run_specs(specs, out / "results.csv", COLUMNS, info, plant_infos[plant],
