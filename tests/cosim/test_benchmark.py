@@ -34,7 +34,7 @@ def tiny(fmu_dir, tmp_path_factory):
 def test_a_tiny_budget_runs_end_to_end(tiny):
     out, result, _ = tiny
     for name in ("results.csv", "training.csv", "tuned.json", "summary.csv", "winners.csv",
-                 "winners.png", "report.md", "tuning.db"):
+                 "winners.png", "report.md", "tuning.log"):
         assert (out / name).is_file(), name
     # the paper's path and the circuit, one disturbance, one h, no lag: 2 runs per controller
     assert sorted(result.rows.groupby("controller").size().items()) == [("ism", 2), ("lqr", 2)]

@@ -39,7 +39,7 @@ GUARANTEES = {
 
 
 def _ci(values: np.ndarray) -> tuple[float, float, float]:
-    from scipy import stats
+    from scipy.special import stdtrit  # the t quantile, without the import of scipy.stats
 
     values = values[np.isfinite(values)]
     if len(values) == 0:
@@ -47,7 +47,8 @@ def _ci(values: np.ndarray) -> tuple[float, float, float]:
     mean = float(np.mean(values))
     if len(values) < 2:
         return mean, math.nan, math.nan
-    half = float(stats.t.ppf(0.975, len(values) - 1) * stats.sem(values))
+    sem = float(np.std(values, ddof=1)) / math.sqrt(len(values))
+    half = float(stdtrit(len(values) - 1, 0.975)) * sem
     return mean, mean - half, mean + half
 
 

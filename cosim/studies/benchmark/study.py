@@ -3,7 +3,7 @@ budget on the training set, run the tuned controllers on the held-out set, repor
 
 Files written to ``out``:
 
-- ``tuning.db``: Optuna's storage of every controller's trials (resumable);
+- ``tuning.log``: Optuna's journal of every controller's trials (resumable);
 - ``training.csv``: the training runs of every trial, ``results.csv``: the held-out runs, one
   row per run, appended as each finishes (:mod:`cosim.studies.store`, executed on the local
   pool or a Dask cluster by :mod:`cosim.studies.executor`), so an interrupted benchmark resumes;
@@ -29,7 +29,7 @@ from .tuning import tune
 
 __all__ = ["Benchmark", "run_benchmark", "OUTPUTS"]
 
-OUTPUTS = ("tuning.db", "training.csv", "results.csv", "tuned.json", "summary.csv",
+OUTPUTS = ("tuning.log", "training.csv", "results.csv", "tuned.json", "summary.csv",
            "winners.csv", "winners.png", "report.md")
 
 
@@ -77,7 +77,7 @@ def run_benchmark(fmus: Callable[[str], Path], *, controllers: Sequence[str] = t
 
         n_training = len(training_set(study_seed, training_paths, key, plant, {}, info,
                                       plant_infos[plant], t_max))
-        tuned[key] = tune(key, evaluate, trials, out / "tuning.db", study_seed,
+        tuned[key] = tune(key, evaluate, trials, out / "tuning.log", study_seed,
                           f"{key}-on-{plant}-seed{study_seed}-paths{training_paths}-t{t_max:g}",
                           progress=progress)
     (out / "tuned.json").write_text(json.dumps(tuned, indent=2, sort_keys=True) + "\n")
@@ -95,7 +95,7 @@ def run_benchmark(fmus: Callable[[str], Path], *, controllers: Sequence[str] = t
     rows = pd.concat(frames, ignore_index=True)
     cpu = pd.read_csv(cpu_time) if cpu_time else None
     summary = report.summary_table(rows, cpu)
-    files = [out / "tuning.db", out / "training.csv", out / "results.csv", out / "tuned.json"]
+    files = [out / "tuning.log", out / "training.csv", out / "results.csv", out / "tuned.json"]
     summary.to_csv(out / "summary.csv", index=False)
     report.winners(rows).to_csv(out / "winners.csv", index=False)
     files += [out / "summary.csv", out / "winners.csv"]

@@ -16,7 +16,7 @@ The search spaces (:data:`SPACES`) are each law's free parameters over ranges wi
 hold its usual tunings; the iSM's p and q stay inside its admissible region (eq. 13, 18 and the
 corrected Theorem 1's q >= p, p up to the largest that eq. 10 admits on the benchmark's paths),
 so that every iSM trial carries its guarantee; phi is its boundary layer (0: the sign law).
-The studies are stored in ``tuning.db`` (Optuna's SQLite storage), so an interrupted tuning
+The studies are stored in ``tuning.log`` (Optuna's journal file storage), so an interrupted tuning
 resumes with the trials it completed (and the training runs are in ``training.csv``).
 """
 
@@ -85,7 +85,11 @@ def tune(controller: str, evaluate: Callable[[dict], list[dict]], trials: int, s
     import optuna
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    study = optuna.create_study(study_name=study_name, storage=f"sqlite:///{storage}",
+    from optuna.storages import JournalStorage
+    from optuna.storages.journal import JournalFileBackend
+
+    study = optuna.create_study(study_name=study_name,
+                                storage=JournalStorage(JournalFileBackend(str(storage))),
                                 load_if_exists=True, direction="minimize",
                                 sampler=optuna.samplers.TPESampler(seed=study_seed))
     done = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
