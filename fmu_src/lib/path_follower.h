@@ -1,5 +1,5 @@
 /* What every path-following controller does with its path (IsmController, BalluchiController,
- * FosmController, SosmController, LqdgController): build it from the `path` parameter, project
+ * FosmController, SosmController, LqdgController, and the rivals of docs/rivals.md): build it from the `path` parameter, project
  * the vehicle with the committed hint (docs/design.md, Paths: projection), commit at doStep, and
  * write the path outputs s, path_length, laps, path_done, y_tilde, theta_tilde. Python reference:
  * ism_controller/path_follower.py. */

@@ -172,10 +172,12 @@ def markdown_report(rows: pd.DataFrame, tuned: dict, *, command: str, budget: di
     lines.append(f"The iSM has the lowest mean RMS lateral error in {ism_wins} of {n_cells} "
                  "conditions (disturbance x h x lag x plant).")
     if n_cells and ism_wins < n_cells:
-        lost = cells[cells["winner"] != "ism"]
-        lines.append("Where the iSM loses: " + "; ".join(
-            f"{r.disturbance}, h = {r.h:g} s, lag {r.tau_omega:g} s: {r.winner}"
-            for r in lost.itertuples()) + ".")
+        by_winner = cells[cells["winner"] != "ism"].groupby("winner")
+        lines.append("Where the iSM loses, the winner: " + "; ".join(
+            f"{w} in {len(g)} ({', '.join(sorted(set(g['disturbance'])))})"
+            for w, g in by_winner) + " (winners.csv gives every cell).")
+    lines.append("Max |y_tilde| is the initial error in most runs (the same for every "
+                 "controller); RMS values within each other's confidence intervals do not rank.")
     lines.append("")
     lines += [f"![who wins where]({f})" for f in figures] + [""]
     lines += ["## Guarantees", ""] + [f"- **{k}**: {GUARANTEES[k]}." for k in tuned] + [""]
