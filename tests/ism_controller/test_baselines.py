@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from conftest import FMI_VERSIONS, fmu_path
+from law_checks import assert_outputs_match, random_poses
 from cosim.engine.fmus import Fmu, FmuError
 from fmu_build import package
 from ism_controller.baselines import (
@@ -32,25 +33,6 @@ BASELINES = ("BalluchiController", "FosmController", "SosmController", "LqdgCont
 
 def _default(model: str, name: str):
     return package.load(model).by_name(name).start
-
-
-def _assert_outputs_match(got: dict, want: dict, where) -> None:
-    assert set(got) == set(want), (sorted(got), sorted(want))  # the reference covers every output
-    for name, value in want.items():
-        if isinstance(value, (bool, np.bool_)):
-            assert got[name] == bool(value), (name, where)
-        else:
-            assert got[name] == pytest.approx(value, rel=1e-12, abs=1e-12), (name, where)
-
-
-def _random_poses(path, rng, n, spread=1.5):
-    """Poses near the path (|offset| < spread, any heading), a few beyond its ends."""
-    poses = []
-    for si, oi in zip(rng.uniform(-1.0, path.length + 1.0, n), rng.uniform(-spread, spread, n)):
-        x, y, heading, _ = path.evaluate(min(max(si, 0.0), path.length))
-        poses.append((x - oi * math.sin(heading), y + oi * math.cos(heading),
-                      heading + rng.uniform(-math.pi, math.pi)))
-    return poses
 
 
 def _open(fmu_dir, model, version, **params) -> Fmu:
@@ -74,9 +56,9 @@ def test_balluchi_matches_reference_on_random_states(fmu_dir, version, path_name
     law = dict(R=0.8, v=0.8, phi=0.0)
     law.update(params)
     with _open(fmu_dir, "BalluchiController", version, path=path_name, **law) as fmu:
-        for x, y, theta in _random_poses(path, rng, 300):
+        for x, y, theta in random_poses(path, rng, 300):
             fmu.set(x=x, y=y, theta=theta)
-            _assert_outputs_match(fmu.get(list(fmu.output_names)),
+            assert_outputs_match(fmu.get(list(fmu.output_names)),
                                   balluchi_outputs(x, y, theta, path, **law), (x, y, theta))
 
 
@@ -91,10 +73,10 @@ def test_lqdg_matches_reference_on_random_states(fmu_dir, version, path_name, pa
     path = named_path(path_name)
     with _open(fmu_dir, "LqdgController", version, path=path_name, **params) as fmu:
         limited = 0
-        for x, y, theta in _random_poses(path, rng, 300, spread=0.3):
+        for x, y, theta in random_poses(path, rng, 300, spread=0.3):
             fmu.set(x=x, y=y, theta=theta)
             got = fmu.get(list(fmu.output_names))
-            _assert_outputs_match(got, lqdg_outputs(x, y, theta, path, **params), (x, y, theta))
+            assert_outputs_match(got, lqdg_outputs(x, y, theta, path, **params), (x, y, theta))
             limited += abs(got["omega_ff"] + got["u"]) > abs(got["omega"])
     assert 0 < limited < 300  # both sides of the curvature limit were exercised
 
@@ -108,7 +90,7 @@ def _track_sequence(fmu, reference, poses, h):
         fmu.set(x=x, y=y, theta=theta)
         got = fmu.get(list(fmu.output_names))
         want = reference(x, y, theta, t)
-        _assert_outputs_match(got, want, (k, x, y, theta))
+        assert_outputs_match(got, want, (k, x, y, theta))
         seen.append(got)
         fmu.do_step(k * h, h)
         t = k * h + h  # how the FMU advances its time: currentCommunicationPoint + h

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from conftest import FMI_VERSIONS, fmu_path
+from law_checks import assert_outputs_match, random_poses
 from cosim.engine.fmus import Fmu
 from cosim.engine.master import run_closed_loop
 from cosim.experiments.metrics import frenet_trajectory
@@ -36,26 +37,6 @@ PARAMS = {
 }
 
 
-def _assert_outputs_match(got: dict, want: dict, where) -> None:
-    assert set(got) == set(want), (sorted(got), sorted(want))
-    for name, value in want.items():
-        if isinstance(value, (bool, np.bool_)):
-            assert got[name] == bool(value), (name, where)
-        else:
-            # the C and Python evaluate the same operations in the same order: only the libm's
-            # last bits (sin, atan2, tan) may differ
-            assert got[name] == pytest.approx(value, rel=1e-12, abs=1e-12), (name, where)
-
-
-def _random_poses(path, rng, n, spread=1.0):
-    poses = []
-    for si, oi in zip(rng.uniform(-1.0, path.length + 1.0, n), rng.uniform(-spread, spread, n)):
-        x, y, heading, _ = path.evaluate(min(max(si, 0.0), path.length))
-        poses.append((x - oi * math.sin(heading), y + oi * math.cos(heading),
-                      heading + rng.uniform(-math.pi, math.pi)))
-    return poses
-
-
 @pytest.mark.parametrize("version", FMI_VERSIONS)
 @pytest.mark.parametrize("model", REFERENCES)
 @pytest.mark.parametrize("path_name,defaults", [("paper", True), ("circle", False)])
@@ -68,10 +49,10 @@ def test_fmu_matches_its_reference_on_random_poses(fmu_dir, version, model, path
         fmu.setup()
         fmu.set(path=path_name, **params)
         fmu.exit_init()
-        for x, y, theta in _random_poses(path, rng, 150):
+        for x, y, theta in random_poses(path, rng, 150, spread=1.0):
             fmu.set(x=x, y=y, theta=theta)
             got = fmu.get(list(fmu.output_names))
-            _assert_outputs_match(got, REFERENCES[model](x, y, theta, path, **params), (x, y, theta))
+            assert_outputs_match(got, REFERENCES[model](x, y, theta, path, **params), (x, y, theta))
             limited += got["saturated"]
             w_max = got["v_cmd"] / params.get("R", 0.8)
             assert abs(got["omega"]) <= w_max * (1 + 1e-12)  # the limit of eq. (2)

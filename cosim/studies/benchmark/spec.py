@@ -96,12 +96,9 @@ PLANTS = {"dubins": Plant("DubinsPlant", _dubins_parameters)}
 
 
 @dataclass(frozen=True)
-class BenchmarkSpec(SpecIdentity):
-    """One closed-loop run of the benchmark."""
+class Condition:
+    """A run without its controller: path, disturbance, step, lag, initial error."""
 
-    controller: str
-    plant: str
-    params: str              # the controller's tuned parameters, JSON with sorted keys
     path_kind: str           # paper, random, circuit
     path: str                # the path document
     disturbance: str
@@ -111,6 +108,15 @@ class BenchmarkSpec(SpecIdentity):
     y_tilde0: float
     theta_tilde0_deg: float
     t_end: float
+
+
+@dataclass(frozen=True)
+class BenchmarkSpec(SpecIdentity, Condition):
+    """One closed-loop run of the benchmark: a condition and the controller on the plant."""
+
+    controller: str
+    plant: str
+    params: str              # the controller's tuned parameters, JSON with sorted keys
     controller_token: str
     plant_token: str
 
@@ -163,21 +169,6 @@ def _t_end(document: str, t_max: float) -> float:
 
     path = load_path(document)
     return min(t_max, (1.0 if path.closed else 1.5) * path.length / DESIGN.v)
-
-
-@dataclass(frozen=True)
-class Condition:
-    """A run without its controller: path, disturbance, step, lag, initial error."""
-
-    path_kind: str
-    path: str
-    disturbance: str
-    seed: int
-    h: float
-    tau_omega: float
-    y_tilde0: float
-    theta_tilde0_deg: float
-    t_end: float
 
 
 def _initial_error(rng: np.random.Generator) -> tuple[float, float]:
