@@ -7,17 +7,19 @@ from __future__ import annotations
 import pytest
 
 import fuzz_fmi
-from conftest import FMI_VERSIONS, MODELS, fmu_path, missing
+from conftest import FMI_VERSIONS, REBUILT_MODELS, fmu_path, missing
 
 
 @pytest.mark.slow
 @pytest.mark.sanitizer
 def test_fuzz_every_fmu_of_both_versions_also_with_sanitizers(fmu_dir, tmp_path):
-    """Random FMI call sequences (tests/fuzz_fmi.py) on all twelve binaries and on ASan/UBSan
+    """Random FMI call sequences (tests/fuzz_fmi.py) on the binaries and on ASan/UBSan
     rebuilds from the FMUs' own sources; a crash, hang, leak, non-finite OK output, half-applied
     set or unexplained error fails with the seed that reproduces it. About a minute; longer runs:
     python tests/fuzz_fmi.py --fmu-dir <dir> --sanitize --batches 1000."""
-    fmus = [fmu_path(fmu_dir, m, v) for m in MODELS for v in FMI_VERSIONS]
+    # the rivals of docs/rivals.md share one framework and layout: one of them stands for all
+    # here, as in the rebuild tests (REBUILT_MODELS), since each model adds an ASan rebuild
+    fmus = [fmu_path(fmu_dir, m, v) for m in REBUILT_MODELS for v in FMI_VERSIONS]
     sanitize = fuzz_fmi.asan_runtime() is not None
     targets = fuzz_fmi.prepare_targets(fmus, tmp_path, sanitize=sanitize)
     plain = [t for t in targets if not t.sanitized]
