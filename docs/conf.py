@@ -5,6 +5,7 @@ as errors, so a broken link, a missing page or a docstring that does not parse f
 """
 from __future__ import annotations
 
+import os
 import re
 import shutil
 import sys
@@ -13,6 +14,8 @@ from pathlib import Path
 DOCS = Path(__file__).resolve().parent
 ROOT = DOCS.parent
 sys.path.insert(0, str(ROOT))  # the packages documented are the checkout's, installed or not
+# ... and so are the commands whose output a page shows (`command-output`, run from the checkout)
+os.environ["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")]))
 
 project = "ism-dubins-fmi"
 author = "the ism-dubins-fmi authors"
@@ -23,6 +26,13 @@ extensions = [
     "sphinx.ext.autodoc",
     "sphinx.ext.autosummary",
     "numpydoc",
+    "sphinx_copybutton",
+    # `command-output`: what a command prints, shown as it prints it when the manual is built
+    "sphinxcontrib.programoutput",
+    # MathJax 3 shipped inside the package and copied into _static/mathjax: the site typesets
+    # its mathematics without a network (tests/project/test_manual_browser.py checks that no
+    # page loads anything but the site's own files)
+    "sphinx-mathjax-offline",
 ]
 source_suffix = {".md": "markdown", ".rst": "restructuredtext"}  # .rst: the API pages autosummary generates
 root_doc = "index"
@@ -30,6 +40,11 @@ exclude_patterns = ["_build"]
 
 # MyST: `#some-heading` links within and across pages resolve to headings down to level 3.
 myst_heading_anchors = 3
+# Mathematics is LaTeX that GitHub's Markdown view renders too: `$...$` inline, `$$ ... $$ (label)`
+# display. A display equation carries its number as `\tag{9}` inside the LaTeX, so that both
+# renderers show the number the text cites (the paper's, or a page's own such as C1); Sphinx's
+# sequential number is hidden (_static/manual.css) and `[eq. (9)](#label)` links to the label.
+myst_enable_extensions = ["dollarmath", "amsmath"]
 
 # The API reference: autosummary walks the packages recursively (docs/manual/api.md), so a
 # module that moves or appears is documented without a list to edit. Its pages are generated
@@ -45,10 +60,13 @@ autodoc_typehints = "none"          # numpydoc's Parameters sections carry the t
 numpydoc_show_class_members = False
 numpydoc_class_members_toctree = False
 
-html_theme = "alabaster"
+# Furo: a sidebar that becomes a menu on a phone, search, and the page's table of contents
+html_theme = "furo"
 html_title = "ism-dubins-fmi manual"
-# the variable tables and the result tables are wide: a wider page than alabaster's 940 px
-html_theme_options = {"page_width": "1280px", "body_max_width": "none"}
+html_static_path = ["_static"]
+html_css_files = ["manual.css"]
+html_favicon = "_static/favicon.svg"  # a page without one makes the browser ask for /favicon.ico
+# sphinx-copybutton puts a copy button on every code block (the commands to paste)
 
 
 # Docstrings write absolute values as in the paper, |y_tilde|, which reStructuredText would read

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import os
+import subprocess
 import sys
 from pathlib import Path
 
@@ -91,6 +92,20 @@ def rebuilt_from_sources(fmu_dir, tmp_path_factory) -> dict[tuple[str, int], Pat
     pairs = [(m, v) for m in MODELS for v in FMI_VERSIONS]
     with ThreadPoolExecutor(max_workers=2) as pool:
         return dict(zip(pairs, pool.map(rebuild, pairs)))
+
+
+def sphinx_build(src: Path, out: Path) -> subprocess.CompletedProcess:
+    """Build the Sphinx site in ``src`` into ``out`` with warnings as errors (all of them reported)."""
+    return subprocess.run([sys.executable, "-m", "sphinx", "-W", "--keep-going", "-q", "-b", "html",
+                           str(src), str(out)], capture_output=True, text=True, cwd=ROOT)
+
+
+@pytest.fixture(scope="session")
+def manual_site(tmp_path_factory) -> tuple[Path, subprocess.CompletedProcess]:
+    """The manual (docs/) built once per session, for the build's checks
+    (tests/project/test_manual.py) and the browser's (tests/project/test_manual_browser.py)."""
+    out = tmp_path_factory.mktemp("manual")
+    return out, sphinx_build(ROOT / "docs", out)
 
 
 #: Head of a killable study script: ``progress`` prints READY once ``k`` rows are on disk and

@@ -6,11 +6,13 @@
 #   gcc-aarch64-linux-gnu, libc6-dev-arm64-cross  the FMUs' Linux aarch64 binaries
 #   qemu-user                                     runs the aarch64 test program (qemu-aarch64)
 #   wine64                                        runs the Windows test program (wine)
+#   chromium                                      the browser that opens the built manual
+#                                                 (tests/project/test_manual_browser.py, Playwright)
 # The missing ones are installed with apt-get, as root or through sudo. Where that cannot be
 # done, the script names them: outside CI the tests that need them skip with the reason; in CI
 # (CI=true) it fails, as those tests would.
 set -e
-PACKAGES="libtbb12 gcc-mingw-w64-x86-64 gcc-aarch64-linux-gnu libc6-dev-arm64-cross qemu-user wine64"
+PACKAGES="libtbb12 gcc-mingw-w64-x86-64 gcc-aarch64-linux-gnu libc6-dev-arm64-cross qemu-user wine64 chromium"
 NAME="tests/install-system-packages.sh"
 
 missing=""
@@ -20,7 +22,7 @@ done
 [ -n "$missing" ] || exit 0
 
 cannot() {
-    echo "$NAME: $1; missing:$missing (the ecos and cross tests need them)" >&2
+    echo "$NAME: $1; missing:$missing (the ecos, cross and manual browser tests need them)" >&2
     [ "${CI:-}" = "true" ] && exit 1
     exit 0
 }

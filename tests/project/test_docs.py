@@ -68,3 +68,37 @@ def test_ci_runs_exactly_the_readme_test_command():
     ci = [line for line in (ROOT / ".ci" / "run").read_text().splitlines()
           if line and not line.startswith(("#", "set ", "cd "))]
     assert ci == [command]
+
+
+def _table_rows(text: str, header: str) -> list[list[str]]:
+    """The rows of the Markdown table whose header line starts with ``header``."""
+    lines = text.splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith(header))
+    rows = []
+    for line in lines[start + 2:]:
+        if not line.startswith("|"):
+            break
+        rows.append([cell.strip() for cell in line.strip("|").split("|")])
+    return rows
+
+
+def test_getting_started_shows_what_ism_cosim_paper_prints(fmu_dir, tmp_path, capsys):
+    """The summary table of docs/manual/getting-started.md, "The paper scenario", against a fresh
+    run of the command it quotes. The runs go through libm (sin, cos in the plant and the law),
+    so the numbers are compared to the 4 significant digits the table prints (a relative 1e-3
+    covers the rounding of the last digit), the verdicts exactly."""
+    from cosim.cli import main
+
+    header = "| y_tilde0 | theta_tilde0_deg |"
+    page = (ROOT / "docs" / "manual" / "getting-started.md").read_text()
+    assert main(["paper", "--fmu-dir", str(fmu_dir), "--out", str(tmp_path / "paper")]) == 0
+    capsys.readouterr()
+    fresh = _table_rows((tmp_path / "paper" / "summary.md").read_text(), header)
+    shown = _table_rows(page, header)
+    assert len(shown) == len(fresh) == 4
+    for row_shown, row_fresh in zip(shown, fresh):
+        for a, b in zip(row_shown, row_fresh, strict=True):
+            try:
+                assert float(a) == pytest.approx(float(b), rel=1e-3), (row_shown, row_fresh)
+            except ValueError:
+                assert a == b, (row_shown, row_fresh)

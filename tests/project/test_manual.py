@@ -3,22 +3,15 @@ broken link, a page left out of every toctree or a docstring that does not parse
 from __future__ import annotations
 
 import shutil
-import subprocess
-import sys
 
-from conftest import ROOT
+from conftest import ROOT, sphinx_build
 
 PAGES = ["getting-started", "your-vehicle", "fmus", "other-tools", "studies", "monte-carlo",
          "theory", "speed", "api"]
 
 
-def sphinx_build(src, out) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "sphinx", "-W", "--keep-going", "-q", "-b", "html",
-                           str(src), str(out)], capture_output=True, text=True, cwd=ROOT)
-
-
-def test_manual_builds_without_a_warning(tmp_path):
-    built = sphinx_build(ROOT / "docs", tmp_path)
+def test_manual_builds_without_a_warning(manual_site):
+    tmp_path, built = manual_site
     assert built.returncode == 0, built.stderr
     for page in PAGES:
         assert (tmp_path / "manual" / f"{page}.html").is_file(), page
