@@ -64,14 +64,15 @@ def draw(out: Path, fmu_dir: Path | None = None, periods: int = PERIODS) -> Path
     ax1.set_ylabel(r"$\tilde\theta$ (theta_tilde) [mrad]")
     ax1.set_title(f"period: predicted {1e3 * pred.period:.0f} ms, measured {1e3 * meas.period:.0f} ms",
                   fontsize=10)
-    ax1.legend(loc="lower left", fontsize=8, framealpha=0.9)
+    ax1.set_ylim(-1.9 * Th, 1.4 * Th)
+    ax1.legend(loc="lower center", fontsize=8, framealpha=0.9, ncol=2)
     ax2.plot(y[late], th[late], color="tab:blue", lw=0.8, label="measured, last half")
     ax2.add_patch(plt.Rectangle((-Y, -Th), 2 * Y, 2 * Th, fill=False, ec="tab:orange", ls="--",
                                 lw=1.2, label="predicted amplitudes"))
     ax2.set_xlabel(r"$\tilde y$ (y_tilde) [mm]")
     ax2.set_ylabel(r"$\tilde\theta$ [mrad]")
     ax2.set_xlim(-1.5 * Y, 1.5 * Y)
-    ax2.set_ylim(-1.5 * Th, 1.5 * Th)
+    ax2.set_ylim(-1.9 * Th, 1.4 * Th)
     ax2.legend(loc="lower center", fontsize=8, framealpha=0.9)
     fig.suptitle(rf"sign law, paper's vehicle, steering lag $\tau$ = {1e3 * TAU:g} ms, "
                  f"h = {1e3 * H:g} ms, {ORDERING}, straight line", fontsize=10)
