@@ -41,9 +41,9 @@ exclude_patterns = ["_build"]
 # MyST: `#some-heading` links within and across pages resolve to headings down to level 3.
 myst_heading_anchors = 3
 # Mathematics is LaTeX that GitHub's Markdown view renders too: `$...$` inline, `$$ ... $$ (label)`
-# display. A display equation carries its number as `\tag{9}` inside the LaTeX, so that both
-# renderers show the number the text cites (the paper's, or a page's own such as C1); Sphinx's
-# sequential number is hidden (_static/manual.css) and `[eq. (9)](#label)` links to the label.
+# display, `[eq. (9)](#label)` a link to a labelled equation. An equation that carries its number
+# as `\tag{9}` inside the LaTeX shows that number in both renderers (the paper's, or a page's own
+# such as C1), so Sphinx's sequential number is left off it (_untag_tagged_equations below).
 myst_enable_extensions = ["dollarmath", "amsmath"]
 
 # The API reference: autosummary walks the packages recursively (docs/manual/api.md), so a
@@ -64,7 +64,6 @@ numpydoc_class_members_toctree = False
 html_theme = "furo"
 html_title = "ism-dubins-fmi manual"
 html_static_path = ["_static"]
-html_css_files = ["manual.css"]
 html_favicon = "_static/favicon.svg"  # a page without one makes the browser ask for /favicon.ico
 # sphinx-copybutton puts a copy button on every code block (the commands to paste)
 
@@ -82,5 +81,16 @@ def _escape_absolute_values(app, what, name, obj, options, lines):
         lines[i] = "".join(p if p.startswith("``") else _ABS.sub(r"\\|\1\\|", p) for p in parts)
 
 
+def _untag_tagged_equations(app, doctree, docname):
+    """A labelled equation whose LaTeX has a \\tag shows that tag, not a second, sequential
+    number; its label and anchor stay, so links to it still resolve."""
+    from docutils import nodes
+
+    for node in doctree.findall(nodes.math_block):
+        if "\\tag{" in node.astext():
+            node["number"] = None
+
+
 def setup(app):
     app.connect("autodoc-process-docstring", _escape_absolute_values)
+    app.connect("doctree-resolved", _untag_tagged_equations)

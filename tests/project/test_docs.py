@@ -102,3 +102,43 @@ def test_getting_started_shows_what_ism_cosim_paper_prints(fmu_dir, tmp_path, ca
                 assert float(a) == pytest.approx(float(b), rel=1e-3), (row_shown, row_fresh)
             except ValueError:
                 assert a == b, (row_shown, row_fresh)
+
+
+DISPLAY_OPEN = re.compile(r"^\s*\$\$\s*$")
+DISPLAY_CLOSE = re.compile(r"^\s*\$\$(?:\s*\(([\w-]+)\))?\s*$")
+
+
+def test_display_mathematics_renders_on_the_site_and_on_the_repository_view():
+    """Every `$$ ... $$ (label)` block of the docs (MyST dollarmath, and GitHub's Markdown view,
+    which knows no labels): set off by blank lines (GitHub reads two blocks without one between
+    them as one), each label once in the whole site, and no \\label, \\ref or \\eqref, which
+    neither renderer resolves across pages. The theory pages number their labelled equations in
+    the LaTeX, \\tag{...}, which both renderers show (docs/conf.py)."""
+    labels: dict[str, str] = {}
+    blocks = 0
+    for page in sorted((ROOT / "docs").rglob("*.md")):
+        lines = page.read_text().splitlines()
+        in_fence, i = False, 0
+        while i < len(lines):
+            line = lines[i]
+            if line.lstrip().startswith("```"):
+                in_fence = not in_fence
+            if in_fence or not DISPLAY_OPEN.match(line):
+                i += 1
+                continue
+            where = f"{page.relative_to(ROOT)}:{i + 1}"
+            end = next(j for j in range(i + 1, len(lines)) if DISPLAY_CLOSE.match(lines[j]))
+            body = "\n".join(lines[i + 1:end])
+            blocks += 1
+            assert i == 0 or not lines[i - 1].strip(), f"{where}: a blank line before $$"
+            assert end + 1 == len(lines) or not lines[end + 1].strip(), f"{where}: a blank line after $$"
+            assert not re.search(r"\\(label|ref|eqref)\b", body), f"{where}: \\label/\\ref/\\eqref"
+            label = DISPLAY_CLOSE.match(lines[end]).group(1)
+            if label:
+                assert label not in labels, f"{where}: label {label} also at {labels[label]}"
+                labels[label] = where
+            i = end + 1
+    assert blocks > 0 and labels
+    for page in ("design.md", "boundary-layer-bound.md", "chattering.md"):
+        text = (ROOT / "docs" / page).read_text()
+        assert text.count("\\tag{") >= text.count("$$ (eq-"), f"{page}: every labelled equation tagged"

@@ -131,6 +131,9 @@ def browser_tab(sync_api, executable: str, profile: Path):
         context = playwright.chromium.launch_persistent_context(
             profile, executable_path=executable, headless=True, args=CHROMIUM_ARGS,
             service_workers="block", viewport={"width": WIDTHS[0], "height": 900})
+        # a guard against a hang, not a speed check: a page with a thousand equations on a
+        # loaded machine takes its time to typeset
+        context.set_default_timeout(180_000)
         try:
             yield context.new_page()
         finally:
