@@ -9,7 +9,6 @@ in antiphase at twice the layer's natural frequency; the last half of each 120 s
 """
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -22,6 +21,8 @@ from cosim.experiments.reference import simulate_reference  # noqa: E402
 from cosim.experiments.scenarios import resolve_path  # noqa: E402
 from ism_controller.boundary_layer import layer_bound  # noqa: E402
 from ism_controller.design import DesignParameters  # noqa: E402
+
+from figure_cli import figure_command  # noqa: E402  (docs/figures/, the script's folder)
 
 PHI = 0.05
 LINE = '{"start": [0, 0, 0], "segments": [{"line": 400}]}'
@@ -68,19 +69,11 @@ def draw(out: Path, t_end: float = T_END) -> Path:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0],
-                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    parser.add_argument("--out", type=Path, default=ROOT / "docs" / "boundary_layer_bound.png",
-                        help="the figure (PNG)")
-    parser.add_argument("--t-end", type=float, default=T_END, help="length of each run [s]")
-    parser.add_argument("--force", action="store_true", help="overwrite an existing --out")
-    args = parser.parse_args(argv)
-    if args.out.exists() and not args.force:
-        parser.error(f"{args.out} exists; pass --force to overwrite it")
-    if not args.out.parent.is_dir():
-        parser.error(f"{args.out.parent} is not a folder")
-    print(f"wrote {draw(args.out, args.t_end)}")
-    return 0
+    def options(parser):
+        parser.add_argument("--t-end", type=float, default=T_END, help="length of each run [s]")
+
+    return figure_command(__doc__, ROOT / "docs" / "boundary_layer_bound.png", options,
+                          lambda args: draw(args.out, args.t_end), argv)
 
 
 if __name__ == "__main__":

@@ -10,13 +10,11 @@ half of a run of 40 predicted periods through the shipped FMUs (``cosim.experime
 """
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 from dataclasses import replace
 from pathlib import Path
 
-import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))  # the checkout's packages, installed or not
@@ -24,6 +22,8 @@ sys.path.insert(0, str(ROOT))  # the checkout's packages, installed or not
 from cosim.experiments.chattering import measure_result  # noqa: E402
 from cosim.experiments.scenario import Scenario, run_loop  # noqa: E402
 from ism_controller.chattering_prediction import predict_limit_cycle  # noqa: E402
+
+from figure_cli import figure_command  # noqa: E402  (docs/figures/, the script's folder)
 
 TAU = 0.030
 H = 0.001
@@ -87,21 +87,14 @@ def draw(out: Path, fmu_dir: Path | None = None, periods: int = PERIODS) -> Path
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0],
-                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    parser.add_argument("--out", type=Path, default=ROOT / "docs" / "chattering_cycle.png",
-                        help="the figure (PNG)")
-    parser.add_argument("--fmu-dir", type=Path, default=None,
-                        help="folder of fmi2/ and fmi3/ FMUs (default: the package's)")
-    parser.add_argument("--periods", type=int, default=PERIODS, help="run length in predicted periods")
-    parser.add_argument("--force", action="store_true", help="overwrite an existing --out")
-    args = parser.parse_args(argv)
-    if args.out.exists() and not args.force:
-        parser.error(f"{args.out} exists; pass --force to overwrite it")
-    if not args.out.parent.is_dir():
-        parser.error(f"{args.out.parent} is not a folder")
-    print(f"wrote {draw(args.out, args.fmu_dir, args.periods)}")
-    return 0
+    def options(parser):
+        parser.add_argument("--fmu-dir", type=Path, default=None,
+                            help="folder of fmi2/ and fmi3/ FMUs (default: the package's)")
+        parser.add_argument("--periods", type=int, default=PERIODS,
+                            help="run length in predicted periods")
+
+    return figure_command(__doc__, ROOT / "docs" / "chattering_cycle.png", options,
+                          lambda args: draw(args.out, args.fmu_dir, args.periods), argv)
 
 
 if __name__ == "__main__":
