@@ -82,13 +82,18 @@ def _escape_absolute_values(app, what, name, obj, options, lines):
 
 
 def _untag_tagged_equations(app, doctree, docname):
-    """A labelled equation whose LaTeX has a \\tag shows that tag, not a second, sequential
-    number; its label and anchor stay, so links to it still resolve."""
+    """A display equation whose LaTeX has a \\tag shows that tag, not a second, sequential
+    number; its label and anchor stay, so links to it still resolve. It is handed to MathJax as
+    one `equation` environment: Sphinx would wrap a multi-line one (aligned) in `split`, where
+    amsmath allows no \\tag."""
     from docutils import nodes
 
     for node in doctree.findall(nodes.math_block):
-        if "\\tag{" in node.astext():
+        latex = node.astext()
+        if "\\tag{" in latex and not node.get("nowrap"):
             node["number"] = None
+            node["nowrap"] = True
+            node.children = [nodes.Text(r"\begin{equation}" + latex + r"\end{equation}")]
 
 
 def setup(app):

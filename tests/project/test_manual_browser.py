@@ -43,7 +43,8 @@ PAGE_STATE = """async () => {
                                                  ok: i.complete && i.naturalWidth > 0})),
         math: math.length,
         typeset: math.filter(m => m.querySelector("mjx-container")).length,
-        tex_errors: article.querySelectorAll("mjx-merror").length,
+        tex_errors: [...article.querySelectorAll("mjx-merror")].map(
+            e => e.getAttribute("data-mjx-error") || e.textContent),
         text: prose.textContent,
         links: [...document.querySelectorAll("a[href]")].map(a => a.href),
     };
@@ -191,9 +192,9 @@ def check_pages(chromium, profile: Path, base: str, out: Path, pages: list[str],
             report["images"] += len(state["images"])
             problems += [f"{page}: image not loaded: {i['src']}" for i in state["images"] if not i["ok"]]
             report["equations"] += state["math"]
-            if state["typeset"] != state["math"] or state["tex_errors"]:
-                problems.append(f"{page}: {state['math']} math elements, {state['typeset']} typeset, "
-                                f"{state['tex_errors']} TeX errors")
+            if state["typeset"] != state["math"]:
+                problems.append(f"{page}: {state['math']} math elements, {state['typeset']} typeset")
+            problems += [f"{page}: TeX error: {e}" for e in state["tex_errors"]]
             raw = RAW_TEX.search(state["text"])
             if raw:
                 context_text = state["text"][max(0, raw.start() - 40):raw.end() + 40]

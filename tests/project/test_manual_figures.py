@@ -46,10 +46,10 @@ def image_size(png) -> tuple[int, int]:
 
 def test_boundary_layer_figure_is_drawn_and_not_overwritten(tmp_path):
     out = tmp_path / "bound.png"
-    drawn = run_script("boundary_layer_bound.py", "--out", str(out), "--t-end", "8")
+    drawn = run_script("boundary_layer_bound.py", "--out", str(out), "--t-end", "4")
     assert drawn.returncode == 0, drawn.stderr
     assert image_size(out) == image_size(ROOT / "docs" / "boundary_layer_bound.png")
-    again = run_script("boundary_layer_bound.py", "--out", str(out), "--t-end", "8")
+    again = run_script("boundary_layer_bound.py", "--out", str(out), "--t-end", "4")
     assert again.returncode == 2 and "--force" in again.stderr
 
 
