@@ -43,7 +43,7 @@ myst_heading_anchors = 3
 # Mathematics is LaTeX that GitHub's Markdown view renders too: `$...$` inline, `$$ ... $$ (label)`
 # display, `[eq. (9)](#label)` a link to a labelled equation. An equation that carries its number
 # as `\tag{9}` inside the LaTeX shows that number in both renderers (the paper's, or a page's own
-# such as C1), so Sphinx's sequential number is left off it (_untag_tagged_equations below).
+# such as C1), in place of Sphinx's sequential one (_number_equations_by_their_tags below).
 myst_enable_extensions = ["dollarmath", "amsmath"]
 
 # The API reference: autosummary walks the packages recursively (docs/manual/api.md), so a
@@ -81,21 +81,25 @@ def _escape_absolute_values(app, what, name, obj, options, lines):
         lines[i] = "".join(p if p.startswith("``") else _ABS.sub(r"\\|\1\\|", p) for p in parts)
 
 
-def _untag_tagged_equations(app, doctree, docname):
-    """A display equation whose LaTeX has a \\tag shows that tag, not a second, sequential
-    number; its label and anchor stay, so links to it still resolve. It is handed to MathJax as
-    one `equation` environment: Sphinx would wrap a multi-line one (aligned) in `split`, where
-    amsmath allows no \\tag."""
+_TAG = re.compile(r"\\tag\{([^{}]*)\}")
+
+
+def _number_equations_by_their_tags(app, doctree):
+    """A labelled display equation whose LaTeX carries its number, `\\tag{C1}`, is numbered
+    C1 by Sphinx (its number beside it and in every link to it, "(C1)") and reaches MathJax
+    without the \\tag, which Sphinx's number replaces (and which amsmath would refuse inside the
+    `split` Sphinx wraps a multi-line equation in). GitHub's view renders the \\tag itself."""
     from docutils import nodes
 
+    math = app.env.get_domain("math")
     for node in doctree.findall(nodes.math_block):
-        latex = node.astext()
-        if "\\tag{" in latex and not node.get("nowrap"):
-            node["number"] = None
-            node["nowrap"] = True
-            node.children = [nodes.Text(r"\begin{equation}" + latex + r"\end{equation}")]
+        tag = _TAG.search(node.astext())
+        if tag and node.get("label"):
+            node.children = [nodes.Text(_TAG.sub("", node.astext(), count=1))]
+            node["number"] = tag.group(1)
+            math.data["objects"][node["label"]] = (app.env.docname, tag.group(1))
 
 
 def setup(app):
     app.connect("autodoc-process-docstring", _escape_absolute_values)
-    app.connect("doctree-resolved", _untag_tagged_equations)
+    app.connect("doctree-read", _number_equations_by_their_tags)

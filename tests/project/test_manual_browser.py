@@ -235,7 +235,8 @@ def test_search_finds_a_theory_page(site, chromium, tmp_path):
     sync_api, executable = chromium
     with browser_tab(sync_api, executable, tmp_path / "profile") as tab:
         tab.goto(base + "search.html?q=counterexample")
-        results = tab.locator("#search-results ul.search li a")
-        sync_api.expect(results.first).to_be_visible()
-        found = results.evaluate_all("links => links.map(a => a.getAttribute('href'))")
+        # the results are listed one by one; the heading says when the search has finished
+        sync_api.expect(tab.locator("#search-results h2")).to_have_text("Search Results")
+        found = tab.locator("#search-results ul.search li a").evaluate_all(
+            "links => links.map(a => a.getAttribute('href'))")
     assert any(link.startswith("boundary-layer-bound.html") for link in found), found
