@@ -5,6 +5,7 @@ as errors, so a broken link, a missing page or a docstring that does not parse f
 """
 from __future__ import annotations
 
+import os
 import re
 import shutil
 import sys
@@ -13,6 +14,8 @@ from pathlib import Path
 DOCS = Path(__file__).resolve().parent
 ROOT = DOCS.parent
 sys.path.insert(0, str(ROOT))  # the packages documented are the checkout's, installed or not
+# ... and so are the commands whose output a page shows (`command-output`, run from the checkout)
+os.environ["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")]))
 
 project = "ism-dubins-fmi"
 author = "the ism-dubins-fmi authors"
@@ -23,6 +26,13 @@ extensions = [
     "sphinx.ext.autodoc",
     "sphinx.ext.autosummary",
     "numpydoc",
+    "sphinx_copybutton",
+    # `command-output`: what a command prints, shown as it prints it when the manual is built
+    "sphinxcontrib.programoutput",
+    # MathJax 3 shipped inside the package and copied into _static/mathjax: the site typesets
+    # its mathematics without a network (tests/project/test_manual_browser.py checks that no
+    # page loads anything but the site's own files)
+    "sphinx-mathjax-offline",
 ]
 source_suffix = {".md": "markdown", ".rst": "restructuredtext"}  # .rst: the API pages autosummary generates
 root_doc = "index"
@@ -30,6 +40,11 @@ exclude_patterns = ["_build"]
 
 # MyST: `#some-heading` links within and across pages resolve to headings down to level 3.
 myst_heading_anchors = 3
+# Mathematics is LaTeX that GitHub's Markdown view renders too: `$...$` inline, `$$ ... $$ (label)`
+# display, `[eq. (9)](#label)` a link to a labelled equation. An equation that carries its number
+# as `\tag{9}` inside the LaTeX shows that number in both renderers (the paper's, or a page's own
+# such as C1), in place of Sphinx's sequential one (_number_equations_by_their_tags below).
+myst_enable_extensions = ["dollarmath", "amsmath"]
 
 # The API reference: autosummary walks the packages recursively (docs/manual/api.md), so a
 # module that moves or appears is documented without a list to edit. Its pages are generated
@@ -45,10 +60,12 @@ autodoc_typehints = "none"          # numpydoc's Parameters sections carry the t
 numpydoc_show_class_members = False
 numpydoc_class_members_toctree = False
 
-html_theme = "alabaster"
+# Furo: a sidebar that becomes a menu on a phone, search, and the page's table of contents
+html_theme = "furo"
 html_title = "ism-dubins-fmi manual"
-# the variable tables and the result tables are wide: a wider page than alabaster's 940 px
-html_theme_options = {"page_width": "1280px", "body_max_width": "none"}
+html_static_path = ["_static"]
+html_favicon = "_static/favicon.svg"  # a page without one makes the browser ask for /favicon.ico
+# sphinx-copybutton puts a copy button on every code block (the commands to paste)
 
 
 # Docstrings write absolute values as in the paper, |y_tilde|, which reStructuredText would read
@@ -64,5 +81,25 @@ def _escape_absolute_values(app, what, name, obj, options, lines):
         lines[i] = "".join(p if p.startswith("``") else _ABS.sub(r"\\|\1\\|", p) for p in parts)
 
 
+_TAG = re.compile(r"\\tag\{([^{}]*)\}")
+
+
+def _number_equations_by_their_tags(app, doctree):
+    """A labelled display equation whose LaTeX carries its number, `\\tag{C1}`, is numbered
+    C1 by Sphinx (its number beside it and in every link to it, "(C1)") and reaches MathJax
+    without the \\tag, which Sphinx's number replaces (and which amsmath would refuse inside the
+    `split` Sphinx wraps a multi-line equation in). GitHub's view renders the \\tag itself."""
+    from docutils import nodes
+
+    math = app.env.get_domain("math")
+    for node in doctree.findall(nodes.math_block):
+        tag = _TAG.search(node.astext())
+        if tag and node.get("label"):
+            node.children = [nodes.Text(_TAG.sub("", node.astext(), count=1))]
+            node["number"] = tag.group(1)
+            math.data["objects"][node["label"]] = (app.env.docname, tag.group(1))
+
+
 def setup(app):
     app.connect("autodoc-process-docstring", _escape_absolute_values)
+    app.connect("doctree-read", _number_equations_by_their_tags)

@@ -68,3 +68,77 @@ def test_ci_runs_exactly_the_readme_test_command():
     ci = [line for line in (ROOT / ".ci" / "run").read_text().splitlines()
           if line and not line.startswith(("#", "set ", "cd "))]
     assert ci == [command]
+
+
+def _table_rows(text: str, header: str) -> list[list[str]]:
+    """The rows of the Markdown table whose header line starts with ``header``."""
+    lines = text.splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith(header))
+    rows = []
+    for line in lines[start + 2:]:
+        if not line.startswith("|"):
+            break
+        rows.append([cell.strip() for cell in line.strip("|").split("|")])
+    return rows
+
+
+def test_getting_started_shows_what_ism_cosim_paper_prints(fmu_dir, tmp_path, capsys):
+    """The summary table of docs/manual/getting-started.md, "The paper scenario", against a fresh
+    run of the command it quotes. The runs go through libm (sin, cos in the plant and the law),
+    so the numbers are compared to the 4 significant digits the table prints (a relative 1e-3
+    covers the rounding of the last digit), the verdicts exactly."""
+    from cosim.cli import main
+
+    header = "| y_tilde0 | theta_tilde0_deg |"
+    page = (ROOT / "docs" / "manual" / "getting-started.md").read_text()
+    assert main(["paper", "--fmu-dir", str(fmu_dir), "--out", str(tmp_path / "paper")]) == 0
+    capsys.readouterr()
+    fresh = _table_rows((tmp_path / "paper" / "summary.md").read_text(), header)
+    shown = _table_rows(page, header)
+    assert len(shown) == len(fresh) == 4
+    for row_shown, row_fresh in zip(shown, fresh):
+        for a, b in zip(row_shown, row_fresh, strict=True):
+            try:
+                assert float(a) == pytest.approx(float(b), rel=1e-3), (row_shown, row_fresh)
+            except ValueError:
+                assert a == b, (row_shown, row_fresh)
+
+
+DISPLAY_OPEN = re.compile(r"^\s*\$\$\s*$")
+DISPLAY_CLOSE = re.compile(r"^\s*\$\$(?:\s*\(([\w-]+)\))?\s*$")
+
+
+def test_display_mathematics_renders_on_the_site_and_on_the_repository_view():
+    """Every `$$ ... $$ (label)` block of the docs (MyST dollarmath, and GitHub's Markdown view,
+    which knows no labels): set off by blank lines (GitHub reads two blocks without one between
+    them as one), each label once in the whole site, and no \\label, \\ref or \\eqref, which
+    neither renderer resolves across pages. The theory pages number their labelled equations in
+    the LaTeX, \\tag{...}, which both renderers show (docs/conf.py)."""
+    labels: dict[str, str] = {}
+    blocks = 0
+    for page in sorted((ROOT / "docs").rglob("*.md")):
+        lines = page.read_text().splitlines()
+        in_fence, i = False, 0
+        while i < len(lines):
+            line = lines[i]
+            if line.lstrip().startswith("```"):
+                in_fence = not in_fence
+            if in_fence or not DISPLAY_OPEN.match(line):
+                i += 1
+                continue
+            where = f"{page.relative_to(ROOT)}:{i + 1}"
+            end = next(j for j in range(i + 1, len(lines)) if DISPLAY_CLOSE.match(lines[j]))
+            body = "\n".join(lines[i + 1:end])
+            blocks += 1
+            assert i == 0 or not lines[i - 1].strip(), f"{where}: a blank line before $$"
+            assert end + 1 == len(lines) or not lines[end + 1].strip(), f"{where}: a blank line after $$"
+            assert not re.search(r"\\(label|ref|eqref)\b", body), f"{where}: \\label/\\ref/\\eqref"
+            label = DISPLAY_CLOSE.match(lines[end]).group(1)
+            if label:
+                assert label not in labels, f"{where}: label {label} also at {labels[label]}"
+                labels[label] = where
+            i = end + 1
+    assert blocks > 0 and labels
+    for page in ("design.md", "boundary-layer-bound.md", "chattering.md"):
+        text = (ROOT / "docs" / page).read_text()
+        assert text.count("\\tag{") >= text.count("$$ (eq-"), f"{page}: every labelled equation tagged"
