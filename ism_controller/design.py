@@ -328,10 +328,11 @@ def check_design(
     violations: list[Violation] = []
     notes: list[str] = []
 
-    if not (P.R > 0.0 and P.v > 0.0):
+    if not (0.0 < P.R < math.inf and 0.0 < P.v < math.inf):
         violations.append(Violation(
             COND_R_V,
-            f"R = {P.R!r} and v = {P.v!r} must both be > 0 (curvature limit |omega/v| <= 1/R)"))
+            f"R = {P.R!r} and v = {P.v!r} must both be finite and > 0 (curvature limit "
+            "|omega/v| <= 1/R)"))
 
     dbar_ok = True
     for name, val in (("d1_bar", P.d1_bar), ("d2_bar", P.d2_bar)):

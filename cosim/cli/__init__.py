@@ -47,7 +47,11 @@ taken only as spelled (no prefix matching).
 One module per group of subcommands (closed_loop, studies, paths, tools), the shared options in
 options.py; library modules never import this package.
 The FMUs are those shipped in the package unless ``--fmu-dir DIR`` is given (cosim.engine.locate).
-Exit status: 0 ok, 1 inadmissible design or an FMU error, 2 FMUs not found or bad usage.
+Every command that writes checks its output places before any work and replaces nothing
+without ``--force`` (outputs.py). Option names follow one convention (the manual, "Command-line
+conventions"). Exit status: 0 ok, 1 inadmissible design or an FMU error, 2 FMUs not found, bad
+usage or an output place that cannot or may not be written, 130 interrupted (Ctrl-C; a study
+keeps its finished runs and the same command resumes it).
 """
 
 from __future__ import annotations
@@ -67,8 +71,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="ism-cosim",
         description="Robust Dubins path tracking (iSM controller) as FMI co-simulation.",
     )
-    sub = parser.add_subparsers(dest="command", required=True,
-                                metavar="{paper,design,run,compare,study,path,scenario,fmus,export}")
+    sub = parser.add_subparsers(dest="command", required=True)  # usage lists every command
     for module in (closed_loop, studies, paths, scenario, tools):
         module.register(sub)
     return parser
@@ -79,6 +82,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     from ..engine.fmus import FmuError
     from ..engine.locate import FmuNotFoundError
     from ..experiments.scenario import ScenarioError
+    from ..studies.executor import StudyInterrupted
+    from .outputs import OutputError
 
     import matplotlib
 
@@ -87,6 +92,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     args.argv = list(sys.argv[1:] if argv is None else argv)  # for reports: how to rerun
     try:
         return args.handler(args)
+    except StudyInterrupted as e:
+        print(f"interrupted: {e}", file=sys.stderr)
+        return 130
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+    except OutputError as e:
+        print(f"ism-cosim: {e}", file=sys.stderr)
+        return 2
     except FmuNotFoundError as e:
         print(f"ism-cosim: {e}", file=sys.stderr)
         return 2

@@ -9,15 +9,20 @@ import math
 import sys
 from pathlib import Path
 
+from ..experiments.scenario import SCENARIO_FILE
 from ..experiments.tables import format_value, markdown_table
 from .options import (add_fmu_dir_option, add_scenario_arguments,
-                      command_line, path_radius, positive_float, scenario_from,
-                      words)
+                      command_line, path_radius, positive_float, positive_int, scenario_from,
+                      warn_initial_errors, words)
+from .outputs import add_force_option, claim
 
 __all__ = ["register"]
 
 #: where ``ism-cosim run`` writes unless told
 RUN_OUT = "results/run"
+
+#: a run's CSV above this size [bytes] draws a warning that offers --record-every
+CSV_WARN_BYTES = 100e6
 
 
 def register(sub) -> None:
@@ -25,6 +30,7 @@ def register(sub) -> None:
     add_fmu_dir_option(p)
     add_scenario_arguments(p)
     p.add_argument("--out", default="results/paper", help="output directory (default: %(default)s)")
+    add_force_option(p)
     p.set_defaults(handler=_cmd_paper)
 
     p = sub.add_parser("design", help="check a design against Theorems 1-2; with the vehicle's "
@@ -62,6 +68,7 @@ def register(sub) -> None:
                    help="duration of each solution [s] (default: %(default)s)")
     p.add_argument("--out", default="results/counterexample/theorem1_counterexample.png",
                    help="the figure (default: %(default)s)")
+    add_force_option(p)
     p.set_defaults(handler=_cmd_counterexample)
 
     p = sub.add_parser("run", help="one co-simulated closed loop")
@@ -73,6 +80,10 @@ def register(sub) -> None:
                         f"{RUN_OUT}; with --from-results: the replayed run's CSV, if given)")
     p.add_argument("--no-plot", action="store_true", help="skip the figure")
     p.add_argument("--dpi", type=int, default=110, help="resolution of the figure (default: %(default)s)")
+    p.add_argument("--record-every", type=positive_int, default=1, metavar="N",
+                   help="record every N-th communication step (and the last) in run.csv and "
+                        "the figure; the switching metrics count the recorded samples only")
+    add_force_option(p)
     p.add_argument("--from-results", default=None, metavar="FILE",
                    help="replay one row of a Monte-Carlo or chattering results.csv (with "
                         "--run-id): every other "
@@ -87,11 +98,12 @@ def register(sub) -> None:
     add_fmu_dir_option(p)
     add_scenario_arguments(p)
     p.add_argument("--out", default="results/compare", help="output directory (default: %(default)s)")
-    p.add_argument("--controllers", default=",".join(DEFAULT_CONTROLLERS),
+    p.add_argument("--controller", default=",".join(DEFAULT_CONTROLLERS), metavar="NAME,...",
                    help="comma-separated controllers to compare, from "
                         f"{', '.join(CONTROLLERS)} (default: all; a scenario's controller.model "
                         "is not used here)")
     p.add_argument("--dpi", type=int, default=110, help="resolution of the figure (default: %(default)s)")
+    add_force_option(p)
     p.set_defaults(handler=_cmd_compare)
 
 
@@ -230,6 +242,8 @@ def _cmd_replay(args) -> int:
         raise ValueError("--from-results needs --run-id ID (a run_id of the table)")
     if not Path(args.from_results).is_file():
         raise ValueError(f"--from-results: results table not found: {args.from_results}")
+    if args.out:
+        claim(args, [Path(args.out)])
     rep, what = _replay(args.from_results, args.run_id, args.fmu_dir)
     print(what)
     width = max(map(len, rep.columns))
@@ -239,7 +253,6 @@ def _cmd_replay(args) -> int:
         print(f"  error: {rep.replayed['error']}")
     if args.out and rep.result is not None:
         out = Path(args.out)
-        out.parent.mkdir(parents=True, exist_ok=True)
         rep.result.to_dataframe().to_csv(out, index=False)
         print(f"wrote {out}")
     print("replayed outcomes identical to the table" if rep.identical else
@@ -266,6 +279,7 @@ def _cmd_counterexample(args) -> int:
         print(f"ism-cosim counterexample: needs q < p (got q = {design.q:g}, p = {design.p:g}); "
               "with q >= p the corrected Theorem 1 holds and there is nothing to show", file=sys.stderr)
         return 2
+    claim(args, [args.out])
     runs = counterexample_runs(design, t_end=args.t_end)
     rows = []
     for label, by_d in runs.items():
@@ -297,7 +311,12 @@ def _cmd_run(args) -> int:
 
     s = scenario_from(args)
     y0, th0 = s.one_error("run (paper and compare run several)")
-    res = run_loop(s, args.fmu_dir)
+    out = Path(args.out or RUN_OUT)
+    csv = out if out.suffix == ".csv" else out / "run.csv"
+    claim(args, [csv, csv.parent / SCENARIO_FILE]
+          + ([] if args.no_plot else [csv.with_suffix(".png")]))
+    warn_initial_errors(s, [(y0, th0)])
+    res = run_loop(s, args.fmu_dir, record_every=args.record_every)
     print(f"closed loop: {s.controller}, FMI {s.fmi_version}, h = {s.h:g} s, {s.ordering}, "
           f"phi = {s.phi:g}, disturbance = {s.disturbance} (seed {s.seed}), "
           f"y_tilde0 = {y0:g} m, theta_tilde0 = {th0:g} deg; R = {s.R:g} m, v = {s.v:g} m/s")
@@ -312,10 +331,12 @@ def _cmd_run(args) -> int:
             print(textwrap.fill(_actuator_cycle(s, res), width=100, subsequent_indent="  "))
     else:  # a baseline has no sigma or in_S: the comparison's metrics, from the plant pose
         _print_metrics(run_metrics(res, s.reference_path))
-    out = Path(args.out or RUN_OUT)
-    csv = out if out.suffix == ".csv" else out / "run.csv"
-    csv.parent.mkdir(parents=True, exist_ok=True)
-    res.to_dataframe().to_csv(csv, index=False)
+    if args.record_every > 1:
+        print(f"  (recorded every {args.record_every} steps: the switching metrics count the "
+              "recorded samples)")
+    frame = res.to_dataframe()
+    _warn_csv_size(frame, csv, args.record_every)
+    frame.to_csv(csv, index=False)
     written = [csv, write_scenario(s, csv.parent, command_line(args, ["run"]), [(y0, th0)])]
     if not args.no_plot:
         from ..experiments.plotting import plot_run
@@ -323,6 +344,20 @@ def _cmd_run(args) -> int:
         written.append(plot_run(res, s, csv.with_suffix(".png"), dpi=args.dpi))
     print("wrote " + ", ".join(map(str, written)))
     return 0
+
+
+def _warn_csv_size(frame, csv: Path, record_every: int) -> None:
+    """Warn before writing a CSV much larger than :data:`CSV_WARN_BYTES` (estimated from the
+    text of its first rows) and say how --record-every shrinks it."""
+    sample = frame.iloc[:1000]
+    if sample.empty:
+        return
+    size = len(sample.to_csv(index=False)) * len(frame) / len(sample)
+    if size > CSV_WARN_BYTES:
+        factor = math.ceil(size / CSV_WARN_BYTES) * record_every
+        print(f"warning: writing {csv}, about {size / 1e6:.0f} MB ({len(frame)} rows); "
+              f"--record-every {factor} keeps it near {CSV_WARN_BYTES / 1e6:.0f} MB",
+              file=sys.stderr, flush=True)
 
 
 def _actuator_cycle(s, res) -> str:
@@ -367,13 +402,14 @@ def _cmd_paper(args) -> int:
                          "(ism-cosim compare runs the baselines)")
     fmu_files(MODELS, s.fmi_version, args.fmu_dir)  # fail fast (exit 2) before any work
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    claim(args, [out / f for f in ("fig1.png", "summary.csv", "summary.md", SCENARIO_FILE)])
+    errors = s.errors(_paper_errors_deg())
+    warn_initial_errors(s, errors)
     where = "" if s.path == "paper" else f" on {_path_words(s.path)}"
     setting = (f"FMI {s.fmi_version}, h = {s.h:g} s, {s.ordering}, phi = {s.phi:g}, "
                f"disturbance = {s.disturbance} (seed {s.seed}); R = {s.R:g} m, v = {s.v:g} m/s, "
                f"p = {s.p:g}, q = {s.q:g}")
     print(f"paper scenario (Sec. 4){where}: {setting}")
-    errors = s.errors(_paper_errors_deg())
     results, rows = [], []
     for i, error in enumerate(errors, start=1):
         res = run_loop(s, args.fmu_dir, error)
@@ -411,15 +447,18 @@ def _cmd_compare(args) -> int:
     from ..experiments.scenario import write_scenario
 
     s = scenario_from(args)
-    keys = words(args.controllers)
+    keys = words(args.controller)
     unknown = [k for k in keys if k not in CONTROLLERS]
     if unknown or not keys:
-        raise ValueError(f"--controllers: unknown {', '.join(unknown) or '(empty)'}; "
+        raise ValueError(f"--controller: unknown {', '.join(unknown) or '(empty)'}; "
                          f"choose from {', '.join(CONTROLLERS)}")
     # fail fast (exit 2) before any work
     fmu_files([CONTROLLERS[k].model for k in keys] + ["DubinsPlant"], s.fmi_version, args.fmu_dir)
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    claim(args, [out / f for f in ("comparison.png", "comparison.csv", "comparison_summary.csv",
+                                   "comparison.md", SCENARIO_FILE)])
+    errors = s.errors(_paper_errors_deg())
+    warn_initial_errors(s, errors)
     setting = (f"FMI {s.fmi_version}, h = {s.h:g} s, {s.ordering}, phi = {s.phi:g} "
                f"(iSM, Balluchi), {s.disturbance} disturbance (seed {s.seed}), R = {s.R:g} m, "
                f"v = {s.v:g} m/s")
@@ -432,7 +471,6 @@ def _cmd_compare(args) -> int:
               f"{math.degrees(m['theta_tilde0']):g} deg: {m['steps']} steps, stopped by "
               f"{m['stopped_by']} at t = {m['t_final']:.3f} s", flush=True)
 
-    errors = s.errors(_paper_errors_deg())
     cmp = run_comparison(args.fmu_dir, s.fmi_version, keys,
                          initial_errors=[(y, math.radians(th)) for y, th in errors], h=s.h,
                          disturbance=s.disturbance, seed=s.seed, ordering=s.ordering, phi=s.phi,

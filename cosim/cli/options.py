@@ -4,22 +4,58 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from pathlib import Path
 
 __all__ = ["ExactParser", "positive_float", "positive_int", "floats", "words", "ints",
            "path_radius", "disturbance_kinds", "orderings", "add_fmu_options", "add_fmu_dir_option",
            "add_scenario_arguments", "scenario_from", "scenario_given",
-           "path_text", "command_line"]
+           "path_text", "command_line", "warn_initial_errors", "HelpFormatter", "FileText", "RENAMED"]
+
+
+class HelpFormatter(argparse.HelpFormatter):
+    """argparse's help with every default shown: an option whose help does not say its default
+    gets ``(default: VALUE)``; one whose default is None (a value left to the scenario or the
+    command) says in words what it defaults to (tests/cosim/test_cli_convention.py checks)."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if ("default" in text or action.default in (None, False, argparse.SUPPRESS)
+                or not action.option_strings or action.required):
+            return text
+        default = action.default
+        if isinstance(default, (list, tuple)):
+            shown = ",".join(f"{x:g}" if isinstance(x, float) else str(x) for x in default)
+            return f"{text} (default: {shown.replace('%', '%%')})"
+        return f"{text} (default: %(default)s)"
 
 
 class ExactParser(argparse.ArgumentParser):
     """A parser that takes options only as spelled: argparse's prefix matching would read
     ``--h`` as ``--help`` where no ``--h`` is defined, and refuse ``--p`` as ambiguous where
-    ``--p`` and ``--path`` are; subparsers inherit the class (add_subparsers)."""
+    ``--p`` and ``--path`` are; subparsers inherit the class (add_subparsers), and with it the
+    help that shows every default (:class:`HelpFormatter`)."""
 
     def __init__(self, *args, **kwargs):
         kwargs["allow_abbrev"] = False
+        kwargs.setdefault("formatter_class", HelpFormatter)
         super().__init__(*args, **kwargs)
+
+    def error(self, message):
+        given = {w.split("=", 1)[0] for w in message.split()} if "unrecognized" in message else ()
+        renamed = [f"{old} is spelled {new}" for old, new in RENAMED.items() if old in given]
+        if renamed:
+            message += ("; " + "; ".join(renamed) + " (one option name for one concept in "
+                        "every command: the manual, 'Command-line conventions')")
+        super().error(message)
+
+
+#: spellings that name a concept by another word or in the plural -> the one name of that
+#: concept in every command (docs/manual/cli.md); given, they are refused with this advice
+RENAMED = {"--orderings": "--ordering", "--disturbances": "--disturbance",
+           "--profiles": "--disturbance", "--seeds": "--seed", "--paths": "--path",
+           "--controllers": "--controller", "--no-plots": "--no-plot",
+           "--initial-errors": "--paper-error"}
 
 
 def positive_float(text: str) -> float:
@@ -95,9 +131,17 @@ def add_fmu_dir_option(p: argparse.ArgumentParser) -> None:
                         "shipped in the package)")
 
 
+class FileText(str):
+    """The contents of a file the command reads, with the file (``source``), so that no output
+    of the command is written over it (cosim.cli.outputs)."""
+
+    source: Path
+
+
 def path_text(text: str) -> str:
     """The ``--path`` value as the FMUs' string parameter: a built-in name, an inline document,
-    or the contents of a JSON file (parsed later, once, with the command's design)."""
+    or the contents of a JSON file (a :class:`FileText`; parsed later, once, with the command's
+    design)."""
     from ism_controller.paths import BUILTIN_DOCUMENTS
 
     value = text.strip()
@@ -111,9 +155,11 @@ def path_text(text: str) -> str:
             f"unknown path {value!r}: give a built-in path ({', '.join(BUILTIN_DOCUMENTS)}) "
             "or a JSON path document file")
     try:
-        return f.read_text(encoding="utf-8").strip()
+        content = FileText(f.read_text(encoding="utf-8").strip())
     except (OSError, UnicodeDecodeError) as e:
         raise argparse.ArgumentTypeError(f"cannot read {f}: {e}") from None
+    content.source = f
+    return content
 
 
 #: option dest -> Scenario field, for the options of add_scenario_arguments
@@ -132,7 +178,8 @@ def add_scenario_arguments(p: argparse.ArgumentParser, *, phi: bool = True, plan
         "scenario", "a scenario file and the values that override it (defaults: the paper's "
                     "Sec. 4; the manual, 'Your vehicle and your path')"), omit)
     g.add_argument("--scenario", default=None, metavar="FILE.toml",
-                   help="the whole run as one TOML document (ism-cosim scenario init)")
+                   help="the whole run as one TOML document (ism-cosim scenario init) (default: "
+                        "none, the paper's Sec. 4 values)")
     g.add_argument("--R", type=float, help="vehicle: minimum turning radius R [m] (eq. 2)")
     g.add_argument("--v", type=float, help="vehicle: speed v [m/s]")
     g.add_argument("--tau-omega", dest="tau_omega", type=float,
@@ -141,38 +188,50 @@ def add_scenario_arguments(p: argparse.ArgumentParser, *, phi: bool = True, plan
     g.add_argument("--delay-omega", dest="delay_omega", type=float,
                    help="vehicle: transport delay of the turn-rate command [s] (0: none; "
                         "co-simulation only)")
-    g.add_argument("--d1-bar", type=float, help="design: bound of d1 (speed) of Theorems 1-2")
-    g.add_argument("--d2-bar", type=float, help="design: bound of d2 (turn rate) of Theorems 1-2")
-    g.add_argument("--p", type=float, help="design: shape of S, eq. (13)")
-    g.add_argument("--q", type=float, help="design: sliding-manifold slope, eq. (18)")
-    g.add_argument("--y-R-d", dest="y_R_d", type=float, help="design: (y/R)_d, intercept of S, eq. (10)")
+    g.add_argument("--d1-bar", type=float,
+                   help="design: bound of d1 (relative speed disturbance) of Theorems 1-2 [-]")
+    g.add_argument("--d2-bar", type=float,
+                   help="design: bound of d2 (relative turn-rate disturbance) of Theorems 1-2 [-]")
+    g.add_argument("--p", type=float, help="design: shape of S, eq. (13) [-]")
+    g.add_argument("--q", type=float, help="design: sliding-manifold slope, eq. (18) [-]")
+    g.add_argument("--y-R-d", dest="y_R_d", type=float,
+                   help="design: (y/R)_d, intercept of S, eq. (10) [-]")
     if phi:
         g.add_argument("--phi", type=float,
-                       help="design: boundary-layer width of eq. (15)-(16); 0 = sign law (8)")
+                       help="design: boundary-layer width of eq. (15)-(16); 0 = sign law (8) [-]")
     g.add_argument("--allow-q-below-p", action="store_const", const=True, default=None,
                    help="design: admit q < p, the paper's conditions eq. (13) and (18) alone; S "
-                        "is then not invariant (the corrected Theorem 1 needs q >= p)")
+                        "is then not invariant (the corrected Theorem 1 needs q >= p) (default: "
+                        "the scenario's, else off)")
     if plant:
         g.add_argument("--disturbance", choices=disturbance_kinds(), help="disturbance profile")
         g.add_argument("--plant-d1-bar", type=float,
-                       help="the plant's bound of d1 (default: the design's --d1-bar)")
+                       help="the plant's bound of d1 [-] (default: the design's --d1-bar)")
         g.add_argument("--plant-d2-bar", type=float,
-                       help="the plant's bound of d2 (default: the design's --d2-bar)")
-        g.add_argument("--d1-freq", type=positive_float, help="frequency of d1 [Hz]")
-        g.add_argument("--d2-freq", type=positive_float, help="frequency of d2 [Hz]")
-        g.add_argument("--seed", type=int, help="disturbance seed")
+                       help="the plant's bound of d2 [-] (default: the design's --d2-bar)")
+        g.add_argument("--d1-freq", type=positive_float,
+                       help="frequency of d1 [Hz] (default: the scenario's, else the plant FMU's)")
+        g.add_argument("--d2-freq", type=positive_float,
+                       help="frequency of d2 [Hz] (default: the scenario's, else the plant FMU's)")
+        g.add_argument("--seed", type=int, help="disturbance seed [-]")
     if path:
         g.add_argument("--path", type=path_text, metavar="NAME|FILE.json",
                        help="reference path: paper, straight, circle or a JSON path document")
     if initial:
-        g.add_argument("--y-tilde0", type=float, help="initial lateral error [m]")
-        g.add_argument("--theta-tilde0-deg", type=float, help="initial heading error [deg]")
+        g.add_argument("--y-tilde0", type=float,
+                       help="initial lateral error [m] (default: the scenario's, else the "
+                            "command's own initial errors)")
+        g.add_argument("--theta-tilde0-deg", type=float,
+                       help="initial heading error [deg], in (-180, 180] (default: the "
+                            "scenario's, else the command's own initial errors)")
     if cosim:
         g.add_argument("--h", type=positive_float,
-                       help="communication step = controller sampling period [s]")
+                       help="communication step = controller sampling period [s], well below "
+                            "the loop's time scale R/v")
         g.add_argument("--ordering", choices=orderings(),
                        help="master ordering: gauss-seidel (no delay) or jacobi (one step of delay)")
-        g.add_argument("--t-end", type=positive_float, help="stop time [s] (default: 3 L/v)")
+        g.add_argument("--t-end", type=positive_float,
+                       help="stop time [s] (default: the scenario's, else 3 L/v)")
     if fmi:
         g.add_argument("--fmi-version", type=int, choices=(2, 3), help="FMI version of the FMUs")
     if controller:
@@ -189,8 +248,16 @@ class _OmittingGroup:
 
     def add_argument(self, *names, **kwargs):
         dest = kwargs.get("dest") or names[0].lstrip("-").replace("-", "_")
-        if dest not in self._omit:
-            self._group.add_argument(*names, **kwargs)
+        if dest in self._omit:
+            return
+        help_text = kwargs.get("help", "")
+        if "default" not in help_text:  # the value a run takes when neither file nor option gives it
+            from ..experiments.scenario import Scenario
+
+            value = getattr(Scenario(), dest)
+            shown = f"{value:g}" if isinstance(value, float) else value
+            kwargs["help"] = f"{help_text} (default: the scenario's, else {shown})"
+        self._group.add_argument(*names, **kwargs)
 
 
 def scenario_given(args, skip: tuple[str, ...] = ()) -> bool:
@@ -209,7 +276,7 @@ def scenario_from(args, check: bool = True, skip: tuple[str, ...] = (), default=
     otherwise); checked once (cosim.experiments.scenario.check_scenario) unless ``check`` is false."""
     from dataclasses import replace
 
-    from ..experiments.scenario import Scenario, checked, read_scenario
+    from ..experiments.scenario import Scenario, checked, read_scenario, step_warning
 
     start = (read_scenario(args.scenario) if getattr(args, "scenario", None)
              else default if default is not None else Scenario())
@@ -221,7 +288,25 @@ def scenario_from(args, check: bool = True, skip: tuple[str, ...] = (), default=
         given["initial_errors"] = ((base[0] if y0 is None else y0, base[1] if th0 is None else th0),)
     s = replace(start, **given)
     source = f"scenario {args.scenario}" if getattr(args, "scenario", None) else "scenario"
-    return checked(s, getattr(args, "fmu_dir", None), source) if check else s
+    if not check:
+        return s
+    s = checked(s, getattr(args, "fmu_dir", None), source)
+    note = step_warning(s)
+    if note:
+        print(f"warning: {note}", file=sys.stderr, flush=True)
+    return s
+
+
+def warn_initial_errors(s, errors) -> None:
+    """Print a warning for every initial error outside S or not nearest s = 0 of the path;
+    ValueError for one beyond the path (cosim.experiments.scenario.initial_error_notes)."""
+    from ..experiments.scenario import initial_error_notes
+
+    warnings, problems = initial_error_notes(s, errors)
+    if problems:
+        raise ValueError("; ".join(problems))
+    for text in warnings:
+        print(f"warning: {text}", file=sys.stderr, flush=True)
 
 
 def command_line(args, words: list[str]) -> str:

@@ -16,13 +16,14 @@ import json
 from pathlib import Path
 
 from .options import add_scenario_arguments, path_text, positive_float, scenario_from
+from .outputs import add_force_option, claim
 
 __all__ = ["register"]
 
 
 def register(sub) -> None:
     path = sub.add_parser("path", help="plan a Dubins path, or draw a path with its tube and eq. (10)")
-    psub = path.add_subparsers(dest="path_command", required=True, metavar="{plan,show}")
+    psub = path.add_subparsers(dest="path_command", required=True)
 
     p = psub.add_parser("plan", help="shortest Dubins path through poses, written as a document",
                         description="Join consecutive poses by the shortest Dubins path of turning "
@@ -33,6 +34,7 @@ def register(sub) -> None:
                    help="turning radius [m], or R_low: the smallest the design admits (eq. 10)")
     p.add_argument("--closed", action="store_true", help="plan back to the first pose (a circuit)")
     p.add_argument("--out", required=True, help="output JSON file")
+    add_force_option(p)
     add_scenario_arguments(p, plant=False, initial=False, cosim=False, path=False, fmi=False)
     p.set_defaults(handler=_cmd_plan)
 
@@ -41,6 +43,7 @@ def register(sub) -> None:
                    help="path document file or built-in name (default: the scenario's path)")
     p.add_argument("--out", required=True, help="output PNG file")
     p.add_argument("--dpi", type=int, default=120, help="resolution (default: %(default)s)")
+    add_force_option(p)
     add_scenario_arguments(p, plant=False, initial=False, cosim=False, path=False, fmi=False)
     p.set_defaults(handler=_cmd_show)
 
@@ -68,6 +71,7 @@ def _cmd_plan(args) -> int:
     from ism_controller.design import R_low, path_radius_violation
     from ism_controller.paths import DEG, parse_path, path_document, plan_poses
 
+    claim(args, [args.out])
     d = scenario_from(args, check=False).design  # the path below is checked against it
     r_low = R_low(d.R, d.p, d.y_R_d)
     doc = {"poses": args.poses, "radius": args.radius}
@@ -90,7 +94,6 @@ def _cmd_plan(args) -> int:
     problem = path_radius_violation(path, d)
     print(f"  {problem}" if problem else f"  eq. (10): min |R_hat| >= R_low = {r_low:.4g} m: ok")
     out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(path_document(path) + "\n", encoding="utf-8")
     print(f"wrote {out}")
     return 0
@@ -103,6 +106,7 @@ def _cmd_show(args) -> int:
 
     from ..experiments.plotting import plot_path
 
+    claim(args, [args.out])
     scenario = scenario_from(args, check=False)  # the figure shows where eq. (10) fails
     if args.file is not None:
         scenario = replace(scenario, path=args.file)

@@ -11,20 +11,20 @@
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 from .options import add_fmu_dir_option, add_scenario_arguments, scenario_from
+from .outputs import add_force_option, claim
 
 __all__ = ["register"]
 
 
 def register(sub) -> None:
     scenario = sub.add_parser("scenario", help="write a scenario file, or check one")
-    ssub = scenario.add_subparsers(dest="scenario_command", required=True, metavar="{init,check}")
+    ssub = scenario.add_subparsers(dest="scenario_command", required=True)
 
     p = ssub.add_parser("init", help="write the commented template (the paper's values)")
     p.add_argument("--out", required=True, help="the TOML file to write")
-    p.add_argument("--force", action="store_true", help="overwrite an existing file")
+    add_force_option(p, "the file")
     p.set_defaults(handler=_cmd_init)
 
     p = ssub.add_parser("check", help="report every inadmissible value of a scenario file")
@@ -37,11 +37,7 @@ def register(sub) -> None:
 def _cmd_init(args) -> int:
     from ..experiments.scenario import template_toml
 
-    out = Path(args.out)
-    if out.exists() and not args.force:
-        print(f"ism-cosim scenario init: {out} exists (--force overwrites it)", file=sys.stderr)
-        return 2
-    out.parent.mkdir(parents=True, exist_ok=True)
+    (out,) = claim(args, [args.out])
     out.write_text(template_toml(), encoding="utf-8")
     print(f"wrote {out}")
     return 0

@@ -72,8 +72,7 @@ def register(sub) -> None:
     from ..studies.spec import PROFILES
 
     study = sub.add_parser("study", help="step-size / boundary-layer studies")
-    ssub = study.add_subparsers(dest="study", required=True,
-                                metavar="{step-size,cosim-error,monte-carlo,chattering}")
+    ssub = study.add_subparsers(dest="study", required=True)
 
     p = ssub.add_parser(
         "step-size", help="sweep h and phi; exponents, user bounds, chattering onset",

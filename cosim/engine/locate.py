@@ -108,18 +108,22 @@ def resolve_fmu(spec: str | Path, fmi_version: int = 2, fmu_dir: str | Path | No
     return fmu_file(str(spec), fmi_version, fmu_dir)
 
 
-def export_fmus(out: str | Path, fmu_dir: str | Path | None = None) -> list[Path]:
-    """Copy every FMU of the FMU folder (default: the shipped ones) to
-    ``out/fmi2/<Model>.fmu`` and ``out/fmi3/<Model>.fmu``; returns the written paths."""
+def exported_fmus(out: str | Path, fmu_dir: str | Path | None = None) -> list[tuple[Path, Path]]:
+    """(FMU, its copy) of :func:`export_fmus`, written nowhere yet."""
     root = fmu_root(fmu_dir)
     found = sorted(f for v in FMI_VERSIONS for f in (root / f"fmi{v}").glob("*.fmu"))
     if not found:
         hint = (_BUILD_HINT if fmu_dir is None else
                 f"build them with `python build_fmu.py --out {fmu_dir}` in a checkout")
         raise FmuNotFoundError(f"no FMUs in {root / 'fmi2'} or {root / 'fmi3'}: {hint}")
+    return [(f, Path(out) / f.parent.name / f.name) for f in found]
+
+
+def export_fmus(out: str | Path, fmu_dir: str | Path | None = None) -> list[Path]:
+    """Copy every FMU of the FMU folder (default: the shipped ones) to
+    ``out/fmi2/<Model>.fmu`` and ``out/fmi3/<Model>.fmu``; returns the written paths."""
     written = []
-    for f in found:
-        target = Path(out) / f.parent.name / f.name
+    for f, target in exported_fmus(out, fmu_dir):
         target.parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(f, target)
         written.append(target)

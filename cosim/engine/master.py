@@ -313,7 +313,8 @@ class _Records:
         if n_bytes > _MAX_RECORD_BYTES:
             raise ValueError(
                 f"recording {n_rows} samples would need {n_bytes / 1e9:.1f} GB; "
-                f"raise record_every (now {settings.record_every}) or h, or lower t_end"
+                f"raise record_every (now {settings.record_every}; ism-cosim run --record-every N) "
+                "or h (--h), or lower t_end (--t-end)"
             )
         return cls(steps=np.empty(n_rows, dtype=np.int64),
                    c_rec=np.empty((n_rows, len(wiring.c_names))),

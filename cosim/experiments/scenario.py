@@ -42,7 +42,12 @@ from plant_models.disturbances import KINDS as _PROFILES
 
 __all__ = ["Scenario", "ScenarioError", "SECTIONS", "read_scenario", "scenario_from_document",
            "scenario_toml", "template_toml", "check_scenario", "checked", "fmu_tables",
-           "write_scenario", "run_loop", "SCENARIO_FILE", "RUN_ERROR"]
+           "write_scenario", "run_loop", "SCENARIO_FILE", "RUN_ERROR", "initial_error_notes",
+           "step_warning", "H_WARN_FRACTION"]
+
+#: h above this fraction of the loop's time scale R/v draws a warning, above R/v itself a
+#: refusal: the sampled law (8) holds omega for h while the heading turns at up to v/R
+H_WARN_FRACTION = 0.1
 
 #: the file every output folder gets: the scenario that ran
 SCENARIO_FILE = "scenario.toml"
@@ -420,6 +425,11 @@ def check_scenario(s: Scenario, fmu_dir: str | Path | None = None) -> list[str]:
             problems.append(f"{key}: {value!r} is not one of {', '.join(map(str, choices))}")
     if not (math.isfinite(s.h) and s.h > 0):
         problems.append(f"cosim.h: must be a finite number > 0, got {s.h!r}")
+    elif s.R > 0 and s.v > 0 and math.isfinite(s.R / s.v) and s.h > s.R / s.v:
+        problems.append(f"cosim.h: h = {s.h:g} s exceeds the loop's time scale R/v = "
+                        f"{s.R / s.v:.4g} s: the controller would hold each turn-rate command "
+                        f"longer than the vehicle takes to turn a radian; take h well below "
+                        f"R/v (at most {H_WARN_FRACTION:g} R/v = {H_WARN_FRACTION * s.R / s.v:.4g} s)")
     if s.t_end is not None and not (math.isfinite(s.t_end) and s.t_end > 0):
         problems.append(f"cosim.t_end: must be a finite number > 0, got {s.t_end!r}")
     refused = set()  # refused here, so neither looked up nor range-checked on the FMU below
@@ -432,9 +442,14 @@ def check_scenario(s: Scenario, fmu_dir: str | Path | None = None) -> list[str]:
     for i, (y0, th0) in enumerate(s.initial_errors or ()):
         if not (math.isfinite(y0) and math.isfinite(th0)):
             problems.append(f"initial.errors[{i}]: ({y0!r}, {th0!r}) must be finite")
+        elif not -180.0 < th0 <= 180.0:
+            same = 180.0 - (180.0 - th0) % 360.0
+            problems.append(f"initial.errors[{i}]: theta_tilde0_deg = {th0:g} deg is outside "
+                            f"(-180, 180], where a heading error has one value; the same "
+                            f"heading is {same:g} deg")
 
     d = s.design
-    has_r_low = d.R > 0 and d.p < 1  # else the design's own messages below say why
+    has_r_low = 0 < d.R < math.inf and d.p < 1  # else the design's own messages below say why
     path = None
     try:  # the one parse of the command (cached on s), with this design's R_low
         path = s.reference_path if has_r_low else parse_path(s.path)
@@ -446,9 +461,9 @@ def check_scenario(s: Scenario, fmu_dir: str | Path | None = None) -> list[str]:
         if v.condition == COND_DBAR:
             key = "design." + v.message.split(" ", 1)[0]
         elif v.condition == COND_R_V:
-            key = "vehicle.R" if not d.R > 0 else "vehicle.v"
+            key = "vehicle.R" if not 0 < d.R < math.inf else "vehicle.v"
         problems.append(f"{key}: {v}")
-    if not (d.R > 0 and d.v > 0):
+    if not (0 < d.R < math.inf and 0 < d.v < math.inf):
         return problems  # the FMU parameters cannot be formed without a vehicle
 
     version = s.fmi_version if s.fmi_version in (2, 3) else 2  # its own message is above
@@ -471,6 +486,45 @@ def check_scenario(s: Scenario, fmu_dir: str | Path | None = None) -> list[str]:
             problems += [p for p in _range_problems(tables["DubinsPlant"], plant, _PLANT_KEYS,
                                                     "initial") if p not in problems]
     return problems
+
+
+def step_warning(s: Scenario) -> str | None:
+    """A warning where h is admissible (<= R/v, :func:`check_scenario`) but above
+    :data:`H_WARN_FRACTION` of R/v, else None."""
+    if s.R > 0 and s.v > 0 and H_WARN_FRACTION * s.R / s.v < s.h <= s.R / s.v:
+        return (f"h = {s.h:g} s is {s.h * s.v / s.R:.2g} of the loop's time scale R/v = "
+                f"{s.R / s.v:.4g} s: expect the sampled law to chatter and to leave S "
+                f"(h <= {H_WARN_FRACTION:g} R/v keeps it near the continuous law)")
+    return None
+
+
+def initial_error_notes(s: Scenario, errors: Sequence[tuple[float, float]]
+                        ) -> tuple[list[str], list[str]]:
+    """(warnings, problems) of initial errors (y_tilde0 [m], theta_tilde0 [deg]) at s = 0 of
+    the path: outside S (Theorem 1 promises nothing from there) is a warning; a pose whose
+    nearest path point (eq. 5) is not s = 0 is a warning, and at the end of an open path, where
+    the run would stop at once, a problem."""
+    from ism_controller.invariant_set import in_S
+
+    warnings_, problems = [], []
+    d, path = s.design, s.reference_path
+    for y0, th0 in errors:
+        what = f"initial error ({y0:g} m, {th0:g} deg)"
+        if not bool(in_S(y0, math.radians(th0), d.R, d.p, d.y_R_d)):
+            warnings_.append(f"{what} is outside S (eq. 11-12 with R = {d.R:g} m, p = {d.p:g}, "
+                             f"(y/R)_d = {d.y_R_d:g}: |y_tilde| <= {d.y_R_d * d.R:.4g} m at "
+                             "theta_tilde = 0); Theorems 1-2 promise nothing from there")
+        x, y, _ = path.pose_from_error(0.0, y0, math.radians(th0))
+        s_hat = path.project(x, y).s
+        if not path.closed and s_hat >= path.length - 1e-9:
+            problems.append(f"initial.y_tilde0: the {what} puts the vehicle beyond the path: "
+                            f"its nearest path point is the end (s = {path.length:.4g} m), so "
+                            "the run would stop at once; give a |y_tilde0| the path's first "
+                            "segment is nearest to")
+        elif s_hat > 1e-6 * max(1.0, path.length):
+            warnings_.append(f"{what}: the vehicle's nearest path point is s = {s_hat:.4g} m, "
+                             "not s = 0; the controller tracks from there")
+    return warnings_, problems
 
 
 def checked(s: Scenario, fmu_dir: str | Path | None = None, source: str = "scenario") -> Scenario:
@@ -563,10 +617,11 @@ def write_scenario(s: Scenario, folder: str | Path, command: str = "",
 
 
 def run_loop(s: Scenario, fmu_dir: str | Path | None = None,
-             error: tuple[float, float] | None = None):
+             error: tuple[float, float] | None = None, record_every: int = 1):
     """One closed loop of ``s`` from ``error`` (y_tilde0 [m], theta_tilde0 [deg]) at s = 0 of
     its path (default: its first initial error, else the paper's first); the same FMU
-    parameters as :func:`cosim.experiments.scenarios.run_scenario` for the same values."""
+    parameters as :func:`cosim.experiments.scenarios.run_scenario` for the same values;
+    every ``record_every``-th step recorded (:func:`cosim.engine.master.run_closed_loop`)."""
     from .compare import CONTROLLERS
     from ..engine.locate import fmu_files
     from ..engine.master import run_closed_loop
@@ -576,7 +631,7 @@ def run_loop(s: Scenario, fmu_dir: str | Path | None = None,
     y0, th0 = error if error is not None else s.errors()[0]
     result = run_closed_loop(controller, plant, h=s.h, t_end=s.stop_time(), ordering=s.ordering,
                              controller_params=s.controller_parameters(),
-                             plant_params=s.plant_parameters(y0, th0))
+                             plant_params=s.plant_parameters(y0, th0), record_every=record_every)
     result.meta.update(controller=s.controller, y_tilde0=float(y0),
                        theta_tilde0=math.radians(th0), path_name=s.path, phi=float(s.phi),
                        disturbance=s.disturbance, seed=int(s.seed))

@@ -33,7 +33,8 @@ from pathlib import Path
 from .step_size.spec import RunSpec, execute_run
 from .store import ResultsStore
 
-__all__ = ["run_study", "run_specs", "StudyProgress", "StudyRun", "default_workers"]
+__all__ = ["run_study", "run_specs", "StudyProgress", "StudyRun", "StudyInterrupted",
+           "default_workers"]
 
 # Fixed cost of a run (extracting and instantiating two FMUs) in communication-step units, so
 # that the ETA of a sweep over large h is not underestimated (about 30 ms at ~17 us/step).
@@ -45,6 +46,15 @@ def default_workers() -> int:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # pragma: no cover - not Linux
         return max(1, os.cpu_count() or 1)
+
+
+class StudyInterrupted(KeyboardInterrupt):
+    """Ctrl-C during a study: how many of its runs are stored, and where (the message)."""
+
+    def __init__(self, stored: int, total: int, folder: Path):
+        self.stored, self.total, self.folder = stored, total, folder
+        super().__init__(f"{stored} of {total} runs are stored in {folder}; the same command "
+                         "resumes")
 
 
 @dataclass
@@ -154,7 +164,7 @@ def run_specs(specs: Sequence[RunSpec], results_csv: str | Path, columns: Sequen
 def run_study(specs: Sequence[RunSpec], store: ResultsStore, controller_fmu: str | Path,
               plant_fmu: str | Path, *, workers: int | None = None, scheduler: str | None = None,
               max_runs: int | None = None, progress: Callable[[str], None] | None = print,
-              progress_interval: float = 1.0, worker: Callable = execute_run) -> StudyRun:
+              progress_interval: float = 1.0, worker: Callable | None = None) -> StudyRun:
     """Run every spec whose id is not yet in ``store`` (which must be open) and append its
     row as it finishes.  ``max_runs`` stops after that many new runs (the rest is left for a
     later call).  On an interruption the rows finished so far are already on disk.
@@ -162,7 +172,9 @@ def run_study(specs: Sequence[RunSpec], store: ResultsStore, controller_fmu: str
     ``worker(spec, controller_fmu, plant_fmu) -> row`` runs one spec (a module-level function,
     so that the pool and Dask can pickle it): :func:`execute_run` for a :class:`RunSpec`,
     another study's own for its specs (which need ``run_id``, ``cost`` and ``label()``, as
-    :class:`~cosim.studies.spec.SpecIdentity` gives them; rows a ``verdict``)."""
+    :class:`~cosim.studies.spec.SpecIdentity` gives them; rows a ``verdict``).  Ctrl-C raises
+    :class:`StudyInterrupted`, which says how many runs are stored."""
+    worker = worker or execute_run
     t0 = time.monotonic()
     unique = {s.run_id: s for s in specs}
     pending = [s for rid, s in unique.items() if rid not in store.done_ids]
@@ -184,15 +196,18 @@ def run_study(specs: Sequence[RunSpec], store: ResultsStore, controller_fmu: str
         failed += bool(row.get("error"))
         meter.update(spec, row)
 
-    if pending:
-        if scheduler:
+    try:
+        if pending and scheduler:
             _run_dask(pending, controller_fmu, plant_fmu, scheduler, finish, worker)
-        elif (workers or default_workers()) == 1:
+        elif pending and (workers or default_workers()) == 1:
             for spec in pending:
                 finish(spec, worker(spec, controller_fmu, plant_fmu))
-        else:
+        elif pending:
             _run_pool(pending, controller_fmu, plant_fmu, workers or default_workers(), finish,
                       worker)
+    except KeyboardInterrupt:
+        stored = len(store.done_ids & unique.keys())
+        raise StudyInterrupted(stored, len(unique), store.path.parent) from None
     return StudyRun(total=len(unique), skipped=skipped, ran=len(pending), failed=failed,
                     elapsed=time.monotonic() - t0)
 

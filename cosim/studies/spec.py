@@ -20,7 +20,8 @@ from pathlib import Path
 from ism_controller.design import DesignParameters
 from plant_models.disturbances import KINDS
 
-__all__ = ["SpecIdentity", "PROFILES", "FmuInfo", "fmu_info", "worst_constant", "failed_row"]
+__all__ = ["SpecIdentity", "PROFILES", "FmuInfo", "fmu_info", "worst_constant", "failed_row",
+           "PLANT_DISTURBANCE", "plant_disturbance"]
 
 #: disturbance profiles of a study.  'constant' is the worst constant case of Theorem 1,
 #: d1 = +d1_bar, d2 = -d2_bar (docs/design.md, "Disturbances"); the others use the design's bounds.
@@ -87,6 +88,27 @@ def fmu_info(path: str | Path) -> FmuInfo:
                    fmi_version=int(md.fmiVersion.split(".")[0]),
                    parameters=tuple(v.name for v in md.modelVariables if v.causality == "parameter"),
                    outputs=tuple(v.name for v in md.modelVariables if v.causality == "output"))
+
+
+#: spec field -> DubinsPlant parameter: what the plant applies of the disturbance, carried by
+#: the run specifications of the step-size, co-simulation error and chattering studies
+PLANT_DISTURBANCE = {"plant_d1_bar": "d1_bar", "plant_d2_bar": "d2_bar", "d1_freq": "d1_freq",
+                     "d2_freq": "d2_freq"}
+
+
+def plant_disturbance(design: DesignParameters, given: dict | None = None) -> dict:
+    """The spec fields of :data:`PLANT_DISTURBANCE`: the plant's bounds and frequencies in
+    ``given`` (by DubinsPlant name; None or left out: the default), else the design's bounds
+    and the plant's own frequencies (its variable table)."""
+    from ..experiments.scenario import fmu_tables
+
+    given = {k: v for k, v in (given or {}).items() if v is not None}
+    table = fmu_tables()["DubinsPlant"]
+    defaults = {"d1_bar": design.d1_bar, "d2_bar": design.d2_bar,
+                "d1_freq": table.by_name("d1_freq").start,
+                "d2_freq": table.by_name("d2_freq").start}
+    return {field: float(given.get(name, defaults[name]))
+            for field, name in PLANT_DISTURBANCE.items()}
 
 
 def worst_constant(plant_params: dict) -> dict:

@@ -21,6 +21,7 @@ from __future__ import annotations
 import csv
 import fcntl
 import io
+import json
 import math
 import os
 import warnings
@@ -29,7 +30,11 @@ from pathlib import Path
 
 import pandas as pd
 
-__all__ = ["ResultsStore", "read_results", "StoreLockedError"]
+__all__ = ["ResultsStore", "read_results", "StoreLockedError", "MANIFEST", "write_manifest",
+           "read_manifest", "manifest_difference"]
+
+#: the file beside a study's results table that says which study the folder holds
+MANIFEST = "study.json"
 
 
 class StoreLockedError(RuntimeError):
@@ -185,3 +190,52 @@ class ResultsStore:
 
     def load(self) -> pd.DataFrame:
         return read_results(self.path, self.columns)
+
+
+# --- the study a folder holds --------------------------------------------------------------
+def _flat(doc, prefix: str = "") -> dict:
+    """``{"scenario": {"R": 0.8}}`` as ``{"scenario.R": 0.8}`` (lists stay values)."""
+    if not isinstance(doc, dict):
+        return {prefix: doc}
+    out = {}
+    for key, value in doc.items():
+        out.update(_flat(value, f"{prefix}.{key}" if prefix else str(key)))
+    return out
+
+
+def _canonical(fingerprint: dict) -> dict:
+    # through JSON, so that tuples compare as the lists read back and floats by their repr
+    return json.loads(json.dumps(fingerprint, sort_keys=True, allow_nan=True))
+
+
+def write_manifest(folder: str | Path, fingerprint: dict) -> Path:
+    """Write ``folder/study.json``: what the study in the folder is (its kind, its base
+    scenario and its grid, as the command gives them), so that it resumes only itself."""
+    path = Path(folder) / MANIFEST
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(_canonical(fingerprint), indent=1, sort_keys=True) + "\n",
+                    encoding="utf-8")
+    return path
+
+
+def read_manifest(folder: str | Path) -> dict | None:
+    path = Path(folder) / MANIFEST
+    if not path.is_file():
+        return None
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {"study.json": "unreadable"}
+
+
+def manifest_difference(folder: str | Path, fingerprint: dict) -> tuple[str, object, object] | None:
+    """None if ``folder`` holds the study of ``fingerprint`` (or no manifest), else the first
+    differing key (dotted, e.g. ``scenario.v``) with the value held and the value given."""
+    held = read_manifest(folder)
+    if held is None:
+        return None
+    old, new = _flat(held), _flat(_canonical(fingerprint))
+    for key in sorted(set(old) | set(new)):
+        if old.get(key, "(none)") != new.get(key, "(none)"):
+            return key, old.get(key, "(none)"), new.get(key, "(none)")
+    return None

@@ -32,14 +32,12 @@ def export(out_dir: str | Path, fmu_dir: str | Path | None = None, fmi_version: 
     from .system import closed_loop_system
 
     if container:
-        from .container import ContainerBuildError
+        from .container import INSTALL_ADVICE, ContainerBuildError
 
         try:
             import fmu_manipulation_toolbox  # noqa: F401  (fail before writing anything)
         except ImportError as e:
-            raise ContainerBuildError(
-                "building ClosedLoop.fmu needs fmu-manipulation-toolbox: pip install "
-                "'ism-dubins-fmi[export]' (or leave the container out)") from e
+            raise ContainerBuildError(INSTALL_ADVICE) from e
     system = closed_loop_system(fmu_dir, fmi_version, **scenario)
     out = Path(out_dir)
     written = {"ssp": write_ssp(system, out / SSP_FILE)}

@@ -4,7 +4,8 @@ The toolbox's ``fmucontainer`` wraps FMUs into a container FMU whose binary runs
 internal step.  fmpy has a container of its own (``fmpy.fmucontainer``); with FMI 2.0
 components it fails ("unknown variant `Real`") and the String start values it writes are
 rejected by its own schema, so the toolbox is used.  It is a build tool, installed with the
-optional extra ``pip install ism-dubins-fmi[export]``.
+optional extra: ``python -m pip install -e ".[export]"`` in a checkout
+(:data:`INSTALL_ADVICE`).
 
 What the container is (generated from the variable tables through :mod:`cosim.importers.export.system`):
 
@@ -39,7 +40,12 @@ from pathlib import Path
 from .system import CONTROLLER, PLANT, SHARED_PARAMETERS, ClosedLoopSystem
 
 __all__ = ["CONTAINER_NAME", "CARRIES_SCENARIO", "container_interface", "container_start_values",
-           "build_container", "ContainerBuildError"]
+           "build_container", "ContainerBuildError", "INSTALL_ADVICE"]
+
+#: what to do when fmu-manipulation-toolbox is missing: commands that work from a checkout
+INSTALL_ADVICE = ("building ClosedLoop.fmu needs fmu-manipulation-toolbox: in the checkout run "
+                  "python -m pip install -e \".[export]\" (or python -m pip install "
+                  "fmu-manipulation-toolbox), or give --no-container to write ClosedLoop.ssp alone")
 
 CONTAINER_NAME = "ClosedLoop"
 #: Order of the embedded FMUs in the container: the sequential schedule steps them in this order.
@@ -159,9 +165,7 @@ def build_container(system: ClosedLoopSystem, path: str | Path, start_values: bo
     try:
         from fmu_manipulation_toolbox.assembly import AssemblyNode
     except ImportError as e:
-        raise ContainerBuildError(
-            "building ClosedLoop.fmu needs fmu-manipulation-toolbox: "
-            "pip install 'ism-dubins-fmi[export]' (or pip install fmu-manipulation-toolbox)") from e
+        raise ContainerBuildError(INSTALL_ADVICE) from e
     path = Path(path)
     inputs, outputs = container_interface(system)
     work = Path(tempfile.mkdtemp(prefix="ism_container_"))

@@ -14,7 +14,7 @@ from ism_controller.design import DesignParameters
 
 from ...experiments.scenario import ACTUATOR_PARAMETERS  # the lag and the delay [s] the study sweeps
 from ..replay import Replay, replay_fmus, spec_from_row, stored_row
-from ..spec import FmuInfo, SpecIdentity
+from ..spec import FmuInfo, SpecIdentity, plant_disturbance
 from ..step_size.spec import plant_parameters_for
 
 __all__ = ["ChatteringSpec", "QUANTITIES", "COLUMNS", "ACTUATOR_PARAMETERS", "chattering_grid",
@@ -56,6 +56,11 @@ class ChatteringSpec(SpecIdentity):
     d1_bar: float
     d2_bar: float
     y_R_d: float
+    #: what the plant applies (cosim.studies.spec.PLANT_DISTURBANCE)
+    plant_d1_bar: float
+    plant_d2_bar: float
+    d1_freq: float
+    d2_freq: float
 
     @property
     def phi(self) -> float:
@@ -108,9 +113,12 @@ def chattering_grid(controller: FmuInfo, plant: FmuInfo, *, tau_omegas: Sequence
                     orderings: Sequence[str], design: DesignParameters | None = None,
                     path: str = "straight", disturbance: str = "none", seed: int = 0,
                     initial_error: tuple[float, float] = (0.1, 0.0),
-                    t_end: float = DEFAULT_T_END) -> list[ChatteringSpec]:
+                    t_end: float = DEFAULT_T_END,
+                    plant_params: dict | None = None) -> list[ChatteringSpec]:
     """The full factorial grid (one spec per tau_omega, delay_omega, h, ordering).
-    ``initial_error`` is (y_tilde0 [m], theta_tilde0 [deg]).  Raises ValueError, with the
+    ``initial_error`` is (y_tilde0 [m], theta_tilde0 [deg]); ``plant_params`` the plant's
+    disturbance bounds and frequencies where not the defaults
+    (:func:`cosim.studies.spec.plant_disturbance`).  Raises ValueError, with the
     admissible values, for a bad value or a plant without the actuator parameters, before any
     run starts."""
     from cosim.engine.master import ORDERINGS
@@ -142,6 +150,7 @@ def chattering_grid(controller: FmuInfo, plant: FmuInfo, *, tau_omegas: Sequence
         raise ValueError(f"t_end must be finite and > 0, got {t_end!r}")
     y0, th0_deg = (float(x) for x in initial_error)
     digest = prediction_digest()
+    plant_fields = plant_disturbance(d, plant_params)
     specs: dict[str, ChatteringSpec] = {}
     for o in orderings:
         for delay in delay_omegas:
@@ -155,7 +164,7 @@ def chattering_grid(controller: FmuInfo, plant: FmuInfo, *, tau_omegas: Sequence
                         delay_omega=float(delay), h=float(h), ordering=o, y_tilde0=y0,
                         theta_tilde0_deg=th0_deg, disturbance=disturbance, seed=int(seed),
                         path=path, t_end=float(t_end), R=d.R, v=d.v, q=d.q, p=d.p,
-                        d1_bar=d.d1_bar, d2_bar=d.d2_bar, y_R_d=d.y_R_d)
+                        d1_bar=d.d1_bar, d2_bar=d.d2_bar, y_R_d=d.y_R_d, **plant_fields)
                     specs.setdefault(spec.run_id, spec)
     return list(specs.values())
 
@@ -200,17 +209,6 @@ def _error_columns(row: dict) -> dict:
     return out
 
 
-def actuator_plant_parameters(spec: ChatteringSpec) -> dict:
-    """The plant's parameters of a run: the studies' pose and disturbance
-    (:func:`cosim.studies.step_size.spec.plant_parameters_for`) and the actuator's lag and delay, where
-    not 0 (0 is the plant's default, the paper's instantaneous actuator)."""
-    params = plant_parameters_for(spec)
-    for name in ACTUATOR_PARAMETERS:
-        if getattr(spec, name) != 0:
-            params[name] = getattr(spec, name)
-    return params
-
-
 def execute_chattering_run(spec: ChatteringSpec, controller_fmu: str | Path,
                            plant_fmu: str | Path) -> dict:
     """Predict the limit cycle of one grid point, run its co-simulation, measure the cycle on
@@ -240,7 +238,7 @@ def run_and_row(spec: ChatteringSpec, controller_fmu, plant_fmu):
         result = run_closed_loop(
             controller_fmu, plant_fmu, h=spec.h, t_end=spec.t_end, ordering=spec.ordering,
             controller_params=controller_parameters(spec.design, 0.0, spec.path),
-            plant_params=actuator_plant_parameters(spec), stop_on_path_done=True)
+            plant_params=plant_parameters_for(spec), stop_on_path_done=True)
         measured = measure_result(result)  # its default window: the last half of the run
     except (FmuError, ValueError, FileNotFoundError) as e:
         return None, _failed_row(spec, f"{type(e).__name__}: {e}", prediction)

@@ -43,10 +43,12 @@ def run_chattering_study(controller_fmu: str | Path, plant_fmu: str | Path, *,
                          out: str | Path = "results/chattering", workers: int | None = None,
                          scheduler: str | None = None, max_runs: int | None = None,
                          plots: bool = True, progress: Callable[[str], None] | None = print,
-                         progress_interval: float = 1.0, command: str = "") -> ChatteringStudy:
+                         progress_interval: float = 1.0, command: str = "",
+                         plant_params: dict | None = None) -> ChatteringStudy:
     """Build the grid, run what is not yet in ``out/results.csv``, compare and write the files
-    of the module docstring.  ``tolerance`` (relative) judges every point; None: the one the
-    derivation claims at each point (:func:`cosim.studies.chattering.report.judge`)."""
+    of the module docstring (``plant_params``: as
+    :func:`cosim.studies.chattering.spec.chattering_grid`).  ``tolerance`` (relative) judges
+    every point; None: the one the derivation claims at each point (:func:`cosim.studies.chattering.report.judge`)."""
     if tolerance is not None and not (math.isfinite(tolerance) and tolerance > 0):
         raise ValueError(f"the tolerance must be a finite number > 0, got {tolerance!r}")
     controller = fmu_info(controller_fmu)
@@ -54,7 +56,7 @@ def run_chattering_study(controller_fmu: str | Path, plant_fmu: str | Path, *,
     specs = chattering_grid(controller, plant, tau_omegas=tau_omegas, delay_omegas=delay_omegas,
                             h_values=h_values, orderings=orderings, design=design, path=path,
                             disturbance=disturbance, seed=seed, initial_error=initial_error,
-                            t_end=t_end)
+                            t_end=t_end, plant_params=plant_params)
     out = Path(out)
     done, rows = run_specs(specs, out / "results.csv", COLUMNS, controller, plant,
                            workers=workers, scheduler=scheduler, max_runs=max_runs,

@@ -25,7 +25,7 @@ from ism_controller.design import DesignParameters
 
 from ...engine.master import run_closed_loop
 from ...experiments.reference import cosim_error, simulate_reference
-from ..spec import fmu_info
+from ..spec import fmu_info, plant_disturbance
 from ..step_size.spec import RunSpec, controller_parameters_for, plant_parameters_for
 from . import report
 
@@ -65,10 +65,14 @@ def cosim_errors(controller_fmu: str | Path, plant_fmu: str | Path, *,
                  disturbance: str = "random", seed: int = 0,
                  design: DesignParameters | None = None, path: str = "paper",
                  t_end: float = 15.0,
-                 progress: Callable[[str], None] | None = print) -> pd.DataFrame:
+                 progress: Callable[[str], None] | None = print,
+                 plant_params: dict | None = None) -> pd.DataFrame:
     """One row per (ordering, h): the largest position, heading and y_tilde differences to the
-    reference over [0, t_end]."""
+    reference over [0, t_end]; ``plant_params``: the plant's disturbance bounds and
+    frequencies where not the defaults (:func:`cosim.studies.spec.plant_disturbance`), applied
+    by the FMU and the reference alike."""
     d = design or DesignParameters()
+    plant_fields = plant_disturbance(d, plant_params)
     c_info, p_info = fmu_info(controller_fmu), fmu_info(plant_fmu)
     rows = []
     for ordering in orderings:
@@ -78,7 +82,8 @@ def cosim_errors(controller_fmu: str | Path, plant_fmu: str | Path, *,
                            fmi_version=c_info.fmi_version, h=float(h), phi=float(phi),
                            ordering=ordering, y_tilde0=y_tilde0, theta_tilde0_deg=theta_tilde0_deg,
                            disturbance=disturbance, seed=seed, path=path, t_end=t_end, R=d.R,
-                           v=d.v, q=d.q, p=d.p, d1_bar=d.d1_bar, d2_bar=d.d2_bar, y_R_d=d.y_R_d)
+                           v=d.v, q=d.q, p=d.p, d1_bar=d.d1_bar, d2_bar=d.d2_bar, y_R_d=d.y_R_d,
+                           **plant_fields)
             pparams = plant_parameters_for(spec)
             result = run_closed_loop(controller_fmu, plant_fmu, h=h, t_end=t_end,
                                      ordering=ordering,
@@ -87,7 +92,8 @@ def cosim_errors(controller_fmu: str | Path, plant_fmu: str | Path, *,
             ref = simulate_reference((pparams["x0"], pparams["y0"], pparams["theta0"]),
                                      result.time, phi, design=d, path_name=path,
                                      disturbance=disturbance, d1_bar=pparams["d1_bar"],
-                                     d2_bar=pparams["d2_bar"], seed=seed)
+                                     d2_bar=pparams["d2_bar"], seed=seed,
+                                     d1_freq=pparams["d1_freq"], d2_freq=pparams["d2_freq"])
             row = {"ordering": ordering, "h": float(h), "phi": float(phi),
                    "disturbance": disturbance, "t_end": t_end,
                    **cosim_error(result, ref, path, design=d)}

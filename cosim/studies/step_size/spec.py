@@ -26,7 +26,8 @@ import numpy as np
 from ism_controller.design import DesignParameters
 
 from ...experiments.metrics import frenet_trajectory
-from ..spec import PROFILES, FmuInfo, SpecIdentity, failed_row, fmu_info, worst_constant
+from ..spec import (PLANT_DISTURBANCE, PROFILES, FmuInfo, SpecIdentity, failed_row, fmu_info,
+                    plant_disturbance, worst_constant)
 
 __all__ = [
     "RunSpec",
@@ -73,6 +74,13 @@ class RunSpec(SpecIdentity):
     d1_bar: float
     d2_bar: float
     y_R_d: float
+    #: what the plant applies (cosim.studies.spec.PLANT_DISTURBANCE) and its actuator [s]
+    plant_d1_bar: float
+    plant_d2_bar: float
+    d1_freq: float
+    d2_freq: float
+    tau_omega: float = 0.0
+    delay_omega: float = 0.0
 
 
 PARAMETER_COLUMNS = ("run_id",) + tuple(f.name for f in fields(RunSpec))
@@ -95,10 +103,13 @@ def step_size_grid(controller: FmuInfo, plant: FmuInfo, h_values: Sequence[float
                    phis: Sequence[float], initial_errors: Iterable[tuple[float, float]],
                    disturbances: Sequence[str], orderings: Sequence[str],
                    seeds: Sequence[int] = (0,), design: DesignParameters | None = None,
-                   path: str = "paper", t_end: float | None = None) -> list[RunSpec]:
+                   path: str = "paper", t_end: float | None = None,
+                   plant_params: dict | None = None) -> list[RunSpec]:
     """The full factorial grid of a step-size study (one RunSpec per combination).
 
-    ``initial_errors`` are (y_tilde0 [m], theta_tilde0 [deg]) pairs.  Seeds only multiply the
+    ``initial_errors`` are (y_tilde0 [m], theta_tilde0 [deg]) pairs; ``plant_params``: the
+    plant's disturbance bounds and frequencies and its actuator's tau_omega and delay_omega,
+    by DubinsPlant name, where not the defaults (:func:`cosim.studies.spec.plant_disturbance`).  Seeds only multiply the
     seeded profiles (random, telegraph); the others run once with seed 0.  Raises ValueError
     for a bad value (with the admissible ones) before any run starts.
     """
@@ -129,6 +140,9 @@ def step_size_grid(controller: FmuInfo, plant: FmuInfo, h_values: Sequence[float
         if int(s) != s or s < 0:
             raise ValueError(f"seeds must be integers >= 0, got {s!r}")
     t_stop = float(default_t_end(path, d) if t_end is None else t_end)
+    plant_fields = plant_disturbance(d, plant_params)
+    plant_fields.update({k: float((plant_params or {}).get(k) or 0.0)
+                         for k in ("tau_omega", "delay_omega")})
     specs: dict[str, RunSpec] = {}
     for y0, th0_deg in initial_errors:
         for kind in disturbances:
@@ -143,18 +157,26 @@ def step_size_grid(controller: FmuInfo, plant: FmuInfo, h_values: Sequence[float
                                 ordering=o, y_tilde0=float(y0), theta_tilde0_deg=float(th0_deg),
                                 disturbance=kind, seed=int(seed), path=path, t_end=t_stop,
                                 R=d.R, v=d.v, q=d.q, p=d.p, d1_bar=d.d1_bar, d2_bar=d.d2_bar,
-                                y_R_d=d.y_R_d)
+                                y_R_d=d.y_R_d, **plant_fields)
                             specs.setdefault(spec.run_id, spec)
     return list(specs.values())
 
 
 # --- worker side --------------------------------------------------------------------------
-def plant_parameters_for(spec: RunSpec) -> dict:
+def plant_parameters_for(spec) -> dict:
+    """The DubinsPlant parameters of a run spec: the pose at its initial error, the design's
+    R and v, the disturbance the spec carries (PLANT_DISTURBANCE) and, where not 0 (the
+    plant's instantaneous actuator), the actuator's lag and delay."""
     from ...experiments.scenarios import initial_pose, plant_parameters
 
     pose = initial_pose(spec.y_tilde0, math.radians(spec.theta_tilde0_deg), spec.path,
                         design=spec.design)
-    return worst_constant(plant_parameters(pose, spec.design, spec.disturbance, spec.seed))
+    params = plant_parameters(pose, spec.design, spec.disturbance, spec.seed)
+    params.update({name: getattr(spec, field) for field, name in PLANT_DISTURBANCE.items()})
+    for name in ("tau_omega", "delay_omega"):
+        if getattr(spec, name) != 0:
+            params[name] = getattr(spec, name)
+    return worst_constant(params)
 
 
 def controller_parameters_for(spec: RunSpec, accepted: Sequence[str]) -> dict:

@@ -69,13 +69,15 @@ def run_step_size_study(controller_fmu: str | Path, plant_fmu: str | Path, *,
                         workers: int | None = None, scheduler: str | None = None,
                         max_runs: int | None = None, plots: bool = True,
                         progress: Callable[[str], None] | None = print,
-                        progress_interval: float = 1.0, command: str = "") -> StepSizeStudy:
+                        progress_interval: float = 1.0, command: str = "",
+                        plant_params: dict | None = None) -> StepSizeStudy:
     """Build the grid, run what is not yet in ``out/results.csv``, analyse and write the files
-    (module docstring).  ``initial_errors`` are (y_tilde0 [m], theta_tilde0 [deg]) pairs."""
+    (module docstring).  ``initial_errors`` are (y_tilde0 [m], theta_tilde0 [deg]) pairs;
+    ``plant_params`` as :func:`cosim.studies.step_size.spec.step_size_grid`."""
     controller = fmu_info(controller_fmu)
     plant = fmu_info(plant_fmu)
     specs = step_size_grid(controller, plant, h_values, phis, initial_errors, disturbances,
-                           orderings, seeds, design, path, t_end)
+                           orderings, seeds, design, path, t_end, plant_params)
     out = Path(out)
     done, rows = run_specs(specs, out / "results.csv", COLUMNS, controller, plant,
                            workers=workers, scheduler=scheduler, max_runs=max_runs,
