@@ -1,9 +1,9 @@
 #!/usr/bin/env python3
 """Monte-Carlo runs per second: native against Python stepping, one process against the pool.
 
-    python build_fmu.py && python benchmarks/bench_monte_carlo.py [--n 40] [--seed 0]
+    python build_fmu.py && python benchmarks/bench_monte_carlo.py [--n 40] [--study-seed 0]
 
-Samples the first ``--n`` runs of ``ism-cosim study monte-carlo --seed S`` (the default
+Samples the first ``--n`` runs of ``ism-cosim study monte-carlo --study-seed S`` (the default
 ranges: paper and random paths, every profile, both orderings, boundary layers) and, in one
 process, runs each of them with the native stepping loop and with the Python loop, interleaved
 (native, Python, native, ...) so that a slow moment of the machine hits both alike; then the
@@ -33,7 +33,7 @@ def main(argv=None) -> int:
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=40)
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--study-seed", dest="seed", type=int, default=0)
     ap.add_argument("--fmu-dir", default=None,
                     help="FMU root (default: the package's, where build_fmu.py writes)")
     ap.add_argument("--workers", type=int, default=default_workers())

@@ -19,14 +19,14 @@ Subcommands::
     ism-cosim path show FILE.json --out FILE.png
         Plan a Dubins path through poses; draw a path with the tube of S and eq. (10).
 
-    ism-cosim compare [--controllers ism,balluchi,fosm,sosm,lqdg ...] [--out results/compare]
+    ism-cosim compare [--controller ism,balluchi,fosm,sosm,lqdg ...] [--out results/compare]
         iSM and the baselines from the paper's four initial errors; writes comparison.png,
         comparison.csv, comparison_summary.csv, comparison.md.
     ism-cosim study step-size [--h-min 5e-4 --h-max 0.2 --phi 0,1e-4,1e-3,1e-2 ...] [--scheduler ADDR]
         Step-size / boundary-layer sweep (resumable; local pool or Dask); results.csv, plots, report.md.
     ism-cosim study cosim-error [--h ... --phi 0.01]
         Co-simulation error against a monolithic continuous-time reference and its order in h.
-    ism-cosim study monte-carlo [--n 1000 --seed 0 ...] [--workers K | --scheduler ADDR]
+    ism-cosim study monte-carlo [--n 1000 --study-seed 0 ...] [--workers K | --scheduler ADDR]
         Monte-Carlo verification of Theorems 1-2 and the boundary-layer bound (resumable).
     ism-cosim scenario init --out FILE.toml
     ism-cosim scenario check FILE.toml

@@ -98,7 +98,8 @@ def register(sub) -> None:
     add_fmu_dir_option(p)
     add_scenario_arguments(p)
     p.add_argument("--out", default="results/compare", help="output directory (default: %(default)s)")
-    p.add_argument("--controller", default=",".join(DEFAULT_CONTROLLERS), metavar="NAME,...",
+    p.add_argument("--controller", dest="controllers", default=",".join(DEFAULT_CONTROLLERS),
+                   metavar="NAME,...",
                    help="comma-separated controllers to compare, from "
                         f"{', '.join(CONTROLLERS)} (default: all; a scenario's controller.model "
                         "is not used here)")
@@ -447,7 +448,7 @@ def _cmd_compare(args) -> int:
     from ..experiments.scenario import write_scenario
 
     s = scenario_from(args)
-    keys = words(args.controller)
+    keys = words(args.controllers)
     unknown = [k for k in keys if k not in CONTROLLERS]
     if unknown or not keys:
         raise ValueError(f"--controller: unknown {', '.join(unknown) or '(empty)'}; "

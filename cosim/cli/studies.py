@@ -8,10 +8,22 @@ import math
 from pathlib import Path
 
 from ..engine.locate import resolve_fmu
-from .options import (add_fmu_dir_option, add_scenario_arguments,
-                      command_line, floats, ints, positive_int, scenario_from, scenario_given, words)
+from ..experiments.scenario import SCENARIO_FILE
+from .options import (add_fmu_dir_option, add_scenario_arguments, command_line, floats, ints,
+                      path_text, positive_int, scenario_from, scenario_given, warn_initial_errors,
+                      words)
+from .outputs import add_force_option, claim, claim_study
 
 __all__ = ["register"]
+
+#: the files of each resumable study in its folder (beside study.json): those --force
+#: replaces; the figures and tables are rewritten from results.csv on every resume
+_STEP_SIZE_FILES = ("results.csv", "worst_case.csv", "exponents.csv", "exponents_worst_case.csv",
+                    "onset.csv", "metrics_vs_h.png", "onset.png", "report.md", SCENARIO_FILE)
+_CHATTERING_FILES = ("results.csv", "regimes.csv", "chattering_vs_tau_h.png", "report.md",
+                     SCENARIO_FILE)
+_MONTE_CARLO_FILES = ("results.csv", "counts.csv", "phase_portrait.png", "max_exit_vs_h.png",
+                      "report.md", SCENARIO_FILE)
 
 
 def _study_fmu_options(p: argparse.ArgumentParser, **scenario_groups) -> None:
@@ -25,34 +37,33 @@ def _study_fmu_options(p: argparse.ArgumentParser, **scenario_groups) -> None:
                         "(default: %(default)s)")
 
 
-def _study_scenario(args, skip: tuple[str, ...] = (), default=None, actuator: bool = False):
-    """The study's base scenario (--scenario, else ``default``, and the options), with what its
-    runs cannot vary refused: a study run (cosim.studies.step_size.spec.RunSpec) gives the plant the
-    design's bounds and the FMU's frequencies, and no actuator lag or delay (but in the
-    chattering study, ``actuator``, which sweeps them)."""
-    s = scenario_from(args, skip=skip, default=default)
-    if not actuator:
-        _refuse_actuator(s)
-    for key, value, default in (("disturbance.d1_bar", s.plant_d1_bar, s.d1_bar),
-                                ("disturbance.d2_bar", s.plant_d2_bar, s.d2_bar),
-                                ("disturbance.d1_freq", s.d1_freq, None),
-                                ("disturbance.d2_freq", s.d2_freq, None)):
-        if value is not None and value != default:
-            raise ValueError(f"{key}: the studies' runs take the design's disturbance bounds and "
-                             f"the plant's default frequencies; leave {key} out (got {value!r})")
-    return s
-
-
-def _refuse_actuator(s) -> None:
-    """A study whose runs apply no actuator lag or delay refuses a scenario that has one."""
+def _refuse_actuator(s, why: str) -> None:
+    """A study whose runs apply no actuator lag or delay (``why``) refuses a scenario that has
+    one."""
     from ..experiments.scenario import ACTUATOR_PARAMETERS
 
     for name in ACTUATOR_PARAMETERS:
         if getattr(s, name) != 0:
-            raise ValueError(f"vehicle.{name}: the studies' runs model no actuator lag or "
-                             f"delay; leave vehicle.{name} out (got {getattr(s, name)!r}); "
-                             "ism-cosim study chattering sweeps them, ism-cosim design "
+            raise ValueError(f"vehicle.{name}: {why}; leave vehicle.{name} out (got "
+                             f"{getattr(s, name)!r}); ism-cosim study chattering and study "
+                             "step-size run the vehicle's lag and delay, ism-cosim design "
                              "--tau-omega T --delay-omega D predicts and measures their chattering")
+
+
+def _fmu_identity(*fmus) -> dict:
+    """What a study's fingerprint says of its FMUs: model name and instantiation token."""
+    from ..studies.spec import fmu_info
+
+    return {f"{i.model_name}": i.token for i in map(fmu_info, fmus)}
+
+
+def _study_fingerprint(study: str, scenario, errors, grid: dict, *fmus) -> dict:
+    """What a study folder's study.json records (cosim.cli.outputs.claim_study): the study, its
+    complete base scenario, its grid and its FMUs."""
+    from dataclasses import asdict
+
+    return {"study": study, "scenario": asdict(scenario.resolved(errors)), "grid": grid,
+            "fmus": _fmu_identity(*fmus)}
 
 
 def _add_execution_options(p: argparse.ArgumentParser, default_out: str) -> None:
@@ -63,8 +74,11 @@ def _add_execution_options(p: argparse.ArgumentParser, default_out: str) -> None
                    help="send the runs to an existing Dask cluster, e.g. tcp://10.0.0.5:8786")
     p.add_argument("--max-runs", type=positive_int, default=None,
                    help="stop after this many new runs (rerun the command to continue)")
-    p.add_argument("--no-plots", action="store_true", help="skip the figures")
-    p.add_argument("--out", default=default_out, help="output directory (default: %(default)s)")
+    p.add_argument("--no-plot", action="store_true", help="skip the figures")
+    p.add_argument("--out", default=default_out,
+                   help="output directory; the same command resumes the study it holds "
+                        "(default: %(default)s)")
+    add_force_option(p, "another study's results in --out, or other files of the study's names")
 
 
 def register(sub) -> None:
@@ -80,38 +94,42 @@ def register(sub) -> None:
                     "errors, disturbance profiles and orderings. Writes results.csv (one row per "
                     "run; an interrupted study resumes), metrics_vs_h.png, onset.png and report.md.")
     _study_fmu_options(p, phi=False, plant=False, initial=False, cosim=False)
-    p.add_argument("--h-min", type=float, default=5e-4, help="smallest h [s] (default: %(default)s)")
-    p.add_argument("--h-max", type=float, default=0.2, help="largest h [s] (default: %(default)s)")
+    p.add_argument("--h-min", type=float, default=5e-4, help="smallest h [s]")
+    p.add_argument("--h-max", type=float, default=0.2, help="largest h [s]")
     p.add_argument("--n-h", type=positive_int, default=10,
                    help="number of log-spaced h values (default: %(default)s)")
     p.add_argument("--h", dest="h_list", type=floats, default=None,
-                   help="explicit comma-separated h values [s] (instead of --h-min/--h-max/--n-h)")
+                   help="explicit comma-separated h values [s] (default: --h-min/--h-max/--n-h)")
     p.add_argument("--phi", type=floats, default=[0.0, 1e-4, 1e-3, 1e-2],
-                   help="comma-separated boundary layers; 0 = sign law (default: 0,1e-4,1e-3,1e-2)")
-    p.add_argument("--initial-errors", default="paper",
-                   help="'paper' (the paper's four) or 1-based indices of them, e.g. 1,3 "
-                        "(default: %(default)s)")
+                   help="comma-separated boundary layers [-]; 0 = sign law")
+    p.add_argument("--paper-error", default="paper", metavar="all|INDEX,...",
+                   help="which of the paper's four initial errors: 'paper' or 'all' (the four) "
+                        "or 1-based indices, e.g. 1,3; with --initial-error, 'paper' takes none "
+                        "of them")
     p.add_argument("--initial-error", nargs=2, type=float, action="append", default=None,
                    metavar=("Y_TILDE0", "THETA_TILDE0_DEG"),
-                   help="an initial error of your own (m, deg); repeatable; replaces the paper's "
-                        "unless --initial-errors gives indices or 'all'")
-    p.add_argument("--disturbances", type=words, default=None,
+                   help="an initial error of your own [m] [deg]; repeatable (default: the "
+                        "scenario's, else the paper's)")
+    p.add_argument("--disturbance", dest="disturbances", type=words, default=None,
+                   metavar="PROFILE,...",
                    help=f"comma-separated profiles from {', '.join(PROFILES)}; 'constant' is the "
                         "worst constant case d1 = +d1_bar, d2 = -d2_bar (default: the scenario's "
                         "profile, random)")
-    p.add_argument("--seeds", type=ints, default=None,
-                   help="comma-separated seeds of the random/telegraph profiles (default: the "
-                        "scenario's seed, 0)")
-    p.add_argument("--orderings", type=words, default=list(ORDERINGS),
-                   help="comma-separated master orderings (default: gauss-seidel,jacobi)")
+    p.add_argument("--seed", dest="seeds", type=ints, default=None, metavar="SEED,...",
+                   help="comma-separated disturbance seeds of the random/telegraph profiles [-] "
+                        "(default: the scenario's seed, 0)")
+    p.add_argument("--ordering", dest="orderings", type=words, default=list(ORDERINGS),
+                   metavar="ORDERING,...", help="comma-separated master orderings")
     p.add_argument("--t-end", type=float, default=None,
                    help="safety stop [s] (default: the scenario's, else 3x the path travel time; "
                         "runs end at the path end)")
-    p.add_argument("--max-y-tilde", type=float, default=None, help="bound on the y_tilde bound [m]")
+    p.add_argument("--max-y-tilde", type=float, default=None,
+                   help="bound on the y_tilde bound [m] (default: none)")
     p.add_argument("--max-theta-tilde-deg", type=float, default=None,
-                   help="bound on the theta_tilde bound [deg]")
+                   help="bound on the theta_tilde bound [deg] (default: none)")
     p.add_argument("--max-switching-rate", type=float, default=None,
-                   help="bound on the switching rate [sign changes of omega per s]")
+                   help="bound on the switching rate [sign changes of omega per s] (default: "
+                        "none)")
     _add_execution_options(p, "results/step-size")
     p.set_defaults(handler=_cmd_step_size)
 
@@ -122,14 +140,16 @@ def register(sub) -> None:
                     "of the error in h.")
     _study_fmu_options(p, phi=False, cosim=False)
     p.add_argument("--h", dest="h_list", type=floats, default=[1e-3, 2e-3, 4e-3, 8e-3, 1.6e-2],
-                   help="comma-separated h values [s] (default: 1e-3,2e-3,4e-3,8e-3,1.6e-2)")
+                   help="comma-separated h values [s]")
     p.add_argument("--phi", type=float, default=None,
-                   help="boundary layer (> 0) (default: the scenario's phi if > 0, else 0.01)")
-    p.add_argument("--orderings", type=words, default=list(ORDERINGS),
-                   help="comma-separated master orderings (default: gauss-seidel,jacobi)")
+                   help="boundary layer (> 0) [-] (default: the scenario's phi if > 0, else 0.01)")
+    p.add_argument("--ordering", dest="orderings", type=words, default=list(ORDERINGS),
+                   metavar="ORDERING,...", help="comma-separated master orderings")
     p.add_argument("--t-end", type=float, default=None,
                    help="compared interval [0, t_end] [s] (default: the scenario's t_end, else 15)")
+    p.add_argument("--no-plot", action="store_true", help="skip the figure")
     p.add_argument("--out", default="results/cosim-error", help="output directory (default: %(default)s)")
+    add_force_option(p)
     p.set_defaults(handler=_cmd_cosim_error)
 
     _register_monte_carlo(ssub)
@@ -141,21 +161,21 @@ def _initial_errors(args, scenario) -> list[tuple[float, float]]:
 
     paper = [(y, round(math.degrees(th), 9)) for y, th in PAPER_INITIAL_ERRORS]
     if (scenario.initial_errors is not None and args.initial_error is None
-            and args.initial_errors == "paper"):  # the options given win over the file
+            and args.paper_error == "paper"):  # the options given win over the file
         return list(scenario.initial_errors)
     chosen: list[tuple[float, float]] = []
-    if args.initial_error is None or args.initial_errors != "paper":
-        if args.initial_errors.strip().lower() in ("paper", "all"):
+    if args.initial_error is None or args.paper_error != "paper":
+        if args.paper_error.strip().lower() in ("paper", "all"):
             chosen = list(paper)
         else:
             try:
-                idx = [int(i) for i in words(args.initial_errors)]
+                idx = [int(i) for i in words(args.paper_error)]
             except ValueError:
-                raise ValueError(f"--initial-errors must be 'paper' or indices 1..4, "
-                                 f"got {args.initial_errors!r}") from None
+                raise ValueError(f"--paper-error must be 'paper', 'all' or indices 1..4, "
+                                 f"got {args.paper_error!r}") from None
             bad = [i for i in idx if not 1 <= i <= len(paper)]
             if bad:
-                raise ValueError(f"--initial-errors indices must be in 1..{len(paper)}, got {bad}")
+                raise ValueError(f"--paper-error indices must be in 1..{len(paper)}, got {bad}")
             chosen = [paper[i - 1] for i in idx]
     chosen += [tuple(e) for e in (args.initial_error or [])]
     return chosen
@@ -168,13 +188,18 @@ def _cmd_step_size(args) -> int:
 
     from ..experiments.scenario import write_scenario
 
-    s = _study_scenario(args, skip=("phi",))  # --phi here is the swept list
+    s = scenario_from(args, skip=("phi",))  # --phi here is the swept list
     controller = resolve_fmu(args.controller_fmu, s.fmi_version, args.fmu_dir)
     plant = resolve_fmu(args.plant_fmu, s.fmi_version, args.fmu_dir)
     hs = sorted(set(args.h_list)) if args.h_list else log_spaced(args.h_min, args.h_max, args.n_h)
     errors = _initial_errors(args, s)
     disturbances = args.disturbances or [s.disturbance]
     seeds = args.seeds or [s.seed]
+    grid = {"h": hs, "phi": args.phi, "initial_errors": errors, "disturbance": disturbances,
+            "seed": seeds, "ordering": args.orderings}
+    claim_study(args, args.out, _study_fingerprint("step-size", s, errors, grid, controller, plant),
+                _STEP_SIZE_FILES)
+    warn_initial_errors(s, errors)
     print(f"step-size study: {controller.name} + {plant.name} (FMI {s.fmi_version}), "
           f"R = {s.R:g} m, v = {s.v:g} m/s, p = {s.p:g}, q = {s.q:g}, "
           f"h = {', '.join(f'{h:g}' for h in hs)} s, phi = {', '.join(f'{p:g}' for p in args.phi)}, "
@@ -190,7 +215,8 @@ def _cmd_step_size(args) -> int:
         path=s.path, t_end=s.t_end, out=args.out,
         bounds=Bounds(args.max_y_tilde, args.max_theta_tilde_deg, args.max_switching_rate),
         workers=args.workers, scheduler=args.scheduler, max_runs=args.max_runs,
-        plots=not args.no_plots, progress=lambda text: print(text, flush=True), command=command)
+        plots=not args.no_plot, progress=lambda text: print(text, flush=True), command=command,
+        plant_params=s.plant_overrides())
     run = study.run
     print(f"{run.ran} run(s) in {run.elapsed:.1f} s ({run.skipped} already done, "
           f"{run.failed} failed); {len(study.rows)} of {run.total} rows in {args.out}/results.csv")
@@ -217,20 +243,26 @@ def _cmd_cosim_error(args) -> int:
 
     from ..experiments.scenario import write_scenario
 
-    s = _study_scenario(args, skip=("phi", "t_end"))
+    s = scenario_from(args, skip=("phi", "t_end"))
+    _refuse_actuator(s, "the continuous-time reference of the study models no actuator lag or "
+                        "delay")
     phi = args.phi if args.phi is not None else (s.phi if s.phi > 0 else 0.01)
     t_end = args.t_end if args.t_end is not None else (15.0 if s.t_end is None else s.t_end)
     s = replace(s, phi=phi, t_end=t_end)
     y0, th0 = s.one_error("the co-simulation error study")
     controller = resolve_fmu(args.controller_fmu, s.fmi_version, args.fmu_dir)
     plant = resolve_fmu(args.plant_fmu, s.fmi_version, args.fmu_dir)
+    out = Path(args.out)
+    claim(args, [out / f for f in ("cosim_error.csv", "cosim_error_orders.csv", SCENARIO_FILE)]
+          + ([] if args.no_plot else [out / "cosim_error.png"]))
+    warn_initial_errors(s, [(y0, th0)])
     print(f"co-simulation error vs the continuous-time reference: R = {s.R:g} m, v = {s.v:g} m/s, "
           f"phi = {phi:g}, {s.disturbance} disturbance, t in [0, {t_end:g}] s", flush=True)
-    out = Path(args.out)
     study = run_cosim_error_study(
         controller, plant, out=out, h_values=args.h_list, phi=phi, orderings=args.orderings,
         y_tilde0=y0, theta_tilde0_deg=th0, disturbance=s.disturbance, seed=s.seed,
-        design=s.design, path=s.path, t_end=t_end, progress=lambda text: print(text, flush=True))
+        design=s.design, path=s.path, t_end=t_end, progress=lambda text: print(text, flush=True),
+        plots=not args.no_plot, plant_params=s.plant_overrides())
     write_scenario(s, out, command_line(args, ["study", "cosim-error"]), [(y0, th0)],
                    what="The base scenario; the study sweeps h and the orderings of")
     for _, r in study.orders.iterrows():
@@ -267,6 +299,28 @@ _MC_VARIED = {"R_range": "R", "v_range": "v", "d1_bar_range": "d1_bar", "d2_bar_
               "paths": "paths"}
 
 
+def _drawn_paths(text: str):
+    """The Monte-Carlo ``--path``: built-in names and/or 'random', comma-separated (a tuple:
+    drawn with equal probability), else one path (a name, document or file, held fixed)."""
+    from ism_controller.paths import BUILTIN_DOCUMENTS
+
+    from ..studies.monte_carlo.spec import RANDOM_PATH
+
+    names = tuple(words(text))
+    if names and all(n in BUILTIN_DOCUMENTS or n == RANDOM_PATH for n in names):
+        return names
+    return path_text(text)
+
+
+class _StudySeedAction(argparse.Action):
+    """``--seed`` given to the Monte-Carlo study: refused with what to give instead (there
+    ``--seed`` would be the disturbance seed, which every run draws)."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        parser.error("--seed is the disturbance seed, which every Monte-Carlo run draws; the "
+                     "study's own seed is --study-seed")
+
+
 def _register_monte_carlo(ssub) -> None:
     from ..studies.monte_carlo.spec import POPULATIONS, Ranges
 
@@ -282,38 +336,50 @@ def _register_monte_carlo(ssub) -> None:
                     "h, phi and ordering are held fixed, but for those whose range option is "
                     "given; every run still draws its population, initial error and "
                     "disturbance seed.")
-    p.add_argument("--n", type=positive_int, default=1000, help="number of runs (default: %(default)s)")
-    p.add_argument("--seed", type=int, default=0, help="study seed (default: %(default)s)")
+    p.add_argument("--n", type=positive_int, default=1000,
+                   help="number of runs; a larger --n extends a stored study")
+    p.add_argument("--study-seed", type=int, default=0,
+                   help="the study's seed, from which every run is drawn [-]")
+    p.add_argument("--seed", action=_StudySeedAction, nargs="?", help=argparse.SUPPRESS)
     add_fmu_dir_option(p)
-    # the study draws the initial errors, the disturbance seeds and the stop time itself
+    # the study draws the initial errors, the disturbance seeds and the stop time itself; the
+    # path, the profile and the ordering are drawn from the lists below
     add_scenario_arguments(p, initial=False,
-                           omit=("seed", "t_end", "tau_omega", "delay_omega"))
-    p.add_argument("--paths", type=words, default=None,
+                           omit=("seed", "t_end", "tau_omega", "delay_omega", "path",
+                                 "disturbance", "ordering"))
+    p.add_argument("--path", type=_drawn_paths, default=None, metavar="NAME,...|FILE.json",
                    help="comma-separated built-in paths and/or 'random' (the general path "
-                        f"generator), drawn with equal probability (default: {','.join(r.paths)})")
-    p.add_argument("--profiles", type=words, default=None,
-                   help="disturbance profiles drawn with equal probability (default: all)")
-    p.add_argument("--orderings", type=words, default=None,
-                   help="master orderings drawn with equal probability (default: both)")
+                        "generator), drawn with equal probability, or one path document held "
+                        f"fixed (default: the scenario's, else {','.join(r.paths)})")
+    p.add_argument("--disturbance", dest="profiles", type=words, default=None,
+                   metavar="PROFILE,...",
+                   help="disturbance profiles drawn with equal probability (default: the "
+                        "scenario's, else all)")
+    p.add_argument("--ordering", dest="orderings", type=words, default=None,
+                   metavar="ORDERING,...",
+                   help="master orderings drawn with equal probability (default: the "
+                        "scenario's, else both)")
     p.add_argument("--populations", type=_populations,
                    default=r.populations, metavar="NAME=W,...",
                    help=f"population weights, names {', '.join(POPULATIONS)} (default: "
                         + ",".join(f"{n}={w:g}" for n, w in r.populations) + ")")
-    for name, attr, unit in (("R", "R", "m"), ("v", "v", "m/s"), ("d1-bar", "d1_bar", ""),
-                             ("eta", "eta", "h v/R, log-uniform"),
-                             ("phi", "phi", "log-uniform"), ("freq", "freq", "Hz, log-uniform")):
+    for name, attr, unit in (("R", "R", "[m]"), ("v", "v", "[m/s]"), ("d1-bar", "d1_bar", "[-]"),
+                             ("eta", "eta", "h v/R [-], log-uniform"),
+                             ("phi", "phi", "[-], log-uniform"),
+                             ("freq", "freq", "[Hz], log-uniform")):
         lo, hi = getattr(r, attr)
         p.add_argument(f"--{name}-range", dest=f"{attr}_range", type=_range, default=None,
-                       metavar="LOW,HIGH", help=f"range of {attr} ({unit}) (default: {lo:g},{hi:g})"
-                       .replace(" ()", ""))
+                       metavar="LOW,HIGH", help=f"range of {attr} {unit} (default: {lo:g},{hi:g})")
     p.add_argument("--d2-bar-max", type=float, default=None,
-                   help=f"largest d2_bar (below the eq. (19) limit) (default: {r.d2_bar_max:g})")
+                   help=f"largest d2_bar [-] (below the eq. (19) limit) (default: {r.d2_bar_max:g})")
     p.add_argument("--p-max", type=float, default=None,
-                   help=f"largest p; with a scenario, draws the design p, q (default: {r.p_max:g})")
+                   help=f"largest p [-]; with a scenario, draws the design p, q (default: "
+                        f"{r.p_max:g})")
     p.add_argument("--layer-probability", type=float, default=None,
-                   help=f"probability of a boundary layer phi > 0 (default: {r.layer_probability:g})")
+                   help=f"probability of a boundary layer phi > 0 [-] (default: "
+                        f"{r.layer_probability:g})")
     p.add_argument("--shell", type=float, default=r.shell,
-                   help="width of the shell outside S, in exit depth (units of R) (default: %(default)s)")
+                   help="width of the shell outside S, in exit depth (units of R) [-]")
     _add_execution_options(p, "results/monte-carlo")
     p.set_defaults(handler=_cmd_monte_carlo)
 
@@ -322,14 +388,20 @@ def _monte_carlo_ranges(args):
     """The study's ranges from the options, and its base scenario (None without one)."""
     from ..studies.monte_carlo.spec import Ranges, ranges_from_scenario
 
+    # --path: a tuple of names is drawn from; one document is the base scenario's path
+    args.paths = args.path if isinstance(args.path, tuple) else None
+    if args.paths is not None:
+        args.path = None
+
     given = {dest: getattr(args, dest) for dest in _MC_VARIED if getattr(args, dest) is not None}
     ranges = Ranges(**{dest.removesuffix("_range"): value if not isinstance(value, list) else tuple(value)
                        for dest, value in given.items()},
                     shell=args.shell, populations=tuple(args.populations))
-    if not scenario_given(args, skip=("seed",)):  # --seed is the study's seed
+    if not scenario_given(args):
         return ranges, None
-    s = scenario_from(args, skip=("seed",))
-    _refuse_actuator(s)
+    s = scenario_from(args)
+    _refuse_actuator(s, "the Monte-Carlo study verifies Theorems 1-2, which model no actuator "
+                        "lag or delay")
     return ranges_from_scenario(s, ranges, {_MC_VARIED[d] for d in given}), s
 
 
@@ -342,18 +414,23 @@ def _cmd_monte_carlo(args) -> int:
     controller = resolve_fmu("IsmController", fmi_version, args.fmu_dir)
     plant = resolve_fmu("DubinsPlant", fmi_version, args.fmu_dir)
     command = command_line(args, ["study", "monte-carlo"])
+    from dataclasses import asdict
+
+    fingerprint = {"study": "monte-carlo", "study_seed": args.study_seed,
+                   "ranges": asdict(ranges), "fmus": _fmu_identity(controller, plant)}
+    claim_study(args, args.out, fingerprint, _MONTE_CARLO_FILES)
     if base is not None:
         write_scenario(base, args.out, command, (),
                        what="The base scenario; every run draws its population, initial error and "
                             "disturbance seed, and the quantities named by range options, for")
     paths = [ranges.base.path[:40]] if ranges.base.path else list(ranges.paths)
-    print(f"Monte-Carlo study: {args.n} runs from seed {args.seed}, {controller.name} + "
+    print(f"Monte-Carlo study: {args.n} runs from study seed {args.study_seed}, {controller.name} + "
           f"{plant.name} (FMI {fmi_version}), paths {', '.join(paths)}"
           + (", the scenario as the base" if base else ""), flush=True)
     study = run_monte_carlo_study(
-        controller, plant, n=args.n, seed=args.seed, ranges=ranges, out=args.out,
+        controller, plant, n=args.n, seed=args.study_seed, ranges=ranges, out=args.out,
         workers=args.workers, scheduler=args.scheduler, max_runs=args.max_runs,
-        plots=not args.no_plots, progress=lambda s: print(s, flush=True), fmu_dir=args.fmu_dir,
+        plots=not args.no_plot, progress=lambda s: print(s, flush=True), fmu_dir=args.fmu_dir,
         command=command)
     run = study.run
     rate = f", {run.ran / run.elapsed:.1f} runs/s" if run.ran and run.elapsed > 0 else ""
@@ -397,15 +474,15 @@ def _register_chattering(ssub) -> None:
                    help="comma-separated actuator delays [s], >= 0 (default: the scenario's "
                         "vehicle.delay_omega if not 0, else 0,0.01)")
     p.add_argument("--h", dest="h_list", type=floats, default=[1e-3, 2e-3, 4e-3, 8e-3],
-                   help="comma-separated h values [s] (default: 1e-3,2e-3,4e-3,8e-3)")
-    p.add_argument("--orderings", type=words, default=list(ORDERINGS),
-                   help="comma-separated master orderings (default: gauss-seidel,jacobi)")
+                   help="comma-separated h values [s]")
+    p.add_argument("--ordering", dest="orderings", type=words, default=list(ORDERINGS),
+                   metavar="ORDERING,...", help="comma-separated master orderings")
     p.add_argument("--t-end", type=float, default=None,
                    help=f"length of each run [s]; the cycle is measured over its last half "
                         f"(default: the scenario's t_end, else {DEFAULT_T_END:g})")
     p.add_argument("--tolerance", type=float, default=None,
                    help="relative error up to which the prediction holds at a grid point, for "
-                        "the regime table (default: the tolerance the derivation claims at "
+                        "the regime table [-] (default: the tolerance the derivation claims at "
                         "each point)")
     _add_execution_options(p, "results/chattering")
     p.set_defaults(handler=_cmd_chattering)
@@ -419,7 +496,7 @@ def _cmd_chattering(args) -> int:
     from ..studies.chattering.study import run_chattering_study
     from ..studies.chattering.report import describe_point
 
-    s = _study_scenario(args, skip=("t_end",), default=_chattering_default(), actuator=True)
+    s = scenario_from(args, skip=("t_end",), default=_chattering_default())
     taus = sorted(set(args.tau_omegas or ([s.tau_omega] if s.tau_omega else [0.0, 0.01, 0.03])))
     delays = sorted(set(args.delay_omegas or ([s.delay_omega] if s.delay_omega
                                               else [0.0, 0.01])))
@@ -430,6 +507,10 @@ def _cmd_chattering(args) -> int:
     controller = resolve_fmu(args.controller_fmu, s.fmi_version, args.fmu_dir)
     plant = resolve_fmu(args.plant_fmu, s.fmi_version, args.fmu_dir)
     hs = sorted(set(args.h_list))
+    grid = {"tau_omega": taus, "delay_omega": delays, "h": hs, "ordering": args.orderings}
+    claim_study(args, args.out, _study_fingerprint("chattering", s, [(y0, th0)], grid, controller,
+                                                   plant), _CHATTERING_FILES)
+    warn_initial_errors(s, [(y0, th0)])
     print(f"chattering study: {controller.name} + {plant.name} (FMI {s.fmi_version}), "
           f"R = {s.R:g} m, v = {s.v:g} m/s, q = {s.q:g}, path {s.path[:40]}, {s.disturbance} "
           f"disturbance, tau_omega = {', '.join(f'{x:g}' for x in taus)} s, "
@@ -446,7 +527,8 @@ def _cmd_chattering(args) -> int:
         design=s.design, path=s.path, disturbance=s.disturbance, seed=s.seed,
         initial_error=(y0, th0), t_end=t_end, tolerance=args.tolerance, out=args.out,
         workers=args.workers, scheduler=args.scheduler, max_runs=args.max_runs,
-        plots=not args.no_plots, progress=lambda text: print(text, flush=True), command=command)
+        plots=not args.no_plot, progress=lambda text: print(text, flush=True), command=command,
+        plant_params=s.plant_overrides())
     run = study.run
     print(f"{run.ran} run(s) in {run.elapsed:.1f} s ({run.skipped} already done, "
           f"{run.failed} failed); {len(study.rows)} of {run.total} rows in {args.out}/results.csv")

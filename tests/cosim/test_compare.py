@@ -128,7 +128,7 @@ def test_summary_and_ordering_report_follow_the_table(comparison):
 
 def test_compare_command_writes_figure_and_tables(fmu_dir, tmp_path, capsys):
     out = tmp_path / "cmp"
-    rc = main(["compare", "--fmu-dir", str(fmu_dir), "--controllers", "ism,lqdg", "--h", "0.02",
+    rc = main(["compare", "--fmu-dir", str(fmu_dir), "--controller", "ism,lqdg", "--h", "0.02",
                "--disturbance", "sine", "--out", str(out), "--dpi", "50"])
     assert rc == 0
     printed = capsys.readouterr().out
@@ -139,7 +139,7 @@ def test_compare_command_writes_figure_and_tables(fmu_dir, tmp_path, capsys):
 
     csv = pd.read_csv(out / "comparison.csv")
     assert list(csv["controller"]) == ["ism"] * 4 + ["lqdg"] * 4
-    assert main(["compare", "--fmu-dir", str(fmu_dir), "--controllers", "ism,pid"]) == 2
+    assert main(["compare", "--fmu-dir", str(fmu_dir), "--controller", "ism,pid"]) == 2
     assert "unknown pid" in capsys.readouterr().err
 
 

@@ -285,9 +285,9 @@ def test_killed_study_resumes_with_exactly_one_row_per_run(fmu_dir, tmp_path):
     assert len(before) == 4
     with open(results, "ab") as f:       # as if killed in the middle of writing a fifth row
         f.write(before[0][:40].encode())
-    assert main(["study", "monte-carlo", "--n", "12", "--seed", "3", "--eta-range", "1e-3,4e-3",
+    assert main(["study", "monte-carlo", "--n", "12", "--study-seed", "3", "--eta-range", "1e-3,4e-3",
                  "--fmu-dir", str(fmu_dir), "--out", str(out), "--workers", "2",
-                 "--no-plots"]) == 0
+                 "--no-plot"]) == 0
     after = results.read_text().splitlines()[1:]
     assert len(after) == 12 and after[:4] == before
     table = pd.read_csv(results)
@@ -298,12 +298,12 @@ def test_killed_study_resumes_with_exactly_one_row_per_run(fmu_dir, tmp_path):
 
 def test_cli_rejects_bad_ranges_before_running(fmu_dir, tmp_path, capsys):
     base = ["study", "monte-carlo", "--n", "5", "--fmu-dir", str(fmu_dir), "--out", str(tmp_path / "x")]
-    assert main(base + ["--profiles", "gusty"]) == 2
+    assert main(base + ["--disturbance", "gusty"]) == 2
     assert "unknown disturbance profile 'gusty'" in capsys.readouterr().err
     assert main(base + ["--populations", "inside=1,elsewhere=1"]) == 2
     assert "unknown population 'elsewhere'" in capsys.readouterr().err
     assert main(base + ["--eta-range", "4e-3,1e-3"]) == 2
-    assert main(base + ["--paths", "nowhere"]) == 2
+    assert main(base + ["--path", "nowhere"]) == 2
     assert not (tmp_path / "x" / "results.csv").exists()
 
 

@@ -243,7 +243,7 @@ def test_paper_and_compare_take_the_scenario(fmu_dir, vehicle_file, tmp_path, ca
     capsys.readouterr()
     cmp_out = tmp_path / "compare"
     assert main(["compare", "--fmu-dir", str(fmu_dir), "--scenario", str(vehicle_file),
-                 "--controllers", "ism,lqdg", "--h", "0.05", "--y-tilde0", "0.3",
+                 "--controller", "ism,lqdg", "--h", "0.05", "--y-tilde0", "0.3",
                  "--out", str(cmp_out)]) == 0
     table = pd.read_csv(cmp_out / "comparison.csv")
     assert list(table["controller"]) == ["ism", "lqdg"] and (table["y_tilde0"] == 0.3).all()
@@ -258,20 +258,22 @@ def test_studies_and_export_take_the_scenario(fmu_dir, vehicle_file, tmp_path, c
 
     step = tmp_path / "step"
     assert main(["study", "step-size", "--fmu-dir", str(fmu_dir), "--scenario", str(vehicle_file),
-                 "--h", "0.02", "--phi", "0", "--initial-error", "0.2", "10", "--orderings",
-                 "gauss-seidel", "--workers", "1", "--no-plots", "--out", str(step)]) == 0
+                 "--h", "0.02", "--phi", "0", "--initial-error", "0.2", "10", "--ordering",
+                 "gauss-seidel", "--workers", "1", "--no-plot", "--out", str(step)]) == 0
     rows = pd.read_csv(step / "results.csv")
     assert len(rows) == 1 and rows["R"].iloc[0] == 1.5 and rows["q"].iloc[0] == D.q
     assert read_scenario(step / SCENARIO_FILE).initial_errors == ((0.2, 10.0),)
     err = tmp_path / "err"
     assert main(["study", "cosim-error", "--fmu-dir", str(fmu_dir), "--scenario", str(vehicle_file),
-                 "--h", "0.01,0.02", "--orderings", "gauss-seidel", "--t-end", "1",
+                 "--h", "0.01,0.02", "--ordering", "gauss-seidel", "--t-end", "1",
                  "--out", str(err)]) == 0
     s = read_scenario(err / SCENARIO_FILE)
     assert (s.R, s.phi, s.t_end) == (1.5, 0.01, 1.0)
+    # what the study does not sweep its runs take from the scenario, the plant's bounds too
     assert main(["study", "cosim-error", "--fmu-dir", str(fmu_dir), "--scenario", str(vehicle_file),
-                 "--plant-d1-bar", "0.3", "--out", str(tmp_path / "no")]) == 2
-    assert "disturbance.d1_bar" in capsys.readouterr().err
+                 "--h", "0.02", "--ordering", "gauss-seidel", "--t-end", "0.5",
+                 "--plant-d1-bar", "0.3", "--out", str(tmp_path / "bound")]) == 0
+    assert read_scenario(tmp_path / "bound" / SCENARIO_FILE).plant_d1_bar == 0.3
     export = tmp_path / "export"
     assert main(["export", "--fmu-dir", str(fmu_dir), "--scenario", str(vehicle_file),
                  "--no-container", "--d1-freq", "0.9", "--out", str(export)]) == 0
@@ -335,7 +337,7 @@ def test_monte_carlo_runs_the_vehicle_and_refuses_what_it_cannot_vary(fmu_dir, v
                                                                       tmp_path, capsys):
     out = tmp_path / "mc"
     assert main(["study", "monte-carlo", "--fmu-dir", str(fmu_dir), "--scenario", str(vehicle_file),
-                 "--n", "3", "--workers", "1", "--no-plots", "--out", str(out)]) == 0
+                 "--n", "3", "--workers", "1", "--no-plot", "--out", str(out)]) == 0
     rows = pd.read_csv(out / "results.csv")
     assert len(rows) == 3 and (rows["R"] == 1.5).all() and (rows["error"].isna()).all()
     assert read_scenario(out / SCENARIO_FILE).R == 1.5

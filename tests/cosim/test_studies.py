@@ -176,8 +176,8 @@ def test_killed_study_resumes_with_exactly_one_row_per_run(fmu_dir, tmp_path):
         f.write(before[0][:40].encode())
 
     rc = main(["study", "step-size", "--fmu-dir", str(fmu_dir), "--h", "4e-3,8e-3,1.6e-2",
-               "--phi", "0", "--initial-errors", "1", "--disturbances", "random",
-               "--out", str(out), "--workers", "2", "--no-plots"])
+               "--phi", "0", "--paper-error", "1", "--disturbance", "random",
+               "--out", str(out), "--workers", "2", "--no-plot"])
     assert rc == 0
     after = _data_lines(results)
     assert len(after) == 6 and after[:2] == before
@@ -213,9 +213,9 @@ def test_cli_step_size_reports_progress_and_bounds_and_stops_after_max_runs(fmu_
     out = tmp_path / "cli"
     args = ["study", "step-size", "--fmu-dir", str(fmu_dir), "--fmi-version", "3",
             "--h-min", "4e-3", "--h-max", "1.6e-2", "--n-h", "3", "--phi", "0,1e-3",
-            "--initial-errors", "2", "--orderings", "gauss-seidel", "--workers", "1",
+            "--paper-error", "2", "--ordering", "gauss-seidel", "--workers", "1",
             "--max-theta-tilde-deg", "1.5", "--out", str(out)]
-    assert main(args + ["--max-runs", "2", "--no-plots"]) == 0
+    assert main(args + ["--max-runs", "2", "--no-plot"]) == 0
     text = capsys.readouterr().out
     assert "ETA" in text and len(_data_lines(out / "results.csv")) == 2
     assert "incomplete" in (out / "report.md").read_text()
@@ -232,9 +232,9 @@ def test_cli_step_size_reports_progress_and_bounds_and_stops_after_max_runs(fmu_
 
 def test_cli_rejects_bad_values_before_running(fmu_dir, tmp_path, capsys):
     base = ["study", "step-size", "--fmu-dir", str(fmu_dir), "--out", str(tmp_path / "x")]
-    assert main(base + ["--disturbances", "gusty"]) == 2
+    assert main(base + ["--disturbance", "gusty"]) == 2
     assert "unknown disturbance profile 'gusty'" in capsys.readouterr().err
-    assert main(base + ["--initial-errors", "7"]) == 2
+    assert main(base + ["--paper-error", "7"]) == 2
     assert main(base + ["--controller-fmu", "NoSuchController"]) == 2
     assert "build_fmu.py" in capsys.readouterr().err
     assert not (tmp_path / "x" / "results.csv").exists()
@@ -262,7 +262,7 @@ def test_any_controller_fmu_can_be_studied(fmu_dir, tmp_path, model):
 def test_cli_cosim_error_fits_first_order(fmu_dir, tmp_path, capsys):
     out = tmp_path / "err"
     assert main(["study", "cosim-error", "--fmu-dir", str(fmu_dir), "--h", "4e-3,8e-3",
-                 "--phi", "0.01", "--t-end", "3", "--orderings", "gauss-seidel",
+                 "--phi", "0.01", "--t-end", "3", "--ordering", "gauss-seidel",
                  "--out", str(out)]) == 0
     assert "gauss-seidel: order" in capsys.readouterr().out
     orders = pd.read_csv(out / "cosim_error_orders.csv")

@@ -280,9 +280,9 @@ def test_local_pool_and_dask_cluster_give_identical_rows(fmu_dir, tmp_path, monk
 def test_cli_progress_resume_scenario_and_worst_error(fmu_dir, tmp_path, capsys):
     out = tmp_path / "cli"
     args = ["study", "chattering", "--fmu-dir", str(fmu_dir), "--tau-omega", "0,0.02",
-            "--delay-omega", "0.005", "--h", "4e-3", "--orderings", "gauss-seidel,jacobi",
+            "--delay-omega", "0.005", "--h", "4e-3", "--ordering", "gauss-seidel,jacobi",
             "--t-end", "3", "--workers", "1", "--out", str(out)]
-    assert main(args + ["--max-runs", "2", "--no-plots"]) == 0
+    assert main(args + ["--max-runs", "2", "--no-plot"]) == 0
     text = capsys.readouterr().out
     assert "ETA" in text and "tau_omega=" in text and len(_data_lines(out / "results.csv")) == 2
     assert "incomplete" in (out / "report.md").read_text()
@@ -301,7 +301,7 @@ def test_cli_progress_resume_scenario_and_worst_error(fmu_dir, tmp_path, capsys)
     ("--tau-omega", "0,-0.01", "tau_omega values must be finite and >= 0"),
     ("--delay-omega", "nan", "delay_omega values must be finite and >= 0"),
     ("--h", "0", "h values must be finite and > 0"),
-    ("--orderings", "gauss-seidel,sideways", "unknown ordering 'sideways'"),
+    ("--ordering", "gauss-seidel,sideways", "unknown ordering 'sideways'"),
     ("--tolerance", "0", "tolerance must be a finite number > 0"),
 ])
 def test_cli_refuses_bad_values_before_running(fmu_dir, tmp_path, capsys, option, value, message):
@@ -339,8 +339,8 @@ def test_a_scenario_lag_is_the_default_grid_here_and_refused_where_runs_have_non
     scenario.write_text("[vehicle]\ntau_omega = 0.02\n")
     out = tmp_path / "one"
     assert main(["study", "chattering", "--fmu-dir", str(fmu_dir), "--scenario", str(scenario),
-                 "--delay-omega", "0", "--h", "4e-3", "--orderings", "jacobi", "--t-end", "2",
-                 "--workers", "1", "--no-plots", "--out", str(out)]) == 0
+                 "--delay-omega", "0", "--h", "4e-3", "--ordering", "jacobi", "--t-end", "2",
+                 "--workers", "1", "--no-plot", "--out", str(out)]) == 0
     rows = pd.read_csv(out / "results.csv")
     assert list(rows["tau_omega"]) == [0.02]
     capsys.readouterr()

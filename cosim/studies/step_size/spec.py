@@ -45,7 +45,7 @@ _SEEDED = ("random", "telegraph")  # profiles that depend on the seed
 METRIC_COLUMNS = (
     "settling_time", "y_tilde_bound", "theta_tilde_bound", "switching_rate", "omega_tv_rate",
     "t_final", "path_done", "in_S_always", "switches_per_step", "sigma_bound",
-    "layer_exit_fraction", "verdict", "stopped_by", "steps", "error",
+    "layer_exit_fraction", "initial_in_S", "verdict", "stopped_by", "steps", "error",
 )
 
 
@@ -210,6 +210,14 @@ def _add_frenet_signals(result, path_name: str, design: DesignParameters) -> Non
         result.arrays[f"controller.{n}"] = computed[n]
 
 
+def initial_in_S(spec) -> bool:
+    """Whether the run starts inside S (eq. 11-12): outside it Theorem 1 promises nothing."""
+    from ism_controller.invariant_set import in_S
+
+    d = spec.design
+    return bool(in_S(spec.y_tilde0, math.radians(spec.theta_tilde0_deg), d.R, d.p, d.y_R_d))
+
+
 def execute_run(spec: RunSpec, controller_fmu: str | Path, plant_fmu: str | Path) -> dict:
     """Run one co-simulation and return its table row (:data:`COLUMNS`)."""
     from ...experiments.chattering import chattering_metrics, verdict
@@ -228,7 +236,9 @@ def execute_run(spec: RunSpec, controller_fmu: str | Path, plant_fmu: str | Path
         metrics = summarize(result)
         metrics.update(chattering_metrics(result, phi=spec.phi))
     except (FmuError, ValueError, FileNotFoundError) as e:
-        return failed_row(spec, METRIC_COLUMNS, f"{type(e).__name__}: {e}")
+        return failed_row(spec, METRIC_COLUMNS, f"{type(e).__name__}: {e}",
+                          initial_in_S=initial_in_S(spec))
+    metrics["initial_in_S"] = initial_in_S(spec)
     row = {**spec.row(), **metrics}
     row.update(verdict=verdict(metrics, spec.h, spec.phi).code,
                stopped_by=result.meta["stopped_by"], steps=int(result.meta["steps"]), error="")
