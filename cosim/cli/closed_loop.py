@@ -56,7 +56,7 @@ def register(sub) -> None:
                         "measure its switching rate and errors")
     p.add_argument("--reduction", type=positive_float, default=None,
                    help="with a recommended phi: by how many times it must lower the rate at "
-                        "which omega changes sign (default: 10)")
+                        "which omega changes sign [-] (default: 10)")
     p.set_defaults(handler=_cmd_design)
 
     p = sub.add_parser("counterexample",
@@ -87,8 +87,11 @@ def register(sub) -> None:
     p.add_argument("--from-results", default=None, metavar="FILE",
                    help="replay one row of a Monte-Carlo or chattering results.csv (with "
                         "--run-id): every other "
-                        "parameter comes from the row; exit status 1 if the outcomes differ")
-    p.add_argument("--run-id", default=None, help="the run id of the row to replay")
+                        "parameter comes from the row; exit status 1 if the outcomes differ "
+                        "(default: none, run the scenario)")
+    p.add_argument("--run-id", default=None,
+                   help="the run id of the row to replay (default: none; needed with "
+                        "--from-results)")
     p.set_defaults(handler=_cmd_run)
 
     from ..experiments.compare import CONTROLLERS, DEFAULT_CONTROLLERS

@@ -20,7 +20,7 @@ class HelpFormatter(argparse.HelpFormatter):
 
     def _get_help_string(self, action):
         text = action.help or ""
-        if ("default" in text or action.default in (None, False, argparse.SUPPRESS)
+        if ("default" in text or any(action.default is x for x in (None, False, argparse.SUPPRESS))
                 or not action.option_strings or action.required):
             return text
         default = action.default

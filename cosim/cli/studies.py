@@ -71,9 +71,11 @@ def _add_execution_options(p: argparse.ArgumentParser, default_out: str) -> None
     p.add_argument("--workers", type=positive_int, default=None,
                    help="local worker processes (default: the available cores)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                   help="send the runs to an existing Dask cluster, e.g. tcp://10.0.0.5:8786")
+                   help="send the runs to an existing Dask cluster, e.g. tcp://10.0.0.5:8786 "
+                        "(default: none, the local pool)")
     p.add_argument("--max-runs", type=positive_int, default=None,
-                   help="stop after this many new runs (rerun the command to continue)")
+                   help="stop after this many new runs (rerun the command to continue) "
+                        "(default: no limit)")
     p.add_argument("--no-plot", action="store_true", help="skip the figures")
     p.add_argument("--out", default=default_out,
                    help="output directory; the same command resumes the study it holds "

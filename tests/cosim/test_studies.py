@@ -168,16 +168,19 @@ def test_killed_study_resumes_with_exactly_one_row_per_run(fmu_dir, tmp_path):
     script = tmp_path / "study.py"
     script.write_text(_KILLABLE)
     out = tmp_path / "study"
-    kill_study_after_rows(script, [c, p, out], 2)
+    argv = ["study", "step-size", "--fmu-dir", str(fmu_dir), "--h", "4e-3,8e-3,1.6e-2",
+            "--phi", "0", "--paper-error", "1", "--disturbance", "random",
+            "--out", str(out), "--workers", "2", "--no-plot"]
+    # the command starts the study (and its study.json), the same grid's script is killed in it
+    assert main(argv + ["--max-runs", "1"]) == 0
+    kill_study_after_rows(script, [c, p, out], 1)
     results = out / "results.csv"
     before = _data_lines(results)
     assert len(before) == 2
     with open(results, "ab") as f:       # as if killed in the middle of writing a third row
         f.write(before[0][:40].encode())
 
-    rc = main(["study", "step-size", "--fmu-dir", str(fmu_dir), "--h", "4e-3,8e-3,1.6e-2",
-               "--phi", "0", "--paper-error", "1", "--disturbance", "random",
-               "--out", str(out), "--workers", "2", "--no-plot"])
+    rc = main(argv)
     assert rc == 0
     after = _data_lines(results)
     assert len(after) == 6 and after[:2] == before
