@@ -57,7 +57,7 @@ def _commands(fmu_dir, out: str) -> dict[str, list[str]]:
                       out + "/p.json"],
         "path show": ["path", "show", "straight", "--out", out + "/p.png"],
         "scenario init": ["scenario", "init", "--out", out + "/s.toml"],
-        "counterexample": ["counterexample", "--out", out + "/c.png"],
+        "counterexample": ["counterexample", "--t-end", "0.5", "--out", out + "/c.png"],
     }
 
 

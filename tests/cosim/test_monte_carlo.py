@@ -279,15 +279,17 @@ def test_killed_study_resumes_with_exactly_one_row_per_run(fmu_dir, tmp_path):
     script = tmp_path / "mc.py"
     script.write_text(_KILLABLE)
     out = tmp_path / "mc"
-    kill_study_after_rows(script, [c, p, out], 4)
+    argv = ["study", "monte-carlo", "--n", "12", "--study-seed", "3", "--eta-range", "1e-3,4e-3",
+            "--fmu-dir", str(fmu_dir), "--out", str(out), "--workers", "2", "--no-plot"]
+    # the command starts the study (and its study.json), the same study's script is killed in it
+    assert main(argv + ["--max-runs", "1"]) == 0
+    kill_study_after_rows(script, [c, p, out], 3)
     results = out / "results.csv"
     before = results.read_text().splitlines()[1:]
     assert len(before) == 4
     with open(results, "ab") as f:       # as if killed in the middle of writing a fifth row
         f.write(before[0][:40].encode())
-    assert main(["study", "monte-carlo", "--n", "12", "--study-seed", "3", "--eta-range", "1e-3,4e-3",
-                 "--fmu-dir", str(fmu_dir), "--out", str(out), "--workers", "2",
-                 "--no-plot"]) == 0
+    assert main(argv) == 0
     after = results.read_text().splitlines()[1:]
     assert len(after) == 12 and after[:4] == before
     table = pd.read_csv(results)

@@ -343,10 +343,16 @@ def test_a_scenario_lag_is_the_default_grid_here_and_refused_where_runs_have_non
                  "--workers", "1", "--no-plot", "--out", str(out)]) == 0
     rows = pd.read_csv(out / "results.csv")
     assert list(rows["tau_omega"]) == [0.02]
+    # the step-size study's runs carry the lag too
+    assert main(["study", "step-size", "--fmu-dir", str(fmu_dir), "--scenario", str(scenario),
+                 "--h", "4e-3", "--phi", "0", "--paper-error", "1", "--ordering", "jacobi",
+                 "--t-end", "0.5", "--workers", "1", "--no-plot",
+                 "--out", str(tmp_path / "step")]) == 0
+    assert list(pd.read_csv(tmp_path / "step" / "results.csv")["tau_omega"]) == [0.02]
     capsys.readouterr()
-    for study in ("step-size", "monte-carlo"):
+    for study in ("cosim-error", "monte-carlo"):
         rc = main(["study", study, "--fmu-dir", str(fmu_dir), "--scenario", str(scenario),
                    "--out", str(tmp_path / study)])
         assert rc == 2, study
-        assert "vehicle.tau_omega: the studies' runs model no actuator lag" in \
-            capsys.readouterr().err
+        err = capsys.readouterr().err
+        assert "vehicle.tau_omega:" in err and "no actuator lag or delay" in err, err
