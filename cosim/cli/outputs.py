@@ -94,6 +94,15 @@ def claim(args, files: Iterable[str | Path], *, force: bool | None = None) -> li
     return files
 
 
+def _has_rows(table: Path) -> bool:
+    """Whether a results table holds a row below its header."""
+    try:
+        with open(table, "rb") as f:
+            return len(f.read(1 << 16).split(b"\n", 2)) > 2 or bool(f.read(1))
+    except FileNotFoundError:
+        return False
+
+
 def claim_study(args, out: str | Path, fingerprint: dict, files: Iterable[str]) -> Path:
     """Check a study's folder ``out`` before its first run: the same study resumes; another
     one, or files of something else (``files``: the names the study writes), are refused
@@ -110,6 +119,9 @@ def claim_study(args, out: str | Path, fingerprint: dict, files: Iterable[str]) 
         diff = manifest_difference(out, fingerprint)
         if diff is None:
             return out  # the same study: resume it
+        if not _has_rows(out / "results.csv"):  # a study that stopped before its first run
+            write_manifest(out, fingerprint)
+            return out
         key, held, given = diff
         problem = (f"{out} holds another study ({key} = {held} there, {given} here); the "
                    "command that started it resumes it")

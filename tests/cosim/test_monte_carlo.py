@@ -305,7 +305,9 @@ def test_cli_rejects_bad_ranges_before_running(fmu_dir, tmp_path, capsys):
     assert main(base + ["--populations", "inside=1,elsewhere=1"]) == 2
     assert "unknown population 'elsewhere'" in capsys.readouterr().err
     assert main(base + ["--eta-range", "4e-3,1e-3"]) == 2
-    assert main(base + ["--path", "nowhere"]) == 2
+    with pytest.raises(SystemExit) as e:  # neither built-in names nor a path file
+        main(base + ["--path", "nowhere"])
+    assert e.value.code == 2 and "unknown path 'nowhere'" in capsys.readouterr().err
     assert not (tmp_path / "x" / "results.csv").exists()
 
 
