@@ -330,7 +330,7 @@ def _register_monte_carlo(ssub) -> None:
     p = ssub.add_parser(
         "monte-carlo", help="Monte-Carlo verification of Theorems 1-2 and the boundary-layer bound",
         description="Sample designs, paths, initial errors (inside S and in a shell outside it), "
-                    "disturbances (at and beyond the bounds), h and orderings from --seed; run them "
+                    "disturbances (at and beyond the bounds), h and orderings from --study-seed; run them "
                     "resumably on a local pool or Dask; write results.csv, counts.csv, "
                     "phase_portrait.png, max_exit_vs_h.png and report.md. Ranges: "
                     "cosim/studies/monte_carlo/spec.py. With --scenario (or any of the scenario's "
