@@ -9,15 +9,20 @@ import math
 import sys
 from pathlib import Path
 
+from ..experiments.scenario import SCENARIO_FILE
 from ..experiments.tables import format_value, markdown_table
 from .options import (add_fmu_dir_option, add_scenario_arguments,
-                      command_line, floats, path_radius, positive_float, scenario_from,
-                      words)
+                      command_line, floats, path_radius, positive_float, positive_int,
+                      scenario_from, warn_initial_errors, words)
+from .outputs import add_force_option, claim
 
 __all__ = ["register"]
 
 #: where ``ism-cosim run`` writes unless told
 RUN_OUT = "results/run"
+
+#: a run's CSV above this size [bytes] draws a warning that offers --record-every
+CSV_WARN_BYTES = 100e6
 
 
 def register(sub) -> None:
@@ -25,6 +30,7 @@ def register(sub) -> None:
     add_fmu_dir_option(p)
     add_scenario_arguments(p)
     p.add_argument("--out", default="results/paper", help="output directory (default: %(default)s)")
+    add_force_option(p)
     p.set_defaults(handler=_cmd_paper)
 
     p = sub.add_parser("design", help="check a design against Theorems 1-2; with the vehicle's "
@@ -50,7 +56,7 @@ def register(sub) -> None:
                         "measure its switching rate and errors")
     p.add_argument("--reduction", type=positive_float, default=None,
                    help="with a recommended phi: by how many times it must lower the rate at "
-                        "which omega changes sign (default: 10; --tradeoff recommends from a "
+                        "which omega changes sign [-] (default: 10; --tradeoff recommends from a "
                         "budget instead)")
     g = p.add_argument_group(
         "law trade-off", "--tradeoff runs the sign law, the implicit law and the layer at a range "
@@ -69,7 +75,7 @@ def register(sub) -> None:
                         "log-spaced from 0.001 to 0.5)")
     g.add_argument("--out", default="results/tradeoff",
                    help="folder of tradeoff.png and tradeoff.json (default: %(default)s)")
-    g.add_argument("--force", action="store_true", help="overwrite the trade-off's files")
+    add_force_option(g)
     _add_vehicle_arguments(p)
     p.set_defaults(handler=_cmd_design)
 
@@ -82,6 +88,7 @@ def register(sub) -> None:
                    help="duration of each solution [s] (default: %(default)s)")
     p.add_argument("--out", default="results/counterexample/theorem1_counterexample.png",
                    help="the figure (default: %(default)s)")
+    add_force_option(p)
     p.set_defaults(handler=_cmd_counterexample)
 
     p = sub.add_parser("run", help="one co-simulated closed loop")
@@ -93,11 +100,18 @@ def register(sub) -> None:
                         f"{RUN_OUT}; with --from-results: the replayed run's CSV, if given)")
     p.add_argument("--no-plot", action="store_true", help="skip the figure")
     p.add_argument("--dpi", type=int, default=110, help="resolution of the figure (default: %(default)s)")
+    p.add_argument("--record-every", type=positive_int, default=1, metavar="N",
+                   help="record every N-th communication step (and the last) in run.csv and "
+                        "the figure; the switching metrics count the recorded samples only")
+    add_force_option(p)
     p.add_argument("--from-results", default=None, metavar="FILE",
                    help="replay one row of a Monte-Carlo or chattering results.csv (with "
                         "--run-id): every other "
-                        "parameter comes from the row; exit status 1 if the outcomes differ")
-    p.add_argument("--run-id", default=None, help="the run id of the row to replay")
+                        "parameter comes from the row; exit status 1 if the outcomes differ "
+                        "(default: none, run the scenario)")
+    p.add_argument("--run-id", default=None,
+                   help="the run id of the row to replay (default: none; needed with "
+                        "--from-results)")
     p.set_defaults(handler=_cmd_run)
 
     from ..experiments.compare import CONTROLLERS, DEFAULT_CONTROLLERS
@@ -107,11 +121,13 @@ def register(sub) -> None:
     add_fmu_dir_option(p)
     add_scenario_arguments(p)
     p.add_argument("--out", default="results/compare", help="output directory (default: %(default)s)")
-    p.add_argument("--controllers", default=",".join(DEFAULT_CONTROLLERS),
+    p.add_argument("--controller", dest="controllers", default=",".join(DEFAULT_CONTROLLERS),
+                   metavar="NAME,...",
                    help="comma-separated controllers to compare, from "
                         f"{', '.join(CONTROLLERS)} (default: all; a scenario's controller.model "
                         "is not used here)")
     p.add_argument("--dpi", type=int, default=110, help="resolution of the figure (default: %(default)s)")
+    add_force_option(p)
     p.set_defaults(handler=_cmd_compare)
 
 
@@ -324,12 +340,7 @@ def _tradeoff(args, scenario, params, ok: bool) -> int:
         return 1
     recommend([], args.max_y_tilde, args.max_omega_tv)  # exactly one budget, before any run
     out = Path(args.out)
-    files = [out / "tradeoff.png", out / "tradeoff.json"]
-    existing = [str(f) for f in files if f.exists()]
-    if existing and not args.force:
-        print(f"ism-cosim design --tradeoff: {', '.join(existing)} exist (--force overwrites "
-              "them)", file=sys.stderr)
-        return 2
+    files = claim(args, [out / "tradeoff.png", out / "tradeoff.json"])
     s = checked(replace(scenario, R=params.R, v=params.v, d1_bar=params.d1_bar,
                         d2_bar=params.d2_bar, p=params.p, q=params.q, y_R_d=params.y_R_d),
                 args.fmu_dir, "scenario")
@@ -337,7 +348,6 @@ def _tradeoff(args, scenario, params, ok: bool) -> int:
     t = measure_tradeoff(s, args.tradeoff_phi, max_y_tilde=args.max_y_tilde,
                          max_omega_tv=args.max_omega_tv, fmu_dir=args.fmu_dir,
                          progress=lambda line: print(line, file=sys.stderr, flush=True))
-    out.mkdir(parents=True, exist_ok=True)
     plot_tradeoff(t, files[0])
     files[1].write_text(json.dumps(t.as_dict(), indent=2, default=str) + "\n")
     if args.json:
@@ -403,6 +413,8 @@ def _cmd_replay(args) -> int:
         raise ValueError("--from-results needs --run-id ID (a run_id of the table)")
     if not Path(args.from_results).is_file():
         raise ValueError(f"--from-results: results table not found: {args.from_results}")
+    if args.out:
+        claim(args, [Path(args.out)])
     rep, what = _replay(args.from_results, args.run_id, args.fmu_dir)
     print(what)
     width = max(map(len, rep.columns))
@@ -412,7 +424,6 @@ def _cmd_replay(args) -> int:
         print(f"  error: {rep.replayed['error']}")
     if args.out and rep.result is not None:
         out = Path(args.out)
-        out.parent.mkdir(parents=True, exist_ok=True)
         rep.result.to_dataframe().to_csv(out, index=False)
         print(f"wrote {out}")
     print("replayed outcomes identical to the table" if rep.identical else
@@ -439,6 +450,7 @@ def _cmd_counterexample(args) -> int:
         print(f"ism-cosim counterexample: needs q < p (got q = {design.q:g}, p = {design.p:g}); "
               "with q >= p the corrected Theorem 1 holds and there is nothing to show", file=sys.stderr)
         return 2
+    claim(args, [args.out])
     runs = counterexample_runs(design, t_end=args.t_end)
     rows = []
     for label, by_d in runs.items():
@@ -470,7 +482,12 @@ def _cmd_run(args) -> int:
 
     s = scenario_from(args)
     y0, th0 = s.one_error("run (paper and compare run several)")
-    res = run_loop(s, args.fmu_dir)
+    out = Path(args.out or RUN_OUT)
+    csv = out if out.suffix == ".csv" else out / "run.csv"
+    claim(args, [csv, csv.parent / SCENARIO_FILE]
+          + ([] if args.no_plot else [csv.with_suffix(".png")]))
+    warn_initial_errors(s, [(y0, th0)])
+    res = run_loop(s, args.fmu_dir, record_every=args.record_every)
     print(f"closed loop: {s.controller}, FMI {s.fmi_version}, h = {s.h:g} s, {s.ordering}, "
           f"phi = {s.phi:g}, disturbance = {s.disturbance} (seed {s.seed}), "
           f"y_tilde0 = {y0:g} m, theta_tilde0 = {th0:g} deg; R = {s.R:g} m, v = {s.v:g} m/s")
@@ -485,10 +502,12 @@ def _cmd_run(args) -> int:
             print(textwrap.fill(_actuator_cycle(s, res), width=100, subsequent_indent="  "))
     else:  # a baseline has no sigma or in_S: the comparison's metrics, from the plant pose
         _print_metrics(run_metrics(res, s.reference_path))
-    out = Path(args.out or RUN_OUT)
-    csv = out if out.suffix == ".csv" else out / "run.csv"
-    csv.parent.mkdir(parents=True, exist_ok=True)
-    res.to_dataframe().to_csv(csv, index=False)
+    if args.record_every > 1:
+        print(f"  (recorded every {args.record_every} steps: the switching metrics count the "
+              "recorded samples)")
+    frame = res.to_dataframe()
+    _warn_csv_size(frame, csv, args.record_every)
+    frame.to_csv(csv, index=False)
     written = [csv, write_scenario(s, csv.parent, command_line(args, ["run"]), [(y0, th0)])]
     if not args.no_plot:
         from ..experiments.plotting import plot_run
@@ -496,6 +515,20 @@ def _cmd_run(args) -> int:
         written.append(plot_run(res, s, csv.with_suffix(".png"), dpi=args.dpi))
     print("wrote " + ", ".join(map(str, written)))
     return 0
+
+
+def _warn_csv_size(frame, csv: Path, record_every: int) -> None:
+    """Warn before writing a CSV much larger than :data:`CSV_WARN_BYTES` (estimated from the
+    text of its first rows) and say how --record-every shrinks it."""
+    sample = frame.iloc[:1000]
+    if sample.empty:
+        return
+    size = len(sample.to_csv(index=False)) * len(frame) / len(sample)
+    if size > CSV_WARN_BYTES:
+        factor = math.ceil(size / CSV_WARN_BYTES) * record_every
+        print(f"warning: writing {csv}, about {size / 1e6:.0f} MB ({len(frame)} rows); "
+              f"--record-every {factor} keeps it near {CSV_WARN_BYTES / 1e6:.0f} MB",
+              file=sys.stderr, flush=True)
 
 
 def _actuator_cycle(s, res) -> str:
@@ -542,13 +575,14 @@ def _cmd_paper(args) -> int:
                          "(ism-cosim compare runs the baselines)")
     fmu_files(MODELS, s.fmi_version, args.fmu_dir)  # fail fast (exit 2) before any work
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    claim(args, [out / f for f in ("fig1.png", "summary.csv", "summary.md", SCENARIO_FILE)])
+    errors = s.errors(_paper_errors_deg())
+    warn_initial_errors(s, errors)
     where = "" if s.path == "paper" else f" on {_path_words(s.path)}"
     setting = (f"FMI {s.fmi_version}, h = {s.h:g} s, {s.ordering}, phi = {s.phi:g}, "
                f"disturbance = {s.disturbance} (seed {s.seed}); R = {s.R:g} m, v = {s.v:g} m/s, "
                f"p = {s.p:g}, q = {s.q:g}")
     print(f"paper scenario (Sec. 4){where}: {setting}")
-    errors = s.errors(_paper_errors_deg())
     results, rows = [], []
     for i, error in enumerate(errors, start=1):
         res = run_loop(s, args.fmu_dir, error)
@@ -589,12 +623,15 @@ def _cmd_compare(args) -> int:
     keys = words(args.controllers)
     unknown = [k for k in keys if k not in CONTROLLERS]
     if unknown or not keys:
-        raise ValueError(f"--controllers: unknown {', '.join(unknown) or '(empty)'}; "
+        raise ValueError(f"--controller: unknown {', '.join(unknown) or '(empty)'}; "
                          f"choose from {', '.join(CONTROLLERS)}")
     # fail fast (exit 2) before any work
     fmu_files([CONTROLLERS[k].model for k in keys] + ["DubinsPlant"], s.fmi_version, args.fmu_dir)
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    claim(args, [out / f for f in ("comparison.png", "comparison.csv", "comparison_summary.csv",
+                                   "comparison.md", SCENARIO_FILE)])
+    errors = s.errors(_paper_errors_deg())
+    warn_initial_errors(s, errors)
     setting = (f"FMI {s.fmi_version}, h = {s.h:g} s, {s.ordering}, phi = {s.phi:g} "
                f"(iSM, Balluchi), {s.disturbance} disturbance (seed {s.seed}), R = {s.R:g} m, "
                f"v = {s.v:g} m/s")
@@ -607,7 +644,6 @@ def _cmd_compare(args) -> int:
               f"{math.degrees(m['theta_tilde0']):g} deg: {m['steps']} steps, stopped by "
               f"{m['stopped_by']} at t = {m['t_final']:.3f} s", flush=True)
 
-    errors = s.errors(_paper_errors_deg())
     cmp = run_comparison(args.fmu_dir, s.fmi_version, keys,
                          initial_errors=[(y, math.radians(th)) for y, th in errors], h=s.h,
                          disturbance=s.disturbance, seed=s.seed, ordering=s.ordering, phi=s.phi,

@@ -279,15 +279,17 @@ def test_killed_study_resumes_with_exactly_one_row_per_run(fmu_dir, tmp_path):
     script = tmp_path / "mc.py"
     script.write_text(_KILLABLE)
     out = tmp_path / "mc"
-    kill_study_after_rows(script, [c, p, out], 4)
+    argv = ["study", "monte-carlo", "--n", "12", "--study-seed", "3", "--eta-range", "1e-3,4e-3",
+            "--fmu-dir", str(fmu_dir), "--out", str(out), "--workers", "2", "--no-plot"]
+    # the command starts the study (and its study.json), the same study's script is killed in it
+    assert main(argv + ["--max-runs", "1"]) == 0
+    kill_study_after_rows(script, [c, p, out], 3)
     results = out / "results.csv"
     before = results.read_text().splitlines()[1:]
     assert len(before) == 4
     with open(results, "ab") as f:       # as if killed in the middle of writing a fifth row
         f.write(before[0][:40].encode())
-    assert main(["study", "monte-carlo", "--n", "12", "--seed", "3", "--eta-range", "1e-3,4e-3",
-                 "--fmu-dir", str(fmu_dir), "--out", str(out), "--workers", "2",
-                 "--no-plots"]) == 0
+    assert main(argv) == 0
     after = results.read_text().splitlines()[1:]
     assert len(after) == 12 and after[:4] == before
     table = pd.read_csv(results)
@@ -298,12 +300,14 @@ def test_killed_study_resumes_with_exactly_one_row_per_run(fmu_dir, tmp_path):
 
 def test_cli_rejects_bad_ranges_before_running(fmu_dir, tmp_path, capsys):
     base = ["study", "monte-carlo", "--n", "5", "--fmu-dir", str(fmu_dir), "--out", str(tmp_path / "x")]
-    assert main(base + ["--profiles", "gusty"]) == 2
+    assert main(base + ["--disturbance", "gusty"]) == 2
     assert "unknown disturbance profile 'gusty'" in capsys.readouterr().err
     assert main(base + ["--populations", "inside=1,elsewhere=1"]) == 2
     assert "unknown population 'elsewhere'" in capsys.readouterr().err
     assert main(base + ["--eta-range", "4e-3,1e-3"]) == 2
-    assert main(base + ["--paths", "nowhere"]) == 2
+    with pytest.raises(SystemExit) as e:  # neither built-in names nor a path file
+        main(base + ["--path", "nowhere"])
+    assert e.value.code == 2 and "unknown path 'nowhere'" in capsys.readouterr().err
     assert not (tmp_path / "x" / "results.csv").exists()
 
 

@@ -27,7 +27,8 @@ import numpy as np
 from ism_controller.design import DesignParameters
 
 from ...experiments.metrics import frenet_trajectory
-from ..spec import PROFILES, FmuInfo, SpecIdentity, failed_row, fmu_info, worst_constant
+from ..spec import (PLANT_DISTURBANCE, PROFILES, FmuInfo, SpecIdentity, failed_row, fmu_info,
+                    plant_disturbance, worst_constant)
 
 __all__ = [
     "RunSpec",
@@ -47,7 +48,7 @@ _SEEDED = ("random", "telegraph")  # profiles that depend on the seed
 METRIC_COLUMNS = (
     "settling_time", "y_tilde_bound", "theta_tilde_bound", "switching_rate", "omega_tv_rate",
     "t_final", "path_done", "in_S_always", "switches_per_step", "sigma_bound",
-    "layer_exit_fraction", "verdict", "stopped_by", "steps", "error",
+    "layer_exit_fraction", "initial_in_S", "verdict", "stopped_by", "steps", "error",
 )
 
 
@@ -76,6 +77,11 @@ class RunSpec(SpecIdentity):
     d1_bar: float
     d2_bar: float
     y_R_d: float
+    #: what the plant applies (cosim.studies.spec.PLANT_DISTURBANCE) and its actuator [s]
+    plant_d1_bar: float
+    plant_d2_bar: float
+    d1_freq: float
+    d2_freq: float
     law: str = "sign"
     tau_omega: float = 0.0
     delay_omega: float = 0.0
@@ -132,14 +138,18 @@ def step_size_grid(controller: FmuInfo, plant: FmuInfo, h_values: Sequence[float
                    seeds: Sequence[int] = (0,), design: DesignParameters | None = None,
                    path: str = "paper", t_end: float | None = None,
                    laws: Sequence[str] | None = None,
-                   actuators: Sequence[tuple[float, float]] = ((0.0, 0.0),)) -> list[RunSpec]:
+                   actuators: Sequence[tuple[float, float]] | None = None,
+                   plant_params: dict | None = None) -> list[RunSpec]:
     """The full factorial grid of a step-size study (one RunSpec per combination).
 
     ``initial_errors`` are (y_tilde0 [m], theta_tilde0 [deg]) pairs.  Seeds only multiply the
     seeded profiles (random, telegraph); the others run once with seed 0.  ``laws`` and
     ``phis`` give the (law, phi) pairs of :func:`law_phis`; ``actuators`` are the plant's
-    (tau_omega, delay_omega) pairs [s].  Raises ValueError for a bad value (with the admissible
-    ones) before any run starts.
+    (tau_omega, delay_omega) pairs [s] (default: the one pair of ``plant_params``).
+    ``plant_params``: the plant's disturbance bounds and frequencies and its actuator's
+    tau_omega and delay_omega, by DubinsPlant name, where not the defaults
+    (:func:`cosim.studies.spec.plant_disturbance`).  Raises ValueError for a bad value (with
+    the admissible ones) before any run starts.
     """
     from ...engine.master import ORDERINGS
     from ...experiments.scenarios import default_t_end, resolve_path
@@ -162,10 +172,6 @@ def step_size_grid(controller: FmuInfo, plant: FmuInfo, h_values: Sequence[float
     if any(law != "sign" for law, _ in pairs) and "law" not in controller.parameters:
         raise ValueError(f"controller {controller.model_name} has no parameter 'law'; "
                          "sweep the laws only for the IsmController")
-    for tau, delay in actuators:
-        if not (math.isfinite(tau) and tau >= 0 and math.isfinite(delay) and delay >= 0):
-            raise ValueError(f"tau_omega and delay_omega must be finite and >= 0, got "
-                             f"{tau!r}, {delay!r}")
     for kind in disturbances:
         if kind not in PROFILES:
             raise ValueError(f"unknown disturbance profile {kind!r}; choose from {', '.join(PROFILES)}")
@@ -176,6 +182,14 @@ def step_size_grid(controller: FmuInfo, plant: FmuInfo, h_values: Sequence[float
         if int(s) != s or s < 0:
             raise ValueError(f"seeds must be integers >= 0, got {s!r}")
     t_stop = float(default_t_end(path, d) if t_end is None else t_end)
+    plant_fields = plant_disturbance(d, plant_params)
+    if actuators is None:
+        actuators = [tuple(float((plant_params or {}).get(k) or 0.0)
+                           for k in ("tau_omega", "delay_omega"))]
+    for tau, delay in actuators:
+        if not (math.isfinite(tau) and tau >= 0 and math.isfinite(delay) and delay >= 0):
+            raise ValueError(f"tau_omega and delay_omega must be finite and >= 0, got "
+                             f"{tau!r}, {delay!r}")
     specs: dict[str, RunSpec] = {}
     for y0, th0_deg in initial_errors:
         for kind in disturbances:
@@ -191,21 +205,26 @@ def step_size_grid(controller: FmuInfo, plant: FmuInfo, h_values: Sequence[float
                             disturbance=kind, seed=int(seed), path=path, t_end=t_stop,
                             R=d.R, v=d.v, q=d.q, p=d.p, d1_bar=d.d1_bar, d2_bar=d.d2_bar,
                             y_R_d=d.y_R_d, law=law, tau_omega=float(tau),
-                            delay_omega=float(delay))
+                            delay_omega=float(delay), **plant_fields)
                         specs.setdefault(spec.run_id, spec)
     return list(specs.values())
 
 
 # --- worker side --------------------------------------------------------------------------
-def plant_parameters_for(spec: RunSpec) -> dict:
+def plant_parameters_for(spec) -> dict:
+    """The DubinsPlant parameters of a run spec: the pose at its initial error, the design's
+    R and v, the disturbance the spec carries (PLANT_DISTURBANCE) and, where not 0 (the
+    plant's instantaneous actuator), the actuator's lag and delay."""
     from ...experiments.scenarios import initial_pose, plant_parameters
 
     pose = initial_pose(spec.y_tilde0, math.radians(spec.theta_tilde0_deg), spec.path,
                         design=spec.design)
-    params = worst_constant(plant_parameters(pose, spec.design, spec.disturbance, spec.seed))
-    if spec.tau_omega or spec.delay_omega:
-        params.update(tau_omega=spec.tau_omega, delay_omega=spec.delay_omega)
-    return params
+    params = plant_parameters(pose, spec.design, spec.disturbance, spec.seed)
+    params.update({name: getattr(spec, field) for field, name in PLANT_DISTURBANCE.items()})
+    for name in ("tau_omega", "delay_omega"):
+        if getattr(spec, name) != 0:
+            params[name] = getattr(spec, name)
+    return worst_constant(params)
 
 
 def controller_parameters_for(spec: RunSpec, accepted: Sequence[str]) -> dict:
@@ -239,6 +258,14 @@ def _add_frenet_signals(result, path_name: str, design: DesignParameters) -> Non
         result.arrays[f"controller.{n}"] = computed[n]
 
 
+def initial_in_S(spec) -> bool:
+    """Whether the run starts inside S (eq. 11-12): outside it Theorem 1 promises nothing."""
+    from ism_controller.invariant_set import in_S
+
+    d = spec.design
+    return bool(in_S(spec.y_tilde0, math.radians(spec.theta_tilde0_deg), d.R, d.p, d.y_R_d))
+
+
 def execute_run(spec: RunSpec, controller_fmu: str | Path, plant_fmu: str | Path) -> dict:
     """Run one co-simulation and return its table row (:data:`COLUMNS`)."""
     from ...experiments.chattering import chattering_metrics, verdict
@@ -257,7 +284,9 @@ def execute_run(spec: RunSpec, controller_fmu: str | Path, plant_fmu: str | Path
         metrics = summarize(result)
         metrics.update(chattering_metrics(result, phi=spec.phi))
     except (FmuError, ValueError, FileNotFoundError) as e:
-        return failed_row(spec, METRIC_COLUMNS, f"{type(e).__name__}: {e}")
+        return failed_row(spec, METRIC_COLUMNS, f"{type(e).__name__}: {e}",
+                          initial_in_S=initial_in_S(spec))
+    metrics["initial_in_S"] = initial_in_S(spec)
     row = {**spec.row(), **metrics}
     row.update(verdict=verdict(metrics, spec.h, spec.phi).code,
                stopped_by=result.meta["stopped_by"], steps=int(result.meta["steps"]), error="")
