@@ -3,11 +3,11 @@ each tuned with the same budget, on a held-out set (cosim.studies.benchmark, doc
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 from ..engine.locate import resolve_fmu
 from .options import add_fmu_dir_option, command_line, floats, positive_int, words
+from .outputs import add_force_option, claim_study
 
 __all__ = ["register"]
 
@@ -22,8 +22,7 @@ def register(sub) -> None:
                     "trials on the same training runs), run the tuned controllers on a held-out "
                     "set (the paper's path, random paths, a closed circuit; disturbances, steps, "
                     "actuator lag; each plant), and write results.csv (resumable), summary.csv, "
-                    "winners.csv, winners.png and report.md (docs/rivals.md).",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+                    "winners.csv, winners.png and report.md (docs/rivals.md).")
     add_fmu_dir_option(p)
     p.add_argument("--fmi-version", type=int, choices=(2, 3), default=2, help="FMI version of the FMUs")
     p.add_argument("--controller", type=words, default=",".join(CONTROLLERS),
@@ -57,34 +56,28 @@ def register(sub) -> None:
                    help="local worker processes (default: the available cores)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="send the runs to an existing Dask cluster, e.g. tcp://10.0.0.5:8786")
-    p.add_argument("--no-plots", action="store_true", help="skip the figure")
-    p.add_argument("--force", action="store_true",
-                   help="write into --out even if it holds files that are not a benchmark's")
-    p.add_argument("--out", default="results/benchmark", help="output directory")
+    p.add_argument("--no-plot", action="store_true", help="skip the figure")
+    add_force_option(p, "another benchmark's results in --out, or other files of the benchmark's names")
+    p.add_argument("--out", default="results/benchmark",
+                   help="output directory; the same command resumes the benchmark it holds")
     p.set_defaults(handler=_cmd_benchmark)
 
 
-def _check_out(out: Path, force: bool) -> None:
-    """A benchmark resumes in its own folder; a folder with other files is refused without
-    --force, before any work."""
-    from ..studies.benchmark.study import OUTPUTS
-
-    if out.exists() and not out.is_dir():
-        raise ValueError(f"--out {out} is a file, not a directory")
-    if out.is_dir() and not force:
-        others = sorted(f.name for f in out.iterdir() if f.name not in OUTPUTS)
-        if others:
-            raise ValueError(f"--out {out} holds files that are not a benchmark's "
-                             f"({', '.join(others[:5])}); choose another folder or add --force")
-
-
 def _cmd_benchmark(args) -> int:
-    from ..studies.benchmark.study import run_benchmark
+    from ..studies.benchmark.study import OUTPUTS, run_benchmark
 
     out = Path(args.out)
-    _check_out(out, args.force)
     if args.cpu_time and not Path(args.cpu_time).is_file():
         raise ValueError(f"--cpu-time {args.cpu_time}: file not found")
+    # a benchmark folder holds one benchmark: the same command resumes it, another is refused
+    claim_study(args, out, {"study": "benchmark", "controller": args.controller,
+                            "plant": args.plant, "trials": args.trials,
+                            "training_paths": args.training_paths,
+                            "held_out_paths": args.held_out_paths,
+                            "disturbance": args.disturbance, "h": args.h,
+                            "tau_omega": args.tau_omega, "t_end": args.t_end,
+                            "study_seed": args.study_seed, "fmi_version": args.fmi_version},
+                OUTPUTS)
     command = command_line(args, ["benchmark"])
     print(f"benchmark: {', '.join(args.controller)} on {', '.join(args.plant)}, {args.trials} "
           f"trials each, into {out}", flush=True)
@@ -96,7 +89,7 @@ def _cmd_benchmark(args) -> int:
         grid={"disturbances": tuple(args.disturbance), "hs": tuple(args.h),
               "lags": tuple(args.tau_omega)},
         workers=args.workers, scheduler=args.scheduler, cpu_time=args.cpu_time, t_max=args.t_end,
-        plots=not args.no_plots, command=command, progress=lambda s: print(s, flush=True))
+        plots=not args.no_plot, command=command, progress=lambda s: print(s, flush=True))
     print(result.summary[["plant", "controller", "runs", "failed", "rms_y", "max_y"]]
           .to_string(index=False))
     print("wrote " + ", ".join(str(f) for f in result.files))

@@ -83,10 +83,21 @@ def test_a_failed_run_costs_the_failure_price():
 
 
 def test_the_command_refuses_a_folder_that_is_not_a_benchmarks(tmp_path, capsys):
-    (tmp_path / "thesis.tex").write_text("mine")
+    """A results.csv of something else in --out is refused before any work, and so is another
+    benchmark's folder (the study.json names the key that differs)."""
+    (tmp_path / "results.csv").write_text("mine")
     assert main(["benchmark", "--out", str(tmp_path), "--trials", "1"]) == 2
-    assert "thesis.tex" in capsys.readouterr().err
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["thesis.tex"]  # nothing written
+    assert "results.csv" in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["results.csv"]  # nothing written
+    from cosim.studies.store import write_manifest
+
+    other = tmp_path / "other"
+    other.mkdir()
+    write_manifest(other, {"study": "benchmark", "trials": 5})
+    (other / "results.csv").write_text("run_id\nx\n")
+    assert main(["benchmark", "--out", str(other), "--trials", "1"]) == 2
+    assert "holds another study" in capsys.readouterr().err
+    assert (other / "results.csv").read_text() == "run_id\nx\n"
 
 
 def test_the_metrics_judge_every_controller_by_the_plant_pose(fmu_dir):

@@ -99,7 +99,7 @@ def test_the_figures_of_the_commands_are_readable(fmu_dir, tmp_path, written, ca
     commands = [
         ["run", *fmus, *vehicle, "--h", "0.002", "--t-end", "3", "--out", str(tmp_path / "run")],
         ["paper", *fmus, *ONE_ERROR, "--h", "0.01", "--out", str(tmp_path / "paper")],
-        ["compare", *fmus, *ONE_ERROR, "--h", "0.01", "--controllers", "ism,lqdg",
+        ["compare", *fmus, *ONE_ERROR, "--h", "0.01", "--controller", "ism,lqdg",
          "--out", str(tmp_path / "compare")],
         ["path", "show", "paper", "--out", str(tmp_path / "path.png")],
         ["counterexample", "--t-end", "1", "--out", str(tmp_path / "counterexample.png")],
