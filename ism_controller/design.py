@@ -219,6 +219,13 @@ def path_radius_violation(path, params: DesignParameters) -> str | None:
             f"p = {params.p:g}, (y/R)_d = {params.y_R_d:g})")
 
 
+def path_tube_violation(path, params: DesignParameters) -> str | None:
+    """The IsmController's refusal of a path whose tube |y_tilde| < (y/R)_d R of S overlaps
+    itself within one window of the projection, or None (docs/design.md, "Paths: exactness of
+    the projection"; :meth:`ism_controller.path_geometry.Path.tube_overlap`)."""
+    return path.tube_overlap(params.y_R_d * params.R)
+
+
 def largest_invariant_set(d1_bar: float, d2_bar: float) -> tuple[float, float]:
     """Remark 1: the maximal S is obtained with p = p_min (eq. 13) and (y/R)_d = 1.
 

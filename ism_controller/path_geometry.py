@@ -29,6 +29,7 @@ __all__ = ["TWO_PI", "wrap_angle", "Segment", "Projection", "Path", "PathTracker
 
 TWO_PI = 2.0 * math.pi
 CLOSE_SNAP = 1e-9  # m: on a closed path, s >= length - CLOSE_SNAP is s = 0
+TUBE_SAMPLES = 1e6  # grid points of Path.tube_overlap at most (longer paths: a coarser grid)
 
 
 def wrap_angle(a):
@@ -225,6 +226,50 @@ class Path:
             return s - self.length * math.floor(s / self.length)
         return s
 
+    def tube_overlap(self, half_width: float) -> str | None:
+        """Why the tube |y_tilde| < ``half_width`` overlaps itself within one window, or None.
+
+        The condition of docs/design.md, "Paths: exactness of the projection": two points
+        between Lambda and Lambda + 5 half_width apart along the path (the shorter way round on
+        a closed path) are more than 2 half_width apart in the plane.  Checked as the C
+        (path_check_tube) does, on the grid s = k delta, delta = length/N <= half_width/16, with
+        the margin delta (every point is within delta/2 of a grid point); the message names the
+        first pair of grid points too close, in the C's words.
+        """
+        L = self.length
+        lam = self.window
+        if not self.closed and not lam < L:
+            return None
+        reach = lam + 5.0 * half_width
+        step = max(half_width / 16.0, L / TUBE_SAMPLES)
+        N = math.ceil(L / step)
+        delta = L / N
+        m_lo = max(math.ceil(lam / delta) - 1, 1)
+        m_hi = math.floor(reach / delta) + 1
+        m_hi = min(m_hi, N // 2) if self.closed else min(m_hi, N)
+        n_points = N if self.closed else N + 1
+        pts = np.array([self.evaluate(k * delta)[:2] for k in range(n_points)])
+        limit = 2.0 * half_width + delta
+        first = None  # (i, m) of the first pair too close, in the C's loop order
+        for m in range(m_lo, m_hi + 1):
+            i = np.arange(n_points) if self.closed else np.arange(n_points - m)
+            j = (i + m) % N if self.closed else i + m
+            d = np.hypot(pts[j, 0] - pts[i, 0], pts[j, 1] - pts[i, 1])
+            close = np.flatnonzero(d <= limit)
+            if close.size and (first is None or close[0] < first[0]):
+                first = (int(close[0]), m)
+        if first is None:
+            return None
+        i, m = first
+        j = (i + m) % N if self.closed else i + m
+        s_i, s_j = i * delta, j * delta
+        d = math.hypot(pts[j, 0] - pts[i, 0], pts[j, 1] - pts[i, 1])
+        return (f"path: its tube |y_tilde| < {half_width:g} m overlaps itself: s = {s_i:g} m "
+                f"(segment {self._segment_index_at(s_i)}) and s = {s_j:g} m (segment "
+                f"{self._segment_index_at(s_j)}) are {d:g} m apart, {m * delta:g} m along the "
+                f"path; the projection needs more than 2 x {half_width:g} m + {delta:g} m there "
+                f"(docs/design.md, Paths: exactness of the projection)")
+
     def _segment_index_at(self, s: float) -> int:
         # At a joint the later segment owns s, so kappa is right-continuous in s.
         return max(bisect.bisect_right(self._s0, s) - 1, 0)
@@ -334,56 +379,57 @@ class PathTracker:
     def committed(self) -> bool:
         return self.index is not None
 
-    def _window(self, px: float, py: float) -> list:
-        """Candidates (index, lo, hi) in order along the path from the window's start; [lo, hi]
-        is the part of the segment within W of s_k along the path."""
+    def _window(self, px: float, py: float) -> list | None:
+        """Candidates (index, lo, hi) in order along the path from the window's start: the
+        pieces of the segments inside the arc-length interval [s_k - W, s_k + W] on the path
+        unrolled over its laps (closed) or cut to [0, length] (open), [lo, hi] in local arc
+        length; on a closed path a segment counts twice where the window runs over the end into
+        its own start.  None where the window holds a whole lap: the search is global."""
         path = self.path
         segs = path.segments
         n = len(segs)
-        k = self.index
+        L = path.length
         # Arc lengths of the window are measured from the unwrapped s_k = s0_k + u_k (on the
-        # last segment of a closed path the wrapped s would be 0 and break the walk).
-        s_k = segs[k].s0 + self.u
-        c = path.candidate(k, px, py)
+        # last segment of a closed path the wrapped s would be 0).
+        s_k = segs[self.index].s0 + self.u
+        c = path.candidate(self.index, px, py)
         W = 2.0 * math.sqrt(c.d2) + path.window
-        own = (k, max(0.0, self.u - W), min(segs[k].length, self.u + W))
-        forward = []
-        j, wrapped = k, False
-        while len(forward) < n - 1:
+        if path.closed and not 2.0 * W < L:
+            return None
+        a = s_k - W
+        b = s_k + W
+        base = 0.0  # arc length of the start of the lap the walk is on
+        if not path.closed:
+            a = max(a, 0.0)
+            b = min(b, L)
+        elif a < 0.0:
+            base = -L  # the window starts on the previous lap
+        j = path._segment_index_at(a - base)
+        pieces = []
+        for count in range(n + 1):
+            seg = segs[j]
+            start = base + seg.s0
+            if count > 0 and start > b:
+                break
+            pieces.append((j, min(max(0.0, a - start), seg.length), min(seg.length, b - start)))
             j += 1
             if j == n:
                 if not path.closed:
                     break
-                j, wrapped = 0, True
-            gap = segs[j].s0 - s_k
-            if wrapped:
-                gap = gap + path.length
-            if not gap <= W:
-                break
-            forward.append((j, 0.0, min(segs[j].length, W - gap)))
-        backward = []
-        j, wrapped = k, False
-        while len(forward) + len(backward) < n - 1:
-            j -= 1
-            if j < 0:
-                if not path.closed:
-                    break
-                j, wrapped = n - 1, True
-            gap = s_k - (segs[j].s0 + segs[j].length)
-            if wrapped:
-                gap = gap + path.length
-            if not gap <= W:
-                break
-            backward.append((j, max(0.0, segs[j].length - (W - gap)), segs[j].length))
-        return backward[::-1] + [own] + forward
+                j = 0
+                base = base + L
+        return pieces
 
     def project(self, x: float, y: float) -> Projection:
         """Nearest point: global before the first commit, else the windowed local search."""
         if self.index is None:
             return self.path.project(x, y)
         px, py = float(x), float(y)
+        window = self._window(px, py)
+        if window is None:
+            return self.path.project(x, y)
         best = None
-        for i, lo, hi in self._window(px, py):
+        for i, lo, hi in window:
             c = self.path.candidate(i, px, py, lo, hi)
             if best is None or c.d2 < best.d2:
                 best = c

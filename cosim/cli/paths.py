@@ -65,7 +65,7 @@ def _radius(text: str) -> float | str:
 
 
 def _cmd_plan(args) -> int:
-    from ism_controller.design import R_low, path_radius_violation
+    from ism_controller.design import R_low, path_radius_violation, path_tube_violation
     from ism_controller.paths import DEG, parse_path, path_document, plan_poses
 
     d = scenario_from(args, check=False).design  # the path below is checked against it
@@ -89,6 +89,8 @@ def _cmd_plan(args) -> int:
           f"min |R_hat| = {path.min_radius:g} m")
     problem = path_radius_violation(path, d)
     print(f"  {problem}" if problem else f"  eq. (10): min |R_hat| >= R_low = {r_low:.4g} m: ok")
+    tube = path_tube_violation(path, d)
+    print(f"  {tube}" if tube else "  the tube of S does not overlap itself: ok")
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(path_document(path) + "\n", encoding="utf-8")
@@ -99,7 +101,7 @@ def _cmd_plan(args) -> int:
 def _cmd_show(args) -> int:
     from dataclasses import replace
 
-    from ism_controller.design import path_radius_violation
+    from ism_controller.design import path_radius_violation, path_tube_violation
 
     from ..experiments.plotting import plot_path
 
@@ -109,9 +111,9 @@ def _cmd_show(args) -> int:
     d = scenario.design
     path = scenario.reference_path
     fig = plot_path(path, args.out, design=d, dpi=args.dpi)
-    problem = path_radius_violation(path, d)
+    problem = path_radius_violation(path, d) or path_tube_violation(path, d)
     print(f"{len(path.segments)} segments, length {path.length:.6g} m"
           + (", closed" if path.closed else "") + f", min |R_hat| = {path.min_radius:g} m; "
-          + (problem if problem else "eq. (10) holds"))
+          + (problem if problem else "eq. (10) holds, the tube of S does not overlap itself"))
     print(f"wrote {fig}")
     return 0

@@ -157,62 +157,63 @@ static void search_global(const Path *path, double x, double y, Candidate *best)
     }
 }
 
-/* Arc length from s_k to the start of the m-th forward neighbour (m >= 1), or from the end of
- * the m-th backward neighbour (m <= -1) to s_k, with the operation order of the design. */
-static double window_gap(const Path *path, int k, double s_k, int m) {
-    const int n = path->n_segments;
-    if (m > 0) {
-        int i = k + m;
-        double gap = path->segments[i % n].s0 - s_k;
-        if (i >= n) gap = gap + path->length; /* wrapped past the end of a closed path */
-        return gap;
+/* Index of the last segment with s0 <= s (the first for s < 0): at a joint the later segment
+ * owns s. A binary search: the projection's window and the tracking baselines' reference point
+ * look it up every step, and a linear scan would grow with the segment count. */
+static int segment_at(const Path *path, double s) {
+    int lo = 0, hi = path->n_segments - 1;
+    while (lo < hi) {
+        int mid = lo + (hi - lo + 1) / 2;
+        if (path->segments[mid].s0 <= s)
+            lo = mid;
+        else
+            hi = mid - 1;
     }
-    int i = k + m;
-    const PathSegment *seg = &path->segments[i < 0 ? i + n : i];
-    double gap = s_k - (seg->s0 + seg->length);
-    if (i < 0) gap = gap + path->length; /* wrapped past the start of a closed path */
-    return gap;
+    return lo;
 }
 
-/* The window of docs/design.md, Paths: projection: segment k and its neighbours within arc
- * length W = 2 d_k + Lambda of s_k, never a segment twice, each cut to its part within W. */
+/* The window of docs/design.md, Paths: projection: the arc-length interval [s_k - W, s_k + W],
+ * W = 2 d_k + Lambda, on the path unrolled over its laps (closed paths) or cut to [0, length]
+ * (open ones). Every piece of a segment inside it is a candidate, in order along the path from
+ * the window's start, so on a closed path the same segment counts twice where the window
+ * crosses the end of the path into its own start. A window of a whole lap or more is the
+ * global search. */
 static void search_local(const Path *path, const PathHint *hint, double x, double y,
                          Candidate *best) {
-    const int n = path->n_segments, k = hint->segment;
-    const double s_k = hint->s;
+    const int n = path->n_segments;
+    const double L = path->length;
     Candidate own;
-    candidate(path, k, x, y, &own);
+    candidate(path, hint->segment, x, y, &own);
     const double W = 2.0 * sqrt(own.d2) + path->Lambda;
-    int forward = 0, backward = 0;
-    while (1 + forward < n && (path->closed || k + forward + 1 < n) &&
-           window_gap(path, k, s_k, forward + 1) <= W)
-        forward++;
-    while (1 + forward + backward < n && (path->closed || k - backward - 1 >= 0) &&
-           window_gap(path, k, s_k, -(backward + 1)) <= W)
-        backward++;
-    for (int m = -backward; m <= forward; m++) {
-        const int j = ((k + m) % n + n) % n;
-        const double length = path->segments[j].length;
-        double lo, hi;
-        if (m == 0) {
-            lo = fmax(0.0, hint->u - W);
-            hi = fmin(length, hint->u + W);
-        } else if (m > 0) {
-            lo = 0.0;
-            hi = fmin(length, W - window_gap(path, k, s_k, m));
-        } else {
-            lo = fmax(0.0, length - (W - window_gap(path, k, s_k, m)));
-            hi = length;
-        }
+    if (path->closed && !(2.0 * W < L)) {
+        search_global(path, x, y, best);
+        return;
+    }
+    double a = hint->s - W, b = hint->s + W;
+    double base = 0.0; /* arc length of the start of the lap the walk is on */
+    if (!path->closed) {
+        a = fmax(a, 0.0);
+        b = fmin(b, L);
+    } else if (a < 0.0) {
+        base = -L; /* the window starts on the previous lap */
+    }
+    int j = segment_at(path, a - base);
+    for (int count = 0; count <= n; count++) {
+        const PathSegment *seg = &path->segments[j];
+        const double start = base + seg->s0;
+        if (count > 0 && start > b) break;
         Candidate c;
-        if (m == 0 && lo <= own.u && own.u <= hi)
-            c = own; /* what candidate_within gives where the nearest point lies inside */
-        else
-            candidate_within(path, j, x, y, lo, hi, &c);
-        if (m == -backward)
+        candidate_within(path, j, x, y, fmin(fmax(0.0, a - start), seg->length),
+                         fmin(seg->length, b - start), &c);
+        if (count == 0)
             *best = c;
         else
             consider(&c, best);
+        if (++j == n) {
+            if (!path->closed) break;
+            j = 0;
+            base = base + L;
+        }
     }
 }
 
@@ -265,17 +266,60 @@ void path_point(const Path *path, double s, double *x, double *y, double *theta,
         return;
     }
     s = path->closed ? path_wrap_s(path, s) : clamp(s, 0.0, path->length);
-    /* Binary search for the last segment with s0 <= s: the reference point of the tracking
-     * baselines moves every step, and a linear scan would grow with the segment count. */
-    int lo = 0, hi = path->n_segments - 1;
-    while (lo < hi) {
-        int mid = lo + (hi - lo + 1) / 2;
-        if (path->segments[mid].s0 <= s)
-            lo = mid;
-        else
-            hi = mid - 1;
-    }
-    const PathSegment *seg = &path->segments[lo];
+    const PathSegment *seg = &path->segments[segment_at(path, s)];
     point_at(seg, clamp(s - seg->s0, 0.0, seg->length), x, y, theta);
     *kappa = seg->kappa;
+}
+
+bool path_check_tube(const Path *path, double half_width, char *message, size_t size) {
+    const double L = path->length, Lambda = path->Lambda;
+    /* An open path no longer than its window has no pair Lambda apart along it. */
+    if (path->n_segments == 0 || (!path->closed && !(Lambda < L))) return true;
+    const double reach = Lambda + 5.0 * half_width;
+    const double step = fmax(half_width / 16.0, L / PATH_TUBE_SAMPLES);
+    const long N = (long)ceil(L / step);
+    const double delta = L / (double)N;
+    long m_lo = (long)ceil(Lambda / delta) - 1, m_hi = (long)floor(reach / delta) + 1;
+    if (m_lo < 1) m_lo = 1;
+    if (path->closed && m_hi > N / 2) m_hi = N / 2;
+    if (!path->closed && m_hi > N) m_hi = N;
+    const long n_points = path->closed ? N : N + 1;
+    double *px = malloc((size_t)n_points * sizeof *px), *py = malloc((size_t)n_points * sizeof *py);
+    if (!px || !py) {
+        free(px);
+        free(py);
+        snprintf(message, size, "path: out of memory checking its tube (%ld points)", n_points);
+        return false;
+    }
+    for (long k = 0; k < n_points; k++) {
+        double theta, kappa;
+        path_point(path, (double)k * delta, &px[k], &py[k], &theta, &kappa);
+    }
+    const double limit = 2.0 * half_width + delta;
+    bool ok = true;
+    for (long i = 0; ok && i < n_points; i++) {
+        for (long m = m_lo; m <= m_hi; m++) {
+            long j = i + m;
+            if (j >= n_points) {
+                if (!path->closed) break;
+                j -= N;
+            }
+            double d = hypot(px[j] - px[i], py[j] - py[i]);
+            if (d <= limit) {
+                double s_i = (double)i * delta, s_j = (double)j * delta;
+                snprintf(message, size,
+                         "path: its tube |y_tilde| < %g m overlaps itself: s = %g m (segment %d) "
+                         "and s = %g m (segment %d) are %g m apart, %g m along the path; the "
+                         "projection needs more than 2 x %g m + %g m there (docs/design.md, "
+                         "Paths: exactness of the projection)",
+                         half_width, s_i, segment_at(path, s_i), s_j, segment_at(path, s_j), d,
+                         (double)m * delta, half_width, delta);
+                ok = false;
+                break;
+            }
+        }
+    }
+    free(px);
+    free(py);
+    return ok;
 }

@@ -10,6 +10,13 @@
  *   path_harness dubins   lines "x0 y0 theta0 x1 y1 theta1 r" on stdin; per line, per word in
  *       the order LSL RSR LSR RSL RLR LRL, "<word> <feasible> <t> <p> <q> <x> <y> <theta>"
  *       with the end pose of the word's pieces chained by path_append, then "best <word>".
+ *   path_harness track R_LOW HALF_WIDTH   documents as for parse, each followed by command
+ *       lines up to "E": "P x y theta" projects the pose with the committed hint and commits
+ *       (a doStep), "Q x y theta" projects without committing, "H segment u laps" commits the
+ *       nearest point u of `segment`, "G" clears the hint (the next projection is global). Per
+ *       document "OK <tube>" (<tube>: "-" if path_check_tube(HALF_WIDTH) passes, else its
+ *       message) or "ERR <message>" (its commands are then skipped); per P or Q
+ *       "<s> <y_tilde> <theta_tilde> <kappa> <laps> <segment> <u> <path_done>".
  */
 #include <locale.h>
 #include <math.h>
@@ -19,6 +26,7 @@
 
 #include "dubins.h"
 #include "path_geometry.h"
+#include "path_follower.h"
 #include "path_format.h"
 
 static int parse_mode(double R_low, int full) {
@@ -42,6 +50,60 @@ static int parse_mode(double R_low, int full) {
         } else {
             printf("ERR %s\n", message);
         }
+        free(text);
+    }
+    return 0;
+}
+
+static void track_commands(PathFollower *f, bool parsed) {
+    char line[256];
+    while (fgets(line, sizeof line, stdin)) {
+        if (line[0] == 'E') return;
+        if (!parsed) continue;
+        double x, y, theta, u;
+        int segment, laps;
+        if ((line[0] == 'P' || line[0] == 'Q') && sscanf(line + 1, "%lf %lf %lf", &x, &y, &theta) == 3) {
+            path_follower_project(f, x, y, theta);
+            double s, length, y_tilde, theta_tilde;
+            int32_t out_laps;
+            bool done;
+            path_follower_outputs(f, &s, &length, &out_laps, &done, &y_tilde, &theta_tilde);
+            printf("%.17g %.17g %.17g %.17g %d %d %.17g %d\n", s, y_tilde, theta_tilde,
+                   f->pending.kappa, (int)out_laps, f->pending.segment, f->pending.u, done ? 1 : 0);
+            if (line[0] == 'P') path_follower_commit(f);
+        } else if (line[0] == 'H' && sscanf(line + 1, "%d %lf %d", &segment, &u, &laps) == 3) {
+            const PathSegment *seg = &f->path.segments[segment];
+            double s = seg->s0 + u;
+            f->hint = (PathHint){.valid = true, .segment = segment, .u = u, .s = s,
+                                 .s_wrapped = f->path.closed && s >= f->path.length - PATH_CLOSE_SNAP
+                                                  ? 0.0 : s,
+                                 .laps = laps};
+        } else if (line[0] == 'G') {
+            f->hint.valid = false;
+        }
+    }
+}
+
+static int track_mode(double R_low, double half_width) {
+    size_t n;
+    while (scanf("%zu", &n) == 1) {
+        if (getchar() != '\n') return 2;
+        char *text = malloc(n + 1);
+        if (!text || fread(text, 1, n, stdin) != n) return 2;
+        text[n] = '\0';
+        PathFollower f;
+        memset(&f, 0, sizeof f);
+        char message[PATH_MESSAGE_SIZE + 64];
+        bool parsed = path_follower_setup(&f, text, R_low, message, sizeof message);
+        if (parsed) {
+            char tube[PATH_MESSAGE_SIZE + 256];
+            bool wide = path_check_tube(&f.path, half_width, tube, sizeof tube);
+            printf("OK %s\n", wide ? "-" : tube);
+        } else {
+            printf("ERR %s\n", message);
+        }
+        track_commands(&f, parsed);
+        path_follower_release(&f);
         free(text);
     }
     return 0;
@@ -88,6 +150,9 @@ int main(int argc, char **argv) {
     if (argc == 4 && strcmp(argv[1], "parse") == 0)
         return parse_mode(strtod(argv[2], NULL), strcmp(argv[3], "full") == 0);
     if (argc == 2 && strcmp(argv[1], "dubins") == 0) return dubins_mode();
-    fprintf(stderr, "usage: path_harness parse R_LOW full|summary | path_harness dubins\n");
+    if (argc == 4 && strcmp(argv[1], "track") == 0)
+        return track_mode(strtod(argv[2], NULL), strtod(argv[3], NULL));
+    fprintf(stderr, "usage: path_harness parse R_LOW full|summary | path_harness dubins | "
+                    "path_harness track R_LOW HALF_WIDTH\n");
     return 1;
 }

@@ -25,7 +25,7 @@ from ism_controller.paths import PathError, parse_path, plan_dubins, random_path
 
 LIB = ROOT / "fmu_src" / "lib"
 SOURCES = [ROOT / "tests" / "c" / "path_harness.c", LIB / "path_geometry.c", LIB / "json_reader.c",
-           LIB / "path_format.c", LIB / "dubins.c"]
+           LIB / "path_format.c", LIB / "dubins.c", LIB / "path_follower.c"]
 R_LOW = design_R_low(0.8, 0.182, 1.0)  # the paper's design
 SANITIZER_ENV = {"ASAN_OPTIONS": "detect_leaks=1:abort_on_error=0:exitcode=86",
                  "UBSAN_OPTIONS": "halt_on_error=1:print_stacktrace=1:exitcode=87"}

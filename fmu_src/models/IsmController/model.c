@@ -26,6 +26,13 @@ Status model_setup(ModelInstance *inst) {
         log_error(inst, "Inadmissible parameters (Theorems 1-2): %s", message);
         return ST_ERROR;
     }
+    /* The windowed projection is the nearest point on the vehicle's branch only where the tube
+     * of S does not overlap itself within a window (docs/design.md, Paths: exactness). */
+    char tube[PATH_MESSAGE_SIZE];
+    if (!path_check_tube(path, d->y_R_d * d->R, tube, sizeof tube)) {
+        log_error(inst, "Inadmissible parameters (Theorems 1-2): %s", tube);
+        return ST_ERROR;
+    }
     return ST_OK;
 }
 
