@@ -33,7 +33,7 @@ from cosim.engine.fmus import Fmu
 from ism_controller.design import R_low as design_R_low
 from ism_controller.path_geometry import wrap_angle
 from ism_controller.paths import parse_path
-from test_path_c import LIB, SANITIZER_ENV, _compile, _records
+from test_path_c import SANITIZER_ENV, _records
 from test_path_c import harness as harness  # noqa: F401  (the session fixture)
 
 R, P, Y_R_D = 0.8, 0.182, 1.0  # the paper's design, IsmController's defaults
@@ -53,7 +53,7 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
 # ---- admissible paths ---------------------------------------------------------------------------
 
 radius = st.one_of(st.just(R_LOW), st.floats(R_LOW, 4.0 * R_LOW))
-line = st.one_of(st.floats(1e-3, 0.05), st.floats(0.05, 8.0)).map(lambda l: {"line": l})
+line = st.one_of(st.floats(1e-3, 0.05), st.floats(0.05, 8.0)).map(lambda length: {"line": length})
 arc = st.tuples(radius, st.floats(5.0, 420.0), st.booleans()).map(
     lambda a: {"arc": [a[0], a[1] if a[2] else -a[1]]})
 start = st.tuples(st.floats(-10, 10), st.floats(-10, 10), st.floats(-180, 180)).map(list)
