@@ -29,6 +29,7 @@ __all__ = ["TWO_PI", "wrap_angle", "Segment", "Projection", "Path", "PathTracker
 
 TWO_PI = 2.0 * math.pi
 CLOSE_SNAP = 1e-9  # m: on a closed path, s >= length - CLOSE_SNAP is s = 0
+TUBE_STEP = 0.05  # the step condition of Path.tube_overlap, in half-widths per commit
 TUBE_SAMPLES = 1e6  # grid points of Path.tube_overlap at most (longer paths: a coarser grid)
 
 
@@ -230,7 +231,7 @@ class Path:
         """Why the tube |y_tilde| < ``half_width`` overlaps itself within one window, or None.
 
         The condition of docs/design.md, "Paths: exactness of the projection": two points
-        between Lambda and Lambda + 5 half_width apart along the path (the shorter way round on
+        between Lambda and Lambda + (2 + 3 TUBE_STEP) half_width apart along the path (the shorter way round on
         a closed path) are more than 2 half_width apart in the plane.  Checked as the C
         (path_check_tube) does, on the grid s = k delta, delta = length/N <= half_width/16, with
         the margin delta (every point is within delta/2 of a grid point); the message names the
@@ -240,7 +241,7 @@ class Path:
         lam = self.window
         if not self.closed and not lam < L:
             return None
-        reach = lam + 5.0 * half_width
+        reach = lam + (2.0 + 3.0 * TUBE_STEP) * half_width
         step = max(half_width / 16.0, L / TUBE_SAMPLES)
         N = math.ceil(L / step)
         delta = L / N

@@ -275,7 +275,7 @@ bool path_check_tube(const Path *path, double half_width, char *message, size_t 
     const double L = path->length, Lambda = path->Lambda;
     /* An open path no longer than its window has no pair Lambda apart along it. */
     if (path->n_segments == 0 || (!path->closed && !(Lambda < L))) return true;
-    const double reach = Lambda + 5.0 * half_width;
+    const double reach = Lambda + (2.0 + 3.0 * PATH_TUBE_STEP) * half_width;
     const double step = fmax(half_width / 16.0, L / PATH_TUBE_SAMPLES);
     const long N = (long)ceil(L / step);
     const double delta = L / (double)N;

@@ -22,6 +22,9 @@
 /* Limits of docs/design.md, Paths: the string parameter `path` (validation). */
 #define PATH_SEGMENTS_LIMIT 100000
 #define PATH_LENGTH_LIMIT 1e7 /* checked on the finished path */
+/* The step condition of path_check_tube: the nearest point moves by at most PATH_TUBE_STEP
+ * half-widths between two commits. */
+#define PATH_TUBE_STEP 0.05
 /* Grid points of path_check_tube at most: longer paths are checked on a coarser grid. */
 #define PATH_TUBE_SAMPLES 1e6
 /* On a closed path a projection at s >= length - PATH_CLOSE_SNAP is at s = 0. */
@@ -95,7 +98,7 @@ void path_project(const Path *path, const PathHint *hint, double x, double y, do
 
 /* The path's condition for the windowed projection to be the nearest point on the vehicle's
  * branch for every pose in the tube |y_tilde| < half_width (docs/design.md, Paths: exactness of
- * the projection): two points between Lambda and Lambda + 5 half_width apart along the path
+ * the projection): two points between Lambda and Lambda + (2 + 3 PATH_TUBE_STEP) half_width apart along the path
  * (the shorter way round on a closed path) are more than 2 half_width apart in the plane,
  * checked on a grid of spacing delta <= half_width/16 with the margin delta. Returns false with
  * a message naming the first two grid points too close. Call after path_finish. */

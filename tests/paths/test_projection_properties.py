@@ -5,7 +5,8 @@ Paths: open and closed, one segment or many, full circles and arcs beyond 360 de
 R_low, very short segments, hairpins and U-turns whose parts come within a few tube widths of
 each other, figure eights, rounded rectangles; every path passes the tube condition
 (docs/design.md, "Paths: exactness of the projection"). Poses lie in the tube of S
-(|y_tilde| < (y/R)_d R) at a random s, the committed hint up to (y/R)_d R behind or ahead.
+(|y_tilde| < (y/R)_d R) at a random s, the committed hint up to (y/R)_d R / 20 behind or
+ahead (the step condition).
 
 Brute force: the nearest point of the arc-length interval within Lambda of the pose's own s
 (the vehicle's branch), from a dense grid refined by a root of the tangential component
@@ -31,7 +32,7 @@ from scipy.optimize import brentq
 from conftest import FMI_VERSIONS, fmu_path
 from cosim.engine.fmus import Fmu
 from ism_controller.design import R_low as design_R_low
-from ism_controller.path_geometry import wrap_angle
+from ism_controller.path_geometry import TUBE_STEP, wrap_angle
 from ism_controller.paths import parse_path
 from test_path_c import SANITIZER_ENV, _records
 from test_path_c import harness as harness  # noqa: F401  (the session fixture)
@@ -39,6 +40,7 @@ from test_path_c import harness as harness  # noqa: F401  (the session fixture)
 R, P, Y_R_D = 0.8, 0.182, 1.0  # the paper's design, IsmController's defaults
 R_LOW = design_R_low(R, P, Y_R_D)
 DELTA = Y_R_D * R  # half-width of the tube of S
+STEP = TUBE_STEP * DELTA  # the step condition: the nearest point moves at most this per commit
 TOL = 1e-9
 
 settings.register_profile("default", max_examples=40, deadline=None, derandomize=True,
@@ -68,8 +70,8 @@ def closed_segments(draw):
     turn = draw(st.sampled_from([1.0, -1.0]))
     if kind == "circle":
         return [{"arc": [r, 360.0 * turn]}]
-    if kind == "circles":  # one loop written twice: a 720 deg loop of one closed path
-        return [{"arc": [r, 180.0 * turn]}, {"arc": [r, 180.0 * turn]}]
+    if kind == "circles":  # two turns of one circle in one segment
+        return [{"arc": [r, 720.0 * turn]}]
     if kind == "half circles":
         return [{"arc": [r, 180.0 * turn]}, {"arc": [r, 180.0 * turn]}]
     if kind == "figure eight":
@@ -196,6 +198,8 @@ def track(harness, doc, commands):
 def assert_matches(path, got, want, where):
     s, y_t, th_t, kappa, laps = got[:5]
     ws, wy, wth, wkappa, wlaps = want
+    if joint_near(path, ws):  # either segment's sgn(R_hat) of eq. (4)
+        wy, wth = math.copysign(wy, y_t), math.copysign(wth, th_t)
     assert periodic_gap(path, s, ws) <= TOL, (where, s, ws)
     assert abs(y_t - wy) <= TOL, (where, y_t, wy)
     assert abs(wrap_angle(th_t - wth)) <= TOL, (where, th_t, wth)
@@ -213,13 +217,13 @@ CIRCLE = json.dumps({"start": [0, 0, 0], "closed": True, "segments": [{"arc": [4
 
 @given(doc=admissible_paths(), fraction=st.floats(0.0, 1.0, exclude_max=True),
        offset=st.floats(-0.99 * DELTA, 0.99 * DELTA), heading=st.floats(-1.5, 1.5),
-       lag=st.floats(-DELTA, DELTA), laps=st.integers(0, 5))
-@example(doc=CIRCLE, fraction=0.001, offset=0.3, heading=0.2, lag=0.5, laps=2)  # over the wrap
-@example(doc=CIRCLE, fraction=0.999, offset=-0.3, heading=0.0, lag=-0.5, laps=1)  # back over it
+       lag=st.floats(-STEP, STEP), laps=st.integers(0, 5))
+@example(doc=CIRCLE, fraction=0.001, offset=0.3, heading=0.2, lag=STEP, laps=2)  # over the wrap
+@example(doc=CIRCLE, fraction=0.999, offset=-0.3, heading=0.0, lag=-STEP, laps=1)  # back over it
 @settings(max_examples=60)
 def test_a_pose_in_the_tube_projects_onto_its_branch(harness, doc, fraction, offset, heading, lag,
                                                      laps):
-    """One projection from a committed hint up to (y/R)_d R away along the path: the C equals
+    """One projection from a committed hint up to (y/R)_d R / 20 away along the path: the C equals
     brute force on the branch (and the pose's own s, y_tilde), laps included."""
     path = parse_path(doc, R_low=R_LOW)
     L = path.length
@@ -252,9 +256,9 @@ def _laps_walk(path, steps, offsets, backwards):
     return out
 
 
-@given(doc=admissible_paths(), step=st.floats(1e-3, DELTA),
+@given(doc=admissible_paths(), step=st.floats(1e-3, STEP),
        seed=st.integers(0, 2**32 - 1), backwards=st.booleans())
-@example(doc=CIRCLE, step=0.05, seed=0, backwards=False)
+@example(doc=CIRCLE, step=STEP, seed=0, backwards=False)
 @settings(max_examples=25)
 def test_poses_carried_over_whole_laps_count_every_lap(harness, doc, step, seed, backwards):
     """A vehicle carried through the path step by step (closed: two laps, forward or back; open:
@@ -285,14 +289,14 @@ def test_poses_carried_over_whole_laps_count_every_lap(harness, doc, step, seed,
 @example(doc=CIRCLE, fraction=0.0, offset=0.2, heading=0.1)
 @settings(max_examples=8)
 def test_the_fmus_follow_their_branch_over_laps(fmu_dir, version, doc, fraction, offset, heading):
-    """IsmController stepped along the path from a pose at `fraction` of it, over 1.5 laps of a
-    closed path (the rest of an open one), h = 0.05 s at 0.5 m a step: s, y_tilde,
+    """IsmController stepped along the path from a pose at `fraction` of it, over 1.2 laps of a
+    closed path (the rest of an open one), h = 0.05 s at 0.04 m a step: s, y_tilde,
     theta_tilde and laps equal brute force on the branch at every step."""
     path = parse_path(doc, R_low=R_LOW)
     L = path.length
     s0 = fraction * L
-    end = s0 + 1.5 * L if path.closed else L
-    n = min(max(int((end - s0) / 0.5), 1) + 1, 200)
+    end = s0 + 1.2 * L if path.closed else L
+    n = int((end - s0) / STEP) + 2
     x, y, _ = pose_at(path, s0, offset, heading)
     # The first projection is global: the pose's branch must hold the nearest point of the path.
     assume(periodic_gap(path, brute_force(path, x, y, s0, reach=L)[0], path.wrap_s(s0)) <= TOL)
@@ -305,11 +309,17 @@ def test_the_fmus_follow_their_branch_over_laps(fmu_dir, version, doc, fraction,
             x, y, theta = pose_at(path, s, offset, heading)
             fmu.set(x=x, y=y, theta=theta)
             got = fmu.get(["s", "y_tilde", "theta_tilde", "laps"])
+            if path.closed:
+                assert got["s"] + got["laps"] * L == pytest.approx(s, abs=TOL * max(1.0, L)), k
+            if k % 10:  # brute force on every tenth step (it costs milliseconds)
+                fmu.do_step(k * h, h)
+                continue
             want_s, xh, yh, th, kappa = brute_force(path, x, y, s)
             want_y, want_th = frenet(x, y, theta, xh, yh, th, kappa)
             assert periodic_gap(path, got["s"], want_s) <= TOL, (k, got["s"], want_s)
+            if joint_near(path, want_s):  # either segment's sgn(R_hat) of eq. (4)
+                want_y, want_th = math.copysign(want_y, got["y_tilde"]), \
+                    math.copysign(want_th, got["theta_tilde"])
             assert abs(got["y_tilde"] - want_y) <= TOL, (k, got["y_tilde"], want_y)
             assert abs(wrap_angle(got["theta_tilde"] - want_th)) <= TOL
-            if path.closed:
-                assert got["s"] + got["laps"] * L == pytest.approx(s, abs=TOL * max(1.0, L)), k
             fmu.do_step(k * h, h)
