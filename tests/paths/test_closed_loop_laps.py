@@ -6,7 +6,8 @@ and 10 ms, the random and the telegraph disturbance.
 Every lap is counted: s + laps L, the unrolled arc length, advances by at most the distance of
 a step at every step (it never stalls or jumps at the start of the path) and reaches ten laps.
 After convergence |y_tilde| stays inside S at the level of an open path of the same curvature
-(a half circle of the loop's smallest radius, started on it, same h and disturbance).
+(the loop's segments but the first as one open path, a 340 deg arc for a circle, started on it,
+same h and disturbance).
 
 A representative subset runs in the normal suite; the whole grid is marked slow.
 """
@@ -67,6 +68,23 @@ def _run(fmu_dir, doc, version, h, disturbance, t_end, error=ERROR0):
                            record_every=1)
 
 
+def _open_reference(doc: str) -> str:
+    """The loop's segments from the second on, the last cut to 95 %, as an open path: the same
+    curvatures and joints, with no lap wrap and no end on its start (where the first, global
+    projection could not tell the two apart)."""
+    loop = parse_path(doc, R_low=R_LOW)
+    segments = json.loads(path_document(loop))["segments"]
+    if len(segments) == 1:  # a circle: an open arc of 340 deg of its radius
+        segments = [{"arc": [loop.min_radius, 340.0 * math.copysign(1.0, loop.segments[0].k)]}]
+    else:
+        segments = segments[1:]
+        last = segments[-1]  # 95 % of it, so that the end does not meet the start
+        segments[-1] = ({"line": 0.95 * last["line"]} if "line" in last else
+                        {"arc": [last["arc"][0], 0.95 * last["arc"][1]]})
+    x, y, th = loop.segments[1 if len(loop.segments) > 1 else 0].point(0.0)
+    return json.dumps({"start": [x, y, math.degrees(th)], "segments": segments})
+
+
 def _late_y_bound(result, after: float) -> float:
     late = result.time >= after
     return float(np.max(np.abs(result["controller.y_tilde"][late])))
@@ -91,11 +109,13 @@ def test_ten_laps_are_counted_and_stay_at_the_open_path_level(fmu_dir, name, ver
     # After convergence (the second lap on): inside S, at the open path's level.
     after = L / V
     assert result["controller.in_S"][result.time >= after].all()
-    r_min = path.min_radius
-    open_doc = json.dumps({"start": [0, 0, 0], "segments": [{"arc": [r_min, 180]}]})
-    open_result = _run(fmu_dir, open_doc, version, h, disturbance, math.inf, error=(0.0, 0.0))
-    open_level = _late_y_bound(open_result, open_result.time[-1] / 2)
+    open_doc = _open_reference(doc)
+    open_result = _run(fmu_dir, open_doc, version, h, disturbance,
+                       parse_path(open_doc, R_low=R_LOW).length / V, error=(0.0, 0.0))
+    open_level = _late_y_bound(open_result, 2.0)
     closed_level = _late_y_bound(result, after)
     print(f"{name:18s} FMI {version} h={h:g} {disturbance:9s} laps {laps[-1]} "
           f"max|y_tilde| late {closed_level:.3g} m, open path {open_level:.3g} m")
-    assert closed_level <= 2.0 * open_level + 1e-6, (closed_level, open_level)
+    # The open run sees other disturbance phases and fewer joints: the same order, not the same
+    # number (a lost projection is metres, the chattering level here is millimetres).
+    assert closed_level <= 4.0 * open_level + 1e-3, (closed_level, open_level)

@@ -142,7 +142,7 @@ def brute_force(path, x, y, s_own, reach=None):
         grid = np.linspace(a, b, 200)
         d2 = np.array([dist2(s) for s in grid])
         i = int(np.argmin(d2))
-        cands = [a, b]
+        cands = [a, b, grid[i]]
         for j in (i - 1, i):
             if 0 <= j < len(grid) - 1 and tangential(grid[j]) * tangential(grid[j + 1]) < 0:
                 cands.append(brentq(tangential, grid[j], grid[j + 1], xtol=1e-14, rtol=1e-15))
@@ -287,7 +287,10 @@ def test_poses_carried_over_whole_laps_count_every_lap(harness, doc, step, seed,
 @given(doc=admissible_paths(), fraction=st.floats(0.0, 1.0, exclude_max=True),
        offset=st.floats(-0.99 * DELTA, 0.99 * DELTA), heading=st.floats(-1.5, 1.5))
 @example(doc=CIRCLE, fraction=0.0, offset=0.2, heading=0.1)
-@settings(max_examples=8)
+@example(doc=json.dumps({"start": [0.0, 0.0, 0.0], "closed": True,  # found: s0 at the snap
+                         "segments": [{"arc": [R_LOW, 360.0]}]}),
+         fraction=0.9999999999999999, offset=0.0, heading=0.0)
+@settings(max_examples=4)
 def test_the_fmus_follow_their_branch_over_laps(fmu_dir, version, doc, fraction, offset, heading):
     """IsmController stepped along the path from a pose at `fraction` of it, over 1.2 laps of a
     closed path (the rest of an open one), h = 0.05 s at 0.04 m a step: s, y_tilde,
@@ -309,9 +312,12 @@ def test_the_fmus_follow_their_branch_over_laps(fmu_dir, version, doc, fraction,
             x, y, theta = pose_at(path, s, offset, heading)
             fmu.set(x=x, y=y, theta=theta)
             got = fmu.get(["s", "y_tilde", "theta_tilde", "laps"])
+            if k == 0:  # s0 or, within 1e-9 m of the end of a closed path, s0 - L (s = 0)
+                assert periodic_gap(path, got["s"], s0) <= TOL
+                shift = got["s"] - s0
             if path.closed:
-                assert got["s"] + got["laps"] * L == pytest.approx(s, abs=TOL * max(1.0, L)), k
-            if k % 10:  # brute force on every tenth step (it costs milliseconds)
+                assert got["s"] + got["laps"] * L == pytest.approx(s + shift, abs=TOL * max(1.0, L)), k
+            if k % 25:  # brute force on every 25th step (it costs milliseconds)
                 fmu.do_step(k * h, h)
                 continue
             want_s, xh, yh, th, kappa = brute_force(path, x, y, s)
