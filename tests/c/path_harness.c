@@ -29,13 +29,22 @@
 #include "path_follower.h"
 #include "path_format.h"
 
-static int parse_mode(double R_low, int full) {
+/* The next document "<byte count>\n<bytes>" of stdin into *text (malloc'ed): 1, or 0 at the
+ * end of the input, -1 on a malformed record. */
+static int read_record(char **text) {
     size_t n;
-    while (scanf("%zu", &n) == 1) {
-        if (getchar() != '\n') return 2;
-        char *text = malloc(n + 1);
-        if (!text || fread(text, 1, n, stdin) != n) return 2;
-        text[n] = '\0';
+    if (scanf("%zu", &n) != 1) return 0;
+    if (getchar() != '\n') return -1;
+    *text = malloc(n + 1);
+    if (!*text || fread(*text, 1, n, stdin) != n) return -1;
+    (*text)[n] = '\0';
+    return 1;
+}
+
+static int parse_mode(double R_low, int full) {
+    char *text;
+    int got;
+    while ((got = read_record(&text)) > 0) {
         Path path;
         char message[PATH_MESSAGE_SIZE];
         if (path_parse(text, R_low, &path, message, sizeof message)) {
@@ -52,7 +61,7 @@ static int parse_mode(double R_low, int full) {
         }
         free(text);
     }
-    return 0;
+    return got < 0 ? 2 : 0;
 }
 
 static void track_commands(PathFollower *f, bool parsed) {
@@ -85,12 +94,9 @@ static void track_commands(PathFollower *f, bool parsed) {
 }
 
 static int track_mode(double R_low, double half_width) {
-    size_t n;
-    while (scanf("%zu", &n) == 1) {
-        if (getchar() != '\n') return 2;
-        char *text = malloc(n + 1);
-        if (!text || fread(text, 1, n, stdin) != n) return 2;
-        text[n] = '\0';
+    char *text;
+    int got;
+    while ((got = read_record(&text)) > 0) {
         PathFollower f;
         memset(&f, 0, sizeof f);
         char message[PATH_MESSAGE_SIZE + 64];
@@ -106,7 +112,7 @@ static int track_mode(double R_low, double half_width) {
         path_follower_release(&f);
         free(text);
     }
-    return 0;
+    return got < 0 ? 2 : 0;
 }
 
 static const char *const WORDS[] = {"LSL", "RSR", "LSR", "RSL", "RLR", "LRL"};

@@ -14,7 +14,8 @@ Brute force: the nearest point of the arc-length interval within Lambda of the p
 through IsmController, FMI 2 and 3) must give its s, y_tilde, theta_tilde, R_hat and laps to
 1e-9.
 
-Profiles: "default" runs a bounded number of examples; HYPOTHESIS_PROFILE=slow runs many more.
+Profiles: "default" (derandomized) runs 60, 25 and 4 (per FMI version) examples of the three
+properties, plus the explicit ones; HYPOTHESIS_PROFILE=slow runs 25 times as many, randomized.
 """
 from __future__ import annotations
 
@@ -43,13 +44,14 @@ DELTA = Y_R_D * R  # half-width of the tube of S
 STEP = TUBE_STEP * DELTA  # the step condition: the nearest point moves at most this per commit
 TOL = 1e-9
 
-settings.register_profile("default", max_examples=40, deadline=None, derandomize=True,
-                          suppress_health_check=[HealthCheck.too_slow,
-                                                 HealthCheck.function_scoped_fixture])
-settings.register_profile("slow", max_examples=2000, deadline=None,
-                          suppress_health_check=[HealthCheck.too_slow,
-                                                 HealthCheck.function_scoped_fixture])
-settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
+_HEALTH = [HealthCheck.too_slow, HealthCheck.function_scoped_fixture]
+settings.register_profile("default", deadline=None, derandomize=True, suppress_health_check=_HEALTH)
+settings.register_profile("slow", deadline=None, suppress_health_check=_HEALTH)
+PROFILE = os.environ.get("HYPOTHESIS_PROFILE", "default")
+settings.load_profile(PROFILE)
+# Examples per test (the decorators below take precedence over a profile's max_examples, so the
+# counts scale here): the normal suite stays within seconds, the slow profile runs 25 times more.
+SCALE = 25 if PROFILE == "slow" else 1
 
 
 # ---- admissible paths ---------------------------------------------------------------------------
@@ -220,7 +222,7 @@ CIRCLE = json.dumps({"start": [0, 0, 0], "closed": True, "segments": [{"arc": [4
        lag=st.floats(-STEP, STEP), laps=st.integers(0, 5))
 @example(doc=CIRCLE, fraction=0.001, offset=0.3, heading=0.2, lag=STEP, laps=2)  # over the wrap
 @example(doc=CIRCLE, fraction=0.999, offset=-0.3, heading=0.0, lag=-STEP, laps=1)  # back over it
-@settings(max_examples=60)
+@settings(max_examples=60 * SCALE)
 def test_a_pose_in_the_tube_projects_onto_its_branch(harness, doc, fraction, offset, heading, lag,
                                                      laps):
     """One projection from a committed hint up to (y/R)_d R / 20 away along the path: the C equals
@@ -259,7 +261,7 @@ def _laps_walk(path, steps, offsets, backwards):
 @given(doc=admissible_paths(), step=st.floats(1e-3, STEP),
        seed=st.integers(0, 2**32 - 1), backwards=st.booleans())
 @example(doc=CIRCLE, step=STEP, seed=0, backwards=False)
-@settings(max_examples=25)
+@settings(max_examples=25 * SCALE)
 def test_poses_carried_over_whole_laps_count_every_lap(harness, doc, step, seed, backwards):
     """A vehicle carried through the path step by step (closed: two laps, forward or back; open:
     its length), every step committed: the C's s + laps L is the unrolled s of the pose, its
@@ -290,7 +292,7 @@ def test_poses_carried_over_whole_laps_count_every_lap(harness, doc, step, seed,
 @example(doc=json.dumps({"start": [0.0, 0.0, 0.0], "closed": True,  # found: s0 at the snap
                          "segments": [{"arc": [R_LOW, 360.0]}]}),
          fraction=0.9999999999999999, offset=0.0, heading=0.0)
-@settings(max_examples=4)
+@settings(max_examples=4 * SCALE)
 def test_the_fmus_follow_their_branch_over_laps(fmu_dir, version, doc, fraction, offset, heading):
     """IsmController stepped along the path from a pose at `fraction` of it, over 1.2 laps of a
     closed path (the rest of an open one), h = 0.05 s at 0.04 m a step: s, y_tilde,
