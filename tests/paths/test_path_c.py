@@ -37,8 +37,18 @@ def _compile(out: Path, flags: list[str]) -> bool:
     return subprocess.run(cmd, capture_output=True).returncode == 0
 
 
+_BUILT: dict[str, Path] = {}  # the one driver of the session, for every module that uses it
+
+
 @pytest.fixture(scope="session")
 def harness(tmp_path_factory) -> Path:
+    """The driver, compiled once per session however many test modules import this fixture."""
+    if "harness" not in _BUILT:
+        _BUILT["harness"] = _build_harness(tmp_path_factory)
+    return _BUILT["harness"]
+
+
+def _build_harness(tmp_path_factory) -> Path:
     if shutil.which("gcc") is None:
         missing("gcc is needed to build tests/c/path_harness.c")
     out = tmp_path_factory.mktemp("harness") / "path_harness"
