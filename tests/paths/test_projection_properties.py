@@ -303,7 +303,15 @@ def test_the_fmus_follow_their_branch_over_laps(fmu_dir, version, doc, fraction,
     end = s0 + 1.2 * L if path.closed else L
     n = int((end - s0) / STEP) + 2
     x, y, _ = pose_at(path, s0, offset, heading)
-    # The first projection is global: the pose's branch must hold the nearest point of the path.
+    # The first projection is global: the pose's branch must hold the nearest point of the path,
+    # and not tie with another part of it (an open path ending on its start, found by the slow
+    # profile: the start and the end are the same point to rounding, either may win).
+    finish = path.segments[-1].end()
+    assume(path.closed or math.dist(path.segments[0].point(0.0)[:2], finish[:2]) > 2 * DELTA
+           or path.window <= s0 <= L - path.window)
+    # Nor can it tell the two turns of a 720 deg arc apart (the harness tests start those from
+    # a committed hint).
+    assume(not any(abs(seg.length * seg.k) > 2 * math.pi + 1e-9 for seg in path.segments))
     assume(periodic_gap(path, brute_force(path, x, y, s0, reach=L)[0], path.wrap_s(s0)) <= TOL)
     with Fmu(fmu_path(fmu_dir, "IsmController", version)) as fmu:
         fmu.setup()
