@@ -30,6 +30,8 @@ exclude_patterns = ["_build"]
 
 # MyST: `#some-heading` links within and across pages resolve to headings down to level 3.
 myst_heading_anchors = 3
+# MyST: $...$ and $$ ... $$ (label) math
+myst_enable_extensions = ["dollarmath"]
 
 # The API reference: autosummary walks the packages recursively (docs/manual/api.md), so a
 # module that moves or appears is documented without a list to edit. Its pages are generated
