@@ -23,8 +23,9 @@ On a segment followed long enough, from any initial error in S:
     limsup y_tilde <= R beta phi           liminf y_tilde >= -R gamma phi/(1 - q)
     limsup (1 - cos theta_tilde) <= gamma phi
 
-and on a path whose segments all satisfy (A2) the set {|sigma| <= phi, |y_tilde| <= Y0} is
-forward invariant.  Without (A2) (a tight arc, R_low <= |R_hat| <= R_gamma) only the two
+and on a path whose segments all satisfy (A2) the set K = {|sigma| <= phi, |y_tilde| <= Y0}
+is forward invariant (``scope``: the limsups "per segment, ultimately", K "on the whole
+path").  Without (A2) (a tight arc, R_low <= |R_hat| <= R_gamma) only the two
 bounds that do not use it hold: liminf sigma >= -beta (1 - q) phi and
 limsup y_tilde <= R beta phi.  The bound is continuous-time: it says nothing about a sampled
 loop (h > 0), and it does not shrink with the disturbance bounds (at d = 0 it is the same
@@ -43,6 +44,13 @@ __all__ = ["SegmentBound", "LayerBound", "layer_bound", "R_gamma", "phi_within_c
 
 #: where the proof is written down
 PROOF_SECTION = "docs/boundary-layer-bound.md"
+
+#: the scope of a number of the design report (docs/sampled-loop.md, "The whole path in
+#: continuous time"): a limsup holds on a segment followed long enough, an invariant set on
+#: every segment and across the joints
+SCOPE_PATH = "on the whole path"
+SCOPE_SEGMENT = "per segment, ultimately"
+SCOPE_NONE = "not guaranteed"
 
 
 def _beta(design: DesignParameters) -> float:
@@ -125,10 +133,29 @@ class LayerBound:
         """(A1) and (A2) on every segment: every bound applies."""
         return self.a1 and self.a2
 
+    @property
+    def K_holds(self) -> bool:
+        """K = {|sigma| <= phi, |y_tilde| <= Y0} is forward invariant on the whole path."""
+        return self.holds
+
+    def scope(self) -> dict:
+        """The scope of each number: the limsups (and liminfs) per segment, ultimately; the
+        invariant set K (``K_sigma`` = phi, ``K_y_tilde`` = Y0) on the whole path, once
+        entered; :data:`SCOPE_NONE` for a NaN."""
+        def of(x: float, where: str) -> str:
+            return SCOPE_NONE if math.isnan(x) else where
+
+        out = {k: of(getattr(self, k), SCOPE_SEGMENT) for k in
+               ("sigma_max", "sigma_min", "y_tilde_max", "y_tilde_min", "theta_tilde_max")}
+        out["K"] = SCOPE_PATH if self.K_holds else SCOPE_NONE
+        return out
+
     def as_dict(self) -> dict:
         out = asdict(self)
         out["holds"] = self.holds
         out["breaking"] = [s.index for s in self.breaking]
+        out["K"] = {"sigma": self.phi, "y_tilde": self.Y0, "one_minus_cos_theta_tilde": 2 * self.phi}
+        out["scope"] = self.scope()
         return out
 
     def lines(self) -> list[str]:
@@ -146,12 +173,17 @@ class LayerBound:
         def show(x: float, scale: float = 1.0, unit: str = "") -> str:
             return "not guaranteed" if math.isnan(x) else f"{x * scale:.6g}{unit}"
 
-        out += [f"  limsup sigma <= {show(self.sigma_max)}, liminf sigma >= {show(self.sigma_min)}",
-                f"  limsup y_tilde <= {show(self.y_tilde_max, 1e3, ' mm')}, "
+        out += [f"  {SCOPE_PATH}, once inside K: "
+                + (f"|sigma| <= phi, |y_tilde| <= Y0 = {self.Y0 * 1e3:.6g} mm, "
+                   f"1 - cos theta_tilde <= 2 phi" if self.K_holds else SCOPE_NONE),
+                f"  {SCOPE_SEGMENT} (a segment followed long enough; on paths of shorter "
+                "segments only K holds):",
+                f"    limsup sigma <= {show(self.sigma_max)}, liminf sigma >= {show(self.sigma_min)}",
+                f"    limsup y_tilde <= {show(self.y_tilde_max, 1e3, ' mm')}, "
                 f"liminf y_tilde >= {show(self.y_tilde_min, 1e3, ' mm')}",
-                f"  limsup |theta_tilde| <= {show(self.theta_tilde_max, 1e3, ' mrad')}",
-                "  it holds for the continuous-time loop, not the sampled one, and does not shrink "
-                "with d1_bar, d2_bar"]
+                f"    limsup |theta_tilde| <= {show(self.theta_tilde_max, 1e3, ' mrad')}",
+                "  continuous time (the sampled loop: docs/sampled-loop.md, ism-cosim design --h); "
+                "none of these shrinks with d1_bar, d2_bar"]
         return out
 
 

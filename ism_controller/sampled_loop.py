@@ -41,7 +41,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, field
 
-from .boundary_layer import layer_bound
+from .boundary_layer import SCOPE_NONE, SCOPE_PATH, SCOPE_SEGMENT, layer_bound
 from .design import DesignParameters, check_design
 
 __all__ = ["ORDERINGS", "command_age", "sigma_rate_factor", "u_required", "s_invariance_age",
@@ -51,11 +51,6 @@ __all__ = ["ORDERINGS", "command_age", "sigma_rate_factor", "u_required", "s_inv
 ORDERINGS = ("gauss-seidel", "jacobi")
 #: where the proofs are written down
 PROOF_SECTION = "docs/sampled-loop.md"
-
-#: the scopes a number of the design report can have
-SCOPE_PATH = "on the whole path"
-SCOPE_SEGMENT = "per segment, ultimately"
-SCOPE_NONE = "not guaranteed"
 
 _FIXED_POINT_ITERATIONS = 200
 

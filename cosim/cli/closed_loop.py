@@ -27,9 +27,10 @@ def register(sub) -> None:
     p.add_argument("--out", default="results/paper", help="output directory (default: %(default)s)")
     p.set_defaults(handler=_cmd_paper)
 
-    p = sub.add_parser("design", help="check a design against Theorems 1-2; with the vehicle's "
-                                      "--tau-omega, --delay-omega or --h, recommend a boundary "
-                                      "layer phi")
+    p = sub.add_parser("design", help="check a design against Theorems 1-2; with --h, the "
+                                      "sampled loop's guarantee (h_max, S_h, the bands; "
+                                      "docs/sampled-loop.md); with the vehicle's --tau-omega, "
+                                      "--delay-omega or --h, recommend a boundary layer phi")
     add_fmu_dir_option(p)
     add_scenario_arguments(p, plant=False, initial=False, cosim=True, fmi=True)
     p.add_argument("--path-radius", type=path_radius, default=argparse.SUPPRESS,
@@ -146,8 +147,16 @@ def _cmd_design(args) -> int:
     radius = None if radii is None else min(radii)
     ok = check_design(params, radius, phi).ok
     vehicle = _vehicle_layer(args, scenario, params, radii) if ok else None
+    sampled = None
+    if args.h is not None:
+        from ism_controller.sampled_loop import sampled_guarantee
+
+        sampled = sampled_guarantee(params, radii, scenario.h, scenario.ordering, phi,
+                                    scenario.tau_omega, scenario.delay_omega)
     if args.json:
         report = design_report(params, radii, phi)
+        if sampled is not None:
+            report["sampled_loop"] = plain_data(sampled.as_dict())
         if vehicle is not None:
             rec, measured = vehicle
             report["vehicle_layer"] = plain_data(
@@ -158,6 +167,8 @@ def _cmd_design(args) -> int:
     print(format_design(params, radius))
     if phi > 0:
         print("\n".join(layer_bound(params, phi, radii=radii or [math.inf]).lines()))
+    if sampled is not None:
+        print("\n".join(sampled.lines()))
     if vehicle is not None:
         rec, measured = vehicle
         print()

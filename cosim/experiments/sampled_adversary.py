@@ -41,7 +41,7 @@ from ism_controller.design import DesignParameters
 from ism_controller.invariant_set import exit_depth
 
 __all__ = ["PeriodicPath", "line", "arc", "alternating_arcs", "AdversaryRun", "run_adversary",
-           "ADVERSARIES"]
+           "ADVERSARIES", "greedy_disturbance", "run_fmu_adversary"]
 
 ADVERSARIES = ("corner:+1,+1", "corner:+1,-1", "corner:-1,+1", "corner:-1,-1", "sigma", "exit",
                "y", "antiphase")
@@ -104,6 +104,30 @@ def _sat(sigma, phi):
     return np.sign(sigma) if phi == 0 else np.clip(sigma / phi, -1.0, 1.0)
 
 
+def greedy_disturbance(d: DesignParameters, adversary: str, y_tilde, theta_tilde, sigma, u,
+                       kappa):
+    """(d1, d2) at the bounds chosen by the greedy state feedback ``adversary`` ("sigma",
+    "exit" or "y", module docstring) from the errors, the held command u (in units of v/R, in
+    the errors' frame) and the curvature term kappa = 1/(|R_hat| - y_tilde) (0 on a line)."""
+    R, q = d.R, d.q
+    sn, cs = np.sin(theta_tilde), np.cos(theta_tilde)
+    if adversary == "sigma":
+        # sigma' = b1 v [-(1-q) sin/R + |sin| cos kappa] - b2 |sin| u v/R
+        g1 = np.sign(sigma) * (-(1 - q) * sn / R + np.abs(sn) * cs * kappa)
+        g2 = -np.sign(sigma) * np.abs(sn) * u
+    elif adversary == "exit":
+        # Gamma2' (theta <= 0) and Gamma1' (theta > 0) = +-(1-p) y'/R - 2 sin theta theta'
+        side = np.where(theta_tilde > 0, -1.0, 1.0)
+        g1 = -(side * (1 - d.p) * sn / R + 2 * sn * cs * kappa)
+        g2 = 2 * sn * u / R
+    elif adversary == "y":
+        g1 = np.sign(y_tilde) * sn
+        g2 = np.sign(y_tilde) * u
+    else:
+        raise ValueError(f"{adversary!r} is not a greedy adversary (sigma, exit, y)")
+    return d.d1_bar * np.where(g1 >= 0, 1.0, -1.0), d.d2_bar * np.where(g2 >= 0, 1.0, -1.0)
+
+
 def _lane_codes(adversary, shape):
     names = [adversary] if isinstance(adversary, str) else list(adversary)
     for a in names:
@@ -129,7 +153,6 @@ def run_adversary(design: DesignParameters, path: PeriodicPath, h: float, orderi
     y0, th0 = np.broadcast_arrays(y0, th0)
     corner = np.array([[float(c) for c in a.split(":")[1].split(",")] if a.startswith("corner:")
                        else [0.0, 0.0] for a in names.ravel()]).reshape(y0.shape + (2,))
-    is_corner = np.array([a.startswith("corner:") for a in names.ravel()]).reshape(y0.shape)
     lane = {a: (names == a) for a in ("sigma", "exit", "y", "antiphase")}
     k0 = path.curvature(np.zeros_like(y0))
     sg0 = np.where(k0 < 0, -1.0, 1.0)
@@ -156,22 +179,14 @@ def run_adversary(design: DesignParameters, path: PeriodicPath, h: float, orderi
     def disturbance(t, k, y, th, w):
         sg, yt, tt, sig = errors(k, y, th)
         kap = np.abs(k) / (1 - np.abs(k) * yt)     # 1/(|R_hat| - y_tilde), 0 on lines
-        ut = sg * w * R / v                        # the held command in this frame
-        sn, cs = np.sin(tt), np.cos(tt)
-        # sigma' = b1 v [-(1-q) sin/R + |sin| cos kap] - b2 |sin| ut v/R
-        g1 = np.where(lane["sigma"], np.sign(sig) * (-(1 - q) * sn / R + np.abs(sn) * cs * kap), 0.0)
-        g2 = np.where(lane["sigma"], -np.sign(sig) * np.abs(sn) * ut, 0.0)
-        # Gamma2' (theta <= 0) and Gamma1' (theta > 0) = +-(1-p) y'/R - 2 sin theta theta'
-        side = np.where(tt > 0, -1.0, 1.0)
-        g1 = np.where(lane["exit"], -(side * (1 - d.p) * sn / R + 2 * sn * cs * kap), g1)
-        g2 = np.where(lane["exit"], 2 * sn * ut / R, g2)
-        g1 = np.where(lane["y"], np.sign(yt) * sn, g1)
-        g2 = np.where(lane["y"], np.sign(yt) * ut, g2)
-        d1 = d.d1_bar * np.where(g1 >= 0, 1.0, -1.0)
-        d2 = d.d2_bar * np.where(g2 >= 0, 1.0, -1.0)
+        out = {a: greedy_disturbance(d, a, yt, tt, sig, sg * w * R / v, kap)
+               for a in ("sigma", "exit", "y")}
         a = math.sin(2 * math.pi * freq * t)
-        d1 = np.where(lane["antiphase"], a * d.d1_bar, np.where(is_corner, corner[..., 0] * d.d1_bar, d1))
-        d2 = np.where(lane["antiphase"], -a * d.d2_bar, np.where(is_corner, corner[..., 1] * d.d2_bar, d2))
+        d1 = np.where(lane["antiphase"], a * d.d1_bar, corner[..., 0] * d.d1_bar)
+        d2 = np.where(lane["antiphase"], -a * d.d2_bar, corner[..., 1] * d.d2_bar)
+        for name, (g1, g2) in out.items():
+            d1 = np.where(lane[name], g1, d1)
+            d2 = np.where(lane[name], g2, d2)
         return d1, d2
 
     def rhs(k, y, th, w, b1v, b2):
@@ -210,3 +225,58 @@ def run_adversary(design: DesignParameters, path: PeriodicPath, h: float, orderi
             th = th + dt / 6 * (k1[2] + 2 * k2[2] + 2 * k3[2] + k4[2])
         record(i + 1, s, y, th)
     return AdversaryRun(**out)
+
+
+def run_fmu_adversary(controller_fmu, plant_fmu, design: DesignParameters, path: str,
+                      h: float, ordering: str, y_tilde0: float, theta_tilde0: float,
+                      adversary: str, phi: float = 0.0, t_end: float = 5.0,
+                      curvature: float = 0.0) -> dict:
+    """One run through the IsmController and DubinsPlant FMUs, the master stepping them here
+    so that a greedy ``adversary`` (or ``corner:c1,c2``) sets the plant's ``input`` disturbance
+    profile from the controller's outputs at each communication point.  ``curvature``: the
+    adversary's |1/R_hat| (one radius for the whole ``path``, a JSON document or name).
+    Returns the largest exit depth from S (units of R) and the extremes of y_tilde, sigma."""
+    from .scenarios import controller_parameters, initial_pose, plant_parameters
+    from ..engine.fmus import Fmu
+
+    d = design
+    c, p = Fmu(controller_fmu), Fmu(plant_fmu)
+    worst = {"max_exit": -math.inf, "y_tilde_min": math.inf, "y_tilde_max": -math.inf,
+             "sigma_min": math.inf, "sigma_max": -math.inf}
+    try:
+        c.setup()
+        p.setup()
+        c.set(**controller_parameters(d, phi, path))
+        p.set(**plant_parameters(initial_pose(y_tilde0, theta_tilde0, path, design=d), d,
+                                 "input", 0))
+        c.exit_init()
+        p.exit_init()
+        names = ["omega", "v_cmd", "y_tilde", "theta_tilde", "sigma"]
+        c.set(**p.get(["x", "y", "theta"]))
+        held = c.get(names)
+        for k in range(int(round(t_end / h))):
+            c.set(**p.get(["x", "y", "theta"]))
+            o = c.get(names)
+            cmd = o if ordering == "gauss-seidel" else held
+            held = o
+            yt, tt, sig = o["y_tilde"], o["theta_tilde"], o["sigma"]
+            worst["max_exit"] = max(worst["max_exit"],
+                                    float(exit_depth(yt, tt, d.R, d.p, d.y_R_d)))
+            for key, val in (("y_tilde", yt), ("sigma", sig)):
+                worst[key + "_min"] = min(worst[key + "_min"], val)
+                worst[key + "_max"] = max(worst[key + "_max"], val)
+            if adversary.startswith("corner:"):
+                c1, c2 = (float(x) for x in adversary.split(":")[1].split(","))
+                d1, d2 = c1 * d.d1_bar, c2 * d.d2_bar
+            else:
+                kap = curvature / (1 - curvature * yt)
+                sgn = 1.0  # the errors' frame on lines and left arcs
+                d1, d2 = greedy_disturbance(d, adversary, yt, tt, sig,
+                                            sgn * cmd["omega"] * d.R / d.v, kap)
+            p.set(omega=cmd["omega"], v=cmd["v_cmd"], d1_in=float(d1), d2_in=float(d2))
+            p.do_step(k * h, h)
+            c.do_step(k * h, h)
+    finally:
+        c.close()
+        p.close()
+    return worst

@@ -113,3 +113,26 @@ def test_suggested_design_pastes_into_the_commands_and_keeps_the_paper_runs_in_S
 def test_design_suggest_refuses_inadmissible_bounds(capsys):
     assert main(["design", "--suggest", "--d1-bar", "0.5", "--d2-bar", "0.3"]) == 2
     assert "eq. (19)" in capsys.readouterr().err
+
+
+def test_design_cli_prints_and_carries_the_sampled_guarantee(capsys):
+    import json
+
+    from ism_controller.design import DesignParameters
+    from ism_controller.sampled_loop import SCOPE_NONE, SCOPE_PATH, SCOPE_SEGMENT, h_max
+
+    args = ["design", "--h", "0.002", "--ordering", "jacobi", "--phi", "0.01", "--no-measure"]
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    expected = h_max(DesignParameters(), [2.0, math.inf], "jacobi", 0.01)
+    assert f"h_max = {expected:.6g} s" in out
+    # the per-segment limsups are never labelled as holding for the path
+    assert "on the whole path, once inside K" in out and "per segment, ultimately" in out
+    assert main(args + ["--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    s = report["sampled_loop"]
+    assert s["h_max"] == pytest.approx(expected, rel=1e-12) and s["h_age"] == pytest.approx(0.004)
+    assert s["S_h"]["scope"] == SCOPE_PATH and s["K_h"]["scope"] == SCOPE_NONE  # 2 ms > h_max
+    assert s["band"]["scope"] == SCOPE_NONE
+    scope = report["boundary_layer"]["scope"]
+    assert scope["y_tilde_max"] == SCOPE_SEGMENT and scope["K"] == SCOPE_PATH

@@ -125,3 +125,4 @@ def test_design_outside_theorem1_has_no_step():
     bad = DesignParameters(q=0.1)   # q < p
     assert math.isnan(h_max(bad, [math.inf]))
     assert not sampled_guarantee(bad, [math.inf], 1e-3).S_h["proved"]
+
