@@ -39,7 +39,9 @@ the regime of docs/chattering.md, "Validity".  :class:`LimitCycle` fields:
 - ``tolerance``: the relative error the derivation claims for period, switching rate and the
   three amplitudes against a measurement by
   :func:`cosim.experiments.chattering.measure_limit_cycle` (docs/chattering.md, "Sampling");
-  ``period_range`` [s]: the periods of the exact bracket that the sampling leaves;
+  ``period_range`` [s]: the periods of the exact bracket that the sampling leaves, and
+  ``sampled_periods`` the periods 2 n h inside it (the cycles that can coexist); the tolerance
+  is normalised to the bracket's ends, so that a measurement inside the bracket never exceeds it;
   ``effective_delay`` [s]: the total switching delay the prediction used.
 
 The measurement of the same quantities on recorded samples is
@@ -102,6 +104,8 @@ class LimitCycle:
     tolerance: float = 0.0
     period_range: tuple[float, float] = (math.nan, math.nan)
     effective_delay: float = 0.0
+    #: the periods 2 n h in ``period_range`` (:func:`sampled_periods`): the candidate cycles
+    sampled_periods: tuple[float, ...] = ()
 
 
 def sampling_delay_range(h: float, ordering: str) -> tuple[float, float]:
@@ -286,8 +290,7 @@ def predict_limit_cycle(design: DesignParameters, *, v: float, R: float, tau_ome
         if upper is None:
             return _invalid("no symmetric cycle at the largest sampling delay", method, exact)
         prange = (lower.period, upper.period)
-        tol = max(max(abs(getattr(e, f) - getattr(point, f)) for e in (lower, upper))
-                  / getattr(point, f) for f in ("period", "theta", "y", "sigma"))
+        tol = _bracket_tolerance(point, (lower, upper))
     reasons = []
     if point.theta >= 0.5 * math.pi:
         reasons.append(f"the heading amplitude {point.theta:.3g} rad reaches pi/2: the cycle "
@@ -304,7 +307,38 @@ def predict_limit_cycle(design: DesignParameters, *, v: float, R: float, tau_ome
                       amplitude_theta_tilde=point.theta, amplitude_y_tilde=point.y,
                       amplitude_sigma=point.sigma, method=method, exact=exact,
                       valid=not reasons, reason="; ".join(reasons), tolerance=tol,
-                      period_range=prange, effective_delay=mid)
+                      period_range=prange, effective_delay=mid,
+                      sampled_periods=sampled_periods(prange, h))
+
+
+def _bracket_tolerance(point, ends) -> float:
+    """The largest relative error a measurement inside the bracket can have against the
+    prediction ``point``, each quantity taken relative to the measurement, as the study
+    compares: an amplitude a_m between the ends gives |a_p - a_m|/a_m <= max over the ends e
+    of |a_p - a_e|/a_e (the error is largest at an end, the smallest end dividing); the
+    switching rate 2/T gives |T_m - T_p|/T_p, largest at an end.  An end at 0 (no cycle at
+    zero delay) leaves no finite bound: inf."""
+    worst = max(abs(e.period - point.period) / point.period for e in ends)
+    for f in ("theta", "y", "sigma"):
+        for e in ends:
+            a_e = getattr(e, f)
+            if a_e <= 0.0:
+                return math.inf
+            worst = max(worst, abs(getattr(point, f) - a_e) / a_e)
+    return worst
+
+
+def sampled_periods(period_range: tuple[float, float], h: float) -> tuple[float, ...]:
+    """The periods 2 n h inside the bracket ``period_range``: the sampled relay switches at
+    communication points, so a symmetric cycle of it has a period of 2 n h, and the cycles
+    that can coexist (the initial error picks one) are among these.  Which of them exist and
+    are stable is not determined here (docs/chattering.md, "Sampling")."""
+    lo, hi = period_range
+    if not (h > 0 and math.isfinite(lo) and math.isfinite(hi)):
+        return ()
+    n0 = max(1, math.ceil(lo / (2 * h) - 1e-9))
+    n1 = math.floor(hi / (2 * h) + 1e-9)
+    return tuple(2 * n * h for n in range(n0, n1 + 1))
 
 
 def predict_limit_cycle_df(design: DesignParameters, *, v: float, R: float, tau_omega: float,

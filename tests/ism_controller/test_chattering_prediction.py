@@ -308,3 +308,29 @@ def test_prediction_against_the_fmus_inside_its_tolerance(fmu_dir, design, tau, 
     assert p.period_range[0] <= m.period <= p.period_range[1]
     errs = _relative_errors(p, m)
     assert max(errs.values()) <= p.tolerance, (errs, p.tolerance)
+
+
+@pytest.mark.parametrize("ordering", ["gauss-seidel", "jacobi"])
+def test_the_tolerance_covers_every_measurement_inside_the_bracket(ordering):
+    """Normalised to the bracket's ends: a 'measurement' anywhere between them, its error
+    taken relative to it as the study does, never exceeds the claimed tolerance; and the
+    candidate cycles are the periods 2 n h inside the bracket."""
+    from ism_controller.chattering_prediction import relay_cycle, sampling_delay_range
+
+    d = DesignParameters()
+    h, tau, delay = 1e-3, 0.005, 0.005
+    p = predict_limit_cycle(d, v=d.v, R=d.R, tau_omega=tau, delay_omega=delay, h=h,
+                            ordering=ordering)
+    assert p.valid
+    lo, hi = sampling_delay_range(h, ordering)
+    for x in np.linspace(0.0, 1.0, 11):
+        m = relay_cycle(d.q, d.v, d.R, tau, delay + lo + x * (hi - lo))
+        errors = [abs(2 / p.period - 2 / m.period) / (2 / m.period),
+                  abs(p.amplitude_theta_tilde - m.theta) / m.theta,
+                  abs(p.amplitude_y_tilde - m.y) / m.y,
+                  abs(p.amplitude_sigma - m.sigma) / m.sigma]
+        assert max(errors) <= p.tolerance * (1 + 1e-12)
+    n = np.array(p.sampled_periods) / (2 * h)
+    assert np.allclose(n, np.round(n)) and np.all(np.diff(np.round(n)) == 1)
+    assert p.period_range[0] <= p.sampled_periods[0] and p.sampled_periods[-1] <= p.period_range[1]
+    assert p.period_range[0] > p.sampled_periods[0] - 2 * h
