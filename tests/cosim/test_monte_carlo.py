@@ -322,3 +322,22 @@ def test_local_pool_and_dask_cluster_give_identical_rows(fmu_dir, tmp_path, monk
     a = (tmp_path / "local" / "results.csv").read_text().splitlines()
     b = (tmp_path / "dask" / "results.csv").read_text().splitlines()
     assert len(a) == 9 and a[0] == b[0] and sorted(a[1:]) == sorted(b[1:])  # byte-identical rows
+
+
+def test_every_run_is_classified_against_S_h_at_its_own_h(study):
+    """h_max of the run's design, phi, path and ordering (docs/sampled-loop.md); a run whose h
+    lies below it and inside the guarantees is one of Theorem S_h's, and none left S."""
+    from ism_controller.sampled_loop import h_max
+    from cosim.experiments.scenarios import resolve_path
+    from cosim.studies.monte_carlo.spec import spec_from_row
+
+    ok = study.rows[study.rows["error"].fillna("") == ""]
+    for _, r in ok.iterrows():
+        spec = spec_from_row(r.to_dict())
+        radii = [s.radius for s in resolve_path(spec.path, spec.design).segments]
+        assert r["h_max"] == pytest.approx(h_max(spec.applied_design, radii, spec.ordering,
+                                                 spec.phi), rel=1e-12)
+        assert bool(r["S_h_proved"]) == bool(r["inside_guarantees"] and r["h"] < r["h_max"])
+    proved = ok[ok["S_h_proved"].astype(bool)]
+    assert len(proved) > 0 and proved["in_S_after_entry"].astype(bool).all()
+    assert "At its own step h" in study.files[-1].read_text()

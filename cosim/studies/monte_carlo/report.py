@@ -286,6 +286,13 @@ def markdown_report(rows: pd.DataFrame, *, command: str, n_runs: int, results_cs
     text.append(f"{n_in} runs: {k_left} left S (95% upper bound on the probability "
                 f"{_fmt(clopper_pearson_upper(k_left, n_in))}), {k_nc} did not converge (95% upper "
                 f"bound {_fmt(clopper_pearson_upper(k_nc, n_in))}).\n")
+    if "S_h_proved" in inside:
+        sampled = inside[inside["S_h_proved"].astype(bool)]
+        k_s = int(_left(sampled).sum())
+        text.append(f"\nAt its own step h: {len(sampled)} of these runs have h below the sampled "
+                    f"loop's h_max (docs/sampled-loop.md, Theorem S_h: S_h = S is proved), and "
+                    f"{k_s} of them left S (a theorem's counterexample if > 0); the other "
+                    f"{n_in - len(sampled)} run above h_max, where S is not guaranteed.\n")
     text.append("\nEvery run inside the guarantees that left S or did not converge:\n\n")
     text.append(_run_list(inside[_left(inside) | _not_converged(inside)], results_csv, fmu_dir, facts))
     qlt = paper_only(rows)

@@ -280,7 +280,12 @@ LATE_COLUMNS = tuple(f"{x}_late{k}" for x in ("y_tilde", "theta_tilde", "sigma")
 #: the rigorous bound of a boundary-layer run (ism_controller.boundary_layer.layer_bound)
 BOUND_COLUMNS = ("layer_bound_holds", "y_tilde_ult_bound", "theta_tilde_ult_bound",
                  "sigma_ult_bound", "layer_Y0")
+#: the sampled loop's guarantee at the run's own h (ism_controller.sampled_loop): its h_max for
+#: the run's design, phi, path and ordering, and whether S_h = S is proved (inside the
+#: guarantees and h < h_max)
+SAMPLED_COLUMNS = ("h_max", "S_h_proved")
 _OUTCOMES = ("in_S_after_entry", "outside_reasons", "exit0", "eta", *BOUND_COLUMNS, *LATE_COLUMNS,
+             *SAMPLED_COLUMNS,
              "sigma_bound", "layer_exit_fraction",
              "switches_per_step", "switching_rate", "verdict", "t_final", "path_done",
              "stopped_by", "steps", "engine", "error")
@@ -507,8 +512,20 @@ def _failed_row(spec: MonteCarloSpec, reasons: list[str], message: str) -> dict:
                      outside_reasons="; ".join(reasons), exit0=spec.exit0, eta=spec.eta,
                      in_S_after_entry=False, max_exit=math.nan, converged=False,
                      settling_time=math.nan, y_tilde_bound=math.nan, theta_tilde_bound=math.nan,
-                     layer_bound_holds=False, engine="")
+                     layer_bound_holds=False, engine="", **_sampled_columns(spec, reasons))
     return {c: row[c] for c in COLUMNS}
+
+
+def _sampled_columns(spec: MonteCarloSpec, reasons: list[str]) -> dict:
+    """The run classified against S_h at its own h (docs/sampled-loop.md)."""
+    from ism_controller.sampled_loop import h_max
+
+    try:
+        radii = [seg.radius for seg in resolve_path(spec.path, spec.design).segments]
+        hm = h_max(spec.applied_design, radii, spec.ordering, spec.phi)
+    except ValueError:
+        hm = math.nan
+    return {"h_max": hm, "S_h_proved": bool(not reasons and spec.h < hm)}
 
 
 def run_spec(spec: MonteCarloSpec, controller_fmu, plant_fmu, engine: str = "auto"):
@@ -582,7 +599,7 @@ def run_and_row(spec: MonteCarloSpec, controller_fmu, plant_fmu):
         inside_guarantees=not reasons, outside_reasons="; ".join(reasons),
         max_exit=max(0.0, float(np.max(depth))),
         converged=bool(math.isfinite(metrics["settling_time"])),
-        exit0=spec.exit0, eta=spec.eta, **layer,
+        exit0=spec.exit0, eta=spec.eta, **layer, **_sampled_columns(spec, reasons),
         verdict=verdict(metrics, spec.h, spec.phi).code, stopped_by=result.meta["stopped_by"],
         steps=int(result.meta["steps"]), engine=result.meta["engine"], error="")
     return result, {c: row[c] for c in COLUMNS}
