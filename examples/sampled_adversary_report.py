@@ -24,7 +24,7 @@ import numpy as np
 from cosim.experiments.sampled_adversary import alternating_arcs, arc, line, run_adversary
 from ism_controller.boundary_layer import R_gamma, phi_within_conditions
 from ism_controller.design import DesignParameters, R_low, suggest_design
-from ism_controller.sampled_loop import h_max, sampled_guarantee
+from ism_controller.sampled_loop import h_max, layer_invariance_age, sampled_guarantee
 
 #: band runs at smaller steps would need more steps than this report affords; the tests
 #: check the band at small h
@@ -72,13 +72,14 @@ def row(name, d, path, ordering, phi, n_h):
     grid = np.unique(np.concatenate([np.geomspace(1e-4, 2 * hm, n_h), [0.95 * hm]])) \
         if 2 * hm > 1e-4 else np.array([0.5 * hm, 0.95 * hm, 2 * hm])
     exits_below, worst_ratio, limit = 0, 0.0, math.inf
-    starts = K_starts(d, phi) if phi > 0 else boundary_starts(d)
+    # K is claimed only within (A1)-(A2); elsewhere the layer's claim is S alone
+    k_claimed = phi > 0 and not math.isnan(layer_invariance_age(d, phi, path.radii))
+    starts = K_starts(d, phi) if k_claimed else boundary_starts(d)
     for h in grid:
         y0, th0, adv = lanes(*starts)
         r = run_adversary(d, path, h, ordering, y0, th0, adv, phi=phi,
                           t_end=min(3.0, 300 * h), substeps=4)
-        left = (r.K_exit.max() > 1e-7) if phi > 0 else (r.max_exit.max() > 0)
-        left = left or r.max_exit.max() > 0
+        left = r.max_exit.max() > 0 or (k_claimed and r.K_exit.max() > 1e-7)
         if left:
             limit = min(limit, h)
             if h < hm:
@@ -93,7 +94,8 @@ def row(name, d, path, ordering, phi, n_h):
                 ratio = max(rb.y_tilde_max.max() / b.y_tilde_max,
                             rb.y_tilde_min.min() / b.y_tilde_min)
                 worst_ratio = max(worst_ratio, float(ratio))
-    return {"vehicle": name, "path": path.name, "ordering": ordering, "phi": phi, "h_max": hm,
+    return {"vehicle": name, "path": path.name, "ordering": ordering, "phi": phi,
+            "set": "K" if k_claimed else "S", "h_max": hm,
             "n_h": len(grid), "exits_below": exits_below, "worst_band_ratio": worst_ratio,
             "measured_limit": limit,
             "ratio": hm / limit if math.isfinite(limit) else math.nan}
@@ -122,16 +124,17 @@ def main(argv=None) -> int:
                     rows.append(r)
                     print(f"{name} | {path.name} | {ordering} | phi = {law_phi:.3g}: h_max = "
                           f"{r['h_max']:.4g} s, exits below {r['exits_below']}, worst band "
-                          f"{r['worst_band_ratio']:.3f}, limit {r['measured_limit']:.4g} s",
+                          f"{r['worst_band_ratio']:.3f}, limit {r['measured_limit']:.4g} s "
+                          f"({r['set']})",
                           flush=True)
     lines = ["# The sampled loop against adversaries", "",
-             "| vehicle | path | ordering | phi | h_max [s] | h values | exits below h_max | "
-             "worst measured/claimed band | smallest h leaving S (K) [s] | h_max / that |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "| vehicle | path | ordering | phi | set | h_max [s] | h values | exits below h_max | "
+             "worst measured/claimed band | smallest h leaving the set [s] | h_max / that |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         lim = f"{r['measured_limit']:.4g}" if math.isfinite(r["measured_limit"]) else "none in grid"
-        rat = f"{r['ratio']:.2f}" if math.isfinite(r["ratio"]) else "< 0.5"
-        lines.append(f"| {r['vehicle']} | {r['path']} | {r['ordering']} | {r['phi']:.3g} | "
+        rat = f"{r['ratio']:.2f}" if math.isfinite(r["ratio"]) else "< 0.5 (none left)"
+        lines.append(f"| {r['vehicle']} | {r['path']} | {r['ordering']} | {r['phi']:.3g} | {r['set']} | "
                      f"{r['h_max']:.4g} | {r['n_h']} | {r['exits_below']} | "
                      f"{r['worst_band_ratio']:.3f} | {lim} | {rat} |")
     out.write_text("\n".join(lines) + "\n")

@@ -31,9 +31,6 @@ Boundaries 3-4 of S):
 and K with a boundary layer within (A1)-(A2)) stays proved; S is the tube the user chose
 through (y/R)_d.  The actuator lag tau_omega is covered for S only; the bands and K are
 proved for tau_omega = 0 (the delay is covered everywhere, as command age).
-
-fmu_src/lib/sampled_loop.c is the C implementation of :func:`h_max` (the IsmController FMU's
-``sampling_check``); this module is its Python reference.
 """
 
 from __future__ import annotations
