@@ -290,6 +290,10 @@ def predict_limit_cycle(design: DesignParameters, *, v: float, R: float, tau_ome
         if upper is None:
             return _invalid("no symmetric cycle at the largest sampling delay", method, exact)
         prange = (lower.period, upper.period)
+        # the bracket's width relative to the prediction decides validity; the tolerance is
+        # the largest error a measurement inside it can have (relative to the measurement)
+        width = max(max(abs(getattr(e, f) - getattr(point, f)) for e in (lower, upper))
+                    / getattr(point, f) for f in ("period", "theta", "y", "sigma"))
         tol = _bracket_tolerance(point, (lower, upper))
     reasons = []
     if point.theta >= 0.5 * math.pi:
@@ -298,9 +302,9 @@ def predict_limit_cycle(design: DesignParameters, *, v: float, R: float, tau_ome
     if point.y > design.y_R_d * R:
         reasons.append(f"the lateral amplitude {point.y:.3g} m exceeds (y/R)_d R = "
                        f"{design.y_R_d * R:.3g} m: the cycle leaves S")
-    if tol > MAX_SAMPLING_TOLERANCE:
+    if h > 0 and width > MAX_SAMPLING_TOLERANCE:
         reasons.append(f"sampling-dominated: the sampled relay's period is only bracketed in "
-                       f"[{prange[0]:.3g}, {prange[1]:.3g}] s (relative width {tol:.2g} > "
+                       f"[{prange[0]:.3g}, {prange[1]:.3g}] s (relative width {width:.2g} > "
                        f"{MAX_SAMPLING_TOLERANCE:g}); the sampling, not the actuator, sets the "
                        "cycle")
     return LimitCycle(period=point.period, switching_rate=2.0 / point.period,

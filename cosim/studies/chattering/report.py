@@ -275,7 +275,8 @@ def markdown_report(judged: pd.DataFrame, regime_table: pd.DataFrame, worst: dic
                    f"{describe_point(worst['all'])}")
     counts = judged["status"].value_counts()
     which = ("the tolerance the derivation claims at each point (`prediction_tolerance`: the "
-             "relative width of the exact bracket the sampling leaves)" if tolerance is None
+             "largest error, relative to the measurement, of a cycle between the ends of the exact "
+             "bracket the sampling leaves)" if tolerance is None
              else f"a tolerance of {tolerance:.0%} (--tolerance)")
     out += ["", f"Judged with {which}: " + ", ".join(
         f"{int(counts.get(s, 0))} {s}" for s in STATUSES) + " (holds: valid and within the "
