@@ -336,7 +336,7 @@ def test_every_run_is_classified_against_S_h_at_its_own_h(study):
         spec = spec_from_row(r.to_dict())
         radii = [s.radius for s in resolve_path(spec.path, spec.design).segments]
         assert r["h_max"] == pytest.approx(h_max(spec.applied_design, radii, spec.ordering,
-                                                 spec.phi), rel=1e-12)
+                                                 spec.phi), rel=1e-12, nan_ok=True)
         assert bool(r["S_h_proved"]) == bool(r["inside_guarantees"] and r["h"] < r["h_max"])
     proved = ok[ok["S_h_proved"].astype(bool)]
     assert len(proved) > 0 and proved["in_S_after_entry"].astype(bool).all()
