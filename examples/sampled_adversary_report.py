@@ -5,7 +5,7 @@ Jacobi, h from 1e-4 s to 2 h_max, the sign law (Theorem S_h, B_h) and a boundary
 worst measured/claimed band below h_max, the smallest h at which a run leaves S (or K), and
 h_max over that measured limit (the target is >= 1/4).
 
-    python examples/sampled_adversary_report.py --out results/sampled_adversary.md
+    python examples/sampled_adversary_report.py --out results/sampled_adversary
 
 Runs use cosim.experiments.sampled_adversary (the transverse dynamics, vectorised); the
 FMU slice is tests/cosim/test_sampled_adversary.py.  A run from S's boundary lasts 300 steps
@@ -103,12 +103,12 @@ def row(name, d, path, ordering, phi, n_h):
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default="results/sampled_adversary.md",
-                    help="the Markdown report (default: %(default)s)")
+    ap.add_argument("--out", default="results/sampled_adversary",
+                    help="the directory of the Markdown report report.md (default: %(default)s)")
     ap.add_argument("--force", action="store_true", help="overwrite an existing report")
     ap.add_argument("--n-h", type=int, default=5, help="grid points in h (default: %(default)s)")
     args = ap.parse_args(argv)
-    out = Path(args.out)
+    out = Path(args.out) / "report.md"
     if out.exists() and not args.force:
         print(f"{out} exists; pass --force to overwrite it", file=sys.stderr)
         return 2
