@@ -51,11 +51,12 @@ def register(sub) -> None:
                         "disturbance seeds, the sampler")
     p.add_argument("--cpu-time", default=None, metavar="CSV",
                    help="CPU time per controller step from benchmarks/bench_rival_step.py, "
-                        "for the table's ratio to the iSM")
+                        "for the table's ratio to the iSM (default: none, the table has no CPU column)")
     p.add_argument("--workers", type=positive_int, default=None,
                    help="local worker processes (default: the available cores)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                   help="send the runs to an existing Dask cluster, e.g. tcp://10.0.0.5:8786")
+                   help="send the runs to an existing Dask cluster, e.g. tcp://10.0.0.5:8786 "
+                        "(default: none, the local pool)")
     p.add_argument("--no-plot", action="store_true", help="skip the figure")
     add_force_option(p, "another benchmark's results in --out, or other files of the benchmark's names")
     p.add_argument("--out", default="results/benchmark",

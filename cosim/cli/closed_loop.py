@@ -67,10 +67,12 @@ def register(sub) -> None:
                    help="measure the trade-off and recommend a law (needs one budget below)")
     g.add_argument("--max-y-tilde", type=positive_float, default=None,
                    help="budget: late max |y_tilde| [m], also on the arcs; the law with the "
-                        "least total variation of omega within it")
+                        "least total variation of omega within it (default: none; give this or "
+                        "--max-omega-tv)")
     g.add_argument("--max-omega-tv", type=positive_float, default=None,
                    help="budget: total variation of omega [rad/s per s]; the law with the "
-                        "smallest late |y_tilde| within it")
+                        "smallest late |y_tilde| within it (default: none; give this or "
+                        "--max-y-tilde)")
     g.add_argument("--tradeoff-phi", type=floats, default=None,
                    help="comma-separated layers phi > 0 [-] of the trade-off (default: 8 "
                         "log-spaced from 0.001 to 0.5)")
