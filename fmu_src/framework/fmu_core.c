@@ -20,7 +20,7 @@ static const char *mode_name(Mode mode) {
 
 void fmu_log(ModelInstance *inst, Status status, const char *category, const char *format, ...) {
     if (!inst || !inst->log) return;
-    if (status < ST_ERROR && !inst->logging_on) return;
+    if (status < ST_WARNING && !inst->logging_on) return;
     char message[1024];
     va_list args;
     va_start(args, format);
@@ -194,7 +194,7 @@ Status core_do_step(ModelInstance *inst, double t, double h) {
     }
     inst->time = t + h;
     inst->values_stale = true;
-    return ST_OK;
+    return s; /* ST_OK, or ST_WARNING after a warning the model logged */
 }
 
 #ifdef MODEL_FOLLOWS_PATH

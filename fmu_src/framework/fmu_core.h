@@ -168,7 +168,8 @@ Status core_serialize_state(ModelInstance *inst, const char *function, const Cor
 Status core_deserialize_state(ModelInstance *inst, const char *function,
                               const unsigned char *bytes, size_t size, CoreState **state);
 
-/* printf-style logging; errors are always forwarded, the rest only with debug logging on. */
+/* printf-style logging; warnings and errors are always forwarded (a call that returns a Warning
+ * or an Error has logged why, as FMI requires), the rest only with debug logging on. */
 void fmu_log(ModelInstance *inst, Status status, const char *category, const char *format, ...)
 #if defined(__MINGW_PRINTF_FORMAT)
     /* MinGW: the C99 printf of its ANSI stdio (-D__USE_MINGW_ANSI_STDIO=1), which has %zu */
@@ -182,7 +183,8 @@ void fmu_log(ModelInstance *inst, Status status, const char *category, const cha
 /* Model hooks (model.c). model_setup validates the parameters and prepares the state from
  * them; model_calculate_values computes outputs from inputs and state; model_do_step (optional,
  * MODEL_HAS_DO_STEP) advances the state from t to t + h with inputs held. Each returns ST_ERROR
- * after logging why. After model_calculate_values the core refuses (with an error naming it) any
+ * after logging why; model_do_step may return ST_WARNING after logging a warning, which doStep
+ * passes on. After model_calculate_values the core refuses (with an error naming it) any
  * Real output that is not finite, so no importer ever reads a NaN or infinity with status OK. */
 Status model_setup(ModelInstance *inst);
 Status model_calculate_values(ModelInstance *inst);

@@ -1,8 +1,26 @@
 /* iSM path-tracking control law: sigma of eq. (9), omega of eq. (8) or, with a boundary
  * layer phi > 0, eq. (15-16); the law itself is lib/control_law.c, shared with
  * BalluchiController. This model adds the design checks of Theorems 1-2 (with the corrected
- * Theorem 1's q >= p unless allow_q_below_p) and in_S. */
+ * Theorem 1's q >= p unless allow_q_below_p), in_S, and the check of the communication step
+ * against the sampled loop's h_max (docs/sampled-loop.md, "The FMU's check of its step"). */
+#include <string.h>
+
 #include "fmu_core.h"
+
+static bool sampling_check_from_name(const char *name, SamplingCheck *check) {
+    static const struct {
+        const char *name;
+        SamplingCheck check;
+    } CHECKS[] = {{"warn", SAMPLING_CHECK_WARN},
+                  {"refuse", SAMPLING_CHECK_REFUSE},
+                  {"off", SAMPLING_CHECK_OFF}};
+    for (size_t i = 0; i < sizeof CHECKS / sizeof CHECKS[0]; i++)
+        if (strcmp(name, CHECKS[i].name) == 0) {
+            *check = CHECKS[i].check;
+            return true;
+        }
+    return false;
+}
 
 Status model_setup(ModelInstance *inst) {
     ModelData *d = &inst->data;
@@ -26,7 +44,55 @@ Status model_setup(ModelInstance *inst) {
         log_error(inst, "Inadmissible parameters (Theorems 1-2): %s", message);
         return ST_ERROR;
     }
+    if (!sampling_check_from_name(d->sampling_check, &st->sampling_check)) {
+        log_error(inst, "Unknown sampling_check '%s'; known values: warn, refuse, off.",
+                  d->sampling_check);
+        return ST_ERROR;
+    }
+    Ordering ordering;
+    if (!ordering_from_name(d->ordering, &ordering, message, sizeof message)) {
+        log_error(inst, "%s (the master's ordering the sampling check assumes).", message);
+        return ST_ERROR;
+    }
+    st->limit = sampled_h_max(&st->design, d->v, d->allow_q_below_p, path->R_hat_min, ordering,
+                              d->tau_omega, d->delay_omega);
     return ST_OK;
+}
+
+/* The law is memoryless (the outputs are recomputed from the inputs); a step only checks h.
+ * Every h < h_max is covered, so h >= h_max (or an undefined h_max) is reported. */
+Status model_do_step(ModelInstance *inst, double t, double h) {
+    (void)t;
+    ModelState *st = &inst->state;
+    const SampledLimit *lim = &st->limit;
+    if (st->sampling_check == SAMPLING_CHECK_OFF || h < lim->h_max) return ST_OK;
+    if (st->sampling_check == SAMPLING_CHECK_WARN && st->sampling_warned) return ST_OK;
+    const ModelData *d = &inst->data;
+    const IsmDesign *g = &st->design;
+    char why[160];
+    if (isnan(lim->h_max))
+        snprintf(why, sizeof why, "h_max is not defined: the design violates Theorems 1-2 (v = %g m/s)",
+                 d->v);
+    else if (lim->h_max == 0.0)
+        snprintf(why, sizeof why, "no step is covered (%s)",
+                 g->q < g->p ? "q < p: S is not invariant even in continuous time"
+                             : "the actuator's lag or delay uses up the margin");
+    else
+        snprintf(why, sizeof why, "the invariant set %s is not proved at this step",
+                 lim->k_limits ? "K = {|sigma| <= phi, |y_tilde| <= Y0}" : "S");
+    Status status = st->sampling_check == SAMPLING_CHECK_REFUSE ? ST_ERROR : ST_WARNING;
+    fmu_log(inst, status, status == ST_ERROR ? "logStatusError" : "logStatusWarning",
+            "doStep: the communication step h = %.9g s is not below h_max = %.9g s of the "
+            "sampled loop (docs/sampled-loop.md) for the design R = %g m, v = %g m/s, p = %g, "
+            "q = %g, (y/R)_d = %g, d1_bar = %g, d2_bar = %g, phi = %g on this path (smallest "
+            "|R_hat| = %g m), %s, tau_omega = %g s, delay_omega = %g s: %s. %s",
+            h, lim->h_max, g->R, d->v, g->p, g->q, g->y_R_d, g->d1_bar, g->d2_bar, g->phi,
+            inst->follower.path.R_hat_min, d->ordering, d->tau_omega, d->delay_omega, why,
+            status == ST_ERROR ? "sampling_check = \"refuse\" stops here; choose a step below "
+                                 "h_max or set sampling_check = \"warn\" or \"off\"."
+                               : "Reported once per instance (sampling_check = \"warn\").");
+    st->sampling_warned = true;
+    return status;
 }
 
 Status model_calculate_values(ModelInstance *inst) {
