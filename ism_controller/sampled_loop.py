@@ -31,6 +31,10 @@ Boundaries 3-4 of S):
 and K with a boundary layer within (A1)-(A2)) stays proved; S is the tube the user chose
 through (y/R)_d.  The actuator lag tau_omega is covered for S only; the bands and K are
 proved for tau_omega = 0 (the delay is covered everywhere, as command age).
+
+``h_max`` (with ``s_invariance_age`` and ``layer_invariance_age``) is the Python reference of
+fmu_src/lib/sampled_loop.c, which the IsmController FMU's doStep compares its communication step
+with (parameter ``sampling_check``).
 """
 
 from __future__ import annotations
