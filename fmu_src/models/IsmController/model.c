@@ -80,14 +80,16 @@ Status model_do_step(ModelInstance *inst, double t, double h) {
     else
         snprintf(why, sizeof why, "the invariant set %s is not proved at this step",
                  lim->k_limits ? "K = {|sigma| <= phi, |y_tilde| <= Y0}" : "S");
+    char radius[48] = "lines only";
+    if (isfinite(inst->follower.path.R_hat_min))
+        snprintf(radius, sizeof radius, "smallest |R_hat| = %g m", inst->follower.path.R_hat_min);
     Status status = st->sampling_check == SAMPLING_CHECK_REFUSE ? ST_ERROR : ST_WARNING;
     fmu_log(inst, status, status == ST_ERROR ? "logStatusError" : "logStatusWarning",
             "doStep: the communication step h = %.9g s is not below h_max = %.9g s of the "
             "sampled loop (docs/sampled-loop.md) for the design R = %g m, v = %g m/s, p = %g, "
-            "q = %g, (y/R)_d = %g, d1_bar = %g, d2_bar = %g, phi = %g on this path (smallest "
-            "|R_hat| = %g m), %s, tau_omega = %g s, delay_omega = %g s: %s. %s",
+            "q = %g, (y/R)_d = %g, d1_bar = %g, d2_bar = %g, phi = %g on this path (%s), %s, tau_omega = %g s, delay_omega = %g s: %s. %s",
             h, lim->h_max, g->R, d->v, g->p, g->q, g->y_R_d, g->d1_bar, g->d2_bar, g->phi,
-            inst->follower.path.R_hat_min, d->ordering, d->tau_omega, d->delay_omega, why,
+            radius, d->ordering, d->tau_omega, d->delay_omega, why,
             status == ST_ERROR ? "sampling_check = \"refuse\" stops here; choose a step below "
                                  "h_max or set sampling_check = \"warn\" or \"off\"."
                                : "Reported once per instance (sampling_check = \"warn\").");
