@@ -40,10 +40,12 @@ exclude_patterns = ["_build"]
 
 # MyST: `#some-heading` links within and across pages resolve to headings down to level 3.
 myst_heading_anchors = 3
-# Mathematics is LaTeX that GitHub's Markdown view renders too: `$...$` inline, `$$ ... $$ (label)`
-# display, `[eq. (9)](#label)` a link to a labelled equation. An equation that carries its number
-# as `\tag{9}` inside the LaTeX shows that number in both renderers (the paper's, or a page's own
-# such as C1), in place of Sphinx's sequential one (_number_equations_by_their_tags below).
+# Mathematics is LaTeX that GitHub's Markdown view renders too: `$...$` inline, `$$ ... $$` display,
+# labelled by a MyST target line `(label)=` and a blank line before the block (GitHub shows the
+# line as text and leaves the block alone; MyST's `$$ (label)` after the closing `$$` is not
+# GitHub's math syntax, and the `{math}` directive GitHub does not render at all), and
+# `[eq. (9)](#label)` a link to it. The number is `\tag{9}` inside the LaTeX, shown by both
+# renderers (the paper's, or a page's own such as C1; _number_equations_by_their_tags below).
 myst_enable_extensions = ["dollarmath", "amsmath"]
 
 # The API reference: autosummary walks the packages recursively (docs/manual/api.md), so a
@@ -85,19 +87,19 @@ _TAG = re.compile(r"\\tag\{([^{}]*)\}")
 
 
 def _number_equations_by_their_tags(app, doctree):
-    """A labelled display equation whose LaTeX carries its number, `\\tag{C1}`, is numbered
-    C1 by Sphinx (its number beside it and in every link to it, "(C1)") and reaches MathJax
-    without the \\tag, which Sphinx's number replaces (and which amsmath would refuse inside the
-    `split` Sphinx wraps a multi-line equation in). GitHub's view renders the \\tag itself."""
+    """A display equation labelled by a `(label)=` target whose LaTeX carries its number,
+    `\\tag{C1}`, is numbered C1 by Sphinx (its number beside it, with a link to it) and reaches
+    MathJax without the \\tag, which Sphinx's number replaces (and which amsmath would refuse
+    inside the `split` Sphinx wraps a multi-line equation in). GitHub's view renders the \\tag
+    itself. The target's id is on the block (docutils moves it there), so links to the label
+    land on the equation."""
     from docutils import nodes
 
-    math = app.env.get_domain("math")
     for node in doctree.findall(nodes.math_block):
         tag = _TAG.search(node.astext())
-        if tag and node.get("label"):
+        if tag and node.get("ids"):
             node.children = [nodes.Text(_TAG.sub("", node.astext(), count=1))]
             node["number"] = tag.group(1)
-            math.data["objects"][node["label"]] = (app.env.docname, tag.group(1))
 
 
 def setup(app):

@@ -105,15 +105,18 @@ def test_getting_started_shows_what_ism_cosim_paper_prints(fmu_dir, tmp_path, ca
 
 
 DISPLAY_OPEN = re.compile(r"^\s*\$\$\s*$")
-DISPLAY_CLOSE = re.compile(r"^\s*\$\$(?:\s*\(([\w-]+)\))?\s*$")
+DISPLAY_CLOSE = re.compile(r"^\s*\$\$\s*(\S.*)?$")
+TARGET = re.compile(r"^\s*\(([\w-]+)\)=$")
 
 
 def test_display_mathematics_renders_on_the_site_and_on_the_repository_view():
-    """Every `$$ ... $$ (label)` block of the docs (MyST dollarmath, and GitHub's Markdown view,
-    which knows no labels): set off by blank lines (GitHub reads two blocks without one between
-    them as one), each label once in the whole site, and no \\label, \\ref or \\eqref, which
-    neither renderer resolves across pages. The theory pages number their labelled equations in
-    the LaTeX, \\tag{...}, which both renderers show (docs/conf.py)."""
+    """Every `$$ ... $$` block of the docs (MyST dollarmath, and GitHub's Markdown view, which
+    knows no labels): set off by blank lines (GitHub reads two blocks without one between them as
+    one), nothing after the closing `$$` (MyST's `$$ (label)` is no GitHub syntax), a label only
+    as a MyST target line `(label)=` and a blank line before the block, each label once in the
+    whole site, and no \\label, \\ref or \\eqref, which neither renderer resolves across pages.
+    The theory pages number their labelled equations in the LaTeX, \\tag{...}, which both
+    renderers show (docs/conf.py)."""
     labels: dict[str, str] = {}
     blocks = 0
     for page in sorted((ROOT / "docs").rglob("*.md")):
@@ -132,13 +135,13 @@ def test_display_mathematics_renders_on_the_site_and_on_the_repository_view():
             blocks += 1
             assert i == 0 or not lines[i - 1].strip(), f"{where}: a blank line before $$"
             assert end + 1 == len(lines) or not lines[end + 1].strip(), f"{where}: a blank line after $$"
+            assert not DISPLAY_CLOSE.match(lines[end]).group(1), f"{where}: text after the closing $$"
             assert not re.search(r"\\(label|ref|eqref)\b", body), f"{where}: \\label/\\ref/\\eqref"
-            label = DISPLAY_CLOSE.match(lines[end]).group(1)
-            if label:
+            target = TARGET.match(lines[i - 2]) if i >= 2 else None
+            if target:
+                label = target.group(1)
                 assert label not in labels, f"{where}: label {label} also at {labels[label]}"
                 labels[label] = where
+                assert "\\tag{" in body, f"{where}: labelled equation {label} carries its number"
             i = end + 1
     assert blocks > 0 and labels
-    for page in ("design.md", "boundary-layer-bound.md", "chattering.md"):
-        text = (ROOT / "docs" / page).read_text()
-        assert text.count("\\tag{") >= text.count("$$ (eq-"), f"{page}: every labelled equation tagged"
