@@ -16,7 +16,7 @@ import threading
 from concurrent.futures import ThreadPoolExecutor
 from html.parser import HTMLParser
 from pathlib import Path
-from urllib.parse import unquote, urlsplit
+from urllib.parse import unquote, urljoin, urlsplit
 
 import pytest
 
@@ -46,14 +46,15 @@ PAGE_STATE = """async () => {
         tex_errors: [...article.querySelectorAll("mjx-merror")].map(
             e => e.getAttribute("data-mjx-error") || e.textContent),
         text: prose.textContent,
-        links: [...document.querySelectorAll("a[href]")].map(a => a.href),
     };
 }"""
 
 
 #: The navigation, in the page: on a desktop the sidebar's page tree and search box are on screen;
-#: on a phone they are off screen until the menu button is pressed, and then slide in (the wait
-#: is for that CSS transition to end, bounded by two seconds).
+#: on a phone they are off screen until the menu button is pressed, and then slide in. The slide
+#: is a CSS transition: it is taken to its end state at once (``Animation.finish``), which is
+#: what a reader sees once it has played, and a drawer moved by script instead is waited for,
+#: bounded by two seconds.
 NAVIGATION = """async (desktop) => {
     const tree = document.querySelector(".sidebar-drawer .sidebar-tree");
     const search = document.querySelector(".sidebar-drawer .sidebar-search");
@@ -68,6 +69,7 @@ NAVIGATION = """async (desktop) => {
     const menu = document.querySelector(".mobile-header .nav-overlay-icon");
     if (!menu || !onScreen(menu)) { return "no menu button on screen"; }
     menu.click();
+    document.getAnimations().forEach(a => a.finish());
     const end = performance.now() + 2000;
     while (!(onScreen(tree) && onScreen(search)) && performance.now() < end) {
         await new Promise(requestAnimationFrame);
@@ -79,20 +81,26 @@ NAVIGATION = """async (desktop) => {
 
 
 class _Anchors(HTMLParser):
+    """The ids a page offers as link targets and the links it holds (its ``<a href>``: the pages
+    are static, no script adds a link)."""
+
     def __init__(self):
         super().__init__()
         self.ids: set[str] = set()
+        self.links: list[str] = []
 
     def handle_starttag(self, tag, attrs):
         for key, value in attrs:
             if key == "id" or (tag == "a" and key == "name"):
                 self.ids.add(value)
+            if tag == "a" and key == "href" and value is not None:
+                self.links.append(value)
 
 
-def anchors(page: Path) -> set[str]:
+def parse_page(page: Path) -> _Anchors:
     parser = _Anchors()
     parser.feed(page.read_text(encoding="utf-8"))
-    return parser.ids
+    return parser
 
 
 @pytest.fixture(scope="module")
@@ -146,35 +154,46 @@ def test_every_page_in_the_browser(site, chromium, tmp_path):
     pages = sorted(p.relative_to(out).as_posix() for p in out.rglob("*.html")
                    if not p.relative_to(out).as_posix().startswith(("_static/", "_sources/")))
     assert "index.html" in pages and "boundary-layer-bound.html" in pages
-    ids = {page: anchors(out / page) for page in pages}
+    parsed = {page: parse_page(out / page) for page in pages}
+    ids = {page: parsed[page].ids for page in pages}
+    # every internal link of every page resolves to a file and an anchor that exist (from the
+    # HTML files: the browser adds no link to them)
+    problems, link_count, targets = [], 0, set()
+    for page in pages:
+        for href in parsed[page].links:
+            link = urljoin(base + page, href)
+            if link.startswith(base):
+                link_count += 1
+                targets.add(link)
+                problems += [f"{page}: {p}" for p in broken(link, base, out, ids)]
     shots = out / "_screenshots"
     shots.mkdir(exist_ok=True)
     # two browsers, each its own Playwright in its own thread (the API is not shared across
     # threads), half of the pages each: the machine's two cores lay out two pages at once
     halves = [pages[0::2], pages[1::2]]
     with ThreadPoolExecutor(max_workers=2) as pool:
-        reports = list(pool.map(lambda i: check_pages(chromium, tmp_path / f"profile{i}", base, out,
-                                                      halves[i], ids, shots), range(2)))
-    problems = [p for r in reports for p in r["problems"]]
+        reports = list(pool.map(lambda i: check_pages(chromium, tmp_path / f"profile{i}", base,
+                                                      halves[i], shots), range(2)))
+    problems += [p for r in reports for p in r["problems"]]
     counts = {"pages": len(pages), "widths": list(WIDTHS)}
-    for key in ("images", "equations", "links"):
+    for key in ("images", "equations"):
         counts[key] = sum(r[key] for r in reports)
-    counts["distinct link targets"] = len(set().union(*(r["targets"] for r in reports)))
+    counts["links"] = link_count
+    counts["distinct link targets"] = len(targets)
     (shots / "counts.json").write_text(json.dumps(counts, indent=1))
     print("manual in the browser:", json.dumps(counts), "screenshots:", shots)
     assert problems == [], "\n".join(problems[:40])
-    assert counts["equations"] > 0 and counts["images"] > 0
+    assert counts["equations"] > 0 and counts["images"] > 0 and counts["links"] > 0
     for name in SCREENSHOTS:
         for width in WIDTHS:
             assert (shots / f"{name}-{width}px.png").stat().st_size > 0
 
 
-def check_pages(chromium, profile: Path, base: str, out: Path, pages: list[str],
-                ids: dict[str, set[str]], shots: Path) -> dict:
+def check_pages(chromium, profile: Path, base: str, pages: list[str], shots: Path) -> dict:
     """Load each page once at the desktop width and check it, then show it at the phone width
     (the same document laid out again, as when a window is narrowed) and check the navigation."""
     sync_api, executable = chromium
-    report = {"problems": [], "images": 0, "equations": 0, "links": 0, "targets": set()}
+    report = {"problems": [], "images": 0, "equations": 0}
     problems = report["problems"]
     with browser_tab(sync_api, executable, profile) as tab:
         events: list[str] = []
@@ -199,11 +218,6 @@ def check_pages(chromium, profile: Path, base: str, out: Path, pages: list[str],
             if raw:
                 context_text = state["text"][max(0, raw.start() - 40):raw.end() + 40]
                 problems.append(f"{page}: TeX left in the text: ...{context_text!r}...")
-            for link in state["links"]:
-                if link.startswith(base):
-                    report["links"] += 1
-                    report["targets"].add(link)
-                    problems += [f"{page}: {p}" for p in broken(link, base, out, ids)]
             for width in WIDTHS:
                 tab.set_viewport_size({"width": width, "height": 900})
                 if page.removesuffix(".html") in SCREENSHOTS:
