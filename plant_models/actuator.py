@@ -1,7 +1,8 @@
 """Reference of the vehicle's actuator dynamics, fmu_src/lib/actuator.c: the transport delay of a
 command held over each communication step (``delay_omega``) and the first-order lag on the turn
 rate (``tau_omega``), in front of the limit of eq. (2) (docs/design.md, "Plant: actuator
-dynamics"); :func:`plant_models.dubins.step_reference_actuated` integrates the plant with them."""
+dynamics"); :func:`plant_models.dubins.step_reference_actuated` integrates the plant with them;
+and the command's quantisation and discrete slew-rate limit in front of them."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import math
 
 import numpy as np
 
-__all__ = ["lag_response", "switch_tolerance", "DelayLine"]
+__all__ = ["lag_response", "switch_tolerance", "DelayLine", "command_quantise", "command_slew"]
 
 
 def lag_response(w: float, u: float, tau: float, dt: float) -> float:
@@ -60,3 +61,24 @@ class DelayLine:
                 if t + tol < t_k + self.delay < t + h - tol]
         edges = [t] + cuts + [t + h]
         return [(a, b, self.value(0.5 * (a + b))) for a, b in zip(edges[:-1], edges[1:])]
+
+
+def command_quantise(u: float, q: float) -> float:
+    """The command rounded to the nearest multiple of the resolution q, halves away from zero
+    (C's round); u itself when q = 0."""
+    if q <= 0.0:
+        return u
+    r = u / q
+    whole = math.floor(abs(r))
+    if abs(r) - whole >= 0.5:  # exact: the fraction of a double is a double
+        whole += 1.0
+    return q * math.copysign(whole, r)
+
+
+def command_slew(prev: float, u: float, rate: float, h: float) -> float:
+    """The command held over a step of length h, moved from prev towards u by at most
+    rate * h; u itself when rate = 0."""
+    if not rate > 0.0:
+        return u
+    step = rate * h
+    return prev + min(max(u - prev, -step), step)

@@ -73,3 +73,11 @@ double lag_crossing(double w, double u, double tau, double level) {
     bool between = (w < level && level < u) || (u < level && level < w);
     return between ? tau * log((w - u) / (level - u)) : INFINITY;
 }
+
+double command_quantise(double u, double q) { return q > 0.0 ? q * round(u / q) : u; }
+
+double command_slew(double prev, double u, double rate, double h) {
+    if (!(rate > 0.0)) return u;
+    double step = rate * h;
+    return prev + fmin(fmax(u - prev, -step), step);
+}

@@ -1,6 +1,7 @@
 /* The vehicle's actuator dynamics in front of the limits of eq. (2): a transport delay on a
  * command held over each communication step, and a first-order lag (docs/design.md, "Plant:
- * actuator dynamics"). Hand-written: the delay of a zero-order-held signal is exact only if
+ * actuator dynamics"), and in front of them the command's quantisation and discrete slew-rate
+ * limit. Hand-written: the delay of a zero-order-held signal is exact only if
  * it is kept as the held pieces themselves, which no C library for FMUs offers. Python
  * reference: plant_models/actuator.py. */
 #ifndef ACTUATOR_H
@@ -56,6 +57,15 @@ double lag_response(double w, double u, double tau, double dt);
 /* The time after which that solution reaches `level`, if it crosses it strictly between w and
  * u: tau ln((w - u)/(level - u)); INFINITY if it does not. */
 double lag_crossing(double w, double u, double tau, double level);
+
+/* The command as the bus carries it: rounded to the nearest multiple of the resolution q
+ * (halves away from zero); u itself when q = 0 (no quantisation). */
+double command_quantise(double u, double q);
+
+/* The discrete slew-rate limit of a command held over a communication step of length h: the
+ * held command moves from the one held before, prev, towards u by at most rate * h; u itself
+ * when rate = 0 (no limit). */
+double command_slew(double prev, double u, double rate, double h);
 
 #if defined(__GNUC__)
 #pragma GCC visibility pop

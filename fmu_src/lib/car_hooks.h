@@ -8,9 +8,13 @@
 #ifndef CAR_HOOKS_H
 #define CAR_HOOKS_H
 
+#include <float.h>
+#include <math.h>
+
 #include "car.h"
 #include "fmu_core.h"
 #include "scalar.h"
+#include "sensor.h"
 
 /* The commands as the vehicle takes them: the speed limited to 0 <= v <= v_max, the steering
  * angle from the adapter at that speed (car_steering_command). */
@@ -24,6 +28,42 @@ static double car_commands(ModelInstance *inst, double *v_cmd) {
                    (disturbance_clamp_input(d->d1_in, d->d1_bar) != d->d1_in ||
                     disturbance_clamp_input(d->d2_in, d->d2_bar) != d->d2_in);
     return car_steering_command(d->omega, *v_cmd, p->lf + p->lr, p->delta_max);
+}
+
+/* The steering command as it reaches the dead time: quantised to quant_delta; with the
+ * slew-rate limit, the one held over the last step until doStep moves it (command_slew). */
+static double car_steering_in(ModelInstance *inst, double delta_cmd) {
+    const ModelData *d = &inst->data;
+    return d->slew_delta > 0.0 ? inst->state.delta_held : command_quantise(delta_cmd, d->quant_delta);
+}
+
+/* The pose outputs the controller reads (x_meas, y_meas, theta_meas) at the current time. */
+static void car_read_sensor(ModelInstance *inst) {
+    ModelData *d = &inst->data;
+    const Sensor *sensor = &inst->state.sensor;
+    double pose[3] = {d->x, d->y, d->theta}, out[3];
+    sensor_read(sensor, inst->time, pose, 16.0 * DBL_EPSILON * (fabs(inst->time) + sensor->delay),
+                out);
+    d->x_meas = out[0];
+    d->y_meas = out[1];
+    d->theta_meas = out[2];
+}
+
+/* Model Exchange has no communication steps: the slew-rate limit of the held command, the
+ * sampled sensor delay and the noise drawn per reading are co-simulation's. */
+static bool car_chain_me(ModelInstance *inst) {
+    const ModelData *d = &inst->data;
+    const char *name[4] = {"slew_delta", "sensor_delay", "sigma_xy", "sigma_theta"};
+    double value[4] = {d->slew_delta, d->sensor_delay, d->sigma_xy, d->sigma_theta};
+    for (int i = 0; i < 4; i++)
+        if (value[i] > 0.0) {
+            log_error(inst, "%s = %g: the Model Exchange interface has no communication steps "
+                      "to hold a slew-limited command over, sample the pose at or draw a noise "
+                      "per reading; set %s = 0, or use the co-simulation interface.",
+                      name[i], value[i], name[i]);
+            return false;
+        }
+    return true;
 }
 
 Status model_setup(ModelInstance *inst) {
@@ -40,8 +80,17 @@ Status model_setup(ModelInstance *inst) {
         return ST_ERROR;
     }
     /* at the start pose, at rest, wheels straight */
+    if (inst->model_exchange && !car_chain_me(inst)) return ST_ERROR;
     double s[CAR_NX] = {d->x0, d->y0, d->theta0, 0.0, 0.0, 0.0, 0.0}, ds[CAR_NX] = {0.0};
     car_put_state(d, s, ds);
+    inst->state.delta_held = 0.0; /* wheels straight */
+    Sensor *sensor = &inst->state.sensor;
+    *sensor = (Sensor){.delay = d->sensor_delay,
+                       .sigma = {d->sigma_xy, d->sigma_xy, d->sigma_theta},
+                       .seed = (uint64_t)d->sensor_seed,
+                       .initial = {d->x0, d->y0, d->theta0}};
+    sensor_reset(sensor);
+    car_read_sensor(inst);
     return ST_OK;
 }
 
@@ -50,8 +99,10 @@ Status model_calculate_values(ModelInstance *inst) {
     double v_cmd, s[CAR_NX], ds[CAR_NX];
     d->delta_cmd = car_commands(inst, &v_cmd);
     car_get_state(d, s);
-    car_plant_values(&inst->state.car, inst->time, s, d->delta_cmd, v_cmd, &d->d1, &d->d2, ds);
+    car_plant_values(&inst->state.car, inst->time, s, car_steering_in(inst, d->delta_cmd), v_cmd,
+                     &d->d1, &d->d2, ds);
     car_put_state(d, s, ds);
+    car_read_sensor(inst);
     return ST_OK;
 }
 
@@ -67,13 +118,27 @@ double model_next_time_event(ModelInstance *inst) {
 Status model_do_step(ModelInstance *inst, double t, double h) {
     ModelData *d = &inst->data;
     double v_cmd, s[CAR_NX], ds[CAR_NX];
-    double delta_cmd = car_commands(inst, &v_cmd);
+    ModelState *st = &inst->state;
+    double delta_in = command_slew(st->delta_held,
+                                   command_quantise(car_commands(inst, &v_cmd), d->quant_delta),
+                                   d->slew_delta, h);
+    double pose[3] = {d->x, d->y, d->theta};
+    if (!sensor_sample(&st->sensor, t, pose, 16.0 * DBL_EPSILON * (fabs(t) + st->sensor.delay))) {
+        log_error(inst,
+                  "sensor_delay = %g s needs more than the %d pose samples of the sensor at the "
+                  "step h = %g s; take communication steps of at least sensor_delay/%d, or a "
+                  "shorter sensor_delay.",
+                  d->sensor_delay, DELAY_LINE_ENTRIES, h, DELAY_LINE_ENTRIES - 1);
+        return ST_ERROR;
+    }
     car_get_state(d, s);
     char message[512];
-    if (!car_plant_step(&inst->state.car, t, h, s, delta_cmd, v_cmd, message, sizeof message)) {
+    if (!car_plant_step(&st->car, t, h, s, delta_in, v_cmd, message, sizeof message)) {
         log_error(inst, "%s.", message);
         return ST_ERROR;
     }
+    st->delta_held = delta_in;
+    sensor_advance(&st->sensor);
     /* the derivatives are recomputed with the outputs at t + h (model_calculate_values) */
     for (int i = 0; i < CAR_NX; i++) ds[i] = 0.0;
     car_put_state(d, s, ds);

@@ -6,6 +6,35 @@
 #include "fmu_core.h"
 #include "scalar.h"
 
+/* Model Exchange has no communication steps: the slew-rate limit of the held command, the
+ * sampled sensor delay and the noise drawn per reading are co-simulation's. */
+static bool command_chain_me(ModelInstance *inst) {
+    const ModelData *d = &inst->data;
+    const char *name[4] = {"slew_omega", "sensor_delay", "sigma_xy", "sigma_theta"};
+    double value[4] = {d->slew_omega, d->sensor_delay, d->sigma_xy, d->sigma_theta};
+    for (int i = 0; i < 4; i++)
+        if (value[i] > 0.0) {
+            log_error(inst, "%s = %g: the Model Exchange interface has no communication steps "
+                      "to hold a slew-limited command over, sample the pose at or draw a noise "
+                      "per reading; set %s = 0, or use the co-simulation interface.",
+                      name[i], value[i], name[i]);
+            return false;
+        }
+    return true;
+}
+
+/* The pose outputs the controller reads (x_meas, y_meas, theta_meas) at the current time. */
+static void read_sensor(ModelInstance *inst) {
+    ModelData *d = &inst->data;
+    const Sensor *sensor = &inst->state.sensor;
+    double pose[3] = {d->x, d->y, d->theta}, out[3];
+    sensor_read(sensor, inst->time,
+                pose, 16.0 * DBL_EPSILON * (fabs(inst->time) + sensor->delay), out);
+    d->x_meas = out[0];
+    d->y_meas = out[1];
+    d->theta_meas = out[2];
+}
+
 Status model_setup(ModelInstance *inst) {
     ModelData *d = &inst->data;
     DisturbanceKind kind;
@@ -37,12 +66,21 @@ Status model_setup(ModelInstance *inst) {
                   "command exactly.", d->delay_omega);
         return ST_ERROR;
     }
+    if (inst->model_exchange && !command_chain_me(inst)) return ST_ERROR;
     d->x = d->x0;
     d->y = d->y0;
     d->theta = d->theta0;
     d->omega_lag = 0.0; /* the lag starts at rest */
     inst->state.latched = false;
     delay_line_clear(&inst->state.omega_line);
+    inst->state.omega_held = 0.0; /* the slew-rate limit starts at rest */
+    Sensor *sensor = &inst->state.sensor;
+    *sensor = (Sensor){.delay = d->sensor_delay,
+                       .sigma = {d->sigma_xy, d->sigma_xy, d->sigma_theta},
+                       .seed = (uint64_t)d->sensor_seed,
+                       .initial = {d->x0, d->y0, d->theta0}};
+    sensor_reset(sensor);
+    read_sensor(inst);
     return ST_OK;
 }
 
@@ -54,10 +92,18 @@ static double switch_tolerance(const ModelData *d, double t) {
 }
 
 /* The turn-rate command in force at time s of the step from t (the held command delayed). */
-static double delayed_omega(ModelInstance *inst, double s) {
+static double delayed_omega(ModelInstance *inst, double s, double omega_now) {
     const ModelData *d = &inst->data;
-    if (d->delay_omega == 0.0) return d->omega;
-    return delay_line_value(&inst->state.omega_line, d->delay_omega, s, inst->time, d->omega, 0.0);
+    if (d->delay_omega == 0.0) return omega_now;
+    return delay_line_value(&inst->state.omega_line, d->delay_omega, s, inst->time, omega_now,
+                            0.0);
+}
+
+/* The turn-rate command as it reaches the delay: quantised to quant_omega; with the slew-rate
+ * limit, the one held over the last step until doStep moves it (command_slew). */
+static double command_now(ModelInstance *inst) {
+    const ModelData *d = &inst->data;
+    return d->slew_omega > 0.0 ? inst->state.omega_held : command_quantise(d->omega, d->quant_omega);
 }
 
 typedef struct {
@@ -91,9 +137,11 @@ Status model_calculate_values(ModelInstance *inst) {
     /* The command in force now; without lag it is the lag's output itself. Co-simulation
      * reads it just after the communication point, where a delayed switch snapped to the point
      * is already in force. */
+    double omega_now = command_now(inst);
     double omega_cmd = inst->model_exchange
-                           ? d->omega
-                           : delayed_omega(inst, inst->time + switch_tolerance(d, inst->time));
+                           ? omega_now
+                           : delayed_omega(inst, inst->time + switch_tolerance(d, inst->time),
+                                           omega_now);
     if (d->tau_omega == 0.0) d->omega_lag = omega_cmd;
     d->der_omega_lag = d->tau_omega > 0.0 ? (omega_cmd - d->omega_lag) / d->tau_omega : 0.0;
     apply_limits(d);
@@ -111,6 +159,7 @@ Status model_calculate_values(ModelInstance *inst) {
     d->der_x = dp.x;
     d->der_y = dp.y;
     d->der_theta = dp.theta;
+    read_sensor(inst);
     return ST_OK;
 }
 
@@ -193,7 +242,9 @@ Status model_do_step(ModelInstance *inst, double t, double h) {
                   h, n_real, d->max_step, splits, PLANT_MAX_RK4_STEPS);
         return ST_ERROR;
     }
-    if (delayed && !delay_line_push(&st->omega_line, d->delay_omega, t, d->omega, tol)) {
+    double omega_in = command_slew(st->omega_held, command_quantise(d->omega, d->quant_omega),
+                                   d->slew_omega, h);
+    if (delayed && !delay_line_push(&st->omega_line, d->delay_omega, t, omega_in, tol)) {
         log_error(inst,
                   "delay_omega = %g s needs more than the %d held turn-rate commands of the "
                   "delay line at the step h = %g s; take communication steps of at least "
@@ -201,6 +252,17 @@ Status model_do_step(ModelInstance *inst, double t, double h) {
                   d->delay_omega, DELAY_LINE_ENTRIES, h, DELAY_LINE_ENTRIES - 1);
         return ST_ERROR;
     }
+    double pose[3] = {d->x, d->y, d->theta};
+    if (!sensor_sample(&st->sensor, t, pose,
+                       16.0 * DBL_EPSILON * (fabs(t) + st->sensor.delay))) {
+        log_error(inst,
+                  "sensor_delay = %g s needs more than the %d pose samples of the sensor at the "
+                  "step h = %g s; take communication steps of at least sensor_delay/%d, or a "
+                  "shorter sensor_delay.",
+                  d->sensor_delay, DELAY_LINE_ENTRIES, h, DELAY_LINE_ENTRIES - 1);
+        return ST_ERROR;
+    }
+    st->omega_held = omega_in;
     long n = n_real < 1.0 ? 1 : (long)n_real;
     double dt = h / (double)n;
     Pose p = {d->x, d->y, d->theta};
@@ -218,7 +280,7 @@ Status model_do_step(ModelInstance *inst, double t, double h) {
             }
             double end = next < b ? next : b;
             /* The command is constant on the piece: read at its midpoint, away from a switch. */
-            double u = delayed ? delayed_omega(inst, 0.5 * (a + end)) : d->omega;
+            double u = delayed ? delayed_omega(inst, 0.5 * (a + end), omega_in) : omega_in;
             /* Where the lag's output crosses the limit of eq. (2), theta' has a kink: split
              * there too, so that RK4 keeps its order (the crossing is exact: the lag is). */
             if (d->tau_omega > 0.0) {
@@ -228,7 +290,7 @@ Status model_do_step(ModelInstance *inst, double t, double h) {
                 cross = fmin(cross, cross_low);
                 if (cross > a + tol && cross < end) {
                     end = cross;
-                    u = delayed ? delayed_omega(inst, 0.5 * (a + end)) : d->omega;
+                    u = delayed ? delayed_omega(inst, 0.5 * (a + end), omega_in) : omega_in;
                 }
             }
             double omega[3];
@@ -241,5 +303,6 @@ Status model_do_step(ModelInstance *inst, double t, double h) {
     d->y = p.y;
     d->theta = p.theta;
     d->omega_lag = w;
+    sensor_advance(&st->sensor);
     return ST_OK;
 }

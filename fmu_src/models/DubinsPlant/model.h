@@ -3,6 +3,7 @@
 
 #include "actuator.h"
 #include "disturbances.h"
+#include "sensor.h"
 
 /* The most RK4 steps one doStep may take: its sub-steps of at most max_step plus the splits at
  * telegraph switches (disturbance_max_splits) and at the delayed command's switches (at most
@@ -25,6 +26,10 @@ typedef struct {
     double d1_latched, d2_latched;
     /* Co-simulation: the turn-rate commands of the transport delay delay_omega (unused at 0). */
     DelayLine omega_line;
+    /* Co-simulation: the turn-rate command held over the last step after the slew-rate limit
+     * slew_omega (its start for the next), and the pose sensor. */
+    double omega_held;
+    Sensor sensor;
 } ModelState;
 
 #define MODEL_HAS_STATE
@@ -34,9 +39,12 @@ typedef struct {
 #define MODEL_STATE_IMAGE(BOOL, REAL, REALS)                                                     \
     BOOL(latched) REAL(d1_latched) REAL(d2_latched) REAL(omega_line.head)                        \
     REAL(omega_line.count) REALS(omega_line.t, DELAY_LINE_ENTRIES)                               \
-    REALS(omega_line.u, DELAY_LINE_ENTRIES)
+    REALS(omega_line.u, DELAY_LINE_ENTRIES) REAL(omega_held) SENSOR_STATE_IMAGE(REAL, REALS, sensor)
 /* A restored image's delay line must be one the plant could have built. */
-#define MODEL_STATE_INVALID(state) (delay_line_valid(&(state)->omega_line) ? NULL : "omega_line")
+#define MODEL_STATE_INVALID(state)                                                               \
+    (!delay_line_valid(&(state)->omega_line) ? "omega_line"                                     \
+     : !sensor_valid(&(state)->sensor)       ? "sensor"                                         \
+                                             : NULL)
 #define MODEL_HAS_DO_STEP /* RK4 integration of eq. (1) over the step */
 
 #endif
