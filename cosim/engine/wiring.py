@@ -1,10 +1,11 @@
 """The five connections of the closed loop: the one definition of which output feeds which input
 (docs/design.md, "Master: connections and initialisation").
 
-The plant's pose is the controller's measurement, the controller's commands are the plant's
-inputs::
+The plant's pose as its sensor reads it is the controller's measurement (x_meas, y_meas,
+theta_meas: the pose itself unless the plant's sensor delay or noise is set), the controller's
+commands are the plant's inputs::
 
-    plant.x, plant.y, plant.theta  ->  controller.x, controller.y, controller.theta
+    plant.x_meas, plant.y_meas, plant.theta_meas  ->  controller.x, controller.y, controller.theta
     controller.omega, controller.v_cmd  ->  plant.omega, plant.v
 
 The master (:mod:`cosim.engine.master`, and through it the native stepper, which receives the
@@ -22,7 +23,7 @@ CONTROLLER = "controller"
 PLANT = "plant"
 
 #: (plant output, controller input) pairs
-PLANT_TO_CONTROLLER = (("x", "x"), ("y", "y"), ("theta", "theta"))
+PLANT_TO_CONTROLLER = (("x_meas", "x"), ("y_meas", "y"), ("theta_meas", "theta"))
 #: (controller output, plant input) pairs
 CONTROLLER_TO_PLANT = (("omega", "omega"), ("v_cmd", "v"))
 
