@@ -42,28 +42,10 @@ static void car_read_sensor(ModelInstance *inst) {
     ModelData *d = &inst->data;
     const Sensor *sensor = &inst->state.sensor;
     double pose[3] = {d->x, d->y, d->theta}, out[3];
-    sensor_read(sensor, inst->time, pose, 16.0 * DBL_EPSILON * (fabs(inst->time) + sensor->delay),
-                out);
+    sensor_read(sensor, inst->time, pose, out);
     d->x_meas = out[0];
     d->y_meas = out[1];
     d->theta_meas = out[2];
-}
-
-/* Model Exchange has no communication steps: the slew-rate limit of the held command, the
- * sampled sensor delay and the noise drawn per reading are co-simulation's. */
-static bool car_chain_me(ModelInstance *inst) {
-    const ModelData *d = &inst->data;
-    const char *name[4] = {"slew_delta", "sensor_delay", "sigma_xy", "sigma_theta"};
-    double value[4] = {d->slew_delta, d->sensor_delay, d->sigma_xy, d->sigma_theta};
-    for (int i = 0; i < 4; i++)
-        if (value[i] > 0.0) {
-            log_error(inst, "%s = %g: the Model Exchange interface has no communication steps "
-                      "to hold a slew-limited command over, sample the pose at or draw a noise "
-                      "per reading; set %s = 0, or use the co-simulation interface.",
-                      name[i], value[i], name[i]);
-            return false;
-        }
-    return true;
 }
 
 Status model_setup(ModelInstance *inst) {
@@ -80,16 +62,18 @@ Status model_setup(ModelInstance *inst) {
         return ST_ERROR;
     }
     /* at the start pose, at rest, wheels straight */
-    if (inst->model_exchange && !car_chain_me(inst)) return ST_ERROR;
+    Sensor *sensor = &inst->state.sensor;
+    double start[3] = {d->x0, d->y0, d->theta0};
+    sensor_setup(sensor, d->sensor_delay, d->sigma_xy, d->sigma_theta, d->sensor_seed, start);
+    if (inst->model_exchange &&
+        !sensor_chain_model_exchange(sensor, "slew_delta", d->slew_delta, message,
+                                     sizeof message)) {
+        log_error(inst, "%s.", message);
+        return ST_ERROR;
+    }
     double s[CAR_NX] = {d->x0, d->y0, d->theta0, 0.0, 0.0, 0.0, 0.0}, ds[CAR_NX] = {0.0};
     car_put_state(d, s, ds);
     inst->state.delta_held = 0.0; /* wheels straight */
-    Sensor *sensor = &inst->state.sensor;
-    *sensor = (Sensor){.delay = d->sensor_delay,
-                       .sigma = {d->sigma_xy, d->sigma_xy, d->sigma_theta},
-                       .seed = (uint64_t)d->sensor_seed,
-                       .initial = {d->x0, d->y0, d->theta0}};
-    sensor_reset(sensor);
     car_read_sensor(inst);
     return ST_OK;
 }
@@ -123,16 +107,12 @@ Status model_do_step(ModelInstance *inst, double t, double h) {
                                    command_quantise(car_commands(inst, &v_cmd), d->quant_delta),
                                    d->slew_delta, h);
     double pose[3] = {d->x, d->y, d->theta};
-    if (!sensor_sample(&st->sensor, t, pose, 16.0 * DBL_EPSILON * (fabs(t) + st->sensor.delay))) {
-        log_error(inst,
-                  "sensor_delay = %g s needs more than the %d pose samples of the sensor at the "
-                  "step h = %g s; take communication steps of at least sensor_delay/%d, or a "
-                  "shorter sensor_delay.",
-                  d->sensor_delay, DELAY_LINE_ENTRIES, h, DELAY_LINE_ENTRIES - 1);
+    char message[512];
+    if (!sensor_sample(&st->sensor, t, h, pose, message, sizeof message)) {
+        log_error(inst, "%s.", message);
         return ST_ERROR;
     }
     car_get_state(d, s);
-    char message[512];
     if (!car_plant_step(&st->car, t, h, s, delta_in, v_cmd, message, sizeof message)) {
         log_error(inst, "%s.", message);
         return ST_ERROR;

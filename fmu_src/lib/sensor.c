@@ -1,6 +1,8 @@
 #include "sensor.h"
 
+#include <float.h>
 #include <math.h>
+#include <stdio.h>
 
 /* splitmix64's finaliser, as in disturbances.c: a bijective mix, so that the deviates of
  * neighbouring counters are unrelated. */
@@ -10,9 +12,36 @@ static uint64_t mix64(uint64_t z) {
     return z ^ (z >> 31);
 }
 
-void sensor_reset(Sensor *s) {
-    for (int i = 0; i < SENSOR_CHANNELS; i++) delay_line_clear(&s->line[i]);
+void sensor_setup(Sensor *s, double delay, double sigma_xy, double sigma_theta, int seed,
+                  const double start[SENSOR_CHANNELS]) {
+    *s = (Sensor){.delay = delay, .sigma = {sigma_xy, sigma_xy, sigma_theta},
+                  .seed = (uint64_t)seed};
+    for (int i = 0; i < SENSOR_CHANNELS; i++) {
+        s->initial[i] = start[i];
+        delay_line_clear(&s->line[i]);
+    }
     s->readings = 0.0;
+}
+
+bool sensor_chain_model_exchange(const Sensor *s, const char *slew_name, double slew,
+                                 char *message, size_t size) {
+    const char *name[4] = {slew_name, "sensor_delay", "sigma_xy", "sigma_theta"};
+    double value[4] = {slew, s->delay, s->sigma[0], s->sigma[2]};
+    for (int i = 0; i < 4; i++)
+        if (value[i] > 0.0) {
+            snprintf(message, size, "%s = %g: the Model Exchange interface has no communication "
+                     "steps to hold a slew-limited command over, sample the pose at or draw a "
+                     "noise per reading; set %s = 0, or use the co-simulation interface",
+                     name[i], value[i], name[i]);
+            return false;
+        }
+    return true;
+}
+
+/* Sample times this close to a reading's time t are taken as at it (the master's t_k + delay
+ * and the t_j that should equal it may differ by rounding), as the actuator's delay does. */
+static double sensor_tolerance(const Sensor *s, double t) {
+    return 16.0 * DBL_EPSILON * (fabs(t) + s->delay);
 }
 
 bool sensor_valid(const Sensor *s) {
@@ -33,8 +62,9 @@ bool sensor_active(const Sensor *s) {
     return s->delay > 0.0 || s->sigma[0] > 0.0 || s->sigma[1] > 0.0 || s->sigma[2] > 0.0;
 }
 
-void sensor_read(const Sensor *s, double t, const double pose[SENSOR_CHANNELS], double tol,
+void sensor_read(const Sensor *s, double t, const double pose[SENSOR_CHANNELS],
                  double out[SENSOR_CHANNELS]) {
+    double tol = sensor_tolerance(s, t);
     for (int i = 0; i < SENSOR_CHANNELS; i++) {
         double value = s->delay > 0.0 ? delay_line_value(&s->line[i], s->delay, t + tol, t,
                                                          pose[i], s->initial[i])
@@ -44,11 +74,18 @@ void sensor_read(const Sensor *s, double t, const double pose[SENSOR_CHANNELS], 
     }
 }
 
-bool sensor_sample(Sensor *s, double t, const double pose[SENSOR_CHANNELS], double tol) {
+bool sensor_sample(Sensor *s, double t, double h, const double pose[SENSOR_CHANNELS],
+                   char *message, size_t size) {
     if (!(s->delay > 0.0)) return true;
     for (int i = 0; i < SENSOR_CHANNELS; i++) {
         /* every line holds the same times: a refusal happens on the first, before any change */
-        if (!delay_line_push(&s->line[i], s->delay, t, pose[i], tol)) return false;
+        if (!delay_line_push(&s->line[i], s->delay, t, pose[i], sensor_tolerance(s, t))) {
+            snprintf(message, size, "sensor_delay = %g s needs more than the %d pose samples of "
+                     "the sensor at the step h = %g s; take communication steps of at least "
+                     "sensor_delay/%d, or a shorter sensor_delay", s->delay, DELAY_LINE_ENTRIES,
+                     h, DELAY_LINE_ENTRIES - 1);
+            return false;
+        }
     }
     return true;
 }

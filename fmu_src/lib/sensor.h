@@ -6,6 +6,7 @@
 #define SENSOR_H
 
 #include <stdbool.h>
+#include <stddef.h>
 #include <stdint.h>
 
 #include "actuator.h"
@@ -38,8 +39,16 @@ typedef struct {
     SENSOR_LINE_IMAGE(REAL, REALS, s, 0) SENSOR_LINE_IMAGE(REAL, REALS, s, 1)                    \
     SENSOR_LINE_IMAGE(REAL, REALS, s, 2) REAL(s.readings)
 
-/* Clears the samples and the counter. */
-void sensor_reset(Sensor *s);
+/* Sets the sensor up from the plant's parameters, the start pose the reading before the first
+ * sample is delay old; clears the samples and the counter. */
+void sensor_setup(Sensor *s, double delay, double sigma_xy, double sigma_theta, int seed,
+                  const double start[SENSOR_CHANNELS]);
+
+/* Model Exchange has no communication steps to hold a slew-limited command over, sample the
+ * pose at or draw a noise per reading: false, with the reason in `message`, if the command's
+ * slew-rate limit `slew` (named slew_name), the sensor delay or its noise is on. */
+bool sensor_chain_model_exchange(const Sensor *s, const char *slew_name, double slew,
+                                 char *message, size_t size);
 
 /* False for a state no run could produce (what a restored FMU state image is checked against). */
 bool sensor_valid(const Sensor *s);
@@ -49,14 +58,15 @@ bool sensor_valid(const Sensor *s);
 double sensor_normal(uint64_t seed, int channel, double k);
 
 /* The reading at the communication point t of the pose `pose` there: the sample that is
- * `delay` old (the newest taken at or before t - delay, within tol), plus the noise of the
- * current reading. Exactly the pose when delay and the noise are 0. */
-void sensor_read(const Sensor *s, double t, const double pose[SENSOR_CHANNELS], double tol,
+ * `delay` old (the newest taken at or before t - delay, up to the rounding of the master's
+ * times), plus the noise of the current reading. Exactly the pose when delay and noise are 0. */
+void sensor_read(const Sensor *s, double t, const double pose[SENSOR_CHANNELS],
                  double out[SENSOR_CHANNELS]);
 
-/* At the start of a step from t: samples the pose there (with delay); false if the delay would
- * need more samples than a DelayLine holds. */
-bool sensor_sample(Sensor *s, double t, const double pose[SENSOR_CHANNELS], double tol);
+/* At the start of a step from t: samples the pose there (with delay); false, with the reason in
+ * `message`, if the delay would need more samples than a DelayLine holds. */
+bool sensor_sample(Sensor *s, double t, double h, const double pose[SENSOR_CHANNELS],
+                   char *message, size_t size);
 
 /* At the end of a step: the next reading draws the next noise. */
 void sensor_advance(Sensor *s);

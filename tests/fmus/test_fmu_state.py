@@ -343,7 +343,11 @@ def test_restored_state_replays_the_lag_and_the_delay_line(fmu_dir, version):
         assert run(fresh, range(K, 2 * N)) == first
         assert len({row[-1] for row in first}) > 1  # outputs moved
         body = image[:-8]
-        count_at = len(body) - 2 * 8 * 1024 - 8  # the count, then the line's times and commands
+        # after the line: the slew limiter's held command and the sensor's three lines (head,
+        # count, times, samples) and its counter (model.h, MODEL_STATE_IMAGE)
+        after_line = 8 + 3 * (2 * 8 + 2 * 8 * 1024) + 8
+        # the count, then the line's times and commands
+        count_at = len(body) - after_line - 2 * 8 * 1024 - 8
         (count,) = struct.unpack_from("<d", body, count_at)
         assert 2.0 <= count <= 5.0  # the command in force and those still to come
         too_many = bytearray(body)

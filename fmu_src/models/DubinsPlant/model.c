@@ -6,30 +6,12 @@
 #include "fmu_core.h"
 #include "scalar.h"
 
-/* Model Exchange has no communication steps: the slew-rate limit of the held command, the
- * sampled sensor delay and the noise drawn per reading are co-simulation's. */
-static bool command_chain_me(ModelInstance *inst) {
-    const ModelData *d = &inst->data;
-    const char *name[4] = {"slew_omega", "sensor_delay", "sigma_xy", "sigma_theta"};
-    double value[4] = {d->slew_omega, d->sensor_delay, d->sigma_xy, d->sigma_theta};
-    for (int i = 0; i < 4; i++)
-        if (value[i] > 0.0) {
-            log_error(inst, "%s = %g: the Model Exchange interface has no communication steps "
-                      "to hold a slew-limited command over, sample the pose at or draw a noise "
-                      "per reading; set %s = 0, or use the co-simulation interface.",
-                      name[i], value[i], name[i]);
-            return false;
-        }
-    return true;
-}
-
 /* The pose outputs the controller reads (x_meas, y_meas, theta_meas) at the current time. */
 static void read_sensor(ModelInstance *inst) {
     ModelData *d = &inst->data;
     const Sensor *sensor = &inst->state.sensor;
     double pose[3] = {d->x, d->y, d->theta}, out[3];
-    sensor_read(sensor, inst->time,
-                pose, 16.0 * DBL_EPSILON * (fabs(inst->time) + sensor->delay), out);
+    sensor_read(sensor, inst->time, pose, out);
     d->x_meas = out[0];
     d->y_meas = out[1];
     d->theta_meas = out[2];
@@ -38,7 +20,7 @@ static void read_sensor(ModelInstance *inst) {
 Status model_setup(ModelInstance *inst) {
     ModelData *d = &inst->data;
     DisturbanceKind kind;
-    char message[256];
+    char message[512];
     if (!disturbance_kind_from_name(d->disturbance, &kind, message, sizeof message)) {
         log_error(inst, "%s.", message);
         return ST_ERROR;
@@ -66,7 +48,15 @@ Status model_setup(ModelInstance *inst) {
                   "command exactly.", d->delay_omega);
         return ST_ERROR;
     }
-    if (inst->model_exchange && !command_chain_me(inst)) return ST_ERROR;
+    Sensor *sensor = &inst->state.sensor;
+    double start[3] = {d->x0, d->y0, d->theta0};
+    sensor_setup(sensor, d->sensor_delay, d->sigma_xy, d->sigma_theta, d->sensor_seed, start);
+    if (inst->model_exchange &&
+        !sensor_chain_model_exchange(sensor, "slew_omega", d->slew_omega, message,
+                                     sizeof message)) {
+        log_error(inst, "%s.", message);
+        return ST_ERROR;
+    }
     d->x = d->x0;
     d->y = d->y0;
     d->theta = d->theta0;
@@ -74,12 +64,6 @@ Status model_setup(ModelInstance *inst) {
     inst->state.latched = false;
     delay_line_clear(&inst->state.omega_line);
     inst->state.omega_held = 0.0; /* the slew-rate limit starts at rest */
-    Sensor *sensor = &inst->state.sensor;
-    *sensor = (Sensor){.delay = d->sensor_delay,
-                       .sigma = {d->sigma_xy, d->sigma_xy, d->sigma_theta},
-                       .seed = (uint64_t)d->sensor_seed,
-                       .initial = {d->x0, d->y0, d->theta0}};
-    sensor_reset(sensor);
     read_sensor(inst);
     return ST_OK;
 }
@@ -253,13 +237,9 @@ Status model_do_step(ModelInstance *inst, double t, double h) {
         return ST_ERROR;
     }
     double pose[3] = {d->x, d->y, d->theta};
-    if (!sensor_sample(&st->sensor, t, pose,
-                       16.0 * DBL_EPSILON * (fabs(t) + st->sensor.delay))) {
-        log_error(inst,
-                  "sensor_delay = %g s needs more than the %d pose samples of the sensor at the "
-                  "step h = %g s; take communication steps of at least sensor_delay/%d, or a "
-                  "shorter sensor_delay.",
-                  d->sensor_delay, DELAY_LINE_ENTRIES, h, DELAY_LINE_ENTRIES - 1);
+    char message[512];
+    if (!sensor_sample(&st->sensor, t, h, pose, message, sizeof message)) {
+        log_error(inst, "%s.", message);
         return ST_ERROR;
     }
     st->omega_held = omega_in;
