@@ -15,7 +15,7 @@ from fmpy.fmi1 import FMICallException
 
 from conftest import FMI_VERSIONS, fmu_path
 from cosim.engine.fmus import Fmu, FmuError
-from fmu_calls import messages, set_real
+from fmu_calls import messages, replay_after_restore, set_real
 from plant_models.actuator import command_quantise, command_slew
 from plant_models.sensor import PoseSensor, sensor_normal
 from plant_models.vehicle_parameters import fmu_parameters
@@ -170,25 +170,9 @@ def test_a_restored_state_carries_the_chain(fmu_dir, model, version):
             f.do_step(k * H, H)
             rows.append(tuple(f.get(f.output_names).values()))
 
-    full, resumed = [], []
-    with Fmu(fmu_path(fmu_dir, model, version)) as f:
-        f.setup()
-        f.set(**params)
-        f.exit_init()
-        drive(f, 0, 40, full)
-        s = f._slave.getFMUState()
-        image = bytes(f._slave.serializeFMUState(s))
-        f._slave.freeFMUState(s)
-        drive(f, 40, 80, full)
-    with Fmu(fmu_path(fmu_dir, model, version)) as g:
-        g.setup()
-        g.set(**params)
-        g.exit_init()
-        s = g._slave.deserializeFMUState(image)
-        g._slave.setFMUState(s)
-        g._slave.freeFMUState(s)
-        drive(g, 40, 80, resumed)
-    assert resumed == full[40:]
+    full, resumed = replay_after_restore(fmu_path(fmu_dir, model, version), params, drive,
+                                         40, 80)
+    assert resumed == full
 
 
 @pytest.mark.parametrize("version", FMI_VERSIONS)

@@ -19,7 +19,7 @@ from fmpy.validation import validate_fmu
 
 from conftest import FMI_VERSIONS, fmu_path
 from cosim.engine.fmus import Fmu, FmuError
-from fmu_calls import messages, set_real
+from fmu_calls import messages, replay_after_restore, set_real
 from plant_models.car import CarParams, CarStepper, course
 from plant_models.disturbances import make_disturbance
 from plant_models.vehicle_parameters import fmu_parameters
@@ -172,25 +172,9 @@ def test_a_restored_state_replays_bit_for_bit(fmu_dir, model, version):
             f.do_step(k * 0.02, 0.02)
             rows.append(tuple(f.get(f.output_names).values()))
 
-    full, resumed = [], []
-    with Fmu(fmu_path(fmu_dir, model, version)) as f:
-        f.setup()
-        f.set(**params)
-        f.exit_init()
-        drive(f, 0, 50, full)
-        s = f._slave.getFMUState()
-        image = bytes(f._slave.serializeFMUState(s))
-        f._slave.freeFMUState(s)
-        drive(f, 50, 100, full)
-    with Fmu(fmu_path(fmu_dir, model, version)) as g:
-        g.setup()
-        g.set(**params)
-        g.exit_init()
-        s = g._slave.deserializeFMUState(image)
-        g._slave.setFMUState(s)
-        g._slave.freeFMUState(s)
-        drive(g, 50, 100, resumed)
-    assert resumed == full[50:]
+    full, resumed = replay_after_restore(fmu_path(fmu_dir, model, version), params, drive,
+                                         50, 100)
+    assert resumed == full
 
 
 @pytest.mark.parametrize("model,params,message", [
