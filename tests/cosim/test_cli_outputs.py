@@ -39,6 +39,13 @@ def _no_work(monkeypatch):
         monkeypatch.setattr(module, "run_closed_loop", refuse)
 
 
+def _ship(monkeypatch, fmu_dir) -> None:
+    """The session's FMUs as the package's own, for ``ism-cosim fmus`` (which copies those)."""
+    from cosim.engine import locate
+
+    monkeypatch.setattr(locate, "SHIPPED_FMUS", fmu_dir)
+
+
 def _commands(fmu_dir, out: str) -> dict[str, list[str]]:
     f = ["--fmu-dir", str(fmu_dir)]
     return {
@@ -65,6 +72,7 @@ def _commands(fmu_dir, out: str) -> dict[str, list[str]]:
 def test_every_writing_command_checks_its_output_place_before_any_work(fmu_dir, tmp_path, capsys,
                                                                       monkeypatch, place):
     _no_work(monkeypatch)
+    _ship(monkeypatch, fmu_dir)
     if place == "proc":
         out = "/proc/ism-cosim-x"
     else:
@@ -88,6 +96,7 @@ def test_nothing_already_there_is_replaced_without_force(fmu_dir, tmp_path, caps
         out = tmp_path / name.replace(" ", "-")
         argv = _commands(fmu_dir, str(out))[name]
         monkeypatch.setattr(master, "run_closed_loop", run_closed_loop)
+        _ship(monkeypatch, fmu_dir)
         assert main(argv) == 0, name
         written = {p: p.read_bytes() for p in out.rglob("*") if p.is_file()}
         assert written, name

@@ -79,7 +79,8 @@ def test_fmus_command_copies_every_shipped_fmu(fmu_dir, shipped, tmp_path, capsy
     shipped(fmu_dir)
     out = tmp_path / "out"
     assert main(["fmus", "--out", str(out)]) == 0
-    expected = {f"fmi{v}/{m}.fmu" for v in FMI_VERSIONS for m in MODELS}
+    expected = {p.relative_to(fmu_dir).as_posix() for p in fmu_dir.glob("fmi[23]/*.fmu")}
+    assert {f"fmi{v}/{m}.fmu" for v in FMI_VERSIONS for m in MODELS} <= expected
     written = {p.relative_to(out).as_posix() for p in out.rglob("*.fmu")}
     assert written == expected
     for name in expected:
