@@ -104,7 +104,7 @@ def test_the_figures_of_the_commands_are_readable(fmu_dir, tmp_path, written, ca
         ["path", "show", "paper", "--out", str(tmp_path / "path.png")],
         ["counterexample", "--t-end", "1", "--out", str(tmp_path / "counterexample.png")],
         # a small Monte-Carlo study on one line, in which no sign-law run leaves S
-        ["study", "monte-carlo", *fmus, "--n", "6", "--seed", "0", "--path", "straight",
+        ["study", "monte-carlo", *fmus, "--n", "6", "--study-seed", "0", "--path", "straight",
          "--h", "0.005", "--workers", "1", "--out", str(tmp_path / "mc")],
     ]
     for argv in commands:

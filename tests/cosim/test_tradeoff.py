@@ -43,7 +43,7 @@ def test_the_recommendation_on_the_paper_path_stays_within_the_budget(fmu_dir, t
     # the files are not overwritten without --force
     assert main([*CASE, "--max-y-tilde", str(BUDGET), "--fmu-dir", str(fmu_dir),
                  "--out", str(out)]) == 2
-    assert "--force overwrites" in capsys.readouterr().err
+    assert "--force replaces it" in capsys.readouterr().err
 
 
 def _point(law, phi, y, tv):
