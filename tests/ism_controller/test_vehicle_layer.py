@@ -163,6 +163,14 @@ def test_run_with_a_lag_prints_the_predicted_cycle_beside_the_measured(fmu_dir, 
     assert "tau_omega = 0.03" in (tmp_path / "r" / "scenario.toml").read_text()
 
 
-def test_studies_refuse_a_lag_they_do_not_model(capsys):
-    assert main(["study", "step-size", "--tau-omega", "0.03", "--out", "unused"]) == 2
-    assert "vehicle.tau_omega: the studies' runs model no actuator lag" in capsys.readouterr().err
+def test_studies_refuse_a_lag_they_do_not_model(capsys, tmp_path):
+    """The co-simulation error study (whose reference models no lag) and the Monte-Carlo study
+    (Theorems 1-2) refuse a lag; the step-size and chattering studies run it."""
+    lagged = tmp_path / "lagged.toml"
+    lagged.write_text("[vehicle]\ntau_omega = 0.03\n")
+    assert main(["study", "cosim-error", "--scenario", str(lagged), "--out", str(tmp_path / "ce")]) == 2
+    assert "vehicle.tau_omega: the continuous-time reference of the study models no actuator lag" \
+        in capsys.readouterr().err
+    assert main(["study", "monte-carlo", "--scenario", str(lagged), "--out", str(tmp_path / "mc")]) == 2
+    assert "vehicle.tau_omega: the Monte-Carlo study verifies Theorems 1-2" in capsys.readouterr().err
+    assert not (tmp_path / "ce").exists() and not (tmp_path / "mc").exists()
