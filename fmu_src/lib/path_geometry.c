@@ -310,8 +310,8 @@ bool path_check_tube(const Path *path, double half_width, char *message, size_t 
                 snprintf(message, size,
                          "path: its tube |y_tilde| < %g m overlaps itself: s = %g m (segment %d) "
                          "and s = %g m (segment %d) are %g m apart, %g m along the path; the "
-                         "projection needs more than 2 x %g m + %g m there (docs/design.md, "
-                         "Paths: exactness of the projection)",
+                         "projection needs more than 2 x %g m + %g m there "
+                         "(docs/design.md, Paths: exactness of the projection)",
                          half_width, s_i, segment_at(path, s_i), s_j, segment_at(path, s_j), d,
                          (double)m * delta, half_width, delta);
                 ok = false;
