@@ -30,7 +30,10 @@ from conftest import FMI_VERSIONS, MODELS, ROOT
 
 pytestmark = [pytest.mark.packaging, pytest.mark.slow]
 
-SHIPPED = {f"cosim/data/fmu/fmi{v}/{m}.fmu" for v in FMI_VERSIONS for m in MODELS}
+#: every model of fmu_src/models/ (the wheel ships them all; conftest.MODELS is a subset of them)
+SHIPPED = {f"cosim/data/fmu/fmi{v}/{m}.fmu" for v in FMI_VERSIONS
+           for m in sorted(p.name for p in (ROOT / "fmu_src" / "models").iterdir() if p.is_dir())}
+assert {f"cosim/data/fmu/fmi{v}/{m}.fmu" for v in FMI_VERSIONS for m in MODELS} <= SHIPPED
 
 
 def _run(cmd, **kw) -> subprocess.CompletedProcess:
@@ -129,14 +132,14 @@ print(json.dumps({"engine": res.meta["engine"], "steps": res.meta["steps"],
         assert Path(f).resolve().is_relative_to(venv_root), f"{f} is not from the installed package"
 
 
-def test_installed_fmus_command_writes_twelve_valid_fmus(venv, tmp_path):
+def test_installed_fmus_command_writes_every_shipped_fmu_valid(venv, tmp_path):
     from fmpy.validation import validate_fmu
 
     proc = _run([venv / "ism-cosim", "fmus", "--out", "fmus"], cwd=tmp_path, env=_clean_env())
     out = tmp_path / "fmus"
     written = {p.relative_to(out).as_posix() for p in out.rglob("*.fmu")}
-    assert written == {f"fmi{v}/{m}.fmu" for v in FMI_VERSIONS for m in MODELS}
-    assert proc.stdout.count("wrote ") == 12
+    assert {f"cosim/data/fmu/{name}" for name in written} == SHIPPED
+    assert proc.stdout.count("wrote ") == len(SHIPPED)
     for name in sorted(written):
         assert validate_fmu(str(out / name)) == [], name
 
