@@ -57,6 +57,7 @@ keeps its finished runs and the same command resumes it).
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 
@@ -98,6 +99,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the output piped into a reader that stopped early (| head)
+        # Python would report the failed flush of stdout at exit: point it at devnull instead
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
     except OutputError as e:
         print(f"ism-cosim: {e}", file=sys.stderr)
         return 2

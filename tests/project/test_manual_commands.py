@@ -27,7 +27,7 @@ def manual_blocks() -> list[list[tuple[list[str], str]]]:
     blocks = []
     for body in re.findall(r"```sh\n(.*?)```", PAGE.read_text(), re.S):
         commands = []
-        for line in body.splitlines():
+        for line in body.replace("\\\n", " ").splitlines():  # a command continued over lines
             if not line.startswith("ism-cosim "):
                 continue
             command, _, comment = line.partition("  #")
