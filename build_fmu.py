@@ -28,8 +28,10 @@ built, and the others are named with the reason they were left out. The steps li
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from cosim.engine import locate
@@ -54,6 +56,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="where to put the native stepper library (default: <out>/../native)")
     parser.add_argument("--require-native", action="store_true",
                         help="fail (exit status 1) if the native stepper cannot be built")
+    parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
+                        help="FMUs compiled at once (default: the number of cores)")
     parser.add_argument("--verbose", action="store_true", help="show the CMake output")
     parser.add_argument("--tables", action="store_true",
                         help="only rewrite the variable tables of the manual (docs/manual/fmus.md) "
@@ -81,11 +85,19 @@ def _run(args: argparse.Namespace) -> int:
     print(f"platforms: {', '.join(p.name for p in targets)}", flush=True)
     for line in left_out:
         print(f"left out {line}", flush=True)
-    for name in args.model or package.model_names():
-        for version in args.fmi_version or package.FMI_VERSIONS:
-            t0 = time.perf_counter()
-            path = package.build(name, version, out, work, quiet=not args.verbose, targets=targets)
-            print(f"built {path} ({time.perf_counter() - t0:.1f} s)", flush=True)
+    pairs = [(name, version) for name in args.model or package.model_names()
+             for version in args.fmi_version or package.FMI_VERSIONS]
+
+    def build(pair):
+        t0 = time.perf_counter()
+        path = package.build(*pair, out, work, quiet=not args.verbose, targets=targets)
+        return path, time.perf_counter() - t0
+
+    # each (model, version) stages and compiles in its own work folder, the compilers being
+    # subprocesses: a pool of one thread per core keeps them all busy
+    with ThreadPoolExecutor(max_workers=args.jobs) as pool:
+        for path, seconds in pool.map(build, pairs):
+            print(f"built {path} ({seconds:.1f} s)", flush=True)
     built = _build_native((args.native_dir or out.parent / "native").resolve())
     return 0 if built or not args.require_native else 1
 
