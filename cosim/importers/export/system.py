@@ -29,8 +29,10 @@ PLANT = "Plant"
 
 #: Controller design parameter -> the plant parameter that takes the same value in every
 #: scenario (cosim.experiments.scenarios.plant_parameters: the plant's limits and disturbance bounds are
-#: the design's).  The container exposes each pair as one parameter.
-SHARED_PARAMETERS = {"R": "R", "v": "v_max", "d1_bar": "d1_bar", "d2_bar": "d2_bar"}
+#: the design's; the lag and delay IsmController's sampling check assumes are the plant's).  The
+#: container exposes each pair as one parameter.
+SHARED_PARAMETERS = {"R": "R", "v": "v_max", "d1_bar": "d1_bar", "d2_bar": "d2_bar",
+                     "tau_omega": "tau_omega", "delay_omega": "delay_omega"}
 
 
 @dataclass(frozen=True)
@@ -142,9 +144,11 @@ def scenario_parameter_set(name: str, description: str, y_tilde0: float, theta_t
     ``plant_overrides``: the plant's parameters beyond the design's
     (:meth:`cosim.experiments.scenario.Scenario.plant_overrides`)."""
     pose = initial_pose(y_tilde0, theta_tilde0, path_name, design=design)
+    plant = {**plant_parameters(pose, design, disturbance, seed), **(plant_overrides or {})}
+    actuator = {name: float(plant.get(name, 0.0)) for name in ("tau_omega", "delay_omega")}
     return ParameterSet(name, description, {
-        CONTROLLER: controller_parameters(design, phi, path_name),
-        PLANT: {**plant_parameters(pose, design, disturbance, seed), **(plant_overrides or {})},
+        CONTROLLER: {**controller_parameters(design, phi, path_name), **actuator},
+        PLANT: {**plant, **actuator},
     })
 
 
