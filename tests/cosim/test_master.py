@@ -23,7 +23,7 @@ from cosim.experiments.scenarios import (
 CONTROLLER_OUTPUTS = ("omega", "v_cmd", "sigma", "y_tilde", "theta_tilde", "s", "in_S", "path_done",
                       "path_length", "laps")
 PLANT_OUTPUTS = ("x", "y", "theta", "d1", "d2", "omega_applied", "v_applied", "d_clamped",
-                 "omega_lag")
+                 "omega_lag", "x_meas", "y_meas", "theta_meas")
 
 
 def fmus(root, version):
