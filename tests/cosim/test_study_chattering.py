@@ -327,10 +327,10 @@ def test_cli_refuses_malformed_lists_and_several_initial_errors(fmu_dir, tmp_pat
 
 def test_cli_refuses_a_lag_for_a_plant_without_actuator_parameters(fmu_dir, tmp_path, capsys):
     rc = main(["study", "chattering", "--fmu-dir", str(fmu_dir), "--plant-fmu",
-               str(fmu_path(fmu_dir, "IsmController", 2)), "--tau-omega", "0.01",
+               str(fmu_path(fmu_dir, "BalluchiController", 2)), "--tau-omega", "0.01",
                "--out", str(tmp_path)])
     assert rc == 2
-    assert "plant IsmController has no parameter 'tau_omega'" in capsys.readouterr().err
+    assert "plant BalluchiController has no parameter 'tau_omega'" in capsys.readouterr().err
 
 
 def test_a_scenario_lag_is_the_default_grid_here_and_refused_where_runs_have_none(fmu_dir,
