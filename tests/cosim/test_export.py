@@ -304,7 +304,10 @@ def test_container_interface_is_generated_from_the_tables(fmu_dir):
     for name, plant_name in SHARED_PARAMETERS.items():
         assert inputs[name] == [(CONTROLLER, name), (PLANT, plant_name)]
         # one value for both is what every scenario sets
-        assert controller_parameters()[name] == plant_parameters((0, 0, 0))[plant_name]
+        start = {v.name: v.start for v in ctrl.variables} | {
+            f"plant.{v.name}": v.start for v in plant.variables}
+        assert controller_parameters().get(name, start[name]) == \
+            plant_parameters((0, 0, 0)).get(plant_name, start[f"plant.{plant_name}"])
     assert set(outputs.values()) == (
         {(CONTROLLER, v.name) for v in ctrl.variables if v.causality == "output"}
         | {(PLANT, v.name) for v in plant.variables if v.causality == "output"})

@@ -144,11 +144,9 @@ def scenario_parameter_set(name: str, description: str, y_tilde0: float, theta_t
     ``plant_overrides``: the plant's parameters beyond the design's
     (:meth:`cosim.experiments.scenario.Scenario.plant_overrides`)."""
     pose = initial_pose(y_tilde0, theta_tilde0, path_name, design=design)
-    plant = {**plant_parameters(pose, design, disturbance, seed), **(plant_overrides or {})}
-    actuator = {name: float(plant.get(name, 0.0)) for name in ("tau_omega", "delay_omega")}
     return ParameterSet(name, description, {
-        CONTROLLER: {**controller_parameters(design, phi, path_name), **actuator},
-        PLANT: {**plant, **actuator},
+        CONTROLLER: controller_parameters(design, phi, path_name),
+        PLANT: {**plant_parameters(pose, design, disturbance, seed), **(plant_overrides or {})},
     })
 
 
@@ -188,6 +186,10 @@ def closed_loop_system(fmu_dir: str | Path | None, fmi_version: int = 2, *, h: f
             _check_values(c, s.values[c.name])
         ctrl, plant = s.values[CONTROLLER], s.values[PLANT]
         for cname, pname in SHARED_PARAMETERS.items():
+            # the lag and delay are set on the plant alone, as the master sets them: the
+            # controller's sampling check then assumes its default (none)
+            if cname not in ctrl or pname not in plant:
+                continue
             if ctrl[cname] != plant[pname]:
                 raise AssertionError(f"scenario {s.name}: {CONTROLLER}.{cname} != {PLANT}.{pname}")
     return ClosedLoopSystem(
